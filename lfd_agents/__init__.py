@@ -1,0 +1,19 @@
+"""Learners from demonstration behind one ask/tell interface, and their baselines."""
+
+from lfd_agents.history import History, ResultRecord
+from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
+from lfd_agents.runner import evaluate, run
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Agent",
+    "BaseAgent",
+    "History",
+    "Modality",
+    "Query",
+    "Result",
+    "ResultRecord",
+    "evaluate",
+    "run",
+]

@@ -1,0 +1,260 @@
+"""What a run produced: every result received and every evaluation, saved and loaded.
+
+A :class:`History` is saved as two files written atomically (temporary file, fsync,
+rename): ``<stem>.npz`` with the arrays and ``<stem>.json`` with the metadata, the
+outcome infos and the SHA-256 of the npz, so that a pair that does not belong
+together is detected on load.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lfd_agents.protocol import Modality, Result
+from lfd_envs.records import Trajectory
+
+FORMAT_VERSION = 1
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert numpy scalars/arrays, tuples, enums and mappings to JSON types (others to repr)."""
+    if isinstance(value, Mapping):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Modality):
+        return value.value
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return repr(value)
+
+
+@dataclass(frozen=True)
+class ResultRecord:
+    """One result as stored in a history (the agent's :class:`Result` minus the query object)."""
+
+    index: int
+    query_number: int | None
+    modality: Modality
+    context: NDArray[np.float64]
+    task_cost: float
+    trajectory: Trajectory
+    info: Mapping[str, Any]
+    query_info: Mapping[str, Any]
+
+    @classmethod
+    def from_result(cls, index: int, result: Result) -> ResultRecord:
+        """Record ``result``, the ``index``-th the agent received."""
+        query = result.query
+        return cls(
+            index=index,
+            query_number=None if query is None else query.number,
+            modality=result.modality,
+            context=np.array(result.context),
+            task_cost=float(result.task_cost),
+            trajectory=result.trajectory,
+            info=to_jsonable(dict(result.info)),
+            query_info={} if query is None else to_jsonable(dict(query.info)),
+        )
+
+
+@dataclass
+class History:
+    """Results and evaluations of one run of :func:`lfd_agents.run`.
+
+    Attributes
+    ----------
+    results : list of ResultRecord
+        Every result the agent received, in order (initial demonstrations first).
+    test_contexts : ndarray of shape (n_test, n_context)
+        Contexts at which ``agent.predict`` was evaluated.
+    eval_n_results, eval_n_demonstrations, eval_n_executions : ndarray of shape (n_eval,)
+        How many results (all, demonstrations, executions) the agent had at each evaluation.
+    eval_costs : ndarray of shape (n_eval, n_test)
+        Task cost of the predicted movement at every test context.
+    metadata : dict
+        Agent, environment, seed, budget and any run settings (JSON types).
+    """
+
+    results: list[ResultRecord] = field(default_factory=list)
+    test_contexts: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+    eval_n_results: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    eval_n_demonstrations: NDArray[np.int64] = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64)
+    )
+    eval_n_executions: NDArray[np.int64] = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64)
+    )
+    eval_costs: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------- building
+    def add_evaluation(
+        self, n_demonstrations: int, n_executions: int, costs: Sequence[float]
+    ) -> None:
+        """Append one evaluation (costs at every test context)."""
+        costs_row = np.asarray(costs, dtype=np.float64).reshape(1, -1)
+        self.eval_n_results = np.append(self.eval_n_results, n_demonstrations + n_executions)
+        self.eval_n_demonstrations = np.append(self.eval_n_demonstrations, n_demonstrations)
+        self.eval_n_executions = np.append(self.eval_n_executions, n_executions)
+        self.eval_costs = (
+            costs_row if self.eval_costs.size == 0 else np.vstack([self.eval_costs, costs_row])
+        )
+
+    # --------------------------------------------------------------- queries
+    @property
+    def mean_eval_costs(self) -> NDArray[np.float64]:
+        """Mean task cost over the test contexts at every evaluation, shape (n_eval,)."""
+        return self.eval_costs.mean(axis=1) if self.eval_costs.size else np.zeros(0)
+
+    @property
+    def result_costs(self) -> NDArray[np.float64]:
+        """Task cost of every result received, shape (n_results,)."""
+        return np.array([r.task_cost for r in self.results])
+
+    @property
+    def result_contexts(self) -> NDArray[np.float64]:
+        """Context of every result received, shape (n_results, n_context)."""
+        return np.array([r.context for r in self.results])
+
+    @property
+    def modalities(self) -> list[Modality]:
+        """Modality of every result received."""
+        return [r.modality for r in self.results]
+
+    # ------------------------------------------------------------ save/load
+    def save(self, path: str | os.PathLike[str]) -> tuple[Path, Path]:
+        """Write ``<path>.npz`` and ``<path>.json`` atomically; returns both paths."""
+        stem = Path(path)
+        if stem.suffix in (".npz", ".json"):
+            stem = stem.with_suffix("")
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        arrays: dict[str, NDArray[Any]] = {
+            "test_contexts": np.asarray(self.test_contexts, dtype=np.float64),
+            "eval_n_results": np.asarray(self.eval_n_results, dtype=np.int64),
+            "eval_n_demonstrations": np.asarray(self.eval_n_demonstrations, dtype=np.int64),
+            "eval_n_executions": np.asarray(self.eval_n_executions, dtype=np.int64),
+            "eval_costs": np.asarray(self.eval_costs, dtype=np.float64),
+            "result_contexts": self.result_contexts if self.results else np.zeros((0, 0)),
+            "result_costs": self.result_costs,
+        }
+        records = []
+        for k, record in enumerate(self.results):
+            arrays[f"trajectory_{k}_time"] = np.asarray(record.trajectory.time)
+            arrays[f"trajectory_{k}_values"] = np.asarray(record.trajectory.values)
+            records.append(
+                {
+                    "index": record.index,
+                    "query_number": record.query_number,
+                    "modality": record.modality.value,
+                    "columns": list(record.trajectory.columns),
+                    "info": to_jsonable(record.info),
+                    "query_info": to_jsonable(record.query_info),
+                }
+            )
+        npz_path = stem.with_name(stem.name + ".npz")
+        json_path = stem.with_name(stem.name + ".json")
+        digest = _atomic_write(npz_path, lambda handle: np.savez_compressed(handle, **arrays))
+        payload = {
+            "format_version": FORMAT_VERSION,
+            "npz_sha256": digest,
+            "metadata": to_jsonable(self.metadata),
+            "results": records,
+        }
+        text = json.dumps(payload, indent=1, allow_nan=True).encode()
+        _atomic_write(json_path, lambda handle: handle.write(text))
+        return npz_path, json_path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> History:
+        """Read a history written by :meth:`save` (``path`` with or without suffix).
+
+        Raises
+        ------
+        ValueError
+            If the files are of another format version or do not belong together.
+        """
+        stem = Path(path)
+        if stem.suffix in (".npz", ".json"):
+            stem = stem.with_suffix("")
+        npz_path = stem.with_name(stem.name + ".npz")
+        json_path = stem.with_name(stem.name + ".json")
+        payload = json.loads(json_path.read_text())
+        if payload.get("format_version") != FORMAT_VERSION:
+            raise ValueError(
+                f"{json_path} has format version {payload.get('format_version')}, "
+                f"expected {FORMAT_VERSION}"
+            )
+        if _sha256(npz_path) != payload["npz_sha256"]:
+            raise ValueError(
+                f"{npz_path} does not match {json_path} (SHA-256 differs): the pair is inconsistent"
+            )
+        with np.load(npz_path, allow_pickle=False) as arrays:
+            results = []
+            for k, entry in enumerate(payload["results"]):
+                trajectory = Trajectory(
+                    arrays[f"trajectory_{k}_time"],
+                    arrays[f"trajectory_{k}_values"],
+                    tuple(entry["columns"]),
+                )
+                results.append(
+                    ResultRecord(
+                        index=int(entry["index"]),
+                        query_number=entry["query_number"],
+                        modality=Modality(entry["modality"]),
+                        context=np.array(arrays["result_contexts"][k]),
+                        task_cost=float(arrays["result_costs"][k]),
+                        trajectory=trajectory,
+                        info=entry["info"],
+                        query_info=entry["query_info"],
+                    )
+                )
+            return cls(
+                results=results,
+                test_contexts=np.array(arrays["test_contexts"]),
+                eval_n_results=np.array(arrays["eval_n_results"]),
+                eval_n_demonstrations=np.array(arrays["eval_n_demonstrations"]),
+                eval_n_executions=np.array(arrays["eval_n_executions"]),
+                eval_costs=np.array(arrays["eval_costs"]),
+                metadata=payload["metadata"],
+            )
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _atomic_write(path: Path, write: Any) -> str:
+    """Write through ``write(handle)`` to a temporary file, then rename it to ``path``."""
+    descriptor, temporary = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+    )
+    try:
+        with os.fdopen(descriptor, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        digest = _sha256(Path(temporary))
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return digest

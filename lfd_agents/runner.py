@@ -1,0 +1,223 @@
+"""The loop that connects an agent to a simulated world and its teacher."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from tqdm.auto import tqdm
+
+from lfd_agents.history import History, ResultRecord
+from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
+from lfd_envs.execution import execute
+from lfd_envs.oracles.base import Oracle
+from lfd_envs.task import validate_context
+
+
+def _env_name(env: gym.Env[Any, Any]) -> str:
+    spec = env.unwrapped.spec
+    return spec.id if spec is not None else type(env.unwrapped).__name__
+
+
+def _contexts(
+    value: ArrayLike, space: gym.spaces.Box, name: str, owner: str
+) -> NDArray[np.float64]:
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim == 1 and space.shape == (1,):
+        array = array[:, None]
+    if array.ndim != 2 or array.shape[1:] != space.shape:
+        raise ValueError(
+            f"{name} has shape {array.shape}, expected (n, {space.shape[0]}) for {owner}"
+        )
+    return np.array([validate_context(c, space, owner) for c in array]).reshape(array.shape)
+
+
+def evaluate(
+    agent: Agent, env: gym.Env[Any, Any], contexts: ArrayLike, *, seed: int = 0
+) -> NDArray[np.float64]:
+    """Task cost of ``agent.predict(c)`` executed at every context ``c``.
+
+    Parameters
+    ----------
+    agent : Agent
+        Anything with ``predict(context) -> Trajectory``.
+    env : gymnasium.Env
+        The task's environment.
+    contexts : array-like of shape (n, n_context)
+        Test contexts.
+    seed : int, default 0
+        Reset seed of the ``k``-th context is ``seed + k``, so that repeated
+        evaluations see the same randomisation (common random numbers).
+
+    Returns
+    -------
+    ndarray of shape (n,)
+    """
+    space = env.unwrapped.context_space
+    test = _contexts(contexts, space, "contexts", _env_name(env))
+    costs = np.empty(len(test))
+    for k, context in enumerate(test):
+        rollout = execute(env, agent.predict(context), context=context, seed=seed + k)
+        costs[k] = rollout.task_cost
+    return costs
+
+
+def run(
+    agent: Agent,
+    env: gym.Env[Any, Any],
+    oracle: Oracle,
+    budget: int,
+    *,
+    initial: int | ArrayLike = 0,
+    evaluate_at: Iterable[int] | None = None,
+    test_contexts: ArrayLike | None = None,
+    seed: int | None = None,
+    save_to: str | os.PathLike[str] | None = None,
+    progress: bool = False,
+) -> History:
+    """Run ``budget`` ask/tell rounds and evaluate the agent along the way.
+
+    Parameters
+    ----------
+    agent : Agent
+        The learner; it never sees ``env`` or ``oracle``.
+    env : gymnasium.Env
+        Where EXECUTION queries and evaluations are executed (via ``execute``).
+    oracle : Oracle
+        Answers DEMONSTRATION queries.
+    budget : int
+        Number of queries (demonstrations and executions) after the initial data.
+    initial : int or array-like of shape (n, n_context), default 0
+        Initial demonstrations nobody asked for: their number (contexts sampled
+        uniformly from the env's context space with the run's seed) or their contexts.
+    evaluate_at : iterable of int, optional
+        Numbers of results received (initial included) after which to evaluate;
+        by default after the initial data and after every query. The initial
+        demonstrations are learned as one batch, so counts inside it are skipped.
+    test_contexts : array-like of shape (n_test, n_context), optional
+        Fixed evaluation contexts; no evaluation without them.
+    seed : int, optional
+        Seeds the initial contexts, the oracle's variability and the resets.
+    save_to : path, optional
+        Save the history there after every evaluation (so a long run leaves a
+        usable record) and at the end.
+    progress : bool, default False
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    History
+    """
+    if int(budget) != budget or budget < 0:
+        raise ValueError(f"budget must be a non-negative integer, found {budget!r}")
+    space = env.unwrapped.context_space
+    name = _env_name(env)
+    rng = np.random.default_rng(seed)
+    oracle_rng, reset_rng, context_rng = rng.spawn(3)
+    if isinstance(initial, (int, np.integer)):
+        if initial < 0:
+            raise ValueError(f"initial must be >= 0, found {initial}")
+        initial_contexts = context_rng.uniform(
+            space.low, space.high, size=(int(initial), *space.shape)
+        )
+    else:
+        initial_contexts = _contexts(initial, space, "initial", name)
+    test = None if test_contexts is None else _contexts(test_contexts, space, "test_contexts", name)
+    total = len(initial_contexts) + int(budget)
+    checkpoints = (
+        set(range(len(initial_contexts), total + 1)) if evaluate_at is None else set(evaluate_at)
+    )
+    bad = sorted(c for c in checkpoints if not 0 <= c <= total)
+    if bad:
+        raise ValueError(f"evaluate_at contains {bad}, outside [0, {total}] for this budget")
+
+    history = History(
+        test_contexts=np.zeros((0, space.shape[0])) if test is None else test,
+        metadata={
+            "agent": type(agent).__name__,
+            "agent_params": _agent_params(agent),
+            "env": name,
+            "budget": int(budget),
+            "n_initial": len(initial_contexts),
+            "seed": seed,
+        },
+    )
+    counts = {Modality.DEMONSTRATION: 0, Modality.EXECUTION: 0}
+
+    def record(result: Result) -> None:
+        history.results.append(ResultRecord.from_result(len(history.results), result))
+        counts[result.modality] += 1
+
+    def maybe_evaluate() -> None:
+        if test is not None and len(history.results) in checkpoints:
+            costs = evaluate(agent, env, test, seed=_SEED_EVAL)
+            history.add_evaluation(
+                counts[Modality.DEMONSTRATION], counts[Modality.EXECUTION], costs
+            )
+            if save_to is not None:
+                history.save(save_to)
+
+    if len(initial_contexts) > 0 or 0 in checkpoints:
+        initial_results = [
+            Result.from_rollout(oracle.demonstrate(context, oracle_rng))
+            for context in initial_contexts
+        ]
+        if initial_results:
+            agent.add_results(initial_results)
+        for result in initial_results:
+            record(result)
+        # The initial batch is learned at once: only the count after it can be evaluated.
+        maybe_evaluate()
+
+    for _ in tqdm(
+        range(int(budget)), disable=not progress, desc=f"{type(agent).__name__} on {name}"
+    ):
+        query = agent.ask()
+        result = _answer(query, env, oracle, space, name, oracle_rng, reset_rng)
+        agent.tell(result)
+        record(result)
+        maybe_evaluate()
+
+    if save_to is not None:
+        history.save(save_to)
+    return history
+
+
+#: Base reset seed of evaluations (see :func:`evaluate`).
+_SEED_EVAL = 10_000
+
+
+def _answer(
+    query: Query,
+    env: gym.Env[Any, Any],
+    oracle: Oracle,
+    space: gym.spaces.Box,
+    name: str,
+    oracle_rng: np.random.Generator,
+    reset_rng: np.random.Generator,
+) -> Result:
+    if query.context is not None:
+        context = validate_context(query.context, space, name)
+    else:
+        context = reset_rng.uniform(space.low, space.high).astype(np.float64)
+    if query.modality is Modality.DEMONSTRATION:
+        return Result.from_rollout(oracle.demonstrate(context, oracle_rng), query)
+    assert query.trajectory is not None  # enforced by Query
+    seed = int(reset_rng.integers(2**31 - 1))
+    return Result.from_rollout(execute(env, query.trajectory, context=context, seed=seed), query)
+
+
+def _agent_params(agent: Agent) -> dict[str, Any]:
+    if isinstance(agent, BaseAgent):
+        from lfd_agents.history import to_jsonable
+
+        return {
+            k: to_jsonable(v)
+            for k, v in vars(agent).items()
+            if not k.startswith("_") and not k.endswith("_")
+        }
+    return {}

@@ -1,0 +1,103 @@
+"""The one trajectory-execution path used by oracles, agents and RL wrappers."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import ArrayLike
+
+from lfd_envs.env import LfdEnv
+from lfd_envs.records import Rollout, Trajectory
+
+
+def _base(env: gym.Env[Any, Any]) -> LfdEnv:
+    base = env.unwrapped
+    if not isinstance(base, LfdEnv):
+        raise TypeError(f"execute needs an lfd_envs environment, found {type(base).__name__}")
+    return base
+
+
+def execute(
+    env: gym.Env[Any, Any],
+    trajectory: Trajectory,
+    context: ArrayLike | None = None,
+    seed: int | None = None,
+    *,
+    options: dict[str, Any] | None = None,
+) -> Rollout:
+    """Reset ``env`` and track a whole movement with its controller; record what happened.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An lfd_envs environment (wrappers are looked through).
+    trajectory : Trajectory
+        The movement, in the task's movement columns (``task.movement_columns``),
+        time stamps relative to the episode start. Before its first sample the
+        controller holds that sample; after its last sample it holds the last one
+        until the episode ends (time limit or task termination).
+    context : array-like, optional
+        The episode's context; sampled from the env's ``np_random`` when omitted.
+    seed : int, optional
+        Passed to ``reset``.
+    options : dict, optional
+        Further ``reset`` options for the task.
+
+    Returns
+    -------
+    Rollout
+        The realised context; the recorded trajectory, one row per control period
+        from time 0 (columns from ``task.record``); the task cost; ``info`` with the
+        task's outcome terms, ``return`` (sum of rewards), ``sim_unstable``,
+        ``tracking_rmse`` (m or rad, over the whole episode) and ``n_steps``; and
+        ``commanded``, the movement itself.
+    """
+    base = _base(env)
+    reset_options = dict(options or {})
+    if context is not None:
+        reset_options["context"] = context
+    base.reset(seed=seed, options=reset_options)
+    reference = base.task.movement_reference(base.physics, trajectory)
+    times = [base.physics.time]
+    rows = [base.task.record(base.physics)]
+    total_reward = 0.0
+    squared_errors = []
+    while True:
+        _, reward, terminated, truncated, info = base.advance(reference)
+        total_reward += reward
+        if info["sim_unstable"]:
+            break
+        squared_errors.append(info["tracking_error"] ** 2)
+        times.append(base.physics.time)
+        rows.append(base.task.record(base.physics))
+        if terminated or truncated:
+            break
+    columns = tuple(rows[0])
+    recorded = Trajectory(
+        np.array(times), np.array([[row[c] for c in columns] for row in rows]), columns
+    )
+    outcome = {
+        key: value
+        for key, value in info.items()
+        if key not in ("time", "tracking_error") and not key.startswith("reward_")
+    }
+    outcome.update(
+        {
+            "return": total_reward,
+            "tracking_rmse": float(np.sqrt(np.mean(squared_errors)))
+            if squared_errors
+            else float("nan"),
+            "n_steps": len(rows) - 1,
+            "terminated": bool(terminated),
+        }
+    )
+    task_cost = outcome.pop("task_cost")
+    return Rollout(
+        context=base.context.copy(),
+        trajectory=recorded,
+        task_cost=task_cost,
+        info=outcome,
+        commanded=trajectory,
+    )

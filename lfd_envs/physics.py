@@ -1,0 +1,310 @@
+"""Named queries on the MuJoCo state of a scene that contains the Panda.
+
+:class:`PandaIndices` resolves the robot's names to MuJoCo indices once per model;
+:class:`Physics` wraps a ``(model, data)`` pair and answers the questions that
+controllers, tasks and oracles ask (tcp pose, Jacobians, arm mass matrix, stability),
+in the spirit of dm_control's ``Physics``. Nothing here knows about tasks.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from lfd_envs.robot import panda
+
+_WARNINGS_UNSTABLE = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+)
+
+
+@dataclass(frozen=True)
+class PandaIndices:
+    """MuJoCo indices of the robot's joints, actuators, sites and bodies in one model."""
+
+    arm_qpos: NDArray[np.intp]
+    arm_dof: NDArray[np.intp]
+    arm_actuators: NDArray[np.intp]
+    gripper_actuator: int
+    finger_qpos: NDArray[np.intp]
+    finger_dof: NDArray[np.intp]
+    tcp_site: int
+    flange_site: int
+    base_body: int
+    hand_body: int
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> PandaIndices:
+        """Indices for ``model``, cached per model object.
+
+        Raises
+        ------
+        ValueError
+            If the model does not contain the Panda's named parts.
+        """
+        cached = _INDEX_CACHE.get(model)
+        if cached is not None:
+            return cached
+
+        def find(kind: mujoco.mjtObj, name: str) -> int:
+            index = mujoco.mj_name2id(model, kind, name)
+            if index < 0:
+                raise ValueError(
+                    f"the model has no {kind.name.removeprefix('mjOBJ_').lower()} named "
+                    f"{name!r}; build scenes with lfd_envs.robot.make_panda_spec()"
+                )
+            return int(index)
+
+        joints = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.ARM_JOINTS]
+        fingers = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.FINGER_JOINTS]
+        indices = cls(
+            arm_qpos=np.array([model.jnt_qposadr[j] for j in joints], dtype=np.intp),
+            arm_dof=np.array([model.jnt_dofadr[j] for j in joints], dtype=np.intp),
+            arm_actuators=np.array(
+                [find(mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in panda.ARM_ACTUATORS],
+                dtype=np.intp,
+            ),
+            gripper_actuator=find(mujoco.mjtObj.mjOBJ_ACTUATOR, panda.GRIPPER_ACTUATOR),
+            finger_qpos=np.array([model.jnt_qposadr[j] for j in fingers], dtype=np.intp),
+            finger_dof=np.array([model.jnt_dofadr[j] for j in fingers], dtype=np.intp),
+            tcp_site=find(mujoco.mjtObj.mjOBJ_SITE, panda.TCP_SITE),
+            flange_site=find(mujoco.mjtObj.mjOBJ_SITE, panda.FLANGE_SITE),
+            base_body=find(mujoco.mjtObj.mjOBJ_BODY, panda.BASE_BODY),
+            hand_body=find(mujoco.mjtObj.mjOBJ_BODY, panda.HAND_BODY),
+        )
+        _INDEX_CACHE[model] = indices
+        return indices
+
+
+_INDEX_CACHE: weakref.WeakKeyDictionary[mujoco.MjModel, PandaIndices] = weakref.WeakKeyDictionary()
+
+
+def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """Dense joint-space inertia matrix, shape (nv, nv), from ``data.qM``.
+
+    Works across MuJoCo versions (``mj_fullM`` changed its signature in 4.0).
+    """
+    matrix = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, matrix)
+    except TypeError:  # MuJoCo 3.x: mj_fullM(m, dst, M)
+        mujoco.mj_fullM(model, matrix, data.qM)
+    return matrix
+
+
+def arm_jacobian(
+    model: mujoco.MjModel, data: mujoco.MjData, site: int, dofs: NDArray[np.intp]
+) -> NDArray[np.float64]:
+    """Jacobian (6, len(dofs)) of a site's linear and angular world velocity w.r.t. ``dofs``.
+
+    Needs the kinematics of ``data`` to be current (after ``mj_forward`` or ``mj_step1``).
+    """
+    jacp = np.zeros((3, model.nv))
+    jacr = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jacp, jacr, site)
+    return np.vstack([jacp, jacr])[:, dofs]
+
+
+def quat_error(quat_desired: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vector ``r`` (world frame, rad) with ``R_desired = exp([r]) R``.
+
+    Parameters
+    ----------
+    quat_desired, quat : array-like of shape (4,)
+        Unit quaternions (w, x, y, z).
+
+    Returns
+    -------
+    ndarray of shape (3,)
+        Axis times angle, the angle in [0, pi].
+    """
+    local = np.zeros(3)
+    mujoco.mju_subQuat(local, np.asarray(quat_desired, float), np.asarray(quat, float))
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, np.asarray(quat, float))
+    return rotation.reshape(3, 3) @ local
+
+
+def mat_to_quat(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit quaternion (w, x, y, z) of a rotation matrix of shape (3, 3) or (9,)."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.asarray(matrix, dtype=np.float64).reshape(9))
+    return quat
+
+
+class Physics:
+    """A ``(model, data)`` pair with the named queries of the Panda scene.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        A model built from :func:`lfd_envs.robot.make_panda_spec` (plus a task scene).
+    data : mujoco.MjData, optional
+        Its data; a new one is created when omitted.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model) if data is None else data
+        self.robot = PandaIndices.of(model)
+        self._warning_counts = self._unstable_warning_counts()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        """Physics time step (s)."""
+        return float(self.model.opt.timestep)
+
+    def arm_qpos(self) -> NDArray[np.float64]:
+        """Arm joint angles (rad), shape (7,), a copy."""
+        return self.data.qpos[self.robot.arm_qpos].copy()
+
+    def arm_qvel(self) -> NDArray[np.float64]:
+        """Arm joint velocities (rad/s), shape (7,), a copy."""
+        return self.data.qvel[self.robot.arm_dof].copy()
+
+    def gripper_opening(self) -> float:
+        """Distance between the finger pads (m), 0 to 0.08."""
+        return float(np.sum(self.data.qpos[self.robot.finger_qpos]))
+
+    def set_arm_qpos(
+        self, qpos: NDArray[np.float64], qvel: NDArray[np.float64] | None = None
+    ) -> None:
+        """Place the arm (and zero or set its velocity), then recompute kinematics."""
+        self.data.qpos[self.robot.arm_qpos] = qpos
+        self.data.qvel[self.robot.arm_dof] = 0.0 if qvel is None else qvel
+        mujoco.mj_forward(self.model, self.data)
+
+    def set_gripper(self, opening_per_finger: float) -> None:
+        """Place both fingers at ``opening_per_finger`` (m, 0-0.04) and command them there."""
+        value = float(np.clip(opening_per_finger, 0.0, panda.FINGER_STROKE))
+        self.data.qpos[self.robot.finger_qpos] = value
+        self.data.qvel[self.robot.finger_dof] = 0.0
+        self.data.ctrl[self.robot.gripper_actuator] = value
+
+    def command_gripper(self, opening_per_finger: float) -> None:
+        """Set the gripper servo target (m per finger, clipped to 0-0.04)."""
+        self.data.ctrl[self.robot.gripper_actuator] = float(
+            np.clip(opening_per_finger, 0.0, panda.FINGER_STROKE)
+        )
+
+    # ------------------------------------------------------------- kinematics
+    def site_pos(self, site: int | str) -> NDArray[np.float64]:
+        """World position (m) of a site, shape (3,), a copy."""
+        return self.data.site_xpos[self._site_id(site)].copy()
+
+    def site_xmat(self, site: int | str) -> NDArray[np.float64]:
+        """World orientation of a site, shape (3, 3), a copy."""
+        return self.data.site_xmat[self._site_id(site)].reshape(3, 3).copy()
+
+    def site_quat(self, site: int | str) -> NDArray[np.float64]:
+        """World orientation of a site as a quaternion (w, x, y, z)."""
+        return mat_to_quat(self.data.site_xmat[self._site_id(site)])
+
+    def tcp_pos(self) -> NDArray[np.float64]:
+        """World position of the tool centre point (m), shape (3,)."""
+        return self.site_pos(self.robot.tcp_site)
+
+    def tcp_quat(self) -> NDArray[np.float64]:
+        """World orientation of the tool centre point (w, x, y, z)."""
+        return self.site_quat(self.robot.tcp_site)
+
+    def site_jacobian(self, site: int | str) -> NDArray[np.float64]:
+        """Jacobian of a site's (linear; angular) world velocity w.r.t. the arm joints, (6, 7)."""
+        return arm_jacobian(self.model, self.data, self._site_id(site), self.robot.arm_dof)
+
+    def tcp_velocity(self) -> NDArray[np.float64]:
+        """Linear (m/s) and angular (rad/s) world velocity of the tcp, shape (6,)."""
+        return self.site_jacobian(self.robot.tcp_site) @ self.arm_qvel()
+
+    def body_pose_in_base(self, body: int | str) -> NDArray[np.float64]:
+        """Homogeneous pose (4, 4) of a body relative to the robot base body."""
+        return self._relative_to_base(
+            self.data.xpos[self._body_id(body)], self.data.xmat[self._body_id(body)]
+        )
+
+    def site_pose_in_base(self, site: int | str) -> NDArray[np.float64]:
+        """Homogeneous pose (4, 4) of a site relative to the robot base body."""
+        index = self._site_id(site)
+        return self._relative_to_base(self.data.site_xpos[index], self.data.site_xmat[index])
+
+    # --------------------------------------------------------------- dynamics
+    def arm_mass_matrix(self) -> NDArray[np.float64]:
+        """Joint-space inertia of the arm (fingers locked), shape (7, 7), armature included."""
+        dof = self.robot.arm_dof
+        return full_mass_matrix(self.model, self.data)[np.ix_(dof, dof)]
+
+    def arm_bias(self) -> NDArray[np.float64]:
+        """Gravity, Coriolis and centrifugal torques on the arm joints (N m), shape (7,)."""
+        return self.data.qfrc_bias[self.robot.arm_dof].copy()
+
+    # --------------------------------------------------------------- stepping
+    def forward(self) -> None:
+        """Recompute every derived quantity of the current state (``mj_forward``)."""
+        mujoco.mj_forward(self.model, self.data)
+
+    def unstable_reason(self) -> str | None:
+        """Why the simulation is unstable since the last call, or None when it is fine.
+
+        Unstable means a non-finite state or a new MuJoCo warning of bad
+        ``qacc``/``qvel``/``qpos`` (after which MuJoCo silently resets the state).
+        """
+        counts = self._unstable_warning_counts()
+        new = [
+            warning.name.removeprefix("mjWARN_")
+            for warning, now, before in zip(
+                _WARNINGS_UNSTABLE, counts, self._warning_counts, strict=True
+            )
+            if now > before
+        ]
+        self._warning_counts = counts
+        if new:
+            return "MuJoCo warning " + ", ".join(new)
+        if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+            return "non-finite state"
+        return None
+
+    def reset_warnings(self) -> None:
+        """Forget warnings raised so far (called after a reset)."""
+        self._warning_counts = self._unstable_warning_counts()
+
+    # ---------------------------------------------------------------- helpers
+    def _unstable_warning_counts(self) -> tuple[int, ...]:
+        return tuple(int(self.data.warning[int(w)].number) for w in _WARNINGS_UNSTABLE)
+
+    def _relative_to_base(
+        self, pos: NDArray[np.float64], xmat: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        base = self.robot.base_body
+        base_rot = self.data.xmat[base].reshape(3, 3)
+        pose = np.eye(4)
+        pose[:3, :3] = base_rot.T @ np.asarray(xmat).reshape(3, 3)
+        pose[:3, 3] = base_rot.T @ (np.asarray(pos) - self.data.xpos[base])
+        return pose
+
+    def _site_id(self, site: int | str) -> int:
+        if isinstance(site, str):
+            index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site)
+            if index < 0:
+                raise ValueError(f"the model has no site named {site!r}")
+            return int(index)
+        return int(site)
+
+    def _body_id(self, body: int | str) -> int:
+        if isinstance(body, str):
+            index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
+            if index < 0:
+                raise ValueError(f"the model has no body named {body!r}")
+            return int(index)
+        return int(body)

@@ -1,0 +1,214 @@
+"""Frozen records shared by environments, oracles, agents and the runner.
+
+* :class:`Trajectory`: time stamps and named columns, read-only arrays.
+* :class:`Rollout`: what happened when a movement was executed: the realised
+  context, the *recorded* trajectory (robot and object states), the task cost and
+  the outcome. Oracles return the same record (:data:`Demonstration`): a
+  demonstration is the rollout of the teacher's movement.
+
+Column names used across the package are collected here so that every producer
+and consumer of trajectories agrees on them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: Arm joint angles (rad).
+JOINT_COLUMNS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
+#: Tool-centre-point world position (m).
+TCP_POSITION_COLUMNS: tuple[str, ...] = ("tcp_x", "tcp_y", "tcp_z")
+#: Tool-centre-point world orientation, unit quaternion (w, x, y, z).
+TCP_QUAT_COLUMNS: tuple[str, ...] = ("tcp_qw", "tcp_qx", "tcp_qy", "tcp_qz")
+#: Commanded opening of each finger (m, 0-0.04).
+GRIPPER_COLUMN = "gripper"
+
+
+def _readonly(array: NDArray[Any]) -> NDArray[Any]:
+    array = np.array(array, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of named quantities over time.
+
+    Parameters
+    ----------
+    time : array-like of shape (n_steps,)
+        Strictly increasing time stamps (s).
+    values : array-like of shape (n_steps, n_columns)
+        One row per time stamp.
+    columns : sequence of str
+        Unique column names, ``len(columns) == n_columns``.
+
+    Both arrays are copied and made read-only.
+    """
+
+    time: NDArray[np.float64]
+    values: NDArray[np.float64]
+    columns: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        time = np.asarray(self.time, dtype=np.float64)
+        values = np.asarray(self.values, dtype=np.float64)
+        columns = tuple(str(c) for c in self.columns)
+        if time.ndim != 1 or time.size == 0:
+            raise ValueError(f"time must be a non-empty 1-D array, found shape {time.shape}")
+        if values.ndim == 1 and len(columns) == 1:
+            values = values[:, None]
+        if values.shape != (time.size, len(columns)):
+            raise ValueError(
+                f"values has shape {values.shape}, expected ({time.size}, {len(columns)}) "
+                f"for {time.size} time stamps and columns {columns}"
+            )
+        if len(set(columns)) != len(columns):
+            raise ValueError(f"column names must be unique, found {columns}")
+        if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0):
+            raise ValueError("time must be finite and strictly increasing")
+        if not np.all(np.isfinite(values)):
+            bad = sorted({columns[j] for j in np.nonzero(~np.isfinite(values))[1]})
+            raise ValueError(f"values contain NaN or inf in columns {bad}")
+        object.__setattr__(self, "time", _readonly(time))
+        object.__setattr__(self, "values", _readonly(values))
+        object.__setattr__(self, "columns", columns)
+
+    # ------------------------------------------------------------------ build
+    @classmethod
+    def from_columns(cls, time: ArrayLike, columns: Mapping[str, ArrayLike]) -> Trajectory:
+        """Build from ``{name: array of shape (n_steps,)}`` (or (n_steps, k) named ``name_0..``)."""
+        names: list[str] = []
+        blocks: list[NDArray[np.float64]] = []
+        for name, column in columns.items():
+            array = np.asarray(column, dtype=np.float64)
+            if array.ndim == 1:
+                names.append(name)
+                blocks.append(array[:, None])
+            elif array.ndim == 2:
+                names.extend(f"{name}_{k}" for k in range(array.shape[1]))
+                blocks.append(array)
+            else:
+                raise ValueError(f"column {name!r} must be 1-D or 2-D, found shape {array.shape}")
+        return cls(np.asarray(time, dtype=np.float64), np.hstack(blocks), tuple(names))
+
+    @classmethod
+    def uniform(
+        cls, values: ArrayLike, columns: Sequence[str], *, dt: float, t0: float = 0.0
+    ) -> Trajectory:
+        """Build from samples taken every ``dt`` seconds starting at ``t0``."""
+        values = np.asarray(values, dtype=np.float64)
+        if not dt > 0:
+            raise ValueError(f"dt must be > 0, found {dt}")
+        n_steps = values.shape[0] if values.ndim else 0
+        return cls(t0 + dt * np.arange(n_steps), values, tuple(columns))
+
+    # ---------------------------------------------------------------- queries
+    @property
+    def n_steps(self) -> int:
+        """Number of samples."""
+        return int(self.time.size)
+
+    @property
+    def duration(self) -> float:
+        """Time between the first and the last sample (s)."""
+        return float(self.time[-1] - self.time[0])
+
+    def has(self, columns: Iterable[str]) -> bool:
+        """Whether every name in ``columns`` is a column."""
+        return all(c in self.columns for c in columns)
+
+    def __getitem__(self, key: str | Sequence[str]) -> NDArray[np.float64]:
+        """Column ``key`` (n_steps,) or columns ``[k1, k2, ...]`` (n_steps, k), read-only."""
+        if isinstance(key, str):
+            return self.values[:, self._index(key)]
+        return self.values[:, [self._index(k) for k in key]]
+
+    def select(self, columns: Sequence[str]) -> Trajectory:
+        """A trajectory with only ``columns``, in that order."""
+        return Trajectory(self.time, self[list(columns)], tuple(columns))
+
+    def resample(self, time: ArrayLike) -> Trajectory:
+        """Linear interpolation of every column at ``time`` (clamped at the ends)."""
+        time = np.asarray(time, dtype=np.float64)
+        values = np.column_stack(
+            [np.interp(time, self.time, self.values[:, j]) for j in range(len(self.columns))]
+        )
+        return Trajectory(time, values, self.columns)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain arrays and names, for saving (see :meth:`from_dict`)."""
+        return {
+            "time": np.array(self.time),
+            "values": np.array(self.values),
+            "columns": list(self.columns),
+        }
+
+    @classmethod
+    def from_dict(cls, payload: Mapping[str, Any]) -> Trajectory:
+        """Inverse of :meth:`to_dict`."""
+        return cls(payload["time"], payload["values"], tuple(payload["columns"]))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Trajectory):
+            return NotImplemented
+        return (
+            self.columns == other.columns
+            and np.array_equal(self.time, other.time)
+            and np.array_equal(self.values, other.values)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def _index(self, name: str) -> int:
+        try:
+            return self.columns.index(name)
+        except ValueError:
+            raise KeyError(f"no column {name!r}; columns are {self.columns}") from None
+
+
+def _frozen_mapping(mapping: Mapping[str, Any] | None) -> Mapping[str, Any]:
+    return MappingProxyType(dict(mapping or {}))
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """One executed movement and its outcome.
+
+    Attributes
+    ----------
+    context : ndarray of shape (n_context,)
+        The realised context (read-only).
+    trajectory : Trajectory
+        The *recorded* states at the control rate: robot and task objects.
+    task_cost : float
+        The task's cost of this outcome (lower is better).
+    info : Mapping[str, Any]
+        Outcome terms, success flag, diagnostics, failure reason (read-only).
+    commanded : Trajectory or None
+        The movement that was tracked, when there was one.
+    """
+
+    context: NDArray[np.float64]
+    trajectory: Trajectory
+    task_cost: float
+    info: Mapping[str, Any] = field(default_factory=dict)
+    commanded: Trajectory | None = None
+
+    def __post_init__(self) -> None:
+        context = np.atleast_1d(np.asarray(self.context, dtype=np.float64))
+        if context.ndim != 1:
+            raise ValueError(f"context must be 1-D, found shape {context.shape}")
+        object.__setattr__(self, "context", _readonly(context))
+        object.__setattr__(self, "task_cost", float(self.task_cost))
+        object.__setattr__(self, "info", _frozen_mapping(self.info))
+
+
+#: A demonstration is the rollout of the teacher's movement.
+Demonstration = Rollout

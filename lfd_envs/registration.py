@@ -1,0 +1,40 @@
+"""Registration of every environment of the package, in one place.
+
+Gymnasium 1.x has no entry-point plugin any more, so ``import lfd_envs`` calls
+:func:`register_envs`; ``gym.make("lfd_envs:lfd/<Name>-v0")`` imports the package
+first and therefore works without a prior import. Entry points are strings, so
+registering imports no task module.
+
+Versioning follows Gymnasium: an id's meaning (spaces, reward, dynamics that
+change results) never changes; a change gets a new ``-vN``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+NAMESPACE = "lfd"
+
+#: (name, entry point, kwargs, max_episode_steps) of every registered environment.
+ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = ()
+
+
+def register_envs() -> None:
+    """Register every environment of :data:`ENVIRONMENTS` (idempotent)."""
+    for name, entry_point, kwargs, max_episode_steps in ENVIRONMENTS:
+        env_id = f"{NAMESPACE}/{name}"
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point=entry_point,
+            kwargs=kwargs,
+            max_episode_steps=max_episode_steps,
+        )
+
+
+def registered_ids() -> list[str]:
+    """Ids of this package's environments, e.g. ``["lfd/PandaWiping-v0"]``."""
+    return [f"{NAMESPACE}/{name}" for name, *_ in ENVIRONMENTS]

@@ -1,0 +1,80 @@
+"""Off-screen (``rgb_array``, ``depth_array``) and on-screen (``human``) rendering.
+
+Off-screen rendering uses :class:`mujoco.Renderer`; headless machines select an
+OpenGL back-end with ``MUJOCO_GL=egl`` (Mesa, no GPU needed) or ``osmesa`` before
+importing mujoco. ``human`` opens MuJoCo's passive viewer and needs a display.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+RENDER_MODES = ("rgb_array", "depth_array", "human")
+
+
+class SceneRenderer:
+    """Renders a model's state from a named camera.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The scene.
+    mode : {"rgb_array", "depth_array", "human"}
+        What :meth:`render` returns (an image, a depth map in metres, or None).
+    width, height : int
+        Image size in pixels (off-screen modes).
+    camera : str
+        Name of the camera to render from.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, mode: str, *, width: int, height: int, camera: str
+    ) -> None:
+        if mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, found {mode!r}")
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            raise ValueError(f"the model has no camera named {camera!r}")
+        if mode != "human" and (
+            width > model.vis.global_.offwidth or height > model.vis.global_.offheight
+        ):
+            raise ValueError(
+                f"image size {width}x{height} exceeds the off-screen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+            )
+        self.model = model
+        self.mode = mode
+        self.width = width
+        self.height = height
+        self.camera = camera
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None
+
+    def render(self, data: mujoco.MjData) -> NDArray[Any] | None:
+        """An image of ``data`` (uint8 (H, W, 3) or float32 (H, W)), or None for ``human``."""
+        if self.mode == "human":
+            if self._viewer is None:
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, data)
+            self._viewer.sync()
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            if self.mode == "depth_array":
+                self._renderer.enable_depth_rendering()
+        self._renderer.update_scene(data, camera=self.camera)
+        image = self._renderer.render()
+        return np.array(image, copy=True)
+
+    def close(self) -> None:
+        """Release the OpenGL context or the viewer window."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
