@@ -12,13 +12,13 @@ import hashlib
 import json
 import os
 import tempfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_agents.protocol import Modality, Result
 from lfd_envs.records import Trajectory
@@ -103,9 +103,7 @@ class History:
     metadata: dict[str, Any] = field(default_factory=dict)
 
     # ------------------------------------------------------------- building
-    def add_evaluation(
-        self, n_demonstrations: int, n_executions: int, costs: Sequence[float]
-    ) -> None:
+    def add_evaluation(self, n_demonstrations: int, n_executions: int, costs: ArrayLike) -> None:
         """Append one evaluation (costs at every test context)."""
         costs_row = np.asarray(costs, dtype=np.float64).reshape(1, -1)
         self.eval_n_results = np.append(self.eval_n_results, n_demonstrations + n_executions)
@@ -143,7 +141,7 @@ class History:
         if stem.suffix in (".npz", ".json"):
             stem = stem.with_suffix("")
         stem.parent.mkdir(parents=True, exist_ok=True)
-        arrays: dict[str, NDArray[Any]] = {
+        arrays: dict[str, Any] = {
             "test_contexts": np.asarray(self.test_contexts, dtype=np.float64),
             "eval_n_results": np.asarray(self.eval_n_results, dtype=np.int64),
             "eval_n_demonstrations": np.asarray(self.eval_n_demonstrations, dtype=np.int64),

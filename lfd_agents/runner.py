@@ -13,14 +13,14 @@ from tqdm.auto import tqdm
 
 from lfd_agents.history import History, ResultRecord
 from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
+from lfd_envs.env import unwrap
 from lfd_envs.execution import execute
 from lfd_envs.oracles.base import Oracle
 from lfd_envs.task import validate_context
 
 
 def _env_name(env: gym.Env[Any, Any]) -> str:
-    spec = env.unwrapped.spec
-    return spec.id if spec is not None else type(env.unwrapped).__name__
+    return unwrap(env).env_name
 
 
 def _contexts(
@@ -57,7 +57,7 @@ def evaluate(
     -------
     ndarray of shape (n,)
     """
-    space = env.unwrapped.context_space
+    space = unwrap(env).context_space
     test = _contexts(contexts, space, "contexts", _env_name(env))
     costs = np.empty(len(test))
     for k, context in enumerate(test):
@@ -114,7 +114,7 @@ def run(
     """
     if int(budget) != budget or budget < 0:
         raise ValueError(f"budget must be a non-negative integer, found {budget!r}")
-    space = env.unwrapped.context_space
+    space = unwrap(env).context_space
     name = _env_name(env)
     rng = np.random.default_rng(seed)
     oracle_rng, reset_rng, context_rng = rng.spawn(3)

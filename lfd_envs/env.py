@@ -18,18 +18,18 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs import controllers
 from lfd_envs.physics import Physics
 from lfd_envs.reference import Reference, Setpoints, hold
 from lfd_envs.rendering import RENDER_MODES, SceneRenderer
 from lfd_envs.robot import make_panda_spec
 from lfd_envs.task import Task, validate_context
+from lfd_envs.tracking import track
 
 #: Slack (s) when comparing simulated time with the episode duration.
 _TIME_EPS = 1e-9
 
 
-class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
+class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     """A Panda task in MuJoCo.
 
     Parameters
@@ -82,9 +82,9 @@ class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         self.data = mujoco.MjData(self.model)
         self.physics = Physics(self.model, self.data)
         self.n_substeps = int(round(steps))
-        self.context_space = task.context_space
-        self.observation_space = task.observation_space
-        self.action_space = task.action_space
+        self.context_space: gym.spaces.Box = task.context_space
+        self.observation_space: gym.spaces.Box = task.observation_space
+        self.action_space: gym.spaces.Box = task.action_space
         self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / task.control_dt))}
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(
@@ -126,9 +126,8 @@ class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         """
         super().reset(seed=seed)
         options = dict(options or {})
-        name = self.spec.id if self.spec is not None else self.task.name
         if options.get("context") is not None:
-            context = validate_context(options["context"], self.context_space, name)
+            context = validate_context(options["context"], self.context_space, self.env_name)
         else:
             space = self.context_space
             context = self.np_random.uniform(space.low, space.high).astype(np.float64)
@@ -223,6 +222,11 @@ class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         return observation, reward, terminated, truncated, info
 
     @property
+    def env_name(self) -> str:
+        """The registered id if made by ``gym.make``, else the task's name (for messages)."""
+        return self.spec.id if self.spec is not None else self.task.name
+
+    @property
     def last_setpoint(self) -> Setpoints:
         """The set-point tracked at the end of the last control period (length 1)."""
         if self._setpoint is None:
@@ -240,54 +244,16 @@ class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         return reference(np.array([physics.time]))
 
     def _control_period(self, reference: Reference) -> tuple[str | None, float]:
-        model, data, physics, task = self.model, self.data, self.physics, self.task
-        times = data.time + model.opt.timestep * np.arange(self.n_substeps)
-        setpoints = reference(times)
-        arm_actuators = physics.robot.arm_actuators
-        gripper_actuator = physics.robot.gripper_actuator
-        tcp = physics.robot.tcp_site
-        gains = task.impedance_gains(physics) if setpoints.space == "task" else None
-        stiffness, damping = task.joint_gains()
-        squared_error = 0.0
-        for k in range(self.n_substeps):
-            mujoco.mj_step1(model, data)
-            if setpoints.space == "task":
-                assert setpoints.quat is not None and setpoints.angvel is not None
-                tau = controllers.cartesian_impedance_torques(
-                    model,
-                    data,
-                    setpoints.position[k],
-                    setpoints.quat[k],
-                    setpoints.velocity[k],
-                    setpoints.angvel[k],
-                    setpoints.acceleration[k],
-                    gains=gains,
-                )
-                squared_error += float(np.sum((setpoints.position[k] - data.site_xpos[tcp]) ** 2))
-            else:
-                tau = controllers.joint_pd_torques(
-                    model,
-                    data,
-                    setpoints.position[k],
-                    setpoints.velocity[k],
-                    setpoints.acceleration[k],
-                    stiffness=stiffness,
-                    damping=damping,
-                )
-                q = data.qpos[physics.robot.arm_qpos]
-                squared_error += float(np.sum((setpoints.position[k] - q) ** 2))
-            data.ctrl[arm_actuators] = tau
-            if setpoints.gripper is not None:
-                data.ctrl[gripper_actuator] = setpoints.gripper[k]
-            mujoco.mj_step2(model, data)
-            reason = physics.unstable_reason()
-            if reason is not None:
-                return reason, float("nan")
-            task.after_substep(physics)
-        mujoco.mj_forward(model, data)
-        last = reference(np.array([data.time]))
-        self._setpoint = last
-        return None, float(np.sqrt(squared_error / self.n_substeps))
+        outcome = track(
+            self.physics,
+            reference,
+            self.n_substeps,
+            settings=self.task.controller_settings(self.physics),
+            on_substep=self.task.after_substep,
+        )
+        if outcome.unstable_reason is None:
+            self._setpoint = reference(np.array([self.physics.time]))
+        return outcome.unstable_reason, outcome.rms_error
 
     def _observation(self) -> NDArray[np.float64]:
         observation = np.asarray(self.task.get_observation(self.physics), dtype=np.float64)
@@ -304,6 +270,20 @@ class LfdEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         observation = np.clip(observation, space.low, space.high).astype(space.dtype)
         self._last_obs = observation
         return observation.copy()
+
+
+def unwrap(env: gym.Env[Any, Any]) -> LfdEnv:
+    """The :class:`LfdEnv` inside ``env`` (wrappers are looked through).
+
+    Raises
+    ------
+    TypeError
+        If ``env`` is not an lfd_envs environment.
+    """
+    base = env.unwrapped
+    if not isinstance(base, LfdEnv):
+        raise TypeError(f"expected an lfd_envs environment, found {type(base).__name__}")
+    return base
 
 
 def _task_options(options: Mapping[str, Any]) -> dict[str, Any]:

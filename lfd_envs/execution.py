@@ -8,15 +8,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike
 
-from lfd_envs.env import LfdEnv
+from lfd_envs.env import unwrap
 from lfd_envs.records import Rollout, Trajectory
-
-
-def _base(env: gym.Env[Any, Any]) -> LfdEnv:
-    base = env.unwrapped
-    if not isinstance(base, LfdEnv):
-        raise TypeError(f"execute needs an lfd_envs environment, found {type(base).__name__}")
-    return base
 
 
 def execute(
@@ -54,7 +47,7 @@ def execute(
         ``tracking_rmse`` (m or rad, over the whole episode) and ``n_steps``; and
         ``commanded``, the movement itself.
     """
-    base = _base(env)
+    base = unwrap(env)
     reset_options = dict(options or {})
     if context is not None:
         reset_options["context"] = context

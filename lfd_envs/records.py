@@ -107,7 +107,8 @@ class Trajectory:
         if not dt > 0:
             raise ValueError(f"dt must be > 0, found {dt}")
         n_steps = values.shape[0] if values.ndim else 0
-        return cls(t0 + dt * np.arange(n_steps), values, tuple(columns))
+        time = t0 + dt * np.arange(n_steps, dtype=np.float64)
+        return cls(time, values, tuple(columns))
 
     # ---------------------------------------------------------------- queries
     @property

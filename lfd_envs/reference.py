@@ -129,7 +129,7 @@ class Reference:
     @property
     def space(self) -> Space:
         """``"joint"`` or ``"task"``: which controller tracks this reference."""
-        return self._space  # type: ignore[attr-defined, no-any-return]
+        return self._space  # type: ignore[attr-defined]
 
     @property
     def start_time(self) -> float:

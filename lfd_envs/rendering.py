@@ -7,6 +7,8 @@ importing mujoco. ``human`` opens MuJoCo's passive viewer and needs a display.
 
 from __future__ import annotations
 
+import os
+import sys
 from typing import Any
 
 import mujoco
@@ -14,6 +16,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 RENDER_MODES = ("rgb_array", "depth_array", "human")
+
+
+def display_available() -> bool:
+    """Whether an on-screen window can be opened (always assumed off Linux)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 class SceneRenderer:
@@ -45,6 +54,11 @@ class SceneRenderer:
                 f"image size {width}x{height} exceeds the off-screen buffer "
                 f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
             )
+        if mode == "human" and not display_available():
+            raise RuntimeError(
+                "render_mode='human' needs a display (DISPLAY or WAYLAND_DISPLAY is unset); "
+                "use render_mode='rgb_array' with MUJOCO_GL=egl on headless machines"
+            )
         self.model = model
         self.mode = mode
         self.width = width
@@ -57,9 +71,9 @@ class SceneRenderer:
         """An image of ``data`` (uint8 (H, W, 3) or float32 (H, W)), or None for ``human``."""
         if self.mode == "human":
             if self._viewer is None:
-                import mujoco.viewer
+                from mujoco import viewer
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, data)
+                self._viewer = viewer.launch_passive(self.model, data)
             self._viewer.sync()
             return None
         if self._renderer is None:

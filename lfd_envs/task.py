@@ -18,11 +18,11 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.controllers import ImpedanceGains
 from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
 from lfd_envs.reference import Reference, Setpoints, Space
 from lfd_envs.robot.panda import PandaHandles
+from lfd_envs.tracking import ControllerSettings
 
 
 def validate_context(context: ArrayLike, space: spaces.Box, owner: str) -> NDArray[np.float64]:
@@ -125,15 +125,9 @@ class Task(abc.ABC):
         """
 
     # ------------------------------------------------------------------ loop
-    def impedance_gains(self, physics: Physics) -> ImpedanceGains:
-        """Gains of the Cartesian impedance controller (the defaults unless overridden)."""
-        return ImpedanceGains()
-
-    def joint_gains(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Stiffness and damping of the joint PD controller."""
-        from lfd_envs.controllers import DEFAULT_JOINT_DAMPING, DEFAULT_JOINT_STIFFNESS
-
-        return DEFAULT_JOINT_STIFFNESS, DEFAULT_JOINT_DAMPING
+    def controller_settings(self, physics: Physics) -> ControllerSettings:
+        """Gains of the controllers tracking this task's references (defaults here)."""
+        return ControllerSettings()
 
     @abc.abstractmethod
     def action_reference(

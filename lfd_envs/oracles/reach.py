@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.env import unwrap
 from lfd_envs.execution import execute
 from lfd_envs.records import TCP_POSITION_COLUMNS, Demonstration, Trajectory
 
@@ -50,7 +51,7 @@ class ReachOracle:
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """A recorded reaching movement to ``context``."""
-        base = self.env.unwrapped
+        base = unwrap(self.env)
         base.reset(options={"context": context})
         start = base.physics.tcp_pos()
         duration = rng.uniform(1.5, 2.5)

@@ -32,12 +32,12 @@ the links. Robot geoms collide with the world but not with each other
 :data:`WORLD_CONTYPE`), which keeps the primitive hull from creating spurious
 self-contacts.
 
-Names: arm joints ``joint1`` ... ``joint7``, torque actuators ``torque1`` ...
-``torque7``, finger joints ``finger_joint1``/``finger_joint2`` coupled by an
-equality constraint and driven by the position actuator ``gripper`` (control = the
-opening of each finger, 0-0.04 m), bodies ``link0`` (the base) ... ``link7`` and
-``hand``, sites ``flange`` (the DH flange frame, on ``link7``) and ``tcp`` (the tool
-centre point, on ``hand``).
+Names: arm joints ``joint1`` ... ``joint7``; torque actuators ``torque1`` ...
+``torque7``; finger joints ``finger_joint1``/``finger_joint2``, kept symmetric by an
+equality constraint and driven by the position actuator ``gripper`` on the tendon
+``finger_opening`` (control = the opening of each finger, 0-0.04 m); bodies
+``link0`` (the base) ... ``link7`` and ``hand``; sites ``flange`` (the DH flange
+frame, on ``link7``) and ``tcp`` (the tool centre point, on ``hand``).
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ ARM_JOINTS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
 ARM_ACTUATORS: tuple[str, ...] = tuple(f"torque{i}" for i in range(1, 8))
 FINGER_JOINTS: tuple[str, str] = ("finger_joint1", "finger_joint2")
 GRIPPER_ACTUATOR = "gripper"
+GRIPPER_TENDON = "finger_opening"
 BASE_BODY = "link0"
 HAND_BODY = "hand"
 FLANGE_SITE = "flange"
@@ -89,7 +90,9 @@ HOME_QPOS: NDArray[np.float64] = np.array(
 
 FINGER_STROKE = 0.04  # (m) travel of each finger
 GRIPPER_FORCE = 70.0  # (N) continuous grasping force of the Franka Hand
-GRIPPER_KP = 2000.0  # (N/m) stiffness of the finger position servo
+GRIPPER_KP = 4000.0  # (N/m) stiffness of the gripper servo on the mean finger opening
+FINGER_DAMPING = 200.0  # (N s/m) keeps the fingers at Franka-like speeds (~0.3 m/s at 70 N)
+FINGER_ARMATURE = 0.05  # (kg) reflected inertia of the finger drive; less makes grasps ring
 HAND_MASS = 0.73  # (kg)
 FINGER_MASS = 0.015  # (kg)
 TCP_OFFSET = 0.1034  # (m) from the flange along its z axis
@@ -286,8 +289,8 @@ def add_panda(
             axis=[0.0, side, 0.0],
             range=[0.0, FINGER_STROKE],
             limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            damping=10.0,
-            armature=0.01,
+            damping=FINGER_DAMPING,
+            armature=FINGER_ARMATURE,
         )
         # The finger's inner face is at |y| = joint position, so the opening is 2 q.
         finger.add_geom(
@@ -297,6 +300,10 @@ def add_panda(
             rgba=list(_JOINT_RGBA),
             friction=[1.5, 0.01, 0.001],
             condim=4,
+            # Stiff pads that win the parameter mixing, so grasps do not sink into objects.
+            priority=1,
+            solref=[0.004, 1.0],
+            solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
             contype=ROBOT_CONTYPE,
             conaffinity=ROBOT_CONAFFINITY,
             group=1,
@@ -317,18 +324,24 @@ def add_panda(
             forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
             forcerange=[-float(limit), float(limit)],
         )
+    # One servo drives both fingers through a tendon whose length is the mean finger
+    # opening, so the squeeze is shared equally; the equality keeps the fingers symmetric.
+    tendon = spec.add_tendon(name=GRIPPER_TENDON)
+    for joint_name in FINGER_JOINTS:
+        tendon.wrap_joint(joint_name, 0.5)
     spec.add_actuator(
         name=GRIPPER_ACTUATOR,
-        target=FINGER_JOINTS[0],
-        trntype=mujoco.mjtTrn.mjTRN_JOINT,
+        target=GRIPPER_TENDON,
+        trntype=mujoco.mjtTrn.mjTRN_TENDON,
         gaintype=mujoco.mjtGain.mjGAIN_FIXED,
         gainprm=[GRIPPER_KP] + [0.0] * 9,
         biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-        biasprm=[0.0, -GRIPPER_KP, -2.0 * np.sqrt(GRIPPER_KP * 0.1)] + [0.0] * 7,
+        biasprm=[0.0, -GRIPPER_KP, 0.0] + [0.0] * 7,
         ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
         ctrlrange=[0.0, FINGER_STROKE],
         forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        forcerange=[-GRIPPER_FORCE, GRIPPER_FORCE],
+        # Tendon force F gives each finger F/2: +-140 N is Franka's 70 N squeeze.
+        forcerange=[-2 * GRIPPER_FORCE, 2 * GRIPPER_FORCE],
     )
     spec.add_equality(
         type=mujoco.mjtEq.mjEQ_JOINT,

@@ -1,0 +1,120 @@
+"""Tracking a controller reference with the torque controllers: the inner control loop.
+
+:func:`track` is the only place where physics is stepped under control; the
+environment (and through it :func:`lfd_envs.execute`, the oracles and RL) and the
+controller demos all use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from lfd_envs import controllers
+from lfd_envs.physics import Physics
+from lfd_envs.reference import Reference
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Gains of both controllers; which one runs depends on the reference's space."""
+
+    impedance: controllers.ImpedanceGains = field(default_factory=controllers.ImpedanceGains)
+    joint_stiffness: NDArray[np.float64] = field(
+        default_factory=lambda: controllers.DEFAULT_JOINT_STIFFNESS.copy()
+    )
+    joint_damping: NDArray[np.float64] = field(
+        default_factory=lambda: controllers.DEFAULT_JOINT_DAMPING.copy()
+    )
+
+
+class TrackingOutcome(NamedTuple):
+    """What :func:`track` reports.
+
+    ``rms_error`` is the RMS over the physics steps of the distance between the
+    set-point and the measured position (tcp in m for task space, joint vector in rad
+    for joint space), NaN when the simulation went unstable.
+    """
+
+    unstable_reason: str | None
+    n_steps: int
+    rms_error: float
+
+
+def track(
+    physics: Physics,
+    reference: Reference,
+    n_steps: int,
+    *,
+    settings: ControllerSettings | None = None,
+    on_substep: Callable[[Physics], None] | None = None,
+) -> TrackingOutcome:
+    """Track ``reference`` for ``n_steps`` physics steps from the current state.
+
+    At every step the set-point at the current time is computed, the controller of
+    the reference's space turns it into torques (``mj_step1``, controller,
+    ``mj_step2``, so that the controller sees consistent kinematics), the gripper
+    servo receives the reference's gripper value if it has one, and stability is
+    checked. Ends with ``mj_forward`` so that derived quantities match the state.
+
+    Parameters
+    ----------
+    physics : Physics
+        The scene.
+    reference : Reference
+        What to track; times are simulation times (``data.time``).
+    n_steps : int
+        Number of physics steps.
+    settings : ControllerSettings, optional
+        Controller gains; defaults otherwise.
+    on_substep : callable, optional
+        Called with ``physics`` after every physics step (not after an unstable one).
+    """
+    model, data = physics.model, physics.data
+    settings = ControllerSettings() if settings is None else settings
+    setpoints = reference(data.time + model.opt.timestep * np.arange(n_steps))
+    robot = physics.robot
+    squared_error = 0.0
+    for k in range(n_steps):
+        mujoco.mj_step1(model, data)
+        if setpoints.space == "task":
+            assert setpoints.quat is not None and setpoints.angvel is not None
+            tau = controllers.cartesian_impedance_torques(
+                model,
+                data,
+                setpoints.position[k],
+                setpoints.quat[k],
+                setpoints.velocity[k],
+                setpoints.angvel[k],
+                setpoints.acceleration[k],
+                gains=settings.impedance,
+            )
+            measured = data.site_xpos[robot.tcp_site]
+        else:
+            tau = controllers.joint_pd_torques(
+                model,
+                data,
+                setpoints.position[k],
+                setpoints.velocity[k],
+                setpoints.acceleration[k],
+                stiffness=settings.joint_stiffness,
+                damping=settings.joint_damping,
+            )
+            measured = data.qpos[robot.arm_qpos]
+        squared_error += float(np.sum((setpoints.position[k] - measured) ** 2))
+        data.ctrl[robot.arm_actuators] = tau
+        if setpoints.gripper is not None:
+            data.ctrl[robot.gripper_actuator] = setpoints.gripper[k]
+        mujoco.mj_step2(model, data)
+        reason = physics.unstable_reason()
+        if reason is not None:
+            return TrackingOutcome(reason, k + 1, float("nan"))
+        if on_substep is not None:
+            on_substep(physics)
+    mujoco.mj_forward(model, data)
+    return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(n_steps, 1))))

@@ -1,0 +1,111 @@
+"""The ask/tell protocol's records and the validation of BaseAgent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lfd_agents import Agent, BaseAgent, Modality, Query, Result
+from lfd_envs.records import Trajectory
+
+TRAJ = Trajectory(np.arange(3.0), np.zeros((3, 1)), ("x",))
+
+
+class CountingAgent(BaseAgent):
+    def __init__(self, *, modality: Modality = Modality.DEMONSTRATION, random_state=None) -> None:
+        super().__init__(random_state=random_state)
+        self.modality = modality
+        self.learned_: list[int] = []
+
+    def _propose(self):
+        context = self.rng_.uniform(0, 1, size=2)
+        trajectory = TRAJ if self.modality is Modality.EXECUTION else None
+        return self.modality, context, trajectory, {"strategy": "random", "score": 0.5}
+
+    def _learn(self, results):
+        self.learned_.append(len(results))
+
+    def predict(self, context):
+        return TRAJ
+
+
+def _result(query: Query | None) -> Result:
+    return Result(query, [0.1, 0.2], TRAJ, 1.0, {"note": "ok"})
+
+
+def test_queries_are_numbered_frozen_and_carry_their_info() -> None:
+    agent = CountingAgent(random_state=0)
+    q0, q1 = agent.ask(), agent.ask()
+    assert (q0.number, q1.number) == (0, 1)
+    assert q0.modality is Modality.DEMONSTRATION and q0.info["score"] == 0.5
+    assert agent.pending == (q0, q1)
+    with pytest.raises(AttributeError):
+        q0.number = 5  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        q0.context[0] = 1.0
+    with pytest.raises(TypeError):
+        q0.info["score"] = 1.0  # type: ignore[index]
+    assert isinstance(agent, Agent)
+
+
+def test_tell_in_any_order_once_each() -> None:
+    agent = CountingAgent()
+    q0, q1 = agent.ask(), agent.ask()
+    agent.tell(_result(q1))
+    agent.tell(_result(q0))
+    assert agent.pending == ()
+    assert agent.learned_ == [1, 1]
+    with pytest.raises(ValueError, match="Cannot tell query 1: it was already told."):
+        agent.tell(_result(q1))
+
+
+def test_tell_rejects_unknown_and_foreign_queries() -> None:
+    agent, other = CountingAgent(random_state=0), CountingAgent(random_state=1)
+    stranger = Query(7, Modality.DEMONSTRATION, [0.0, 0.0])
+    with pytest.raises(ValueError, match="Cannot tell query 7: it was never asked."):
+        agent.tell(_result(stranger))
+    agent.ask()
+    foreign = other.ask()  # also number 0, but a different context
+    with pytest.raises(
+        ValueError, match="Cannot tell query 0: it is not the query this agent asked."
+    ):
+        agent.tell(_result(foreign))
+    with pytest.raises(ValueError, match="use add_results"):
+        agent.tell(_result(None))
+    with pytest.raises(TypeError, match="tell expects a Result"):
+        agent.tell("result")  # type: ignore[arg-type]
+
+
+def test_add_results_takes_only_unasked_results() -> None:
+    agent = CountingAgent()
+    agent.add_results([_result(None), _result(None)])
+    assert agent.learned_ == [2] and agent.n_demonstrations == 2
+    query = agent.ask()
+    with pytest.raises(ValueError, match="Cannot add the result of query 0: use tell"):
+        agent.add_results([_result(query)])
+
+
+def test_query_consistency_checks() -> None:
+    with pytest.raises(ValueError, match="EXECUTION query needs the trajectory"):
+        Query(0, Modality.EXECUTION, [0.0])
+    with pytest.raises(ValueError, match="DEMONSTRATION query carries no trajectory"):
+        Query(0, Modality.DEMONSTRATION, [0.0], TRAJ)
+    with pytest.raises(TypeError, match="modality must be a Modality"):
+        Query(0, "demonstration", [0.0])  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="context must be finite"):
+        Query(0, Modality.DEMONSTRATION, [np.nan])
+
+
+def test_result_modality_and_counts() -> None:
+    agent = CountingAgent(modality=Modality.EXECUTION)
+    query = agent.ask()
+    assert query.trajectory is TRAJ
+    agent.tell(_result(query))
+    agent.add_results([_result(None)])
+    assert agent.n_executions == 1 and agent.n_demonstrations == 1
+    assert [r.modality for r in agent.results_] == [Modality.EXECUTION, Modality.DEMONSTRATION]
+
+
+def test_same_seed_same_queries() -> None:
+    a, b = CountingAgent(random_state=4), CountingAgent(random_state=4)
+    np.testing.assert_array_equal(a.ask().context, b.ask().context)

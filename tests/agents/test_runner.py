@@ -1,0 +1,127 @@
+"""The runner and its history, with a toy agent on the example reach task."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from lfd_agents import BaseAgent, History, Modality, run
+from lfd_agents.runner import evaluate
+from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
+from tests.conftest import make_reach_env
+
+
+class NearestDemoAgent(BaseAgent):
+    """Asks for demonstrations at random contexts (every third query executes its own
+    prediction instead) and predicts by bending the nearest demonstration's tcp path
+    onto the new target."""
+
+    def __init__(self, low, high, *, execute_every: int = 3, random_state=None) -> None:
+        super().__init__(random_state=random_state)
+        self.low = np.asarray(low)
+        self.high = np.asarray(high)
+        self.execute_every = execute_every
+
+    def _propose(self):
+        context = self.rng_.uniform(self.low, self.high)
+        n_asked = len(self.results_) + len(self.pending)
+        if self.execute_every and self.n_demonstrations and (n_asked + 1) % self.execute_every == 0:
+            return Modality.EXECUTION, context, self.predict(context), {"strategy": "self"}
+        return Modality.DEMONSTRATION, context, None, {"strategy": "random"}
+
+    def _learn(self, results):
+        pass
+
+    def predict(self, context):
+        demos = [r for r in self.results_ if r.modality is Modality.DEMONSTRATION]
+        nearest = min(demos, key=lambda r: np.linalg.norm(r.context - context))
+        path = nearest.trajectory[list(TCP_POSITION_COLUMNS)]
+        blend = np.linspace(0.0, 1.0, len(path))[:, None]
+        bent = path + blend * (np.asarray(context) - path[-1])
+        return Trajectory(nearest.trajectory.time, bent, TCP_POSITION_COLUMNS)
+
+
+@pytest.fixture(scope="module")
+def history_and_env():
+    env = make_reach_env()
+    space = env.context_space
+    agent = NearestDemoAgent(space.low, space.high, random_state=0)
+    test = np.array([[0.4, -0.1, 0.3], [0.55, 0.15, 0.25]])
+    history = run(agent, env, env.oracle, budget=4, initial=2, test_contexts=test, seed=5)
+    return history, env, agent
+
+
+def test_run_records_every_result_and_evaluation(history_and_env) -> None:
+    history, env, agent = history_and_env
+    assert len(history.results) == 6 == len(agent.results_)
+    assert [r.query_number for r in history.results] == [None, None, 0, 1, 2, 3]
+    demo, execution = Modality.DEMONSTRATION, Modality.EXECUTION
+    assert history.modalities == [demo, demo, execution, demo, demo, execution]
+    np.testing.assert_array_equal(history.eval_n_results, [2, 3, 4, 5, 6])
+    np.testing.assert_array_equal(history.eval_n_demonstrations, [2, 2, 3, 4, 4])
+    np.testing.assert_array_equal(history.eval_n_executions, [0, 1, 1, 1, 2])
+    assert history.eval_costs.shape == (5, 2)
+    # Bending a demonstration of a nearby target onto the test target works well enough.
+    assert history.mean_eval_costs[-1] < 0.02
+    assert history.metadata["env"] == "PandaReach" and history.metadata["seed"] == 5
+    assert history.results[2].query_info["strategy"] == "self"
+    assert history.results[3].query_info["strategy"] == "random"
+
+
+def test_evaluation_is_one_function_shared_with_the_runner(history_and_env) -> None:
+    history, env, agent = history_and_env
+    costs = evaluate(agent, env, history.test_contexts, seed=10_000)
+    np.testing.assert_array_equal(costs, history.eval_costs[-1])
+
+
+def test_same_seed_same_history() -> None:
+    def once() -> History:
+        env = make_reach_env()
+        agent = NearestDemoAgent(env.context_space.low, env.context_space.high, random_state=1)
+        return run(
+            agent, env, env.oracle, budget=2, initial=1, test_contexts=[[0.5, 0.0, 0.3]], seed=2
+        )
+
+    a, b = once(), once()
+    np.testing.assert_array_equal(a.eval_costs, b.eval_costs)
+    np.testing.assert_array_equal(a.result_contexts, b.result_contexts)
+    assert all(x.trajectory == y.trajectory for x, y in zip(a.results, b.results, strict=True))
+
+
+def test_history_round_trips_and_detects_a_mismatched_pair(history_and_env, tmp_path) -> None:
+    history, *_ = history_and_env
+    npz, js = history.save(tmp_path / "run")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "run.json",
+        "run.npz",
+    ]  # no temp files left
+    loaded = History.load(tmp_path / "run")
+    np.testing.assert_array_equal(loaded.eval_costs, history.eval_costs)
+    np.testing.assert_array_equal(loaded.test_contexts, history.test_contexts)
+    assert loaded.modalities == history.modalities
+    assert all(
+        x.trajectory == y.trajectory for x, y in zip(loaded.results, history.results, strict=True)
+    )
+    assert loaded.results[0].info["is_success"] == history.results[0].info["is_success"]
+    assert loaded.metadata == json.loads(js.read_text())["metadata"]
+    # A npz from another run must not be paired with this json.
+    other = History(metadata={"other": True})
+    other.save(tmp_path / "other")
+    (tmp_path / "other.npz").replace(npz)
+    with pytest.raises(ValueError, match="SHA-256 differs"):
+        History.load(tmp_path / "run.json")
+
+
+def test_run_validates_its_arguments() -> None:
+    env = make_reach_env()
+    agent = NearestDemoAgent(env.context_space.low, env.context_space.high)
+    with pytest.raises(ValueError, match="budget must be a non-negative integer"):
+        run(agent, env, env.oracle, budget=-1)
+    with pytest.raises(ValueError, match=r"initial has shape \(2,\), expected \(n, 3\)"):
+        run(agent, env, env.oracle, budget=1, initial=np.zeros(2))
+    with pytest.raises(ValueError, match="outside the valid range"):
+        run(agent, env, env.oracle, budget=1, initial=[[5.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"evaluate_at contains \[9\]"):
+        run(agent, env, env.oracle, budget=1, initial=1, evaluate_at=[9])

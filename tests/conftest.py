@@ -1,0 +1,36 @@
+"""Shared fixtures. Rendering tests need an OpenGL back-end: EGL works headless."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym  # noqa: E402
+import pytest  # noqa: E402
+
+import lfd_envs  # noqa: E402
+from lfd_envs import LfdEnv  # noqa: E402
+from lfd_envs.oracles import ReachOracle  # noqa: E402
+from lfd_envs.tasks import ReachTask  # noqa: E402
+
+#: The example task, registered for the tests only (the package registers none of it).
+TEST_REACH_ID = "lfd_test/PandaReach-v0"
+
+
+def make_reach_env(**kwargs: object) -> LfdEnv:
+    return LfdEnv(ReachTask(), oracle=ReachOracle, **kwargs)  # type: ignore[arg-type]
+
+
+if TEST_REACH_ID not in gym.registry:
+    gym.register(id=TEST_REACH_ID, entry_point=make_reach_env, max_episode_steps=60)
+
+#: Every env id the generic tests run on: the package's own and the test example.
+GENERIC_ENV_IDS = [*lfd_envs.registered_ids(), TEST_REACH_ID]
+
+
+@pytest.fixture
+def reach_env() -> LfdEnv:
+    env = make_reach_env()
+    yield env
+    env.close()

@@ -1,0 +1,159 @@
+"""Controllers on their own: step responses, circle tracking, limits, IK, gain maths."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from lfd_envs.controllers import (
+    ImpedanceGains,
+    _task_space_inertia,
+    cartesian_impedance_torques,
+    clip_torques,
+    joint_pd_torques,
+    solve_ik,
+    straight_down_quat,
+)
+from lfd_envs.demo import step_response, track_circle
+from lfd_envs.physics import Physics, quat_error
+from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, TORQUE_LIMITS, build_panda_model
+
+
+@pytest.fixture
+def physics() -> Physics:
+    p = Physics(build_panda_model())
+    p.set_arm_qpos(HOME_QPOS)
+    return p
+
+
+@pytest.mark.parametrize("controller", ["impedance", "joint"])
+def test_step_target_reached_within_2mm_and_0p02rad_in_2s(controller) -> None:
+    result = step_response(controller, duration=2.0)
+    assert result.position_error < 0.002
+    assert result.orientation_error < 0.02
+    assert result.settling_time <= 2.0
+    if controller == "joint":
+        assert result.joint_error < 0.02
+
+
+@pytest.mark.parametrize("controller", ["impedance", "joint"])
+def test_tracks_half_hertz_circle_of_5cm_with_rms_below_5mm(controller) -> None:
+    result = track_circle(controller, radius=0.05, frequency=0.5, periods=2)
+    assert result.duration == pytest.approx(4.0)
+    assert result.rms_error < 0.005
+
+
+def test_joint_pd_is_gravity_compensation_at_the_target(physics: Physics) -> None:
+    mujoco.mj_forward(physics.model, physics.data)
+    tau = joint_pd_torques(physics.model, physics.data, HOME_QPOS)
+    np.testing.assert_allclose(tau, physics.arm_bias(), atol=1e-12)
+
+
+def test_torques_are_clipped_to_the_limits(physics: Physics) -> None:
+    far = physics.tcp_pos() + np.array([2.0, -2.0, 2.0])
+    tau = cartesian_impedance_torques(physics.model, physics.data, far, [1.0, 0.0, 0.0, 0.0])
+    assert np.all(np.abs(tau) <= TORQUE_LIMITS + 1e-12)
+    assert np.any(np.isclose(np.abs(tau), TORQUE_LIMITS))
+    np.testing.assert_array_equal(clip_torques(np.full(7, 1e3)), TORQUE_LIMITS)
+
+
+def test_controllers_reject_bad_set_points(physics: Physics) -> None:
+    model, data = physics.model, physics.data
+    with pytest.raises(ValueError, match=r"q_desired has shape \(6,\), expected \(7,\)"):
+        joint_pd_torques(model, data, np.zeros(6))
+    with pytest.raises(ValueError, match="non-finite"):
+        joint_pd_torques(model, data, np.full(7, np.nan))
+    with pytest.raises(ValueError, match=r"pos_desired has shape \(2,\)"):
+        cartesian_impedance_torques(model, data, np.zeros(2), [1, 0, 0, 0])
+    with pytest.raises(ValueError, match="non-zero quaternion"):
+        cartesian_impedance_torques(model, data, np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="rotation matrix"):
+        ImpedanceGains(frame=np.ones((3, 3)))
+    with pytest.raises(ValueError, match="stiffness must be >= 0"):
+        ImpedanceGains(stiffness=[-1.0, 1, 1, 1, 1, 1])
+
+
+def test_stiffness_frame_rotates_the_stiffness_matrix() -> None:
+    angle = 0.7
+    rot = np.array(
+        [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
+    )
+    gains = ImpedanceGains(stiffness=[100.0, 400.0, 900.0, 1.0, 4.0, 9.0], frame=rot)
+    k = gains.world_stiffness()
+    # The stiffness frame's y axis is an eigenvector with eigenvalue 400.
+    np.testing.assert_allclose(k[:3, :3] @ rot[:, 1], 400.0 * rot[:, 1], atol=1e-9)
+    np.testing.assert_allclose(k[3:, 3:] @ rot[:, 2], 9.0 * rot[:, 2], atol=1e-12)
+    root = gains.world_stiffness_sqrt()
+    np.testing.assert_allclose(root @ root, k, atol=1e-9)
+
+
+def test_low_rotational_stiffness_axis_yields_under_an_external_torque(physics: Physics) -> None:
+    # Stiff about x and y, soft about z (the "board normal" of the wiping task).
+    gains = ImpedanceGains(stiffness=[2000.0, 2000.0, 2000.0, 150.0, 150.0, 5.0])
+    model, data = physics.model, physics.data
+    pos, quat = physics.tcp_pos(), physics.tcp_quat()
+    hand = physics.robot.hand_body
+
+    def rotation_under(torque: np.ndarray) -> np.ndarray:
+        physics.set_arm_qpos(HOME_QPOS)
+        for _ in range(1000):
+            mujoco.mj_step1(model, data)
+            data.ctrl[physics.robot.arm_actuators] = cartesian_impedance_torques(
+                model, data, pos, quat, gains=gains
+            )
+            data.xfrc_applied[hand, 3:] = torque
+            mujoco.mj_step2(model, data)
+        data.xfrc_applied[hand] = 0.0
+        physics.forward()
+        return quat_error(physics.tcp_quat(), quat)
+
+    about_z = np.abs(rotation_under(np.array([0.0, 0.0, 0.5]))[2])
+    about_x = np.abs(rotation_under(np.array([0.5, 0.0, 0.0]))[0])
+    assert about_z == pytest.approx(0.5 / 5.0, rel=0.2)  # compliance 1/k
+    assert about_x == pytest.approx(0.5 / 150.0, rel=0.2)
+
+
+def test_damping_design_is_critical_for_a_scalar_system() -> None:
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(7, 7))
+    mass = a @ a.T + 7 * np.eye(7)
+    jac = rng.normal(size=(6, 7))
+    lam, lam_sqrt, mass_inv_jt = _task_space_inertia(jac, mass, min_eig=0.0)
+    np.testing.assert_allclose(lam, np.linalg.inv(jac @ np.linalg.inv(mass) @ jac.T), rtol=1e-8)
+    np.testing.assert_allclose(lam_sqrt @ lam_sqrt, lam, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(mass_inv_jt, np.linalg.solve(mass, jac.T))
+    # 1-D: zeta (sqrt(m) sqrt(k) + sqrt(k) sqrt(m)) = 2 zeta sqrt(k m).
+    m, k = 3.0, 200.0
+    assert np.sqrt(m) * np.sqrt(k) + np.sqrt(k) * np.sqrt(m) == pytest.approx(2 * np.sqrt(k * m))
+
+
+def test_ik_reaches_poses_of_random_configurations_without_touching_data(physics: Physics) -> None:
+    rng = np.random.default_rng(3)
+    model = physics.model
+    before = physics.data.qpos.copy()
+    scratch = Physics(model)
+    for _ in range(10):
+        q = HOME_QPOS + rng.uniform(-0.5, 0.5, 7)
+        q = np.clip(q, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+        scratch.set_arm_qpos(q)
+        pos, quat = scratch.tcp_pos(), scratch.tcp_quat()
+        result = solve_ik(model, pos, quat, data=physics.data)
+        assert result.success
+        scratch.set_arm_qpos(result.qpos)
+        assert np.linalg.norm(scratch.tcp_pos() - pos) < 1e-5
+        assert np.linalg.norm(quat_error(quat, scratch.tcp_quat())) < 1e-4
+        assert np.all(result.qpos >= JOINT_LIMITS[:, 0]) and np.all(
+            result.qpos <= JOINT_LIMITS[:, 1]
+        )
+    np.testing.assert_array_equal(physics.data.qpos, before)
+
+
+def test_ik_reports_failure_for_an_unreachable_target(physics: Physics) -> None:
+    result = solve_ik(physics.model, [2.0, 0.0, 0.5], straight_down_quat(), max_iterations=100)
+    assert not result.success
+    assert result.position_error > 0.5
+
+
+def test_straight_down_quat_is_the_home_orientation(physics: Physics) -> None:
+    assert np.linalg.norm(quat_error(straight_down_quat(), physics.tcp_quat())) < 1e-9

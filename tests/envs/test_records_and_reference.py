@@ -1,0 +1,125 @@
+"""Trajectory/Rollout records and controller references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lfd_envs.records import (
+    JOINT_COLUMNS,
+    TCP_POSITION_COLUMNS,
+    TCP_QUAT_COLUMNS,
+    Rollout,
+    Trajectory,
+)
+from lfd_envs.reference import Reference, hold
+
+
+def test_trajectory_is_read_only_and_copies_its_input() -> None:
+    values = np.arange(6.0).reshape(3, 2)
+    traj = Trajectory(np.array([0.0, 0.1, 0.2]), values, ("a", "b"))
+    values[0, 0] = 99.0
+    assert traj["a"][0] == 0.0
+    with pytest.raises(ValueError):
+        traj.values[0, 0] = 1.0
+    with pytest.raises(ValueError):
+        traj.time[0] = 1.0
+    with pytest.raises(AttributeError):
+        traj.columns = ("x", "y")  # type: ignore[misc]
+
+
+def test_trajectory_validation_messages() -> None:
+    with pytest.raises(ValueError, match=r"values has shape \(3, 2\), expected \(3, 3\)"):
+        Trajectory(np.arange(3.0), np.zeros((3, 2)), ("a", "b", "c"))
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Trajectory(np.array([0.0, 0.0]), np.zeros((2, 1)), ("a",))
+    with pytest.raises(ValueError, match=r"NaN or inf in columns \['b'\]"):
+        Trajectory(np.arange(2.0), np.array([[0.0, np.nan], [0.0, 0.0]]), ("a", "b"))
+    with pytest.raises(ValueError, match="unique"):
+        Trajectory(np.arange(2.0), np.zeros((2, 2)), ("a", "a"))
+    with pytest.raises(KeyError, match="no column 'z'"):
+        Trajectory(np.arange(2.0), np.zeros((2, 1)), ("a",))["z"]
+
+
+def test_trajectory_select_resample_and_dict_round_trip() -> None:
+    traj = Trajectory.uniform(
+        np.column_stack([np.arange(5.0), 2 * np.arange(5.0)]), ("a", "b"), dt=0.5
+    )
+    assert traj.n_steps == 5 and traj.duration == 2.0
+    assert traj.select(["b"]).columns == ("b",)
+    np.testing.assert_allclose(traj.resample([0.25, 1.0])["b"], [1.0, 4.0])
+    assert Trajectory.from_dict(traj.to_dict()) == traj
+    both = Trajectory.from_columns(np.arange(2.0), {"x": [1.0, 2.0], "v": np.ones((2, 2))})
+    assert both.columns == ("x", "v_0", "v_1")
+
+
+def test_rollout_is_frozen() -> None:
+    traj = Trajectory(np.arange(2.0), np.zeros((2, 1)), ("a",))
+    rollout = Rollout(context=[0.1, 0.2], trajectory=traj, task_cost=1, info={"k": 1})
+    assert rollout.task_cost == 1.0 and isinstance(rollout.task_cost, float)
+    with pytest.raises(TypeError):
+        rollout.info["k"] = 2  # type: ignore[index]
+    with pytest.raises(ValueError):
+        rollout.context[0] = 1.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(min_value=3, max_value=30), st.integers(min_value=0, max_value=2**16))
+def test_cubic_reference_interpolates_samples_and_differentiates_them(n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    time = np.cumsum(rng.uniform(0.05, 0.2, n))
+    values = rng.normal(size=(n, 7))
+    ref = Reference(Trajectory(time, values, JOINT_COLUMNS))
+    sp = ref(time)
+    np.testing.assert_allclose(sp.position, values, atol=1e-9)
+    # Velocity is the derivative of position (central differences), inside the knots.
+    t = np.linspace(time[0] + 1e-3, time[-1] - 1e-3, 50)
+    h = 1e-6
+    numeric = (ref(t + h).position - ref(t - h).position) / (2 * h)
+    np.testing.assert_allclose(ref(t).velocity, numeric, rtol=1e-4, atol=1e-4)
+
+
+def test_reference_holds_the_end_samples_at_rest() -> None:
+    time = np.array([1.0, 2.0, 3.0])
+    values = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.1, 0.0]])
+    ref = Reference(Trajectory(time, values, TCP_POSITION_COLUMNS), default_quat=[1, 0, 0, 0])
+    sp = ref(np.array([0.0, 5.0]))
+    np.testing.assert_allclose(sp.position, values[[0, -1]])
+    np.testing.assert_array_equal(sp.velocity, 0.0)
+    np.testing.assert_array_equal(sp.acceleration, 0.0)
+
+
+def test_linear_reference_velocity_is_the_segment_slope() -> None:
+    ref = Reference(
+        Trajectory(np.array([0.0, 0.5]), np.array([[0.0] * 7, [1.0] * 7]), JOINT_COLUMNS),
+        interpolation="linear",
+    )
+    sp = ref(np.array([0.1, 0.25]))
+    np.testing.assert_allclose(sp.position[:, 0], [0.2, 0.5])
+    np.testing.assert_allclose(sp.velocity, 2.0)
+
+
+def test_orientation_slerp_and_angular_velocity() -> None:
+    angle = 1.0
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    q1 = np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])  # rotation about z
+    values = np.array([[0, 0, 0, *q0], [0, 0, 0, *q1]])
+    ref = Reference(
+        Trajectory(np.array([0.0, 2.0]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS)
+    )
+    sp = ref(np.array([1.0]))
+    np.testing.assert_allclose(sp.quat[0], [np.cos(angle / 4), 0, 0, np.sin(angle / 4)], atol=1e-12)
+    np.testing.assert_allclose(sp.angvel[0], [0, 0, angle / 2], atol=1e-12)
+
+
+def test_reference_errors_name_what_is_missing() -> None:
+    with pytest.raises(ValueError, match="needs joint columns"):
+        Reference(Trajectory(np.arange(2.0), np.zeros((2, 1)), ("tilt",)))
+    with pytest.raises(ValueError, match="orientation columns"):
+        Reference(Trajectory(np.arange(2.0), np.zeros((2, 3)), TCP_POSITION_COLUMNS))
+    with pytest.raises(ValueError, match="holding a task-space set-point needs quat"):
+        hold("task", np.zeros(3))
+    sp = hold("joint", np.ones(7), gripper=0.02)(np.array([0.0, 1.0]))
+    np.testing.assert_array_equal(sp.gripper, [0.02, 0.02])

@@ -1,0 +1,155 @@
+"""Generic tests that every registered environment id must pass.
+
+The package's own ids come from ``lfd_envs.registered_ids()``; the example reach task
+is registered by the test suite so that the generic machinery is always exercised.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env, env_render_passive_checker
+
+from lfd_envs.rendering import display_available
+from tests.conftest import GENERIC_ENV_IDS
+
+
+def _rollout(env_id: str, seed: int, n_steps: int = 8) -> tuple[list[np.ndarray], list[float]]:
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    observations, rewards = [obs], []
+    for _ in range(n_steps):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    env.close()
+    return observations, rewards
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_gymnasium_env_checker_passes_without_warnings(env_id: str) -> None:
+    env = gym.make(env_id)
+    # The render check makes an env for every declared mode, "human" included, which
+    # needs a display; headless, the off-screen modes are checked one by one below.
+    headless = not display_available()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=headless)
+        if headless:
+            for mode in ("rgb_array", "depth_array"):
+                rendering_env = gym.make(env_id, render_mode=mode, width=64, height=48)
+                rendering_env.reset(seed=0)
+                env_render_passive_checker(rendering_env.unwrapped)
+                rendering_env.close()
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_human_mode_without_display_fails_clearly(
+    env_id: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    if display_available():
+        pytest.skip("this platform is assumed to have a display")
+    with pytest.raises(RuntimeError, match="needs a display"):
+        gym.make(env_id, render_mode="human")
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_stable_baselines3_env_checker_passes(env_id: str) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_checker.check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_same_seed_gives_bit_identical_reset_and_rollout(env_id: str) -> None:
+    obs_a, rewards_a = _rollout(env_id, seed=11)
+    obs_b, rewards_b = _rollout(env_id, seed=11)
+    assert len(obs_a) == len(obs_b)
+    for a, b in zip(obs_a, obs_b, strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert rewards_a == rewards_b
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_observations_are_finite_and_inside_the_space_and_share_no_memory(env_id: str) -> None:
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=0)
+    assert env.unwrapped.context_space.contains(
+        np.asarray(info["context"], dtype=env.unwrapped.context_space.dtype)
+    )
+    env.action_space.seed(0)
+    previous = obs
+    for _ in range(10):
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert np.all(np.isfinite(obs))
+        assert env.observation_space.contains(obs)
+        assert not np.shares_memory(obs, previous)
+        previous = obs
+        if terminated or truncated:
+            break
+    env.close()
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_rgb_array_frame_has_the_declared_size(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 0  # something was drawn
+    env.close()
+    depth_env = gym.make(env_id, render_mode="depth_array", width=64, height=48)
+    depth_env.reset(seed=0)
+    depth = depth_env.render()
+    assert depth.shape == (48, 64) and np.all(np.isfinite(depth))
+    depth_env.close()
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_model_and_data_are_exposed(env_id: str) -> None:
+    import mujoco
+
+    env = gym.make(env_id)
+    assert isinstance(env.unwrapped.model, mujoco.MjModel)
+    assert isinstance(env.unwrapped.data, mujoco.MjData)
+    for name in [f"joint{i}" for i in range(1, 8)]:
+        assert mujoco.mj_name2id(env.unwrapped.model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
+    env.close()
+
+
+def test_make_with_module_prefix_needs_no_prior_import() -> None:
+    # In a fresh interpreter, "lfd_envs:" makes gymnasium import the package, which
+    # registers every id; an unknown id then fails inside our namespace.
+    code = (
+        "import sys, gymnasium as gym\n"
+        "from gymnasium import error\n"
+        "ids = []\n"
+        "try:\n"
+        "    gym.make('lfd_envs:lfd/NoSuchEnv-v0')\n"
+        "except (error.NameNotFound, error.NamespaceNotFound, error.UnregisteredEnv):\n"
+        "    pass\n"
+        "import lfd_envs\n"
+        "assert 'lfd_envs' in sys.modules\n"
+        "for env_id in lfd_envs.registered_ids():\n"
+        "    subprocess_free = gym.make('lfd_envs:' + env_id)\n"
+        "    subprocess_free.reset(seed=0)\n"
+        "assert 'lfd_agents' not in sys.modules\n"
+        "print(len(lfd_envs.registered_ids()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert int(out.stdout.strip()) == len(GENERIC_ENV_IDS) - 1

@@ -1,0 +1,73 @@
+"""Packaging rules: typed packages, the dependency direction, shipped assets, lint."""
+
+from __future__ import annotations
+
+import ast
+import importlib.resources
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from lfd_envs.physics import Physics
+from lfd_envs.robot import JOINT_LIMITS, build_panda_model
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("package", ["lfd_envs", "lfd_agents"])
+def test_packages_are_typed(package: str) -> None:
+    assert importlib.resources.files(package).joinpath("py.typed").is_file()
+
+
+def test_lfd_envs_never_imports_lfd_agents() -> None:
+    for path in (ROOT / "lfd_envs").rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            assert not any(n.split(".")[0] == "lfd_agents" for n in names), (
+                f"{path} imports lfd_agents"
+            )
+    code = (
+        "import sys, lfd_envs, lfd_envs.demo\n"
+        "assert not any(m.startswith('lfd_agents') for m in sys.modules)"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_shipped_panda_xml_matches_the_code_built_model() -> None:
+    xml = importlib.resources.files("lfd_envs").joinpath("assets/panda.xml")
+    shipped = Physics(mujoco.MjModel.from_xml_string(xml.read_text()))
+    built = Physics(build_panda_model())
+    assert (shipped.model.nq, shipped.model.nbody, shipped.model.ngeom, shipped.model.nu) == (
+        built.model.nq, built.model.nbody, built.model.ngeom, built.model.nu,
+    )  # fmt: skip
+    np.testing.assert_allclose(shipped.model.body_mass, built.model.body_mass, rtol=1e-5)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q = rng.uniform(JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+        shipped.set_arm_qpos(q)
+        built.set_arm_qpos(q)
+        np.testing.assert_allclose(shipped.tcp_pos(), built.tcp_pos(), atol=1e-6)
+        np.testing.assert_allclose(
+            shipped.arm_mass_matrix(), built.arm_mass_matrix(), rtol=1e-4, atol=1e-7
+        )
+
+
+@pytest.mark.skipif(shutil.which("ruff") is None, reason="ruff is installed by the dev extra")
+def test_ruff_check_and_format_are_clean() -> None:
+    subprocess.run(["ruff", "check", "."], cwd=ROOT, check=True)
+    subprocess.run(["ruff", "format", "--check", "."], cwd=ROOT, check=True)
+
+
+@pytest.mark.skipif(shutil.which("mypy") is None, reason="mypy is installed by the dev extra")
+def test_mypy_is_clean_on_lfd_agents() -> None:
+    subprocess.run(["mypy"], cwd=ROOT, check=True, capture_output=True)
