@@ -2,7 +2,8 @@
 
 ``python -m lfd_envs.demo`` (or ``scripts/demo_controllers.py``) builds the Panda,
 tracks a 0.5 Hz circle of 5 cm radius with the Cartesian impedance controller and
-with the joint PD controller, applies step targets to both, and prints the errors.
+with the joint PD controller, applies step targets to both, checks the model's
+flange against the DH kinematics, and prints the errors.
 """
 
 from __future__ import annotations
@@ -172,6 +173,29 @@ def step_response(
     )
 
 
+def fk_residuals(n_configurations: int = 100, seed: int = 0) -> tuple[float, float]:
+    """Largest flange pose error of the MuJoCo model against the DH kinematics.
+
+    Over ``n_configurations`` joint configurations drawn uniformly within the joint
+    limits; returns (position error in m, rotation error in rad), relative to the base.
+    """
+    from lfd_envs.robot import JOINT_LIMITS
+    from lfd_envs.robot.kinematics import flange_pose
+
+    physics = Physics(build_panda_model())
+    rng = np.random.default_rng(seed)
+    worst_pos = worst_rot = 0.0
+    for _ in range(n_configurations):
+        q = rng.uniform(JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1])
+        physics.set_arm_qpos(q)
+        measured, expected = physics.site_pose_in_base("flange"), flange_pose(q)
+        worst_pos = max(worst_pos, float(np.linalg.norm(measured[:3, 3] - expected[:3, 3])))
+        # 2 arcsin(|R1 - R2|_F / sqrt(8)) is the rotation angle, accurate near zero.
+        gap = np.linalg.norm(measured[:3, :3] - expected[:3, :3]) / np.sqrt(8.0)
+        worst_rot = max(worst_rot, float(2 * np.arcsin(min(gap, 1.0))))
+    return worst_pos, worst_rot
+
+
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     """Run the demos and print a summary (``--json`` prints JSON)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -189,12 +213,15 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
             "step_joint_error_rad": step.joint_error,
             "step_settling_time_s": step.settling_time,
         }
+    fk_pos, fk_rot = fk_residuals()
+    figures["kinematics"] = {"fk_max_position_error_m": fk_pos, "fk_max_rotation_error_rad": fk_rot}
     if args.json:
         print(json.dumps(figures, indent=2))
     else:
         print("Panda controllers: 0.5 Hz circle of 5 cm radius (2 periods), and a step of")
         print("(5, -5, 5) cm + 0.3 rad yaw; settling = within 2 mm / 0.02 rad for good.")
-        for controller, values in figures.items():
+        for controller in ("impedance", "joint"):
+            values = figures[controller]
             print(
                 f"  {controller:9s}  circle RMS {values['circle_rms_error_mm']:.2f} mm "
                 f"(max {values['circle_max_error_mm']:.2f} mm) | step after 2 s: "
@@ -202,6 +229,10 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
                 f"{values['step_orientation_error_rad']:.4f} rad, "
                 f"settled in {values['step_settling_time_s']:.2f} s"
             )
+        print(
+            f"Flange vs DH forward kinematics over 100 random configurations: max "
+            f"{fk_pos:.1e} m, {fk_rot:.1e} rad"
+        )
     return figures
 
 

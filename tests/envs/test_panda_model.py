@@ -14,8 +14,8 @@ from lfd_envs.robot.panda import make_panda_spec
 
 
 def _rotation_angle(a: np.ndarray, b: np.ndarray) -> float:
-    cos = np.clip((np.trace(a.T @ b) - 1) / 2, -1.0, 1.0)
-    return float(np.arccos(cos))
+    # 2 arcsin(|A - B|_F / sqrt(8)) is the angle of A^T B, accurate near zero.
+    return float(2 * np.arcsin(min(np.linalg.norm(a - b) / np.sqrt(8.0), 1.0)))
 
 
 @pytest.mark.parametrize(
