@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,26 +20,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_agents.protocol import Modality, Result
+from lfd_envs.data.storage import atomic_write, to_jsonable
 from lfd_envs.records import Trajectory
 
 FORMAT_VERSION = 1
-
-
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars/arrays, tuples, enums and mappings to JSON types (others to repr)."""
-    if isinstance(value, Mapping):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Modality):
-        return value.value
-    if value is None or isinstance(value, (bool, int, float, str)):
-        return value
-    return repr(value)
 
 
 @dataclass(frozen=True)
@@ -166,7 +149,8 @@ class History:
             )
         npz_path = stem.with_name(stem.name + ".npz")
         json_path = stem.with_name(stem.name + ".json")
-        digest = _atomic_write(npz_path, lambda handle: np.savez_compressed(handle, **arrays))
+        atomic_write(npz_path, lambda handle: np.savez_compressed(handle, **arrays))
+        digest = _sha256(npz_path)
         payload = {
             "format_version": FORMAT_VERSION,
             "npz_sha256": digest,
@@ -174,7 +158,7 @@ class History:
             "results": records,
         }
         text = json.dumps(payload, indent=1, allow_nan=True).encode()
-        _atomic_write(json_path, lambda handle: handle.write(text))
+        atomic_write(json_path, lambda handle: handle.write(text))
         return npz_path, json_path
 
     @classmethod
@@ -238,21 +222,3 @@ def _sha256(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
-
-
-def _atomic_write(path: Path, write: Any) -> str:
-    """Write through ``write(handle)`` to a temporary file, then rename it to ``path``."""
-    descriptor, temporary = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-    )
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        digest = _sha256(Path(temporary))
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return digest

@@ -13,6 +13,7 @@ from tqdm.auto import tqdm
 
 from lfd_agents.history import History, ResultRecord
 from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
+from lfd_envs.data.storage import to_jsonable
 from lfd_envs.env import unwrap
 from lfd_envs.execution import execute
 from lfd_envs.oracles.base import Oracle
@@ -213,8 +214,6 @@ def _answer(
 
 def _agent_params(agent: Agent) -> dict[str, Any]:
     if isinstance(agent, BaseAgent):
-        from lfd_agents.history import to_jsonable
-
         return {
             k: to_jsonable(v)
             for k, v in vars(agent).items()

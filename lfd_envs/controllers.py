@@ -241,9 +241,9 @@ def cartesian_impedance_torques(
     damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
     wrench = gains.world_stiffness() @ error + damping @ (twist_d - jac @ qd)
     if acc_desired is not None:
-        wrench[:3] += (lam @ np.concatenate([_vector(acc_desired, 3, "acc_desired"), np.zeros(3)]))[
-            :3
-        ]
+        # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
+        # wherever the task-space inertia couples translation and rotation.
+        wrench += lam @ np.concatenate([_vector(acc_desired, 3, "acc_desired"), np.zeros(3)])
 
     q = data.qpos[robot.arm_qpos]
     k_null = gains.nullspace_stiffness

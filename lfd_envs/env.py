@@ -42,8 +42,8 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         See :mod:`lfd_envs.rendering`.
     width, height : int, default 480
         Size of rendered images (pixels).
-    camera : str, default "front"
-        Camera to render from.
+    camera : str, optional
+        Camera to render from; the task's ``default_camera`` by default.
 
     Attributes
     ----------
@@ -67,7 +67,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
-        camera: str = "front",
+        camera: str | None = None,
     ) -> None:
         steps = task.control_dt / task.physics_dt
         if not task.control_dt > 0 or abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
@@ -94,7 +94,13 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self._renderer = (
             None
             if render_mode is None
-            else SceneRenderer(self.model, render_mode, width=width, height=height, camera=camera)
+            else SceneRenderer(
+                self.model,
+                render_mode,
+                width=width,
+                height=height,
+                camera=task.default_camera if camera is None else camera,
+            )
         )
         self.context: NDArray[np.float64] = np.asarray(
             self.context_space.sample(), dtype=np.float64
@@ -102,6 +108,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self._setpoint: Setpoints | None = None
         self._last_obs: NDArray[np.float64] | None = None
         self._episode_over = True
+        self.episode_duration = float(task.episode_duration)
         self.oracle = None if oracle is None else oracle(self)
 
     # ---------------------------------------------------------------- gym API
@@ -117,7 +124,10 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         options : mapping, optional
             ``{"context": c}`` sets the context (validated against
             :attr:`context_space`); without it a context is sampled from
-            ``np_random``. Tasks may read further options.
+            ``np_random``. ``{"episode_duration": s}`` changes this episode's time
+            limit (s), e.g. for a teacher's long demonstration; the registered
+            ``max_episode_steps`` of ``gym.make`` still applies to ``step``. Tasks
+            may read further options.
 
         Returns
         -------
@@ -132,6 +142,12 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             space = self.context_space
             context = self.np_random.uniform(space.low, space.high).astype(np.float64)
         self.context = context
+        duration = options.get("episode_duration", self.task.episode_duration)
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(
+                f"episode_duration must be a positive number of seconds, found {duration!r}"
+            )
+        self.episode_duration = float(duration)
         mujoco.mj_resetData(self.model, self.data)
         self.task.initialize_episode(self.physics, context, self.np_random, _task_options(options))
         self.data.time = 0.0
@@ -209,7 +225,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             info.update({f"reward_{name}": float(value) for name, value in terms.items()})
             info["tracking_error"] = tracking
             terminated = bool(self.task.should_terminate(self.physics))
-            truncated = self.physics.time >= self.task.episode_duration - _TIME_EPS
+            truncated = self.physics.time >= self.episode_duration - _TIME_EPS
         if terminated or truncated:
             self._episode_over = True
             if unstable is not None:
@@ -288,4 +304,6 @@ def unwrap(env: gym.Env[Any, Any]) -> LfdEnv:
 
 def _task_options(options: Mapping[str, Any]) -> dict[str, Any]:
     """Options other than the context, forwarded to ``task.initialize_episode``."""
-    return {key: value for key, value in options.items() if key != "context"}
+    return {
+        key: value for key, value in options.items() if key not in ("context", "episode_duration")
+    }

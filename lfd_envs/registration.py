@@ -18,7 +18,10 @@ import gymnasium as gym
 NAMESPACE = "lfd"
 
 #: (name, entry point, kwargs, max_episode_steps) of every registered environment.
-ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = ()
+ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
+    # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
+    ("PandaWiping-v0", "lfd_envs.envs:make_wiping", {}, 400),
+)
 
 
 def register_envs() -> None:

@@ -77,6 +77,8 @@ class Task(abc.ABC):
         Which controller tracks the task's movements.
     worst_cost : float
         Task cost reported when the simulation went unstable.
+    default_camera : str
+        Camera rendered unless the env is given another.
     """
 
     name: str = "task"
@@ -85,6 +87,7 @@ class Task(abc.ABC):
     episode_duration: float = 5.0
     controller: Space = "task"
     worst_cost: float = 1.0
+    default_camera: str = "front"
 
     # ---------------------------------------------------------------- spaces
     @property
