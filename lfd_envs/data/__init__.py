@@ -1,6 +1,13 @@
 """Demonstration datasets: generation by the oracles, saving and loading."""
 
-from lfd_envs.data.rhythmic import RhythmicDataset, cut_windows, make_rhythmic_dataset
+from lfd_envs.data.rhythmic import RhythmicDataset, cut_periods, cut_windows, make_rhythmic_dataset
 from lfd_envs.data.storage import load_arrays, save_arrays
 
-__all__ = ["RhythmicDataset", "cut_windows", "load_arrays", "make_rhythmic_dataset", "save_arrays"]
+__all__ = [
+    "RhythmicDataset",
+    "cut_periods",
+    "cut_windows",
+    "load_arrays",
+    "make_rhythmic_dataset",
+    "save_arrays",
+]

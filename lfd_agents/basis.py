@@ -1,0 +1,208 @@
+"""Basis functions of movement primitives, as pure functions (thesis chapters 2, 3 and 5).
+
+Time is the sample index ``t = 0 .. T-1``. Every function returns plain arrays; the
+estimators (:class:`~lfd_agents.fmp.FourierMP`, :class:`~lfd_agents.promp.ProMP`)
+are thin layers on top.
+
+Fourier basis (thesis 3.3-3.4)
+------------------------------
+``Psi`` is the DFT matrix (Eq. 3.2), ``Phi~ = Psi^H / T`` its inverse (Eq. 3.4), and
+``A = [I, iI]`` the real expansion of Eq. (3.8), so that ``y = Phi~ A w`` with the real
+weight vector ``w = [Re(w~), Im(w~)]`` of length ``2T``. For a *real* signal the
+coefficients are conjugate-symmetric (``w~_k = conj(w~_{T-k})``) and the imaginary
+parts at DC and Nyquist are identically zero, so half of ``w`` is redundant and a
+Gaussian on ``w`` would have a singular covariance. :func:`real_fourier_basis`
+keeps the independent half,
+
+    v = [Re w~_0, Re w~_1 .. Re w~_H, Im w~_1 .. Im w~_{H'}]   (T values),
+
+with ``H = floor(T / 2)`` and ``H' = ceil(T / 2) - 1``, and returns the real ``T x T``
+matrix ``B`` with ``y = B v`` exactly (``B = Re(Phi~ A E)`` for the expansion ``E``
+that rebuilds the conjugate half). :func:`fourier_weights` computes ``v`` with an FFT.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def _check_length(T: int) -> int:
+    if int(T) != T or T < 2:
+        raise ValueError(f"T must be an integer >= 2, found {T!r}")
+    return int(T)
+
+
+# --------------------------------------------------------------------- Fourier
+def dft_matrix(T: int) -> NDArray[np.complex128]:
+    """``Psi`` of Eq. (3.2): ``Psi[k, n] = exp(-2 i pi k n / T)``, shape (T, T)."""
+    T = _check_length(T)
+    k = np.arange(T)
+    return np.exp(-2j * np.pi * np.outer(k, k) / T)
+
+
+def inverse_dft_matrix(T: int) -> NDArray[np.complex128]:
+    """``Phi~ = Psi^H / T`` of Eq. (3.4), shape (T, T): ``y = Phi~ w~``."""
+    return dft_matrix(T).conj().T / T
+
+
+def real_expansion(T: int) -> NDArray[np.complex128]:
+    """``A = [I, iI]`` of Eq. (3.8), shape (T, 2T): ``w~ = A [Re w~, Im w~]``."""
+    T = _check_length(T)
+    return np.hstack([np.eye(T), 1j * np.eye(T)])
+
+
+def fourier_basis(T: int) -> NDArray[np.complex128]:
+    """``Phi = Phi~ A`` of Eq. (3.9), shape (T, 2T): ``y = Phi w`` for ``w = [Re w~, Im w~]``.
+
+    (The thesis writes ``A Phi~``; the dimensions require ``Phi~ A``.)
+    """
+    return inverse_dft_matrix(T) @ real_expansion(T)
+
+
+def n_independent(T: int) -> tuple[int, int]:
+    """Number of independent real and imaginary parts of a real signal's DFT: (H + 1, H')."""
+    T = _check_length(T)
+    return T // 2 + 1, (T + 1) // 2 - 1
+
+
+def independent_to_full(v: ArrayLike, T: int) -> NDArray[np.float64]:
+    """Rebuild the full real expansion ``[Re w~, Im w~]`` (..., 2T) from ``v`` (..., T).
+
+    Conjugate symmetry gives ``Re w~_{T-k} = Re w~_k`` and ``Im w~_{T-k} = -Im w~_k``.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    n_re, n_im = n_independent(T)
+    if v.shape[-1] != T:
+        raise ValueError(f"v has {v.shape[-1]} values in its last axis, expected T = {T}")
+    re = np.zeros((*v.shape[:-1], T))
+    im = np.zeros((*v.shape[:-1], T))
+    re[..., :n_re] = v[..., :n_re]
+    im[..., 1 : 1 + n_im] = v[..., n_re:]
+    k = np.arange(1, T)
+    mirror = T - k
+    half = mirror > k
+    re[..., mirror[half]] = re[..., k[half]]
+    im[..., mirror[half]] = -im[..., k[half]]
+    return np.concatenate([re, im], axis=-1)
+
+
+def full_to_independent(w: ArrayLike, T: int) -> NDArray[np.float64]:
+    """The independent half ``v`` (..., T) of a full real expansion ``w`` (..., 2T)."""
+    w = np.asarray(w, dtype=np.float64)
+    if w.shape[-1] != 2 * T:
+        raise ValueError(f"w has {w.shape[-1]} values in its last axis, expected 2T = {2 * T}")
+    n_re, n_im = n_independent(T)
+    return np.concatenate([w[..., :n_re], w[..., T + 1 : T + 1 + n_im]], axis=-1)
+
+
+def real_fourier_basis(T: int) -> NDArray[np.float64]:
+    """``B`` (T, T), real and invertible, with ``y = B v`` for the independent half ``v``."""
+    T = _check_length(T)
+    expand = independent_to_full(np.eye(T), T)  # row j: expansion of the j-th unit vector
+    return np.real(fourier_basis(T) @ expand.T)
+
+
+def fourier_weights(y: ArrayLike) -> NDArray[np.float64]:
+    """Independent Fourier weights ``v`` of real signals along the last axis.
+
+    Parameters
+    ----------
+    y : array-like of shape (..., T)
+        Real signals.
+
+    Returns
+    -------
+    ndarray of shape (..., T)
+        ``v`` with ``y = real_fourier_basis(T) @ v`` (Eq. 3.1 with the DFT of numpy).
+    """
+    y = np.asarray(y, dtype=np.float64)
+    T = _check_length(y.shape[-1])
+    coefficients = np.fft.rfft(y, axis=-1)  # w~_0 .. w~_H, same convention as Eq. (3.1)
+    n_re, n_im = n_independent(T)
+    return np.concatenate(
+        [coefficients.real[..., :n_re], coefficients.imag[..., 1 : 1 + n_im]], axis=-1
+    )
+
+
+# ---------------------------------------------------------------- ProMP bases
+def rbf_basis(
+    T: int, n_basis: int, *, width: float | None = None, centres: ArrayLike | None = None
+) -> NDArray[np.float64]:
+    """Normalised Gaussian RBFs ``Phi_m(t) = phi_m(t) / sum_n phi_n(t)``, shape (T, n_basis).
+
+    ``phi_m(t) = exp(-(t - c_m)^2 / (2 h))`` with, by default (thesis chapter 5, footnote
+    III), ``h = ((T - 1) / N)^2`` and the centres evenly spaced between ``-2h`` and
+    ``T + 2h``, time in samples. (The footnote's margin of ``2h`` is in samples
+    squared; we follow it as written, which puts many centres outside the window.)
+    """
+    T = _check_length(T)
+    if n_basis < 1:
+        raise ValueError(f"n_basis must be >= 1, found {n_basis}")
+    h = ((T - 1) / n_basis) ** 2 if width is None else float(width)
+    if not h > 0:
+        raise ValueError(f"width must be > 0, found {h}")
+    c = np.linspace(-2 * h, T + 2 * h, n_basis) if centres is None else np.asarray(centres, float)
+    if c.shape != (n_basis,):
+        raise ValueError(f"centres has shape {c.shape}, expected ({n_basis},)")
+    t = np.arange(T)[:, None]
+    # Subtract the row maximum before exponentiating: the far-away centres underflow.
+    logits = -((t - c) ** 2) / (2 * h)
+    phi = np.exp(logits - logits.max(axis=1, keepdims=True))
+    return phi / phi.sum(axis=1, keepdims=True)
+
+
+def von_mises_basis(
+    T: int,
+    n_basis: int = 20,
+    *,
+    frequency: float = 1.0,
+    width: float = 1.0,
+    times: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Normalised von Mises bases of Eq. (3.22), shape (len(times), n_basis).
+
+    ``b_i(z) = exp(cos(2 pi f (z - c_i)) / h)`` with the phase ``z = t / T`` and the centres
+    ``c_i = i / n_basis`` (uniform over one period of the window), normalised over ``i``.
+    ``times`` (samples, default ``0 .. T-1``) may exceed ``T``: the bases are periodic.
+    Large ``h`` makes the bases nearly cosines; ``h = 1`` (default) keeps a few harmonics.
+    """
+    T = _check_length(T)
+    if not width > 0:
+        raise ValueError(f"width must be > 0, found {width}")
+    t = np.arange(T) if times is None else np.asarray(times, dtype=np.float64)
+    z = t[:, None] / T
+    c = np.arange(n_basis) / n_basis
+    logits = np.cos(2 * np.pi * frequency * (z - c)) / width
+    b = np.exp(logits - logits.max(axis=1, keepdims=True))
+    return b / b.sum(axis=1, keepdims=True)
+
+
+def multi_frequency_von_mises_basis(
+    T: int,
+    frequencies: Sequence[float] = (1, 2, 3, 4, 5),
+    n_offsets: int = 20,
+    *,
+    width: float = 1.0,
+    times: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """ProMP-VM-Mult (thesis 3.5.3): von Mises sets of several frequencies side by side.
+
+    Returns shape (len(times), len(frequencies) * n_offsets); each set is normalised on
+    its own, so the constant function lies in every set's span (ridge regression
+    handles the redundancy).
+    """
+    return np.hstack(
+        [von_mises_basis(T, n_offsets, frequency=f, width=width, times=times) for f in frequencies]
+    )
+
+
+def block_diagonal(basis: ArrayLike, n_dims: int) -> NDArray[np.float64]:
+    """Eq. (3.21): ``basis`` (T, n) repeated ``n_dims`` times block-diagonally, (T D, n D).
+
+    Rows are ordered by dimension then time (``y = [y^1; ...; y^D]``), as the weights.
+    """
+    basis = np.asarray(basis)
+    return np.kron(np.eye(n_dims), basis)

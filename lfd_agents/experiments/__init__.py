@@ -1,0 +1,1 @@
+"""Reproductions of the thesis experiments (one module per chapter)."""

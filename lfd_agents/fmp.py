@@ -1,0 +1,371 @@
+"""Fourier movement primitives (thesis chapter 3).
+
+:class:`FourierMP` represents a window of ``T`` samples of a ``D``-dimensional
+signal by its Fourier weights (Eqs. 3.1-3.9), learns their distribution with a
+Gaussian mixture fitted by EM with K-means initialisation (Eq. 3.10), maps partial
+trajectories to the Fourier domain (Algorithm 3, Eqs. 3.15-3.17) and tracks a
+Gaussian in the Fourier domain (Algorithm 4, Eqs. 3.18-3.19).
+
+Choices where the thesis is silent, all documented on the class:
+
+* Weights are the *independent half* of the real expansion (see
+  :mod:`lfd_agents.basis`), ``T`` values per dimension, so that the mixture's
+  covariances are well-posed; ``y = B v`` is exact. The DFT keeps the thesis's
+  unnormalised convention (Eq. 3.1).
+* Positions are divided by one scale, the standard deviation of all demonstration
+  samples (``scale_``), before the transform, so that ``lam`` and ``reg_covar`` do
+  not depend on the units of the data (metres or millimetres give the same model).
+* Eq. (3.15) is solved in its equivalent Woodbury form
+  ``w_j = mu_j + S_j B^T (B S_j B^T + lam I)^-1 (y - B mu_j)``, which needs no
+  inverse of the (near-singular) covariance; Eq. (3.16) selects the component.
+* The tracking gain of Eq. (3.18), ``dt beta diag(S^-1)``, is set per component to
+  ``min(tracking_rate * max(diag S) / S_ii, 1)`` (``dt`` = one sample): the most
+  variable weight converges at ``tracking_rate`` per sample, better-known weights
+  faster, and no weight overshoots its target (a gain above 1 would oscillate).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.base import BaseEstimator
+from sklearn.mixture import GaussianMixture
+
+from lfd_agents._validation import check_fitted, check_positions, check_trajectories, seed_from
+from lfd_agents.basis import fourier_weights, real_fourier_basis
+
+Mode = Literal["mean", "sample"]
+
+
+class TrackResult(NamedTuple):
+    """Output of :meth:`FourierMP.track`.
+
+    ``positions`` (n, D) and ``covariances`` (n, D, D) at the window indices
+    ``indices`` (n,); ``component`` is the tracked Gaussian, ``weights`` the final
+    Fourier weights (T D,).
+    """
+
+    indices: NDArray[np.intp]
+    positions: NDArray[np.float64]
+    covariances: NDArray[np.float64]
+    component: int
+    weights: NDArray[np.float64]
+
+
+class FourierMP(BaseEstimator):
+    """Fourier movement primitive with a Gaussian-mixture weight distribution.
+
+    Parameters
+    ----------
+    n_components : int, default 10
+        Number of Gaussians ``M``.
+    reg_covar : float, default 1e-6
+        Added to the covariance diagonals (weight units: metres times samples).
+    lam : float, default 1e-8
+        Lagrange multiplier ``lambda`` of Eqs. (3.14)-(3.16).
+    tracking_rate : float, default 0.05
+        Convergence per sample of the most variable weight during tracking (see the
+        module docstring).
+    remap_samples : int, default 10
+        ``K`` of thesis 3.5.4: long generations re-map the last ``K`` samples into a
+        new window every ``T - K`` samples.
+    symmetrize : bool, default False
+        For discrete (point-to-point) motions: each demonstration ``y`` of length
+        ``T`` is extended to the periodic signal ``[y, reversed(y)]`` of length ``2T``
+        (footnote of 3.3.1); :meth:`sample` and :meth:`trajectory_from_weights` return
+        the first ``T`` samples.
+    max_iter : int, default 200
+        EM iterations.
+    random_state : int, numpy Generator or None
+        Seeds K-means/EM.
+
+    Attributes
+    ----------
+    n_samples_ : int
+        Window length ``T`` of the (possibly symmetrised) signal.
+    n_dims_ : int
+        ``D``.
+    basis_ : ndarray of shape (T, T)
+        ``B`` with ``y = B v`` per dimension.
+    scale_ : float
+        Positions are divided by it before the transform (see the module docstring).
+    training_weights_ : ndarray of shape (n_demos, T D)
+        Fourier weights of the scaled demonstrations, dimension-major.
+    mixture_weights_, means_, covariances_, precisions_
+        The fitted mixture (shapes (M,), (M, T D), (M, T D, T D), (M, T D, T D)).
+    converged_ : bool
+        Whether EM converged.
+    """
+
+    def __init__(
+        self,
+        *,
+        n_components: int = 10,
+        reg_covar: float = 1e-6,
+        lam: float = 1e-8,
+        tracking_rate: float = 0.05,
+        remap_samples: int = 10,
+        symmetrize: bool = False,
+        max_iter: int = 200,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        self.n_components = n_components
+        self.reg_covar = reg_covar
+        self.lam = lam
+        self.tracking_rate = tracking_rate
+        self.remap_samples = remap_samples
+        self.symmetrize = symmetrize
+        self.max_iter = max_iter
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, Y: ArrayLike) -> FourierMP:
+        """Learn the weight distribution of demonstrations ``Y`` of shape (n_demos, T, D)."""
+        if not 0 < self.tracking_rate <= 1:
+            raise ValueError(f"tracking_rate must be in (0, 1], found {self.tracking_rate}")
+        if not self.lam > 0:
+            raise ValueError(f"lam must be > 0, found {self.lam}")
+        data = check_trajectories(Y, owner="FourierMP", min_demos=max(self.n_components, 2))
+        if self.symmetrize:
+            data = np.concatenate([data, data[:, ::-1]], axis=1)
+        n_demos, T, D = data.shape
+        spread = float(np.std(data))
+        self.scale_ = spread if spread > 0 else 1.0
+        data = data / self.scale_
+        if not 1 <= self.remap_samples < T:
+            raise ValueError(
+                f"remap_samples must be in [1, T - 1] = [1, {T - 1}], found {self.remap_samples}"
+            )
+        self.n_samples_ = T
+        self.n_dims_ = D
+        self.basis_ = real_fourier_basis(T)
+        self.training_weights_ = fourier_weights(data.transpose(0, 2, 1)).reshape(n_demos, D * T)
+        mixture = GaussianMixture(
+            n_components=self.n_components,
+            covariance_type="full",
+            reg_covar=self.reg_covar,
+            max_iter=self.max_iter,
+            init_params="kmeans",
+            random_state=seed_from(self.random_state),
+        )
+        mixture.fit(self.training_weights_)
+        self.mixture_weights_ = mixture.weights_
+        self.means_ = mixture.means_
+        self.covariances_ = mixture.covariances_
+        self.precisions_ = mixture.precisions_
+        self.converged_ = bool(mixture.converged_)
+        self.lower_bound_ = float(mixture.lower_bound_)
+        return self
+
+    # ------------------------------------------------------------ weights
+    @property
+    def output_length(self) -> int:
+        """Samples returned by :meth:`sample`: ``T``, or ``T / 2`` when symmetrised."""
+        check_fitted(self, "basis_")
+        return self.n_samples_ // 2 if self.symmetrize else self.n_samples_
+
+    def trajectory_from_weights(self, w: ArrayLike) -> NDArray[np.float64]:
+        """Trajectories ``y = B^D w`` (Eq. 3.9 with Eq. 3.21).
+
+        Parameters
+        ----------
+        w : array-like of shape (..., T D)
+
+        Returns
+        -------
+        ndarray of shape (..., output_length, D)
+        """
+        check_fitted(self, "basis_")
+        w = np.asarray(w, dtype=np.float64)
+        T, D = self.n_samples_, self.n_dims_
+        if w.shape[-1] != T * D:
+            raise ValueError(f"w has {w.shape[-1]} values in its last axis, expected T D = {T * D}")
+        signals = w.reshape(*w.shape[:-1], D, T) @ self.basis_.T  # (..., D, T)
+        return self.scale_ * np.swapaxes(signals, -1, -2)[..., : self.output_length, :]
+
+    def sample(
+        self, n: int = 1, random_state: int | np.random.Generator | None = None
+    ) -> NDArray[np.float64]:
+        """``n`` trajectories drawn from the learned distribution, shape (n, output_length, D)."""
+        check_fitted(self, "basis_")
+        rng = np.random.default_rng(random_state)
+        components = rng.choice(self.n_components, size=n, p=self.mixture_weights_)
+        weights = np.empty((n, self.means_.shape[1]))
+        for k in np.unique(components):
+            rows = components == k
+            weights[rows] = rng.multivariate_normal(
+                self.means_[k], self.covariances_[k], size=rows.sum(), method="cholesky"
+            )
+        return self.trajectory_from_weights(weights)
+
+    # --------------------------------------------------------- partial map
+    def _observation_rows(self, indices: NDArray[np.intp]) -> NDArray[np.float64]:
+        """``B^D`` restricted to the time ``indices``: (K D, T D), dimension-major."""
+        rows = np.asarray(np.kron(np.eye(self.n_dims_), self.basis_[indices]), dtype=np.float64)
+        return rows
+
+    def map_partial(
+        self, y_partial: ArrayLike, indices: ArrayLike
+    ) -> tuple[NDArray[np.float64], int]:
+        """Algorithm 3: Fourier weights that reproduce a partial trajectory.
+
+        Parameters
+        ----------
+        y_partial : array-like of shape (K, D) (or (D,) for one point)
+            Observed positions.
+        indices : array-like of int, shape (K,)
+            Their time indices in the window, any subset of ``0 .. T-1``.
+
+        Returns
+        -------
+        weights : ndarray of shape (T D,)
+            ``w_K`` of Eq. (3.17).
+        component : int
+            ``j*`` of Eq. (3.16).
+        """
+        check_fitted(self, "basis_")
+        y = check_positions(
+            y_partial, self.n_dims_, name="y_partial", owner="FourierMP.map_partial"
+        )
+        idx = np.atleast_1d(np.asarray(indices))
+        if idx.shape != (y.shape[0],) or not np.issubdtype(idx.dtype, np.integer):
+            raise ValueError(
+                f"indices must be {y.shape[0]} integers, found {np.asarray(indices)!r}"
+            )
+        if np.any(idx < 0) or np.any(idx >= self.n_samples_):
+            raise ValueError(
+                f"indices must lie in [0, {self.n_samples_ - 1}], found {idx.tolist()}"
+            )
+        rows = self._observation_rows(idx)
+        target = y.T.reshape(-1) / self.scale_  # dimension-major, as the rows
+        best_cost, best = np.inf, (self.means_[0], 0)
+        for j in range(self.n_components):
+            s_bt = self.covariances_[j] @ rows.T
+            innovation = rows @ s_bt + self.lam * np.eye(rows.shape[0])
+            residual = target - rows @ self.means_[j]
+            alpha = np.linalg.solve(innovation, residual)
+            w = self.means_[j] + s_bt @ alpha
+            misfit = target - rows @ w
+            deviation = w - self.means_[j]
+            cost = (
+                misfit @ misfit
+                - self.lam * np.log(self.mixture_weights_[j])
+                + self.lam * deviation @ self.precisions_[j] @ deviation
+            )
+            if cost < best_cost:
+                best_cost, best = cost, (w, j)
+        return best[0], best[1]
+
+    # ------------------------------------------------------------- tracking
+    def tracking_gains(self, component: int) -> NDArray[np.float64]:
+        """Per-weight gains ``min(rate * max(diag S) / S_ii, 1)`` of the tracked Gaussian (T D,)."""
+        check_fitted(self, "basis_")
+        variances = np.diag(self.covariances_[component])
+        return np.minimum(self.tracking_rate * variances.max() / variances, 1.0)
+
+    def output_covariances(self, component: int, indices: ArrayLike) -> NDArray[np.float64]:
+        """Eq. (3.19): ``B_t S_j B_t^T`` at every index ``t``, shape (n, D, D)."""
+        check_fitted(self, "basis_")
+        idx = np.atleast_1d(np.asarray(indices))
+        rows = self.basis_[idx]  # (n, T)
+        T, D = self.n_samples_, self.n_dims_
+        cov = self.covariances_[component].reshape(D, T, D, T)
+        # (B S B^T)[t, d, v] = sum_ij B[t, i] S[d, i, v, j] B[t, j], in position units.
+        projected = np.einsum("divj,tj->tdvi", cov, rows)
+        return self.scale_**2 * np.einsum("ti,tdvi->tdv", rows, projected)
+
+    def track(
+        self,
+        y_partial: ArrayLike,
+        indices: ArrayLike,
+        *,
+        mode: Mode = "mean",
+        random_state: int | np.random.Generator | None = None,
+    ) -> TrackResult:
+        """Algorithm 4: map a partial trajectory, then track a Gaussian to the window's end.
+
+        The tracked target is the mean of the component chosen by :meth:`map_partial`
+        (``mode="mean"``) or a sample of it (``mode="sample"``). Returns the desired
+        positions (Eq. 3.19) at every index after the last observed one.
+        """
+        if mode not in ("mean", "sample"):
+            raise ValueError(f"mode must be 'mean' or 'sample', found {mode!r}")
+        return self._track(
+            y_partial, indices, mode=mode, random_state=random_state, covariances=True
+        )
+
+    def _track(
+        self,
+        y_partial: ArrayLike,
+        indices: ArrayLike,
+        *,
+        mode: Mode,
+        random_state: int | np.random.Generator | None,
+        covariances: bool,
+    ) -> TrackResult:
+        weights, component = self.map_partial(y_partial, indices)
+        last = int(np.max(indices))
+        target = self.means_[component]
+        if mode == "sample":
+            rng = np.random.default_rng(random_state)
+            target = rng.multivariate_normal(
+                target, self.covariances_[component], method="cholesky"
+            )
+        gains = self.tracking_gains(component)
+        steps = np.arange(last + 1, self.n_samples_)
+        D, T = self.n_dims_, self.n_samples_
+        positions = np.empty((steps.size, D))
+        w = weights.copy()
+        for n, t in enumerate(steps):
+            w = w + gains * (target - w)
+            positions[n] = w.reshape(D, T) @ self.basis_[t]
+        positions *= self.scale_
+        cov = (
+            self.output_covariances(component, steps)
+            if covariances
+            else np.zeros((steps.size, D, D))
+        )
+        return TrackResult(steps, positions, cov, component, w)
+
+    def generate(
+        self,
+        start: ArrayLike,
+        n_steps: int,
+        *,
+        mode: Mode = "mean",
+        random_state: int | np.random.Generator | None = None,
+    ) -> NDArray[np.float64]:
+        """A trajectory of any length from a start position (thesis 3.5.4).
+
+        The first window is tracked from ``start`` at index 0; every ``T - K`` samples
+        the last ``K = remap_samples`` samples are mapped into a new window (allowing a
+        change of Gaussian) and tracked to its end.
+
+        Returns
+        -------
+        ndarray of shape (n_steps, D)
+            Starts with ``start`` itself.
+        """
+        check_fitted(self, "basis_")
+        if int(n_steps) != n_steps or n_steps < 1:
+            raise ValueError(f"n_steps must be a positive integer, found {n_steps!r}")
+        first = check_positions(start, self.n_dims_, name="start", owner="FourierMP.generate")
+        if first.shape[0] != 1:
+            raise ValueError(f"FourierMP.generate: start must be one position ({self.n_dims_},)")
+        rng = np.random.default_rng(random_state)
+        K = self.remap_samples
+        out = [first]
+        total = 1
+        result = self._track(first, [0], mode=mode, random_state=rng, covariances=False)
+        out.append(result.positions)
+        total += result.positions.shape[0]
+        while total < n_steps:
+            recent = np.concatenate(out)[-K:]
+            result = self._track(
+                recent, np.arange(K), mode=mode, random_state=rng, covariances=False
+            )
+            out.append(result.positions)
+            total += result.positions.shape[0]
+        return np.concatenate(out)[:n_steps]

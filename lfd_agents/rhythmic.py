@@ -1,0 +1,153 @@
+"""Agents that learn a rhythmic skill from long demonstrations (thesis chapter 3).
+
+:class:`FMPAgent` and :class:`ProMPAgent` ask the teacher for one long
+demonstration (a DEMONSTRATION query), cut the recorded tcp positions into windows
+(thesis 3.5.1) and fit a :class:`~lfd_agents.fmp.FourierMP` or a
+:class:`~lfd_agents.promp.ProMP`. ``predict(context)`` generates a movement of
+``n_steps`` samples from the context, the initial tcp position.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.base import clone
+
+from lfd_agents._validation import check_fitted
+from lfd_agents.fmp import FourierMP
+from lfd_agents.promp import ProMP, promp_vm_mixture
+from lfd_agents.protocol import BaseAgent, Modality, Result
+from lfd_envs.data.rhythmic import WINDOW_LENGTH, WINDOW_STRIDE, cut_windows
+from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
+
+
+class RhythmicAgent(BaseAgent):
+    """Shared machinery of :class:`FMPAgent` and :class:`ProMPAgent`.
+
+    Parameters
+    ----------
+    estimator : FourierMP or ProMP
+        Cloned and fitted on the windows of every demonstration received.
+    window, stride : int
+        Windowing of the demonstrations (samples), thesis 3.5.1.
+    columns : sequence of str
+        Recorded columns that make up the movement (the tcp position by default).
+    n_steps : int, default 400
+        Length of a predicted movement (20 s at 20 Hz).
+    random_state : int, numpy Generator or None
+        Seeds the estimator.
+
+    Attributes
+    ----------
+    model_ : FourierMP or ProMP
+        The fitted estimator.
+    windows_ : ndarray of shape (n_windows, window, D)
+        The training windows.
+    dt_ : float
+        Sampling period of the demonstrations (s).
+    """
+
+    def __init__(
+        self,
+        estimator: FourierMP | ProMP,
+        *,
+        window: int = WINDOW_LENGTH,
+        stride: int = WINDOW_STRIDE,
+        columns: Sequence[str] = TCP_POSITION_COLUMNS,
+        n_steps: int = 400,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        super().__init__(random_state=random_state)
+        self.estimator = estimator
+        self.window = window
+        self.stride = stride
+        self.columns = tuple(columns)
+        self.n_steps = n_steps
+
+    def _propose(self) -> tuple[Modality, None, None, Mapping[str, Any]]:
+        return Modality.DEMONSTRATION, None, None, {"strategy": "one long demonstration"}
+
+    def _learn(self, results: list[Result]) -> None:
+        windows, periods = [], []
+        for result in self.results_:
+            if result.modality is not Modality.DEMONSTRATION:
+                continue
+            trajectory = result.trajectory
+            keep = trajectory.time >= float(result.info.get("lead_in", 0.0)) - 1e-9
+            windows.append(
+                cut_windows(trajectory[list(self.columns)][keep], self.window, self.stride)
+            )
+            periods.append(float(np.median(np.diff(trajectory.time))))
+        self.windows_ = np.concatenate(windows)
+        self.dt_ = float(np.median(periods))
+        estimator = clone(self.estimator)
+        if getattr(estimator, "random_state", None) is None:
+            estimator.set_params(random_state=int(self.rng_.integers(2**31 - 1)))
+        self.model_ = estimator.fit(self.windows_)
+
+    def predict(self, context: ArrayLike) -> Trajectory:
+        """A movement of ``n_steps`` samples starting at the tcp position ``context``."""
+        check_fitted(self, "model_")
+        start = np.asarray(context, dtype=np.float64)
+        positions = self._generate(start)
+        time = self.dt_ * np.arange(positions.shape[0], dtype=np.float64)
+        return Trajectory(time, positions, self.columns)
+
+    def _generate(self, start: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.model_.generate(start, self.n_steps)
+
+
+class FMPAgent(RhythmicAgent):
+    """Fourier movement primitive agent (``mode`` "mean" or "sample" for predictions)."""
+
+    def __init__(
+        self,
+        estimator: FourierMP | None = None,
+        *,
+        mode: str = "mean",
+        window: int = WINDOW_LENGTH,
+        stride: int = WINDOW_STRIDE,
+        columns: Sequence[str] = TCP_POSITION_COLUMNS,
+        n_steps: int = 400,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        super().__init__(
+            FourierMP() if estimator is None else estimator,
+            window=window,
+            stride=stride,
+            columns=columns,
+            n_steps=n_steps,
+            random_state=random_state,
+        )
+        self.mode = mode
+
+    def _generate(self, start: NDArray[np.float64]) -> NDArray[np.float64]:
+        # predict() must not change the agent: a fixed seed per call for sample mode.
+        model: FourierMP = self.model_
+        return model.generate(start, self.n_steps, mode=self.mode, random_state=0)  # type: ignore[arg-type]
+
+
+class ProMPAgent(RhythmicAgent):
+    """ProMP agent; by default ProMP-VM with 10 Gaussians on the windows (``f = 3``)."""
+
+    def __init__(
+        self,
+        estimator: ProMP | None = None,
+        *,
+        window: int = WINDOW_LENGTH,
+        stride: int = WINDOW_STRIDE,
+        columns: Sequence[str] = TCP_POSITION_COLUMNS,
+        n_steps: int = 400,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        super().__init__(
+            promp_vm_mixture() if estimator is None else estimator,
+            window=window,
+            stride=stride,
+            columns=columns,
+            n_steps=n_steps,
+            random_state=random_state,
+        )
