@@ -61,8 +61,15 @@ class FourierMP(BaseEstimator):
     ----------
     n_components : int, default 10
         Number of Gaussians ``M``.
-    reg_covar : float, default 1e-6
-        Added to the covariance diagonals (weight units: metres times samples).
+    reg_covar : float, default 1e-2
+        Added to the covariance diagonals, in the units of the scaled weights. White
+        noise of standard deviation ``s`` (in units of ``scale_``) has a weight
+        variance of ``T s^2 / 2``; 1e-2 is ``s`` of about 1 % for ``T = 120``. A floor at
+        that level matters: with about 20 windows per Gaussian in 360 dimensions the
+        sample covariance is rank-deficient, and a vanishing floor makes
+        :meth:`map_partial` explain a start outside the data (e.g. above a board the
+        demonstrations never left) with huge excursions along spuriously correlated
+        directions (metres, measured) instead of a local correction.
     lam : float, default 1e-8
         Lagrange multiplier ``lambda`` of Eqs. (3.14)-(3.16).
     tracking_rate : float, default 0.05
@@ -103,7 +110,7 @@ class FourierMP(BaseEstimator):
         self,
         *,
         n_components: int = 10,
-        reg_covar: float = 1e-6,
+        reg_covar: float = 1e-2,
         lam: float = 1e-8,
         tracking_rate: float = 0.05,
         remap_samples: int = 10,

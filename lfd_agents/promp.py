@@ -57,8 +57,10 @@ class ProMP(BaseEstimator):
         initialisation).
     ridge : float, default 1e-6
         Ridge factor of the weight regression (scaled units).
-    reg_covar : float, default 1e-6
-        Added to the covariance diagonals (scaled units).
+    reg_covar : float, default 1e-4
+        Added to the covariance diagonals (scaled units: weights of normalised bases
+        are positions, so 1e-4 is a floor of 1 % of the data's standard deviation, the
+        same level as :class:`~lfd_agents.fmp.FourierMP`'s default).
     observation_noise : float, default 1e-6
         Variance of a conditioning observation (scaled units).
     max_iter : int, default 200
@@ -90,7 +92,7 @@ class ProMP(BaseEstimator):
         frequencies: Sequence[float] = (1, 2, 3, 4, 5),
         n_components: int = 1,
         ridge: float = 1e-6,
-        reg_covar: float = 1e-6,
+        reg_covar: float = 1e-4,
         observation_noise: float = 1e-6,
         max_iter: int = 200,
         random_state: int | np.random.Generator | None = None,

@@ -1,0 +1,79 @@
+"""Basis functions against closed forms and numpy's FFT."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lfd_agents import basis
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(min_value=2, max_value=64), st.integers(min_value=0, max_value=2**16))
+def test_fourier_mapping_round_trips_exactly(T: int, seed: int) -> None:
+    y = np.random.default_rng(seed).normal(size=(3, T))
+    v = basis.fourier_weights(y)
+    B = basis.real_fourier_basis(T)
+    np.testing.assert_allclose(v @ B.T, y, atol=1e-10)
+    # The independent half rebuilds the full expansion of Eqs. (3.7)-(3.9) ...
+    w = basis.independent_to_full(v, T)
+    np.testing.assert_allclose(w[..., :T] + 1j * w[..., T:], np.fft.fft(y), atol=1e-9)
+    np.testing.assert_allclose(np.real(basis.fourier_basis(T) @ w.T).T, y, atol=1e-10)
+    np.testing.assert_allclose(basis.full_to_independent(w, T), v, atol=1e-12)
+    # ... whose imaginary parts at DC (and Nyquist for even T) are identically zero.
+    assert np.all(w[..., T] == 0)
+    if T % 2 == 0:
+        assert np.allclose(w[..., T + T // 2], 0, atol=1e-9)
+
+
+def test_dft_matrices_match_equations_3_2_to_3_8() -> None:
+    T = 12
+    psi = basis.dft_matrix(T)
+    y = np.random.default_rng(1).normal(size=T)
+    np.testing.assert_allclose(psi @ y, np.fft.fft(y), atol=1e-12)
+    np.testing.assert_allclose(basis.inverse_dft_matrix(T) @ (psi @ y), y, atol=1e-12)
+    a = basis.real_expansion(T)
+    w_tilde = psi @ y
+    np.testing.assert_allclose(
+        a @ np.concatenate([w_tilde.real, w_tilde.imag]), w_tilde, atol=1e-12
+    )
+    assert np.linalg.cond(basis.real_fourier_basis(T)) == pytest.approx(np.sqrt(2), rel=1e-9)
+
+
+def test_rbf_basis_follows_chapter_5_footnote() -> None:
+    T, N = 120, 20
+    phi = basis.rbf_basis(T, N)
+    np.testing.assert_allclose(phi.sum(axis=1), 1.0)
+    h = ((T - 1) / N) ** 2
+    centres = np.linspace(-2 * h, T + 2 * h, N)
+    raw = np.exp(-((np.arange(T)[:, None] - centres) ** 2) / (2 * h))
+    np.testing.assert_allclose(phi, raw / raw.sum(axis=1, keepdims=True), rtol=1e-9)
+
+
+def test_von_mises_bases_equation_3_22_and_periodicity() -> None:
+    T, n = 40, 20
+    phi = basis.von_mises_basis(T, n, frequency=1.0, width=0.5)
+    z = np.arange(T)[:, None] / T
+    raw = np.exp(np.cos(2 * np.pi * (z - np.arange(n) / n)) / 0.5)
+    np.testing.assert_allclose(phi, raw / raw.sum(axis=1, keepdims=True), rtol=1e-10)
+    later = basis.von_mises_basis(T, n, width=0.5, times=np.arange(T) + T)
+    np.testing.assert_allclose(later, phi, atol=1e-12)
+    multi = basis.multi_frequency_von_mises_basis(120, (1, 2, 3, 4, 5), 20)
+    assert multi.shape == (120, 100)
+
+
+def test_block_diagonal_equation_3_21() -> None:
+    b = np.arange(6.0).reshape(3, 2)
+    block = basis.block_diagonal(b, 3)
+    assert block.shape == (9, 6)
+    np.testing.assert_array_equal(block[3:6, 2:4], b)
+    assert np.all(block[:3, 2:] == 0)
+
+
+def test_basis_errors() -> None:
+    with pytest.raises(ValueError, match="T must be an integer >= 2"):
+        basis.dft_matrix(1)
+    with pytest.raises(ValueError, match="width must be > 0"):
+        basis.rbf_basis(10, 3, width=0.0)
