@@ -65,7 +65,7 @@ def table_3_1(
         grid = HeatmapGrid.from_demonstrations(windows)
         truth = grid.heatmap(windows)
         row: dict[str, float] = {"seed": float(seed), "n_windows": float(windows.shape[0])}
-        models = {
+        models: dict[str, FourierMP | ProMP] = {
             "fmp": FourierMP(n_components=10, random_state=seed),
             "mult": promp_vm_mult(n_components=10, random_state=seed),
         }
@@ -192,25 +192,25 @@ def limit_cycles(
             frequency=round(periods_per_window), n_components=10, random_state=seed
         ).fit(windows),
     }
-    starts = default_starts(dataset) if starts is None else starts
+    chosen: dict[str, ArrayLike] = dict(default_starts(dataset)) if starts is None else dict(starts)
     points = dataset.positions
     distances: dict[str, dict[str, float]] = {}
     trajectories: dict[str, dict[str, NDArray[np.float64]]] = {}
     for name, model in models.items():
         distances[name], trajectories[name] = {}, {}
-        for label, start in starts.items():
+        for label, start in chosen.items():
             trajectory = model.generate(np.asarray(start, dtype=np.float64), n_steps)
             distances[name][label] = limit_cycle_distance(trajectory, points, last=period)
             trajectories[name][label] = trajectory
     start_distance = {
-        label: limit_cycle_distance(np.atleast_2d(s), points, last=1) for label, s in starts.items()
+        label: limit_cycle_distance(np.atleast_2d(s), points, last=1) for label, s in chosen.items()
     }
     return {
         "period": period,
         "distances": distances,
         "start_distance": start_distance,
         "trajectories": trajectories,
-        "starts": {k: np.asarray(v).tolist() for k, v in starts.items()},
+        "starts": {k: np.asarray(v).tolist() for k, v in chosen.items()},
     }
 
 
@@ -290,13 +290,13 @@ def wiping_on_robot(
     import lfd_envs  # noqa: F401 (registers the ids)
     from lfd_agents.rhythmic import FMPAgent
     from lfd_agents.runner import run
+    from lfd_envs.env import unwrap
     from lfd_envs.oracles.rhythmic import RhythmicOracle
 
     env = gym.make("lfd/PandaWiping-v0")
-    base = env.unwrapped
-    oracle = base.oracle
-    if duration is not None:
-        oracle = _FixedDurationOracle(RhythmicOracle(base), duration)
+    base = unwrap(env)
+    teacher = RhythmicOracle(base)
+    oracle: Any = teacher if duration is None else _FixedDurationOracle(teacher, duration)
     test = wiping_starts() if starts is None else np.asarray(starts, dtype=np.float64)
     agent = FMPAgent(
         mode=mode,
