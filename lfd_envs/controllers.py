@@ -23,6 +23,7 @@ does not write ``data.ctrl``: the caller decides when torques are applied.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -30,7 +31,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.physics import PandaIndices, arm_jacobian, full_mass_matrix, quat_error
+from lfd_envs.physics import PandaIndices, arm_jacobian, quat_error
 from lfd_envs.robot import panda
 
 #: Joint stiffness (N m/rad) of :func:`joint_pd_torques`, Franka's joint-impedance example.
@@ -95,9 +96,7 @@ def joint_pd_torques(
     qd = data.qvel[robot.arm_dof]
     tau = kp * (q_d - q) + kd * (qd_d - qd) + data.qfrc_bias[robot.arm_dof]
     if qdd_desired is not None:
-        qdd_d = _vector(qdd_desired, 7, "qdd_desired")
-        mass = full_mass_matrix(model, data)[np.ix_(robot.arm_dof, robot.arm_dof)]
-        tau = tau + mass @ qdd_d
+        tau = tau + _arm_inertia_times(model, data, robot, _vector(qdd_desired, 7, "qdd_desired"))
     return clip_torques(tau)
 
 
@@ -143,38 +142,86 @@ class ImpedanceGains:
         object.__setattr__(
             self, "nullspace_posture", _vector(self.nullspace_posture, 7, "nullspace_posture")
         )
+        # Computed once: the controller runs at every physics step.
+        object.__setattr__(self, "_world", self._rotated(stiffness))
+        object.__setattr__(self, "_world_sqrt", self._rotated(np.sqrt(stiffness)))
+
+    def _rotated(self, diagonal: NDArray[np.float64]) -> NDArray[np.float64]:
+        rotation = self.frame
+        matrix = np.zeros((6, 6))
+        matrix[:3, :3] = rotation @ np.diag(diagonal[:3]) @ rotation.T
+        matrix[3:, 3:] = rotation @ np.diag(diagonal[3:]) @ rotation.T
+        return matrix
 
     def world_stiffness(self) -> NDArray[np.float64]:
         """Stiffness matrix (6, 6) in world coordinates."""
-        rotation = self.frame
-        matrix = np.zeros((6, 6))
-        matrix[:3, :3] = rotation @ np.diag(self.stiffness[:3]) @ rotation.T
-        matrix[3:, 3:] = rotation @ np.diag(self.stiffness[3:]) @ rotation.T
-        return matrix
+        return self._world.copy()  # type: ignore[attr-defined]
 
     def world_stiffness_sqrt(self) -> NDArray[np.float64]:
         """Symmetric square root (6, 6) of :meth:`world_stiffness`."""
-        rotation = self.frame
-        matrix = np.zeros((6, 6))
-        matrix[:3, :3] = rotation @ np.diag(np.sqrt(self.stiffness[:3])) @ rotation.T
-        matrix[3:, 3:] = rotation @ np.diag(np.sqrt(self.stiffness[3:])) @ rotation.T
-        return matrix
+        return self._world_sqrt.copy()  # type: ignore[attr-defined]
 
 
 def _task_space_inertia(
-    jacobian: NDArray[np.float64], mass: NDArray[np.float64], min_eig: float = 1e-6
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """``Lambda``, ``Lambda^1/2`` and ``M^-1 J^T`` with a floor on the eigenvalues of ``Lambda^-1``.
+    jacobian: NDArray[np.float64], mass_inv_jt: NDArray[np.float64], min_eig: float = 1e-6
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``Lambda = (J M^-1 J^T)^-1`` and ``Lambda^1/2`` from ``J`` (6, 7) and ``M^-1 J^T`` (7, 6).
 
-    The floor keeps the inverse finite at kinematic singularities.
+    A floor on the eigenvalues of ``Lambda^-1`` keeps the inverse finite at kinematic
+    singularities.
     """
-    mass_inv_jt = np.linalg.solve(mass, jacobian.T)
     inv_lambda = jacobian @ mass_inv_jt
     eigenvalues, vectors = np.linalg.eigh(0.5 * (inv_lambda + inv_lambda.T))
     eigenvalues = np.maximum(eigenvalues, min_eig)
     lam = (vectors / eigenvalues) @ vectors.T
     lam_sqrt = (vectors / np.sqrt(eigenvalues)) @ vectors.T
-    return lam, lam_sqrt, mass_inv_jt
+    return lam, lam_sqrt
+
+
+class _Workspace:
+    """Per-model scratch arrays, so that the controller allocates nothing per step."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.jac = np.zeros((6, model.nv))
+        self.minv_jt = np.zeros((6, model.nv))
+        self.vector = np.zeros(model.nv)
+        self.product = np.zeros(model.nv)
+
+
+_WORKSPACES: weakref.WeakKeyDictionary[mujoco.MjModel, _Workspace] = weakref.WeakKeyDictionary()
+
+
+def _workspace(model: mujoco.MjModel) -> _Workspace:
+    workspace = _WORKSPACES.get(model)
+    if workspace is None:
+        workspace = _WORKSPACES[model] = _Workspace(model)
+    return workspace
+
+
+def _arm_jacobian_and_mobility(
+    model: mujoco.MjModel, data: mujoco.MjData, robot: PandaIndices, site: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The site Jacobian on the arm (6, 7) and ``M^-1 J^T`` restricted to the arm (7, 6).
+
+    ``M^-1`` comes from MuJoCo's factorisation of the whole tree (``mj_solveM``), so the
+    fingers are free, as they are in the simulation.
+    """
+    ws = _workspace(model)
+    mujoco.mj_jacSite(model, data, ws.jac[:3], ws.jac[3:], site)
+    mujoco.mj_solveM(model, data, ws.minv_jt, ws.jac)
+    dofs = robot.arm_dof
+    return ws.jac[:, dofs].copy(), ws.minv_jt[:, dofs].T.copy()
+
+
+def _arm_inertia_times(
+    model: mujoco.MjModel, data: mujoco.MjData, robot: PandaIndices, qdd: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``(M qdd)`` on the arm joints for an acceleration of the arm joints only."""
+    ws = _workspace(model)
+    ws.vector[:] = 0.0
+    ws.vector[robot.arm_dof] = qdd
+    mujoco.mj_mulM(model, data, ws.product, ws.vector)
+    return ws.product[robot.arm_dof].copy()
 
 
 def cartesian_impedance_torques(
@@ -221,29 +268,48 @@ def cartesian_impedance_torques(
     norm = np.linalg.norm(q_d)
     if not norm > 0:
         raise ValueError("quat_desired must be a non-zero quaternion")
-    q_d = q_d / norm
     twist_d = np.zeros(6)
     if vel_desired is not None:
         twist_d[:3] = _vector(vel_desired, 3, "vel_desired")
     if angvel_desired is not None:
         twist_d[3:] = _vector(angvel_desired, 3, "angvel_desired")
+    acc_d = None if acc_desired is None else _vector(acc_desired, 3, "acc_desired")
+    return impedance_torques_unchecked(
+        model, data, robot, site_id, p_d, q_d / norm, twist_d, acc_d, gains
+    )
 
+
+def impedance_torques_unchecked(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot: PandaIndices,
+    site: int,
+    pos_desired: NDArray[np.float64],
+    quat_desired: NDArray[np.float64],
+    twist_desired: NDArray[np.float64],
+    acc_desired: NDArray[np.float64] | None,
+    gains: ImpedanceGains,
+) -> NDArray[np.float64]:
+    """:func:`cartesian_impedance_torques` without input checks, for the control loop.
+
+    ``quat_desired`` must be a unit quaternion and ``twist_desired`` the stacked (6,)
+    linear and angular velocity.
+    """
     dofs = robot.arm_dof
-    jac = arm_jacobian(model, data, site_id, dofs)
-    mass = full_mass_matrix(model, data)[np.ix_(dofs, dofs)]
+    jac, mass_inv_jt = _arm_jacobian_and_mobility(model, data, robot, site)
     qd = data.qvel[dofs]
     quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, data.site_xmat[site_id])
-    error = np.concatenate([p_d - data.site_xpos[site_id], quat_error(q_d, quat)])
+    mujoco.mju_mat2Quat(quat, data.site_xmat[site])
+    error = np.concatenate([pos_desired - data.site_xpos[site], quat_error(quat_desired, quat)])
 
-    lam, lam_sqrt, mass_inv_jt = _task_space_inertia(jac, mass)
-    k_sqrt = gains.world_stiffness_sqrt()
+    lam, lam_sqrt = _task_space_inertia(jac, mass_inv_jt)
+    k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
     damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
-    wrench = gains.world_stiffness() @ error + damping @ (twist_d - jac @ qd)
+    wrench = gains._world @ error + damping @ (twist_desired - jac @ qd)  # type: ignore[attr-defined]
     if acc_desired is not None:
         # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
         # wherever the task-space inertia couples translation and rotation.
-        wrench += lam @ np.concatenate([_vector(acc_desired, 3, "acc_desired"), np.zeros(3)])
+        wrench += lam[:, :3] @ acc_desired
 
     q = data.qpos[robot.arm_qpos]
     k_null = gains.nullspace_stiffness

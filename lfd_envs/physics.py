@@ -241,9 +241,21 @@ class Physics:
 
     # --------------------------------------------------------------- dynamics
     def arm_mass_matrix(self) -> NDArray[np.float64]:
-        """Joint-space inertia of the arm (fingers locked), shape (7, 7), armature included."""
-        dof = self.robot.arm_dof
-        return full_mass_matrix(self.model, self.data)[np.ix_(dof, dof)]
+        """Joint-space inertia of the arm (fingers locked), shape (7, 7), armature included.
+
+        Built column by column with ``mj_mulM`` (sparse), so its cost does not grow with
+        the objects in the scene.
+        """
+        dofs = self.robot.arm_dof
+        unit = np.zeros(self.model.nv)
+        column = np.zeros(self.model.nv)
+        matrix = np.empty((dofs.size, dofs.size))
+        for j, dof in enumerate(dofs):
+            unit[:] = 0.0
+            unit[dof] = 1.0
+            mujoco.mj_mulM(self.model, self.data, column, unit)
+            matrix[:, j] = column[dofs]
+        return matrix
 
     def arm_bias(self) -> NDArray[np.float64]:
         """Gravity, Coriolis and centrifugal torques on the arm joints (N m), shape (7,)."""

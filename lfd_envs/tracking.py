@@ -80,19 +80,23 @@ def track(
     setpoints = reference(data.time + model.opt.timestep * np.arange(n_steps))
     robot = physics.robot
     squared_error = 0.0
+    if setpoints.space == "task":
+        assert setpoints.quat is not None and setpoints.angvel is not None
+        twists = np.hstack([setpoints.velocity, setpoints.angvel])
+        quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
     for k in range(n_steps):
         mujoco.mj_step1(model, data)
         if setpoints.space == "task":
-            assert setpoints.quat is not None and setpoints.angvel is not None
-            tau = controllers.cartesian_impedance_torques(
+            tau = controllers.impedance_torques_unchecked(
                 model,
                 data,
+                robot,
+                robot.tcp_site,
                 setpoints.position[k],
-                setpoints.quat[k],
-                setpoints.velocity[k],
-                setpoints.angvel[k],
+                quats[k],
+                twists[k],
                 setpoints.acceleration[k],
-                gains=settings.impedance,
+                settings.impedance,
             )
             measured = data.site_xpos[robot.tcp_site]
         else:

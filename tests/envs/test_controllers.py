@@ -119,10 +119,9 @@ def test_damping_design_is_critical_for_a_scalar_system() -> None:
     a = rng.normal(size=(7, 7))
     mass = a @ a.T + 7 * np.eye(7)
     jac = rng.normal(size=(6, 7))
-    lam, lam_sqrt, mass_inv_jt = _task_space_inertia(jac, mass, min_eig=0.0)
+    lam, lam_sqrt = _task_space_inertia(jac, np.linalg.solve(mass, jac.T), min_eig=0.0)
     np.testing.assert_allclose(lam, np.linalg.inv(jac @ np.linalg.inv(mass) @ jac.T), rtol=1e-8)
     np.testing.assert_allclose(lam_sqrt @ lam_sqrt, lam, rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(mass_inv_jt, np.linalg.solve(mass, jac.T))
     # 1-D: zeta (sqrt(m) sqrt(k) + sqrt(k) sqrt(m)) = 2 zeta sqrt(k m).
     m, k = 3.0, 200.0
     assert np.sqrt(m) * np.sqrt(k) + np.sqrt(k) * np.sqrt(m) == pytest.approx(2 * np.sqrt(k * m))
