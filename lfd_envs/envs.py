@@ -20,3 +20,26 @@ def make_wiping(
 
     task = WipingTask(episode_duration=episode_duration, press_force=press_force)
     return LfdEnv(task, oracle=RhythmicOracle, **env_kwargs)
+
+
+def make_pouring(context_dims: int, **env_kwargs: Any) -> LfdEnv:
+    """``lfd/PandaPouring{1,2,3}D-v0``: see :class:`lfd_envs.tasks.pouring.PouringTask`."""
+    from lfd_envs.oracles.pouring import PouringOracle
+    from lfd_envs.tasks.pouring import PouringTask
+
+    return LfdEnv(PouringTask(context_dims), oracle=PouringOracle, **env_kwargs)
+
+
+def make_pouring_1d(**env_kwargs: Any) -> LfdEnv:
+    """``lfd/PandaPouring1D-v0``: context = pitcher fill."""
+    return make_pouring(1, **env_kwargs)
+
+
+def make_pouring_2d(**env_kwargs: Any) -> LfdEnv:
+    """``lfd/PandaPouring2D-v0``: context = (pitcher fill, desired mug fill)."""
+    return make_pouring(2, **env_kwargs)
+
+
+def make_pouring_3d(**env_kwargs: Any) -> LfdEnv:
+    """``lfd/PandaPouring3D-v0``: context = (pitcher fill, desired mug fill, grasp height)."""
+    return make_pouring(3, **env_kwargs)

@@ -2,19 +2,25 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike
 
-from lfd_envs.env import unwrap
+from lfd_envs.env import LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
+from lfd_envs.reference import Reference
+
+#: A closed-loop movement: called at every control period with the environment, it
+#: returns the reference to track during that period.
+Policy = Callable[[LfdEnv], Reference]
 
 
 def execute(
     env: gym.Env[Any, Any],
-    trajectory: Trajectory,
+    trajectory: Trajectory | Policy,
     context: ArrayLike | None = None,
     seed: int | None = None,
     *,
@@ -26,11 +32,13 @@ def execute(
     ----------
     env : gymnasium.Env
         An lfd_envs environment (wrappers are looked through).
-    trajectory : Trajectory
+    trajectory : Trajectory or callable
         The movement, in the task's movement columns (``task.movement_columns``),
         time stamps relative to the episode start. Before its first sample the
         controller holds that sample; after its last sample it holds the last one
-        until the episode ends (time limit or task termination).
+        until the episode ends (time limit or task termination). A callable is a
+        closed-loop movement (a scripted teacher): ``policy(env)`` is called at every
+        control period and returns the :class:`~lfd_envs.reference.Reference` to track.
     context : array-like, optional
         The episode's context; sampled from the env's ``np_random`` when omitted.
     seed : int, optional
@@ -52,13 +60,18 @@ def execute(
     if context is not None:
         reset_options["context"] = context
     base.reset(seed=seed, options=reset_options)
-    reference = base.task.movement_reference(base.physics, trajectory)
+    policy = trajectory if callable(trajectory) else None
+    reference = (
+        None if policy is not None else base.task.movement_reference(base.physics, trajectory)
+    )
     times = [base.physics.time]
     rows = [base.task.record(base.physics)]
     total_reward = 0.0
     squared_errors = []
     while True:
-        _, reward, terminated, truncated, info = base.advance(reference)
+        _, reward, terminated, truncated, info = base.advance(
+            policy(base) if policy is not None else reference  # type: ignore[arg-type]
+        )
         total_reward += reward
         if info["sim_unstable"]:
             break
@@ -92,5 +105,5 @@ def execute(
         trajectory=recorded,
         task_cost=task_cost,
         info=outcome,
-        commanded=trajectory,
+        commanded=None if policy is not None else trajectory,  # type: ignore[arg-type]
     )

@@ -21,6 +21,10 @@ NAMESPACE = "lfd"
 ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
     # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
     ("PandaWiping-v0", "lfd_envs.envs:make_wiping", {}, 400),
+    # 7 s at 25 Hz (a 6 s movement, then 1 s for the balls to settle).
+    ("PandaPouring1D-v0", "lfd_envs.envs:make_pouring_1d", {}, 175),
+    ("PandaPouring2D-v0", "lfd_envs.envs:make_pouring_2d", {}, 175),
+    ("PandaPouring3D-v0", "lfd_envs.envs:make_pouring_3d", {}, 175),
 )
 
 

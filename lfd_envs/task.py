@@ -154,6 +154,25 @@ class Task(abc.ABC):
             )
         return Reference(movement, default_quat=physics.tcp_quat())
 
+    def segment_reference(
+        self,
+        physics: Physics,
+        begin: ArrayLike,
+        end: ArrayLike,
+        t0: float,
+        t1: float,
+    ) -> Reference:
+        """A linear move of the movement variables from ``begin`` to ``end`` over ``[t0, t1]``.
+
+        The shared building block of step-based actions and closed-loop teachers: it
+        goes through :meth:`movement_reference`, so the task's conversion to the
+        controller applies.
+        """
+        values = np.vstack([np.atleast_1d(begin), np.atleast_1d(end)]).astype(np.float64)
+        segment = Trajectory(np.array([t0, t1]), values, self.movement_columns)
+        reference = self.movement_reference(physics, segment)
+        return Reference(reference.trajectory, interpolation="linear")
+
     def after_substep(self, physics: Physics) -> None:  # noqa: B027
         """Update task state after every physics step (e.g. count particles); nothing by default."""
 

@@ -1,0 +1,258 @@
+"""The pouring teacher of thesis Section 4.6.1: a scripted closed-loop pourer.
+
+It watches the liquid (the balls) and tilts back in time. At every control period it
+estimates the balls that will end in the mug, those already in it plus those in the
+air above the stand, and:
+
+1. (3D only) carries the pitcher from the start pose to the pouring pose (its edge
+   above the mug, upright) with a minimum-jerk move of 1.5 s;
+2. tilts quickly until the first balls leave the pitcher, then keeps the flow near
+   15 balls/s (6 balls/s for the last 12): it tilts further while fewer balls left the
+   pitcher during the last 0.2 s and holds the angle otherwise;
+3. tilts back as soon as the estimate plus 0.15 s of the current flow reaches
+   ``target - lead`` (the balls already on the spout still fall), to the angle at which the flow started minus 0.5 rad, and at
+   least to 1.35 rad, below which nothing leaves through the spout notch;
+4. if the count settles short of the target, tilts forward again slowly;
+5. stops pouring at 5.5 s in any case and holds; when the pitcher holds too little for
+   the target (an infeasible context), it pours everything it can.
+
+For 1D the thesis used teleoperated demonstrations; :class:`TeleoperationVariability`
+adds a seeded human-like variability: a tilting speed scaled by a factor in [0.7, 1.3],
+a lead drawn from {lead - 1, lead, lead + 1} balls (over- and undershoot, corrected by
+step 4 when short), and a tremor of 0.01 rad RMS between 3 and 6 Hz on the commanded
+tilt. 2D and 3D demonstrations are deterministic.
+
+The demonstration is the *recorded* movement (tilt, or the 6-D pitcher pose), see
+:func:`demonstration_movement`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from lfd_envs.env import LfdEnv, unwrap
+from lfd_envs.execution import execute
+from lfd_envs.oracles.reach import minimum_jerk
+from lfd_envs.records import Demonstration, Trajectory
+from lfd_envs.reference import Reference
+from lfd_envs.tasks import pouring
+from lfd_envs.tasks.pouring import MAX_TILT, MOVEMENT_DURATION, PIVOT_START, PouringTask
+
+#: Samples of a demonstration's movement after resampling (thesis: "aligned using linear
+#: interpolation"); the ProMPs of chapter 4 use this length.
+DEMONSTRATION_SAMPLES = 100
+
+
+def demonstration_movement(
+    trajectory: Trajectory, columns: tuple[str, ...], n_samples: int = DEMONSTRATION_SAMPLES
+) -> Trajectory:
+    """The recorded movement resampled by linear interpolation to ``n_samples`` over 6 s."""
+    return trajectory.select(columns).resample(np.linspace(0.0, MOVEMENT_DURATION, n_samples))
+
+
+@dataclass(frozen=True)
+class TeleoperationVariability:
+    """Seeded human-like variability of the 1D teleoperated demonstrations."""
+
+    speed_range: tuple[float, float] = (0.7, 1.3)
+    lead_jitter: int = 1  # balls
+    tremor: float = 0.01  # (rad) RMS
+    tremor_band: tuple[float, float] = (3.0, 6.0)  # (Hz)
+
+
+class _Pourer:
+    """The closed-loop policy of one demonstration (see the module docstring)."""
+
+    FAST_RATE = 2.0  # (rad/s) until the first ball leaves
+    SLOW_RATE = 0.3  # (rad/s) while the flow is below the desired flow
+    FLOW = 15.0  # (balls/s) desired flow
+    FLOW_WINDOW = 0.2  # (s) over which the flow is measured
+    SLOW_ZONE = 12  # balls before the target where the desired flow drops to 40 %
+    BACK_RATE = 3.5  # (rad/s) when tilting back
+    ANTICIPATION = 0.15  # (s) of the current flow added to the estimate
+    BACK_MARGIN = 0.5  # (rad) below the angle at which the flow started
+    SAFE_TILT = 1.35  # (rad) below it nothing leaves through the spout notch
+    DEADLINE = 5.5  # (s) no pouring after this
+    APPROACH = 1.5  # (s) 3D: move to the pouring pose
+
+    def __init__(
+        self, task: PouringTask, lead: int, speed: float, tremor: NDArray[np.float64] | None
+    ) -> None:
+        self.task = task
+        self.lead = lead
+        self.speed = speed
+        self.tremor = tremor
+        self.tilt = 0.0
+        self.flow_angle: float | None = None
+        self.phase = "approach" if task.config.six_dof else "tilt"
+        self.last_values = task.start_movement()
+        self.settled_since: float | None = None
+        self.step = 0
+        self.poured: list[int] = []
+
+    def expected_in_mug(self, env: LfdEnv) -> int:
+        """Balls in the mug plus those in the air above the stand (they will land in it)."""
+        task = self.task
+        counts = task.count(env.physics)
+        positions = task.ball_positions(env.physics)
+        origin = env.physics.data.xpos[task._pitcher]
+        rotation = env.physics.data.xmat[task._pitcher].reshape(3, 3)
+        local = (positions - origin) @ rotation
+        in_pitcher = (
+            (np.abs(local[:, 0]) < pouring.PITCHER_HALF_WIDTH)
+            & (
+                np.abs(local[:, 1])
+                < pouring.PITCHER_HALF_WIDTH + pouring.WALL + pouring.BALL_RADIUS
+            )
+            & (local[:, 2] > 0.0)
+            & (local[:, 2] < pouring.PITCHER_HEIGHT + 2 * pouring.BALL_RADIUS)
+        )
+        rim = pouring.STAND_HEIGHT + pouring.MUG_BOTTOM + pouring.MUG_HEIGHT
+        radial = np.linalg.norm(positions[:, :2] - pouring.MUG_CENTRE, axis=1)
+        airborne = ~in_pitcher & (positions[:, 2] > rim) & (radial < 0.15)
+        return counts["balls_in_mug"] + int(airborne.sum())
+
+    def values(self, tilt: float) -> NDArray[np.float64]:
+        if not self.task.config.six_dof:
+            return np.array([tilt])
+        return np.array([*PIVOT_START, 0.0, -tilt, 0.0])
+
+    def __call__(self, env: LfdEnv) -> Reference:
+        task = self.task
+        dt = task.control_dt
+        t0 = env.physics.time
+        t1 = t0 + dt
+        target = task.target
+        if self.phase == "approach":
+            fraction = min(t1 / self.APPROACH, 1.0)
+            start = task.start_movement()
+            end = self.values(0.0)
+            values = minimum_jerk(start, end, np.array([fraction]))[0]
+            if fraction >= 1.0:
+                self.phase = "tilt"
+            return self._segment(env, values, t0, t1)
+        expected = self.expected_in_mug(env)
+        left = task.count(env.physics)["balls_left"]
+        self.poured.append(task.n_balls - left)
+        window = max(int(round(self.FLOW_WINDOW / dt)), 1)
+        recent = self.poured[-window - 1 :]
+        flow = (recent[-1] - recent[0]) / (dt * max(len(recent) - 1, 1))
+        feasible_goal = min(target, task.n_balls)
+        if t0 >= self.DEADLINE and self.phase in ("tilt", "pour", "resume"):
+            self.phase = "back"
+        if self.phase == "tilt":
+            self.tilt += self.FAST_RATE * self.speed * dt
+            if task.n_balls - left > 0 and self.flow_angle is None:
+                self.flow_angle = self.tilt
+                self.phase = "pour"
+        elif self.phase in ("pour", "resume"):
+            # Slow down for the last balls, so that the stop is precise.
+            near = expected >= target - self.SLOW_ZONE
+            desired = self.FLOW * self.speed * (0.4 if near or self.phase == "resume" else 1.0)
+            if flow < desired:
+                self.tilt += self.SLOW_RATE * self.speed * dt
+            # Anticipate the balls already on their way out: ANTICIPATION s of flow.
+            if expected + flow * self.ANTICIPATION >= target - self.lead and target <= task.n_balls:
+                self.phase = "back"
+        elif self.phase == "back":
+            flow_angle = self.flow_angle if self.flow_angle is not None else self.tilt
+            stop = min(flow_angle - self.BACK_MARGIN, self.SAFE_TILT)
+            self.tilt = max(self.tilt - self.BACK_RATE * dt, max(stop, 0.0))
+            if self.tilt <= max(stop, 0.0) + 1e-9:
+                self.phase = "hold"
+                self.settled_since = t1
+        elif self.phase == "hold":
+            settled = self.settled_since is not None and t1 - self.settled_since > 0.5
+            if settled and expected < feasible_goal - 1 and left > 0 and t1 < self.DEADLINE - 0.5:
+                self.phase = "resume"
+                assert self.flow_angle is not None
+                self.tilt = max(self.tilt, self.flow_angle - 0.05)
+        if left == 0 and self.phase in ("tilt", "pour", "resume"):
+            self.phase = "hold"
+            self.settled_since = t1
+        self.tilt = float(np.clip(self.tilt, 0.0, MAX_TILT))
+        command = self.tilt
+        if self.tremor is not None:
+            command += float(self.tremor[min(self.step, len(self.tremor) - 1)])
+        self.step += 1
+        return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
+
+    def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
+        reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
+        self.last_values = values
+        return reference
+
+
+class PouringOracle:
+    """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v0``.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The pouring environment the demonstrations are executed in.
+    lead : int, default 3
+        Balls before the target at which the pourer tilts back.
+    variability : TeleoperationVariability, optional
+        Human-like variability; by default on for 1D (teleoperation in the thesis) and
+        off for 2D and 3D (a scripted controller in the thesis).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        *,
+        lead: int = 3,
+        variability: TeleoperationVariability | None = None,
+    ) -> None:
+        self.env = env
+        base = unwrap(env)
+        if not isinstance(base.task, PouringTask):
+            raise TypeError("PouringOracle needs a pouring environment")
+        self.lead = lead
+        if variability is None and base.task.config.context_dims == 1:
+            variability = TeleoperationVariability()
+        self.variability = variability
+
+    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
+        """A recorded pour at ``context``; ``info`` adds the ``movement`` columns used."""
+        base = unwrap(self.env)
+        task = base.task
+        assert isinstance(task, PouringTask)
+        lead, speed, tremor = self.lead, 1.0, None
+        if self.variability is not None:
+            var = self.variability
+            speed = float(rng.uniform(*var.speed_range))
+            lead = self.lead + int(rng.integers(-var.lead_jitter, var.lead_jitter + 1))
+            n = int(round(base.episode_duration / task.control_dt)) + 2
+            time = task.control_dt * np.arange(n)
+            frequencies = rng.uniform(*var.tremor_band, 6)
+            phases = rng.uniform(0.0, 2 * np.pi, 6)
+            # Six unit sinusoids have a mean square of 3.
+            tremor = (
+                var.tremor
+                / np.sqrt(3.0)
+                * np.sin(2 * np.pi * np.outer(time, frequencies) + phases).sum(axis=1)
+            )
+        pourer_box: dict[str, _Pourer] = {}
+
+        def policy(env: LfdEnv) -> Reference:
+            if "pourer" not in pourer_box:
+                pourer_box["pourer"] = _Pourer(task, lead, speed, tremor)
+            return pourer_box["pourer"](env)
+
+        rollout = execute(base, policy, context=context)
+        info = dict(rollout.info)
+        info.update(
+            {
+                "movement_columns": list(task.movement_columns),
+                "oracle_lead": lead,
+                "oracle_speed": speed,
+            }
+        )
+        return dataclasses.replace(rollout, info=info)
