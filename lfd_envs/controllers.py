@@ -279,6 +279,68 @@ def cartesian_impedance_torques(
     )
 
 
+class ImpedanceDynamics:
+    """The configuration-dependent terms of the impedance law, refreshed on demand.
+
+    ``J``, ``M^-1 J^T``, ``Lambda``, the damping matrix and the null-space projector
+    change slowly with the configuration; :func:`~lfd_envs.tracking.track` may refresh
+    them every few physics steps (``ControllerSettings.dynamics_period``) while the
+    feedback on the measured pose and velocity is computed at every step.
+    """
+
+    def __init__(self) -> None:
+        self.jac = np.zeros((6, 7))
+        self.lam = np.zeros((6, 6))
+        self.damping = np.zeros((6, 6))
+        self.projector = np.eye(7)
+
+    def refresh(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        robot: PandaIndices,
+        site: int,
+        gains: ImpedanceGains,
+    ) -> None:
+        """Recompute every term at the current state."""
+        jac, mass_inv_jt = _arm_jacobian_and_mobility(model, data, robot, site)
+        lam, lam_sqrt = _task_space_inertia(jac, mass_inv_jt)
+        k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
+        self.jac = jac
+        self.lam = lam
+        self.damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+        # Dynamically consistent null-space projector N^T = I - J^T (Lambda J M^-1).
+        self.projector = np.eye(7) - jac.T @ (lam @ mass_inv_jt.T)
+
+    def torques(
+        self,
+        data: mujoco.MjData,
+        robot: PandaIndices,
+        site: int,
+        pos_desired: NDArray[np.float64],
+        quat_desired: NDArray[np.float64],
+        twist_desired: NDArray[np.float64],
+        acc_desired: NDArray[np.float64] | None,
+        gains: ImpedanceGains,
+    ) -> NDArray[np.float64]:
+        """The impedance torques with the stored terms and the measured state."""
+        dofs = robot.arm_dof
+        qd = data.qvel[dofs]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, data.site_xmat[site])
+        error = np.concatenate([pos_desired - data.site_xpos[site], quat_error(quat_desired, quat)])
+        wrench = gains._world @ error + self.damping @ (twist_desired - self.jac @ qd)  # type: ignore[attr-defined]
+        if acc_desired is not None:
+            # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
+            # wherever the task-space inertia couples translation and rotation.
+            wrench += self.lam[:, :3] @ acc_desired
+        q = data.qpos[robot.arm_qpos]
+        k_null = gains.nullspace_stiffness
+        tau_null = k_null * (gains.nullspace_posture - q) - 2.0 * np.sqrt(k_null) * qd
+        tau = self.jac.T @ wrench + self.projector @ tau_null + data.qfrc_bias[dofs]
+        return clip_torques(tau)
+
+
 def impedance_torques_unchecked(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -290,34 +352,16 @@ def impedance_torques_unchecked(
     acc_desired: NDArray[np.float64] | None,
     gains: ImpedanceGains,
 ) -> NDArray[np.float64]:
-    """:func:`cartesian_impedance_torques` without input checks, for the control loop.
+    """:func:`cartesian_impedance_torques` without input checks, every term fresh.
 
     ``quat_desired`` must be a unit quaternion and ``twist_desired`` the stacked (6,)
     linear and angular velocity.
     """
-    dofs = robot.arm_dof
-    jac, mass_inv_jt = _arm_jacobian_and_mobility(model, data, robot, site)
-    qd = data.qvel[dofs]
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, data.site_xmat[site])
-    error = np.concatenate([pos_desired - data.site_xpos[site], quat_error(quat_desired, quat)])
-
-    lam, lam_sqrt = _task_space_inertia(jac, mass_inv_jt)
-    k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
-    damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
-    wrench = gains._world @ error + damping @ (twist_desired - jac @ qd)  # type: ignore[attr-defined]
-    if acc_desired is not None:
-        # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
-        # wherever the task-space inertia couples translation and rotation.
-        wrench += lam[:, :3] @ acc_desired
-
-    q = data.qpos[robot.arm_qpos]
-    k_null = gains.nullspace_stiffness
-    tau_null = k_null * (gains.nullspace_posture - q) - 2.0 * np.sqrt(k_null) * qd
-    # Dynamically consistent null-space projector N^T = I - J^T (Lambda J M^-1).
-    projector = np.eye(7) - jac.T @ (lam @ mass_inv_jt.T)
-    tau = jac.T @ wrench + projector @ tau_null + data.qfrc_bias[dofs]
-    return clip_torques(tau)
+    dynamics = ImpedanceDynamics()
+    dynamics.refresh(model, data, robot, site, gains)
+    return dynamics.torques(
+        data, robot, site, pos_desired, quat_desired, twist_desired, acc_desired, gains
+    )
 
 
 class IKResult(NamedTuple):

@@ -31,6 +31,9 @@ class ControllerSettings:
     joint_damping: NDArray[np.float64] = field(
         default_factory=lambda: controllers.DEFAULT_JOINT_DAMPING.copy()
     )
+    #: Physics steps between refreshes of the impedance law's configuration-dependent
+    #: terms (Jacobian, task-space inertia, damping, null-space projector); 1 = every step.
+    dynamics_period: int = 1
 
 
 class TrackingOutcome(NamedTuple):
@@ -59,8 +62,10 @@ def track(
     At every step the set-point at the current time is computed, the controller of
     the reference's space turns it into torques (``mj_step1``, controller,
     ``mj_step2``, so that the controller sees consistent kinematics), the gripper
-    servo receives the reference's gripper value if it has one, and stability is
-    checked. Ends with ``mj_forward`` so that derived quantities match the state.
+    servo receives the reference's gripper value if it has one. Stability is checked
+    at the end (MuJoCo's warning counters and a finite state). Ends with the
+    kinematics (``mj_kinematics``, ``mj_comPos``) of the final state, so that
+    positions, sites and Jacobians match it; contact data stay those of the last step.
 
     Parameters
     ----------
@@ -73,7 +78,7 @@ def track(
     settings : ControllerSettings, optional
         Controller gains; defaults otherwise.
     on_substep : callable, optional
-        Called with ``physics`` after every physics step (not after an unstable one).
+        Called with ``physics`` after every physics step.
     """
     model, data = physics.model, physics.data
     settings = ControllerSettings() if settings is None else settings
@@ -84,11 +89,13 @@ def track(
         assert setpoints.quat is not None and setpoints.angvel is not None
         twists = np.hstack([setpoints.velocity, setpoints.angvel])
         quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
+        dynamics = controllers.ImpedanceDynamics()
     for k in range(n_steps):
         mujoco.mj_step1(model, data)
         if setpoints.space == "task":
-            tau = controllers.impedance_torques_unchecked(
-                model,
+            if k % settings.dynamics_period == 0:
+                dynamics.refresh(model, data, robot, robot.tcp_site, settings.impedance)
+            tau = dynamics.torques(
                 data,
                 robot,
                 robot.tcp_site,
@@ -115,10 +122,14 @@ def track(
         if setpoints.gripper is not None:
             data.ctrl[robot.gripper_actuator] = setpoints.gripper[k]
         mujoco.mj_step2(model, data)
-        reason = physics.unstable_reason()
-        if reason is not None:
-            return TrackingOutcome(reason, k + 1, float("nan"))
         if on_substep is not None:
             on_substep(physics)
-    mujoco.mj_forward(model, data)
+    # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
+    # and a non-finite state stays non-finite.
+    reason = physics.unstable_reason()
+    if reason is not None:
+        return TrackingOutcome(reason, n_steps, float("nan"))
+    # Positions only (no collision or constraint solve): what observations and counts read.
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
     return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(n_steps, 1))))

@@ -1,9 +1,13 @@
 """Demonstration datasets: generation by the oracles, saving and loading."""
 
+from lfd_envs.data.pouring import PouringDatabase, database_contexts, make_pouring_database
 from lfd_envs.data.rhythmic import RhythmicDataset, cut_periods, cut_windows, make_rhythmic_dataset
 from lfd_envs.data.storage import load_arrays, save_arrays
 
 __all__ = [
+    "PouringDatabase",
+    "database_contexts",
+    "make_pouring_database",
     "RhythmicDataset",
     "cut_periods",
     "cut_windows",

@@ -6,21 +6,23 @@ air above the stand, and:
 
 1. (3D only) carries the pitcher from the start pose to the pouring pose (its edge
    above the mug, upright) with a minimum-jerk move of 1.5 s;
-2. tilts quickly until the first balls leave the pitcher, then keeps the flow near
-   15 balls/s (6 balls/s for the last 12): it tilts further while fewer balls left the
-   pitcher during the last 0.2 s and holds the angle otherwise;
-3. tilts back as soon as the estimate plus 0.15 s of the current flow reaches
-   ``target - lead`` (the balls already on the spout still fall), to the angle at which the flow started minus 0.5 rad, and at
+2. tilts quickly to 0.25 rad before the angle at which balls start to leave for this
+   fill (a fit of measurements), slowly from there until they do, then keeps the flow
+   near 1.2 balls/s per ball still to pour (between 3 and 20 balls/s): it tilts further
+   while fewer balls left the pitcher during the last 0.2 s and holds the angle
+   otherwise;
+3. tilts back as soon as the estimate plus 0.15 s of the current flow (the balls on
+   the spout still leave) reaches ``target - lead``, to the angle at which the flow started minus 0.5 rad, and at
    least to 1.35 rad, below which nothing leaves through the spout notch;
-4. if the count settles short of the target, tilts forward again slowly;
-5. stops pouring at 5.5 s in any case and holds; when the pitcher holds too little for
+4. if the count settles short of the target, tilts forward again: quickly to just
+   before the angle at which the flow started, then slowly;
+5. stops pouring at 5.7 s in any case and holds; when the pitcher holds too little for
    the target (an infeasible context), it pours everything it can.
 
 For 1D the thesis used teleoperated demonstrations; :class:`TeleoperationVariability`
 adds a seeded human-like variability: a tilting speed scaled by a factor in [0.7, 1.3],
-a lead drawn from {lead - 1, lead, lead + 1} balls (over- and undershoot, corrected by
-step 4 when short), and a tremor of 0.01 rad RMS between 3 and 6 Hz on the commanded
-tilt. 2D and 3D demonstrations are deterministic.
+a lead drawn from {lead, lead + 1} balls (stopping a little early, then topping up in
+step 4), and a tremor of 0.01 rad RMS between 3 and 6 Hz on the commanded tilt. 2D and 3D demonstrations are deterministic.
 
 The demonstration is the *recorded* movement (tilt, or the 6-D pitcher pose), see
 :func:`demonstration_movement`.
@@ -60,7 +62,7 @@ def demonstration_movement(
 class TeleoperationVariability:
     """Seeded human-like variability of the 1D teleoperated demonstrations."""
 
-    speed_range: tuple[float, float] = (0.7, 1.3)
+    speed_range: tuple[float, float] = (0.8, 1.2)
     lead_jitter: int = 1  # balls
     tremor: float = 0.01  # (rad) RMS
     tremor_band: tuple[float, float] = (3.0, 6.0)  # (Hz)
@@ -70,15 +72,18 @@ class _Pourer:
     """The closed-loop policy of one demonstration (see the module docstring)."""
 
     FAST_RATE = 2.0  # (rad/s) until the first ball leaves
-    SLOW_RATE = 0.3  # (rad/s) while the flow is below the desired flow
-    FLOW = 15.0  # (balls/s) desired flow
+    SLOW_RATE = 0.5  # (rad/s) while the flow is below the desired flow
+    FLOW_GAIN = 1.5  # (1/s) desired flow per ball still to pour
+    MIN_FLOW = 3.0  # (balls/s)
+    MAX_FLOW = 25.0  # (balls/s)
     FLOW_WINDOW = 0.2  # (s) over which the flow is measured
-    SLOW_ZONE = 12  # balls before the target where the desired flow drops to 40 %
-    BACK_RATE = 3.5  # (rad/s) when tilting back
-    ANTICIPATION = 0.15  # (s) of the current flow added to the estimate
+    BACK_RATE = 2.5  # (rad/s) when tilting back (about joint 7's 2.61 rad/s limit)
+    SHORTFALL = 5  # balls the main pour stops short of the target, topped up slowly
+    SETTLE = 0.3  # (s) after a tilt back before the count is trusted
     BACK_MARGIN = 0.5  # (rad) below the angle at which the flow started
     SAFE_TILT = 1.35  # (rad) below it nothing leaves through the spout notch
-    DEADLINE = 5.5  # (s) no pouring after this
+    DEADLINE = 5.7  # (s) no pouring after this
+    APPROACH_MARGIN = 0.25  # (rad) below the predicted flow angle, where tilting slows
     APPROACH = 1.5  # (s) 3D: move to the pouring pose
 
     def __init__(
@@ -118,6 +123,25 @@ class _Pourer:
         airborne = ~in_pitcher & (positions[:, 2] > rim) & (radial < 0.15)
         return counts["balls_in_mug"] + int(airborne.sum())
 
+    @staticmethod
+    def extra_after_stop(flow: float, left: int) -> float:
+        """Balls that still leave after the tilt back, from the flow (balls/s) and the balls left.
+
+        A least-squares fit of 19 measured stops (fills 0.5-1, stops after 10-40 balls):
+        ``0.128 flow + 0.026 left + 0.97``, residual RMS 1.6 balls.
+        """
+        return 0.128 * flow + 0.026 * left + 0.97
+
+    @staticmethod
+    def predicted_flow_angle(n_balls: int) -> float:
+        """Tilt (rad) at which the first balls leave the pitcher, by fill.
+
+        A linear fit of measurements with a slow ramp (0.25 rad/s): 2.50 rad for 5 balls,
+        2.04 for 40, 1.76 for 70, 1.60 for 100 (``scripts/bench_pouring_physics.py``
+        prints the measurement).
+        """
+        return 2.5 - 0.009 * n_balls
+
     def values(self, tilt: float) -> NDArray[np.float64]:
         if not self.task.config.six_dof:
             return np.array([tilt])
@@ -144,21 +168,48 @@ class _Pourer:
         recent = self.poured[-window - 1 :]
         flow = (recent[-1] - recent[0]) / (dt * max(len(recent) - 1, 1))
         feasible_goal = min(target, task.n_balls)
-        if t0 >= self.DEADLINE and self.phase in ("tilt", "pour", "resume"):
+        if t0 >= self.DEADLINE and self.phase in ("tilt", "pour", "resume", "return"):
             self.phase = "back"
-        if self.phase == "tilt":
-            self.tilt += self.FAST_RATE * self.speed * dt
-            if task.n_balls - left > 0 and self.flow_angle is None:
+        if self.phase in ("tilt", "return"):
+            # Fast until just before the flow (first time: the angle at which balls start
+            # to leave, predicted from the fill; later: the measured one), then slowly.
+            if self.phase == "tilt":
+                close = self.tilt >= self.predicted_flow_angle(task.n_balls) - self.APPROACH_MARGIN
+            else:
+                close = False
+            self.tilt += (self.SLOW_RATE if close else self.FAST_RATE) * self.speed * dt
+            if self.phase == "tilt" and task.n_balls - left > 0:
                 self.flow_angle = self.tilt
                 self.phase = "pour"
+            elif (
+                self.phase == "return"
+                and self.flow_angle is not None
+                and self.tilt >= self.flow_angle - 0.15
+            ):
+                self.phase = "resume"
         elif self.phase in ("pour", "resume"):
-            # Slow down for the last balls, so that the stop is precise.
-            near = expected >= target - self.SLOW_ZONE
-            desired = self.FLOW * self.speed * (0.4 if near or self.phase == "resume" else 1.0)
+            # The desired flow shrinks with the balls still to pour (a proportional
+            # controller on the count), so that the stop is precise.
+            remaining = max(target - expected, 0)
+            desired = (
+                float(np.clip(self.FLOW_GAIN * remaining, self.MIN_FLOW, self.MAX_FLOW))
+                * self.speed
+            )
+            if self.phase == "resume":
+                desired = self.MIN_FLOW * self.speed
             if flow < desired:
                 self.tilt += self.SLOW_RATE * self.speed * dt
-            # Anticipate the balls already on their way out: ANTICIPATION s of flow.
-            if expected + flow * self.ANTICIPATION >= target - self.lead and target <= task.n_balls:
+            # Stop short on the main pour and top up slowly afterwards; anticipate the
+            # balls that still leave after the tilt back (a fit of measurements).
+            goal = (
+                target
+                if self.phase == "resume" or target <= self.SHORTFALL + 2
+                else target - self.SHORTFALL
+            )
+            if (
+                expected + self.extra_after_stop(flow, left) >= goal - self.lead
+                and target <= task.n_balls
+            ):
                 self.phase = "back"
         elif self.phase == "back":
             flow_angle = self.flow_angle if self.flow_angle is not None else self.tilt
@@ -168,12 +219,10 @@ class _Pourer:
                 self.phase = "hold"
                 self.settled_since = t1
         elif self.phase == "hold":
-            settled = self.settled_since is not None and t1 - self.settled_since > 0.5
-            if settled and expected < feasible_goal - 1 and left > 0 and t1 < self.DEADLINE - 0.5:
-                self.phase = "resume"
-                assert self.flow_angle is not None
-                self.tilt = max(self.tilt, self.flow_angle - 0.05)
-        if left == 0 and self.phase in ("tilt", "pour", "resume"):
+            settled = self.settled_since is not None and t1 - self.settled_since > self.SETTLE
+            if settled and expected < feasible_goal - 1 and left > 0 and t1 < self.DEADLINE - 0.7:
+                self.phase = "return"
+        if left == 0 and self.phase in ("tilt", "pour", "resume", "return"):
             self.phase = "hold"
             self.settled_since = t1
         self.tilt = float(np.clip(self.tilt, 0.0, MAX_TILT))
@@ -196,7 +245,7 @@ class PouringOracle:
     ----------
     env : gymnasium.Env
         The pouring environment the demonstrations are executed in.
-    lead : int, default 3
+    lead : int, default 0
         Balls before the target at which the pourer tilts back.
     variability : TeleoperationVariability, optional
         Human-like variability; by default on for 1D (teleoperation in the thesis) and
@@ -207,7 +256,7 @@ class PouringOracle:
         self,
         env: gym.Env[Any, Any],
         *,
-        lead: int = 3,
+        lead: int = 0,
         variability: TeleoperationVariability | None = None,
     ) -> None:
         self.env = env
@@ -228,7 +277,8 @@ class PouringOracle:
         if self.variability is not None:
             var = self.variability
             speed = float(rng.uniform(*var.speed_range))
-            lead = self.lead + int(rng.integers(-var.lead_jitter, var.lead_jitter + 1))
+            # Teleoperators stop a little early rather than overfill, then top up.
+            lead = self.lead + int(rng.integers(0, var.lead_jitter + 1))
             n = int(round(base.episode_duration / task.control_dt)) + 2
             time = task.control_dt * np.arange(n)
             frequencies = rng.uniform(*var.tremor_band, 6)

@@ -6,14 +6,16 @@ and pours them into a mug standing on a stand. A full mug holds 50 balls.
 Holding: the pitcher is a rigid part of the hand (a child body: a weld, not a grasp
 with friction), placed at the grasp height of the context.
 
-Physics choices (measured by ``scripts/bench_envs.py`` and the pouring bench in
+Physics choices (each lever measured against MuJoCo's defaults by
 ``scripts/bench_pouring_physics.py``): frictionless ball contacts (``condim`` 1, a
 liquid has little friction), balls with three slide joints instead of a free joint
 (frictionless spheres never spin, so this loses nothing and halves the degrees of
-freedom), balls of 1 cm radius, a 4 ms time step with the CG solver at 20
-iterations, and contact bits so that balls touch only each other, the containers and
-the stand (never the robot). Balls not used by a context are parked out of the scene
-without contacts and with gravity compensation.
+freedom), balls of 1 cm radius, a 4 ms time step, the CG solver at 10 iterations,
+and contact bits so that balls touch only each other, the containers and the stand
+(never the robot). Balls not used by a context are parked out of the scene without
+contacts and with gravity compensation. The pitcher has a lid with a spout notch
+narrower than the mug, so that the stream goes into it; at reset the balls are
+poured in and settled (see :meth:`PouringTask._settled_balls`).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ WALL = 0.008
 #: Where the pouring edge starts for 1D and 2D (world, m); the mug stands below it.
 PIVOT_START = np.array([0.45, 0.05, 0.40])
 #: Mug: inner radius and inner height (m); 12 wall segments and an 8 mm bottom. A "full"
-#: mug holds 50 balls, filled a little below its brim (about 57 fit to the brim).
+#: mug holds 50 balls, filled below its brim (about 60 fit to the brim, measured).
 MUG_RADIUS = 0.040
 MUG_HEIGHT = 0.075
 MUG_BOTTOM = 0.008
@@ -138,6 +140,30 @@ def measured_tilt(rotation: ArrayLike) -> float:
 
 
 @dataclass(frozen=True)
+class PouringPhysics:
+    """Simulation settings of the balls (defaults: the measured choice, see the module docstring).
+
+    ``scripts/bench_pouring_physics.py`` measures every lever against MuJoCo's defaults.
+    """
+
+    ball_joints: str = "slide"  # "slide" (3 translations) or "free"
+    condim: int = 1  # 1: frictionless ball contacts; 3: with friction
+    friction: float = 0.3  # used when condim > 1
+    solver: str = "CG"  # "CG", "Newton" or "PGS"
+    iterations: int = 10
+    timestep: float = 0.004  # (s)
+    #: (N s/m) linear drag on each ball (slide joints only). Off: measured, a drag of
+    #: 0.04 (0.1 s for a 4 g ball) made the flow trickle on after a tilt back.
+    drag: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.ball_joints not in ("slide", "free"):
+            raise ValueError(f"ball_joints must be 'slide' or 'free', found {self.ball_joints!r}")
+        if self.solver.upper() not in ("CG", "NEWTON", "PGS"):
+            raise ValueError(f"solver must be 'CG', 'Newton' or 'PGS', found {self.solver!r}")
+
+
+@dataclass(frozen=True)
 class PouringConfig:
     """What distinguishes the three pouring environments."""
 
@@ -201,21 +227,26 @@ class PouringTask(Task):
     * v0: initial version.
     """
 
-    physics_dt = 0.004
+    physics_dt = 0.004  # (s) default; see PouringPhysics
     control_dt = 0.04
     episode_duration = MOVEMENT_DURATION + SETTLE_DURATION
     controller = "task"
     worst_cost = float(MUG_FULL)
 
-    def __init__(self, context_dims: int = 1) -> None:
+    def __init__(self, context_dims: int = 1, *, physics: PouringPhysics | None = None) -> None:
         if context_dims not in CONFIGS:
             raise ValueError(f"context_dims must be 1, 2 or 3, found {context_dims}")
         self.config = CONFIGS[context_dims]
+        self.ball_physics = PouringPhysics() if physics is None else physics
+        self.physics_dt = self.ball_physics.timestep
         self.name = self.config.name
+        # The impedance terms are refreshed every second step (8 ms): the pour is slow
+        # and this saves a fifth of the wall time (scripts/bench_pouring_physics.py).
         self._settings = ControllerSettings(
             impedance=ImpedanceGains(
                 stiffness=np.array([2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0])
-            )
+            ),
+            dynamics_period=2,
         )
         self.grasp = DEFAULT_GRASP
         self.n_balls = 0
@@ -268,8 +299,9 @@ class PouringTask(Task):
     # ------------------------------------------------------------------- scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
         """Stand, mug, pitcher (part of the hand) and the balls; solver settings."""
-        spec.option.solver = mujoco.mjtSolver.mjSOL_CG
-        spec.option.iterations = 20
+        options = self.ball_physics
+        spec.option.solver = getattr(mujoco.mjtSolver, f"mjSOL_{options.solver.upper()}")
+        spec.option.iterations = options.iterations
         world = {"contype": panda.WORLD_CONTYPE, "conaffinity": panda.WORLD_CONAFFINITY}
         stand = spec.worldbody.add_body(name="stand", pos=[*MUG_CENTRE, STAND_HEIGHT / 2])
         stand.add_geom(
@@ -337,17 +369,41 @@ class PouringTask(Task):
         for k, (size, pos) in enumerate(walls):
             name = f"pitcher_wall{k}" if k < 5 else f"pitcher_lid{k - 5}"
             pitcher.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=size, pos=pos, **glass)
+        # A funnel above the open pitcher, solid only while the balls are poured in at reset.
+        funnel = [
+            ([t / 2, a + t, h / 2], [a + t / 2, 0.0, 1.5 * h]),
+            ([t / 2, a + t, h / 2], [-(a + t / 2), 0.0, 1.5 * h]),
+            ([a, t / 2, h / 2], [0.0, a + t / 2, 1.5 * h]),
+            ([a, t / 2, h / 2], [0.0, -(a + t / 2), 1.5 * h]),
+        ]
+        for k, (size, pos) in enumerate(funnel):
+            pitcher.add_geom(
+                name=f"pitcher_funnel{k}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=size,
+                pos=pos,
+                contype=0,
+                conaffinity=0,
+                group=3,
+                rgba=[0.0, 0.0, 0.0, 0.0],
+            )
         pitcher.add_site(name="pivot", pos=list(PIVOT_IN_PITCHER), size=[0.004, 0, 0])
         for i in range(MAX_BALLS):
             ball = spec.worldbody.add_body(name=f"ball{i}", pos=list(self._parking(i)))
-            for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]):
-                ball.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+            if options.ball_joints == "free":
+                ball.add_freejoint()
+            else:
+                for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]):
+                    ball.add_joint(
+                        type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, damping=options.drag
+                    )
             ball.add_geom(
                 name=f"ball{i}",
                 type=mujoco.mjtGeom.mjGEOM_SPHERE,
                 size=[BALL_RADIUS, 0.0, 0.0],
                 mass=BALL_MASS,
-                condim=1,
+                condim=options.condim,
+                friction=[options.friction, 0.005, 0.0001],
                 contype=BALL_CONTYPE,
                 conaffinity=BALL_CONAFFINITY,
                 rgba=[0.2, 0.45, 0.95, 1.0],
@@ -454,18 +510,7 @@ class PouringTask(Task):
         self._pivot_site = model.site("pivot").id
         self._ball_geoms = np.array([model.geom(f"ball{i}").id for i in range(MAX_BALLS)])
         self._ball_bodies = np.array([model.body(f"ball{i}").id for i in range(MAX_BALLS)])
-        self._ball_qpos = np.array(
-            [
-                [model.jnt_qposadr[model.body_jntadr[b] + a] for a in range(3)]
-                for b in self._ball_bodies
-            ]
-        )
-        self._ball_dofs = np.array(
-            [
-                [model.jnt_dofadr[model.body_jntadr[b] + a] for a in range(3)]
-                for b in self._ball_bodies
-            ]
-        )
+        self._ball_joint = np.array([model.body_jntadr[b] for b in self._ball_bodies])
         self.n_balls = int(round(MAX_BALLS * context[0]))
         self.target = (
             int(round(MUG_FULL * context[1])) if self.config.context_dims >= 2 else MUG_FULL
@@ -485,18 +530,34 @@ class PouringTask(Task):
         rotation = physics.data.xmat[self._pitcher].reshape(3, 3)
         for i in range(MAX_BALLS):
             position = origin + rotation @ local[i] if i < self.n_balls else self._parking(i)
-            physics.data.qpos[self._ball_qpos[i]] = position - model.body_pos[self._ball_bodies[i]]
-            physics.data.qvel[self._ball_dofs[i]] = 0.0
+            self._place_ball(model, physics.data, i, position)
         physics.forward()
         self._command = self.start_movement()
         self._previous_error = float(abs(0 - self.target))
         self._base_pose = self.start_movement()
 
+    def _place_ball(
+        self, model: mujoco.MjModel, data: mujoco.MjData, index: int, position: ArrayLike
+    ) -> None:
+        """Put ball ``index`` at a world position, at rest (slide or free joints)."""
+        joint = self._ball_joint[index]
+        address = model.jnt_qposadr[joint]
+        dof = model.jnt_dofadr[joint]
+        if model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE:
+            data.qpos[address : address + 3] = position
+            data.qpos[address + 3 : address + 7] = [1.0, 0.0, 0.0, 0.0]
+            data.qvel[dof : dof + 6] = 0.0
+        else:
+            data.qpos[address : address + 3] = (
+                np.asarray(position) - model.body_pos[self._ball_bodies[index]]
+            )
+            data.qvel[dof : dof + 3] = 0.0
+
     def _settled_balls(self, physics: Physics, n_balls: int) -> NDArray[np.float64]:
         """Positions (pitcher frame) of ``n_balls`` balls settled in the upright pitcher.
 
-        The balls are dropped through the open top (the lid is disabled meanwhile) from
-        a fixed jittered column of 3 x 3 per layer (seed 0, the same for every episode,
+        The balls are dropped through the open top (the lid is disabled and a funnel
+        above the walls enabled meanwhile) from a fixed jittered column of 3 x 3 per layer (seed 0, the same for every episode,
         so the outcome depends on the context and the movement only) and simulated for
         0.6 s on a scratch copy of the state with the arm held still; a square lattice
         of 4 x 4 that exactly fits the pitcher would jam like a crystal and not flow.
@@ -523,14 +584,15 @@ class PouringTask(Task):
                     BALL_RADIUS + 0.002 + layer * 0.021,
                 ]
             )
-            data.qpos[self._ball_qpos[i]] = (
-                origin + rotation @ local - model.body_pos[self._ball_bodies[i]]
-            )
+            self._place_ball(model, data, i, origin + rotation @ local)
         held = physics.arm_qpos()
         robot = physics.robot
         lids = [model.geom(f"pitcher_lid{k}").id for k in range(3)]
-        model.geom_contype[lids] = 0  # the balls are dropped in through the open top
+        funnel = [model.geom(f"pitcher_funnel{k}").id for k in range(4)]
+        model.geom_contype[lids] = 0  # the balls are poured in through the open top
         model.geom_conaffinity[lids] = 0
+        model.geom_contype[funnel] = PITCHER_CONTYPE
+        model.geom_conaffinity[funnel] = PITCHER_CONAFFINITY
         for _ in range(int(0.6 / model.opt.timestep)):
             mujoco.mj_step1(model, data)
             q = data.qpos[robot.arm_qpos]
@@ -540,6 +602,8 @@ class PouringTask(Task):
             mujoco.mj_step2(model, data)
         model.geom_contype[lids] = PITCHER_CONTYPE
         model.geom_conaffinity[lids] = PITCHER_CONAFFINITY
+        model.geom_contype[funnel] = 0
+        model.geom_conaffinity[funnel] = 0
         positions = data.xpos[self._ball_bodies[:n_balls]]
         origin = data.xpos[self._pitcher]
         rotation = data.xmat[self._pitcher].reshape(3, 3)
@@ -604,7 +668,11 @@ class PouringTask(Task):
         return physics.data.xpos[self._ball_bodies[: self.n_balls]].copy()
 
     def count(self, physics: Physics) -> dict[str, int]:
-        """Balls in the mug, left in the pitcher, spilled (everything else) and lost.
+        """Balls in the mug, left in the pitcher, spilled (in neither) and lost.
+
+        The three first categories are computed from their own masks (the in-flight
+        balls count as spilled until they land), so that ``in mug + left + spilled``
+        equal to the balls in play is a real check of the masks.
 
         In the mug: centre within the mug's inner radius and between its bottom and
         its rim. In the pitcher: inside its inner box (pitcher frame).
@@ -633,11 +701,12 @@ class PouringTask(Task):
             | (positions[:, 2] < -0.05)
             | (np.linalg.norm(positions, axis=1) > 3.0)
         )
-        n_mug, n_left = int(in_mug.sum()), int((in_pitcher & ~in_mug).sum())
+        left = in_pitcher & ~in_mug
+        spilled = ~in_mug & ~in_pitcher
         return {
-            "balls_in_mug": n_mug,
-            "balls_left": n_left,
-            "balls_spilled": self.n_balls - n_mug - n_left,
+            "balls_in_mug": int(in_mug.sum()),
+            "balls_left": int(left.sum()),
+            "balls_spilled": int(spilled.sum()),
             "balls_lost": int(lost.sum()),
         }
 

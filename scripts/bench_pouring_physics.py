@@ -1,0 +1,105 @@
+"""The physics levers of the pouring world, measured one by one on the same pour.
+
+    python scripts/bench_pouring_physics.py [--fill 0.6]
+
+Every configuration runs the same scripted 6-s pour (the tilt ramps to 2.4 rad over 5 s,
+then holds; 7 s in all) on ``PandaPouring1D`` and reports the wall time, the real-time
+factor, the raw ``mj_step`` rate of the model beside the environment's, and what the
+physics did (balls in the mug, spilled, left, lost). The levers are applied
+cumulatively, from MuJoCo's defaults to the chosen settings. It also prints the tilt
+at which the first balls leave the pitcher for several fills (the oracle's fit).
+Writes ``results/bench_pouring_physics.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+from _common import output_dir, write_json
+
+from lfd_envs import LfdEnv, execute
+from lfd_envs.records import Trajectory
+from lfd_envs.tasks.pouring import PouringPhysics, PouringTask
+
+LEVERS = [
+    ("MuJoCo defaults: free joints, friction (condim 3), Newton 100 it, 2 ms",
+     PouringPhysics(ball_joints="free", condim=3, solver="Newton", iterations=100, timestep=0.002)),
+    ("+ frictionless ball contacts (condim 1)",
+     PouringPhysics(ball_joints="free", condim=1, solver="Newton", iterations=100, timestep=0.002)),
+    ("+ slide joints (3 translations per ball)",
+     PouringPhysics(ball_joints="slide", condim=1, solver="Newton", iterations=100, timestep=0.002)),
+    ("+ CG solver", PouringPhysics(ball_joints="slide", condim=1, solver="CG", iterations=100, timestep=0.002)),
+    ("+ 10 iterations", PouringPhysics(ball_joints="slide", condim=1, solver="CG", iterations=10, timestep=0.002)),
+    ("+ 4 ms time step (chosen)", PouringPhysics()),
+]  # fmt: skip
+
+
+def pour(physics: PouringPhysics, fill: float) -> dict:
+    env = LfdEnv(PouringTask(1, physics=physics))
+    time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
+    tilt = np.interp(time_axis, [0.0, 5.0, 6.0], [0.0, 2.4, 2.4])
+    movement = Trajectory(time_axis, tilt[:, None], ("tilt",))
+    execute(env, movement, context=[fill])  # the first reset settles the balls (cached)
+    start = time.perf_counter()
+    rollout = execute(env, movement, context=[fill])
+    wall = time.perf_counter() - start
+    data = mujoco.MjData(env.model)
+    data.qpos[:] = env.data.qpos
+    raw_steps, raw_start = 0, time.perf_counter()
+    while time.perf_counter() - raw_start < 1.0:
+        for _ in range(50):
+            mujoco.mj_step(env.model, data)
+        raw_steps += 50
+    raw_rate = raw_steps / (time.perf_counter() - raw_start)
+    simulated = env.episode_duration
+    return {
+        "wall_s": wall,
+        "real_time_factor": simulated / wall,
+        "env_physics_steps_per_s": simulated / env.model.opt.timestep / wall,
+        "raw_mj_step_per_s": raw_rate,
+        "raw_real_time_factor": raw_rate * env.model.opt.timestep,
+        **{
+            k: rollout.info[k]
+            for k in ("balls_in_mug", "balls_spilled", "balls_left", "balls_lost")
+        },
+    }
+
+
+def flow_angles(fills: list[float]) -> dict[int, float]:
+    """Tilt at which the first balls leave the pitcher, with a slow 0.25 rad/s ramp."""
+    env = LfdEnv(PouringTask(1))
+    time_axis = np.arange(0.0, 9.0, 0.04)
+    tilt = np.where(time_axis < 1.0, 0.8 * time_axis, 0.8 + 0.25 * (time_axis - 1.0))
+    movement = Trajectory(time_axis, np.clip(tilt, 0.0, 2.8)[:, None], ("tilt",))
+    out = {}
+    for fill in fills:
+        rollout = execute(env, movement, context=[fill], options={"episode_duration": 9.0})
+        n = round(100 * fill)
+        first = int(np.argmax(rollout.trajectory["balls_left"] < n))
+        out[n] = float(rollout.trajectory["tilt"][first])
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fill", type=float, default=0.6)
+    args = parser.parse_args()
+    results = {"fill": args.fill, "levers": {}}
+    for name, physics in LEVERS:
+        result = pour(physics, args.fill)
+        results["levers"][name] = result
+        print(
+            f"{name:72s} RTF {result['real_time_factor']:6.2f} (raw mj_step {result['raw_real_time_factor']:6.1f}) "
+            f"mug {result['balls_in_mug']:3d} spilled {result['balls_spilled']:3d} "
+            f"left {result['balls_left']:3d} lost {result['balls_lost']}"
+        )
+    results["flow_angles"] = flow_angles([0.05, 0.2, 0.4, 0.6, 0.8, 1.0])
+    print("tilt (rad) at which the first balls leave, by ball count:", results["flow_angles"])
+    write_json(output_dir("results") / "bench_pouring_physics.json", results)
+
+
+if __name__ == "__main__":
+    main()
