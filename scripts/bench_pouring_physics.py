@@ -7,7 +7,9 @@ then holds; 7 s in all) on ``PandaPouring1D`` and reports the wall time, the rea
 factor, the raw ``mj_step`` rate of the model beside the environment's, and what the
 physics did (balls in the mug, spilled, left, lost). The levers are applied
 cumulatively, from MuJoCo's defaults to the chosen settings. It also prints the tilt
-at which the first balls leave the pitcher for several fills (the oracle's fit).
+at which the first balls leave the pitcher for several fills (the oracle's fit), how
+much the count changes when one movement is perturbed by 1e-12 to 1e-6 rad (the pour
+is chaotic), and what open-loop replays of the oracle's demonstrations give.
 Writes ``results/bench_pouring_physics.json``.
 """
 
@@ -24,17 +26,33 @@ from lfd_envs import LfdEnv, execute
 from lfd_envs.records import Trajectory
 from lfd_envs.tasks.pouring import PouringPhysics, PouringTask
 
-LEVERS = [
-    ("MuJoCo defaults: free joints, friction (condim 3), Newton 100 it, 2 ms",
-     PouringPhysics(ball_joints="free", condim=3, solver="Newton", iterations=100, timestep=0.002)),
-    ("+ frictionless ball contacts (condim 1)",
-     PouringPhysics(ball_joints="free", condim=1, solver="Newton", iterations=100, timestep=0.002)),
-    ("+ slide joints (3 translations per ball)",
-     PouringPhysics(ball_joints="slide", condim=1, solver="Newton", iterations=100, timestep=0.002)),
-    ("+ CG solver", PouringPhysics(ball_joints="slide", condim=1, solver="CG", iterations=100, timestep=0.002)),
-    ("+ 10 iterations", PouringPhysics(ball_joints="slide", condim=1, solver="CG", iterations=10, timestep=0.002)),
-    ("+ 4 ms time step (chosen)", PouringPhysics()),
-]  # fmt: skip
+_DEFAULTS = {
+    "ball_joints": "free",
+    "condim": 3,
+    "solver": "Newton",
+    "iterations": 100,
+    "timestep": 0.002,
+}
+#: Levers applied cumulatively: (label, the settings that change).
+_STEPS = [
+    ("MuJoCo defaults: free joints, friction (condim 3), Newton 100 it, 2 ms", {}),
+    ("+ frictionless ball contacts (condim 1)", {"condim": 1}),
+    ("+ slide joints (3 translations per ball)", {"ball_joints": "slide"}),
+    ("+ CG solver", {"solver": "CG"}),
+    ("+ 10 iterations", {"iterations": 10}),
+    ("+ 4 ms time step (chosen)", {"timestep": 0.004}),
+]
+
+
+def _levers() -> list[tuple[str, PouringPhysics]]:
+    settings, out = dict(_DEFAULTS), []
+    for label, change in _STEPS:
+        settings.update(change)
+        out.append((label, PouringPhysics(**settings)))
+    return out
+
+
+LEVERS = _levers()
 
 
 def pour(physics: PouringPhysics, fill: float) -> dict:
@@ -83,6 +101,49 @@ def flow_angles(fills: list[float]) -> dict[int, float]:
     return out
 
 
+def sensitivity(fills: list[float]) -> dict[str, list[int]]:
+    """Balls in the mug for one movement and for copies perturbed by tiny tilt offsets.
+
+    The same movement twice (determinism), then offsets of +-1e-12, 1e-9 and 1e-6 rad:
+    how chaotic the pour is.
+    """
+    env = LfdEnv(PouringTask(1))
+    time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
+    tilt = np.interp(time_axis, [0.0, 1.0, 2.5, 3.0, 3.3, 6.0], [0.0, 1.6, 2.2, 2.2, 1.2, 1.2])
+    offsets = [0.0, 0.0, 1e-12, -1e-12, 1e-9, 1e-6]
+    out = {}
+    for fill in fills:
+        counts = []
+        for offset in offsets:
+            movement = Trajectory(time_axis, (tilt + offset)[:, None], ("tilt",))
+            counts.append(int(execute(env, movement, context=[fill]).info["balls_in_mug"]))
+        out[f"fill {fill}"] = counts
+    return {"offsets_rad": offsets, **out}
+
+
+def replays(fills: list[float]) -> list[dict]:
+    """The oracle's demonstrations replayed open loop (recorded tilt resampled to 100 samples)."""
+    import gymnasium as gym
+
+    from lfd_envs.oracles.pouring import demonstration_movement
+
+    env = gym.make("lfd/PandaPouring1D-v0")
+    base = env.unwrapped
+    rows = []
+    for fill in fills:
+        demonstration = base.oracle.demonstrate([fill], np.random.default_rng(0))
+        movement = demonstration_movement(demonstration.trajectory, ("tilt",))
+        replay = execute(env, movement, context=[fill])
+        rows.append(
+            {
+                "fill": fill,
+                "demonstration": demonstration.info["balls_in_mug"],
+                "replay": replay.info["balls_in_mug"],
+            }
+        )
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fill", type=float, default=0.6)
@@ -92,12 +153,19 @@ def main() -> None:
         result = pour(physics, args.fill)
         results["levers"][name] = result
         print(
-            f"{name:72s} RTF {result['real_time_factor']:6.2f} (raw mj_step {result['raw_real_time_factor']:6.1f}) "
+            f"{name:72s} RTF {result['real_time_factor']:6.2f} "
+            f"(raw mj_step {result['raw_real_time_factor']:6.1f}) "
             f"mug {result['balls_in_mug']:3d} spilled {result['balls_spilled']:3d} "
             f"left {result['balls_left']:3d} lost {result['balls_lost']}"
         )
     results["flow_angles"] = flow_angles([0.05, 0.2, 0.4, 0.6, 0.8, 1.0])
     print("tilt (rad) at which the first balls leave, by ball count:", results["flow_angles"])
+    results["sensitivity"] = sensitivity([0.6, 0.8, 0.95])
+    print("balls in the mug, same movement twice then offsets", results["sensitivity"])
+    results["replays"] = replays(list(np.linspace(0.55, 1.0, 8).round(3)))
+    errors = [row["replay"] - row["demonstration"] for row in results["replays"]]
+    results["replay_errors"] = errors
+    print("open-loop replay of oracle demonstrations, replay - demonstration:", errors)
     write_json(output_dir("results") / "bench_pouring_physics.json", results)
 
 

@@ -45,7 +45,8 @@ def database_contexts(dims: int) -> NDArray[np.float64]:
         first, second = np.meshgrid(grid, grid, indexing="ij")
         return np.column_stack([first.ravel(), second.ravel()])
     raise ValueError(
-        f"the thesis has databases for 1D and 2D only; 3D demonstrations are made on request, found dims={dims}"
+        "the thesis has databases for 1D and 2D only; 3D demonstrations are made on "
+        f"request, found dims={dims}"
     )
 
 

@@ -2,30 +2,32 @@
 
 It watches the liquid (the balls) and tilts back in time. At every control period it
 estimates the balls that will end in the mug, those already in it plus those in the
-air above the stand, and:
+air above the stand, measures the flow out of the pitcher over the last 0.2 s, and:
 
 1. (3D only) carries the pitcher from the start pose to the pouring pose (its edge
    above the mug, upright) with a minimum-jerk move of 1.5 s;
-2. tilts quickly to 0.25 rad before the angle at which balls start to leave for this
-   fill (a fit of measurements), slowly from there until they do, then keeps the flow
-   near 1.2 balls/s per ball still to pour (between 3 and 20 balls/s): it tilts further
-   while fewer balls left the pitcher during the last 0.2 s and holds the angle
-   otherwise;
-3. tilts back as soon as the estimate plus 0.15 s of the current flow (the balls on
-   the spout still leave) reaches ``target - lead``, to the angle at which the flow started minus 0.5 rad, and at
-   least to 1.35 rad, below which nothing leaves through the spout notch;
-4. if the count settles short of the target, tilts forward again: quickly to just
-   before the angle at which the flow started, then slowly;
+2. tilts at 2 rad/s to 0.25 rad before the angle at which balls start to leave for this
+   fill (a linear fit of measurements), at 0.5 rad/s from there until they do, then
+   keeps the flow near 1.5 balls/s per ball still to pour (between 3 and 25 balls/s),
+   tilting further while the flow is lower and holding the angle otherwise;
+3. tilts back (2.5 rad/s, about joint 7's limit) once the estimate plus the balls that
+   still leave after a tilt back (a fit of measured stops, :meth:`_Pourer.extra_after_stop`)
+   reaches the goal, to the angle at which the flow started minus 0.5 rad and at least
+   to 1.35 rad, below which nothing leaves through the spout notch. The main pour aims
+   5 balls short of the target;
+4. after 0.3 s it tops up: quickly back to just before the flow angle, then pours at
+   3 balls/s and stops with the same anticipation;
 5. stops pouring at 5.7 s in any case and holds; when the pitcher holds too little for
    the target (an infeasible context), it pours everything it can.
 
 For 1D the thesis used teleoperated demonstrations; :class:`TeleoperationVariability`
-adds a seeded human-like variability: a tilting speed scaled by a factor in [0.7, 1.3],
-a lead drawn from {lead, lead + 1} balls (stopping a little early, then topping up in
-step 4), and a tremor of 0.01 rad RMS between 3 and 6 Hz on the commanded tilt. 2D and 3D demonstrations are deterministic.
+adds a seeded human-like variability: a tilting speed (and flow) scaled by a factor in
+[0.8, 1.2], a lead drawn from {lead, lead + 1} balls (stopping a little early, then
+topping up in step 4), and a tremor of 0.01 rad RMS between 3 and 6 Hz on the commanded
+tilt. 2D and 3D demonstrations are deterministic.
 
 The demonstration is the *recorded* movement (tilt, or the 6-D pitcher pose), see
-:func:`demonstration_movement`.
+:func:`demonstration_movement`; the rollout's ``commanded`` holds the command stream.
 """
 
 from __future__ import annotations
@@ -100,6 +102,7 @@ class _Pourer:
         self.settled_since: float | None = None
         self.step = 0
         self.poured: list[int] = []
+        self.commands: list[tuple[float, NDArray[np.float64]]] = []
 
     def expected_in_mug(self, env: LfdEnv) -> int:
         """Balls in the mug plus those in the air above the stand (they will land in it)."""
@@ -234,8 +237,16 @@ class _Pourer:
 
     def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
         reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
+        if not self.commands:
+            self.commands.append((t0, np.array(self.last_values, dtype=np.float64)))
+        self.commands.append((t1, np.array(values, dtype=np.float64)))
         self.last_values = values
         return reference
+
+    def commanded(self, columns: tuple[str, ...]) -> Trajectory:
+        """The command stream so far: movement values at every control time stamp."""
+        times = np.array([t for t, _ in self.commands])
+        return Trajectory(times, np.array([v for _, v in self.commands]), columns)
 
 
 class PouringOracle:
@@ -297,6 +308,9 @@ class PouringOracle:
             return pourer_box["pourer"](env)
 
         rollout = execute(base, policy, context=context)
+        rollout = dataclasses.replace(
+            rollout, commanded=pourer_box["pourer"].commanded(task.movement_columns)
+        )
         info = dict(rollout.info)
         info.update(
             {

@@ -557,8 +557,9 @@ class PouringTask(Task):
         """Positions (pitcher frame) of ``n_balls`` balls settled in the upright pitcher.
 
         The balls are dropped through the open top (the lid is disabled and a funnel
-        above the walls enabled meanwhile) from a fixed jittered column of 3 x 3 per layer (seed 0, the same for every episode,
-        so the outcome depends on the context and the movement only) and simulated for
+        above the walls enabled meanwhile) from a fixed jittered column of 3 x 3 per
+        layer (seed 0, the same for every episode, so the outcome depends on the context
+        and the movement only) and simulated for
         0.6 s on a scratch copy of the state with the arm held still; a square lattice
         of 4 x 4 that exactly fits the pitcher would jam like a crystal and not flow.
         Cached per ball count.
