@@ -60,9 +60,11 @@ def execute(
     if context is not None:
         reset_options["context"] = context
     base.reset(seed=seed, options=reset_options)
-    policy = trajectory if callable(trajectory) else None
+    policy = None if isinstance(trajectory, Trajectory) else trajectory
     reference = (
-        None if policy is not None else base.task.movement_reference(base.physics, trajectory)
+        base.task.movement_reference(base.physics, trajectory)
+        if isinstance(trajectory, Trajectory)
+        else None
     )
     times = [base.physics.time]
     rows = [base.task.record(base.physics)]

@@ -140,14 +140,18 @@ def _demonstrate(
     """Worker: the oracle's demonstrations at ``contexts[indices]`` (a fresh env per process)."""
     import gymnasium as gym
 
+    from lfd_envs.env import unwrap
     from lfd_envs.oracles.pouring import demonstration_movement
 
     env = gym.make(f"lfd_envs:lfd/PandaPouring{dims}D-v0")
-    base = env.unwrapped
+    base = unwrap(env)
+    oracle = base.oracle
+    if oracle is None:
+        raise RuntimeError(f"PandaPouring{dims}D-v0 was registered without an oracle")
     out = []
     for index in indices:
         rng = np.random.default_rng([seed, int(index)])
-        demonstration = base.oracle.demonstrate(contexts[index], rng)
+        demonstration = oracle.demonstrate(contexts[index], rng)
         movement = demonstration_movement(demonstration.trajectory, base.task.movement_columns)
         out.append(
             {
