@@ -9,7 +9,8 @@ physics did (balls in the mug, spilled, left, lost). The levers are applied
 cumulatively, from MuJoCo's defaults to the chosen settings. It also prints the tilt
 at which the first balls leave the pitcher for several fills (the oracle's fit), how
 much the count changes when one movement is perturbed by 1e-12 to 1e-6 rad (the pour
-is chaotic), and what open-loop replays of the oracle's demonstrations give.
+is chaotic), what a quasi-static pour (a held tilt) leaves for offsets of 1e-9 rad,
+and what open-loop replays of the oracle's demonstrations give.
 Writes ``results/bench_pouring_physics.json``.
 """
 
@@ -121,6 +122,27 @@ def sensitivity(fills: list[float]) -> dict[str, list[int]]:
     return {"offsets_rad": offsets, **out}
 
 
+def quasi_static(fills: list[float], hold: float = 2.0) -> dict[str, list[int]]:
+    """Balls left in the pitcher after holding ``hold`` rad for 2.5 s, for tiny offsets.
+
+    A slow pour that waits for the flow to stop is the least chaotic movement there is:
+    what it leaves is the granular noise floor of the pour.
+    """
+    env = LfdEnv(PouringTask(1))
+    knots = np.array([0.0, 1.0, 2.5, 5.0, 5.6, 6.0])
+    tilt = np.array([0.0, 1.0, hold, hold, 0.8, 0.8])
+    held = np.array([0.0, 0.0, 1.0, 1.0, 0.0, 0.0])
+    offsets = [0.0, 1e-9, 2e-9, 3e-9]
+    out = {}
+    for fill in fills:
+        left = []
+        for offset in offsets:
+            movement = Trajectory(knots, (tilt + offset * held)[:, None], ("tilt",))
+            left.append(int(execute(env, movement, context=[fill]).info["balls_left"]))
+        out[f"fill {fill}"] = left
+    return {"hold_rad": hold, "offsets_rad": offsets, **out}
+
+
 def replays(fills: list[float]) -> list[dict]:
     """The oracle's demonstrations replayed open loop (recorded tilt resampled to 100 samples)."""
     import gymnasium as gym
@@ -162,6 +184,8 @@ def main() -> None:
     print("tilt (rad) at which the first balls leave, by ball count:", results["flow_angles"])
     results["sensitivity"] = sensitivity([0.6, 0.8, 0.95])
     print("balls in the mug, same movement twice then offsets", results["sensitivity"])
+    results["quasi_static"] = quasi_static([0.5, 1.0])
+    print("balls left after a 2.5-s hold at 2.0 rad, offsets 0..3e-9:", results["quasi_static"])
     results["replays"] = replays(list(np.linspace(0.55, 1.0, 8).round(3)))
     errors = [row["replay"] - row["demonstration"] for row in results["replays"]]
     results["replay_errors"] = errors
