@@ -154,6 +154,21 @@ def rbf_basis(
     return phi / phi.sum(axis=1, keepdims=True)
 
 
+def ridge_weights(basis: ArrayLike, Y: ArrayLike, ridge: float) -> NDArray[np.float64]:
+    """Ridge-regression weights of trajectories ``Y`` (n, T, D) in ``basis`` (T, N).
+
+    ``w_d = (Phi^T Phi + ridge I)^-1 Phi^T y_d`` for every dimension ``d``; returned
+    dimension-major, shape (n, N D): the first ``N`` weights are dimension 0's.
+    """
+    phi = np.asarray(basis, dtype=np.float64)
+    data = np.asarray(Y, dtype=np.float64)
+    if data.ndim != 3 or data.shape[1] != phi.shape[0]:
+        raise ValueError(f"Y has shape {data.shape}, expected (n, {phi.shape[0]}, D)")
+    gram = phi.T @ phi + ridge * np.eye(phi.shape[1])
+    projector = np.linalg.solve(gram, phi.T)  # (N, T)
+    return np.einsum("bt,ntd->ndb", projector, data).reshape(data.shape[0], -1)
+
+
 def von_mises_basis(
     T: int,
     n_basis: int = 20,

@@ -112,3 +112,70 @@ def condition_gaussian_mixture(
         )
     log_weights -= logsumexp(log_weights)
     return np.exp(log_weights), new_means, new_covs
+
+
+def gaussian_entropy(covariances: ArrayLike) -> NDArray[np.float64]:
+    """Differential entropy ``1/2 log |2 pi e S|`` of Gaussians with covariances (..., d, d)."""
+    covs = np.asarray(covariances, dtype=np.float64)
+    d = covs.shape[-1]
+    chol = np.linalg.cholesky(covs)
+    log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
+    return 0.5 * (d * (1.0 + np.log(2 * np.pi)) + log_det)
+
+
+def gmm_entropy_lower_bound(
+    weights: ArrayLike, means: ArrayLike, covariances: ArrayLike, *, alpha: float = 0.5
+) -> NDArray[np.float64]:
+    """Closed-form lower bound of a Gaussian mixture's entropy (thesis Eqs. 4.13-4.14).
+
+    Kolchinsky and Tracey (2017)::
+
+        H >= sum_i pi_i H(p_i) - sum_i pi_i log sum_j pi_j exp(-C_alpha(p_i, p_j))
+
+    with the Chernoff alpha-divergence ``C_alpha`` (Eq. 4.14); ``alpha = 1/2`` is the
+    Bhattacharyya distance. ``H(p_i) = d/2 (1 + log 2 pi) + 1/2 log |S_i|``: the thesis's
+    Eq. 4.13 prints ``K log 2 pi + K`` for this constant where the dimension ``d``
+    belongs (the bound is otherwise wrong for ``K != d``). Computed in log space:
+    log-determinants by Cholesky, log-sum-exp over ``j``. Components of zero weight
+    drop out.
+
+    Parameters
+    ----------
+    weights : array-like of shape (..., K)
+    means : array-like of shape (..., K, d)
+    covariances : array-like of shape (..., K, d, d)
+        Leading dimensions are batch dimensions (e.g. many contexts at once).
+    alpha : float in [0, 1], default 0.5
+
+    Returns
+    -------
+    ndarray of shape (...)
+    """
+    if not 0.0 <= alpha <= 1.0:
+        raise ValueError(f"alpha must be in [0, 1], found {alpha}")
+    w = np.asarray(weights, dtype=np.float64)
+    mu = np.asarray(means, dtype=np.float64)
+    covs = np.asarray(covariances, dtype=np.float64)
+    if mu.shape[:-1] != w.shape or covs.shape != (*mu.shape, mu.shape[-1]):
+        raise ValueError(
+            f"inconsistent shapes: weights {w.shape}, means {mu.shape}, covariances "
+            f"{covs.shape}; expected (..., K), (..., K, d), (..., K, d, d)"
+        )
+    d = mu.shape[-1]
+    chol = np.linalg.cholesky(covs)
+    log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)  # (..., K)
+    # Pairwise Chernoff distances (..., K_i, K_j).
+    pair_cov = (1.0 - alpha) * covs[..., :, None, :, :] + alpha * covs[..., None, :, :, :]
+    pair_chol = np.linalg.cholesky(pair_cov)
+    delta = mu[..., :, None, :] - mu[..., None, :, :]
+    z = np.linalg.solve(pair_chol, delta[..., None])[..., 0]
+    pair_log_det = 2.0 * np.sum(np.log(np.diagonal(pair_chol, axis1=-2, axis2=-1)), axis=-1)
+    chernoff = 0.5 * (1.0 - alpha) * alpha * np.sum(z**2, axis=-1) + 0.5 * (
+        pair_log_det - (1.0 - alpha) * log_det[..., :, None] - alpha * log_det[..., None, :]
+    )
+    with np.errstate(divide="ignore"):
+        log_w = np.log(w)
+    inner = logsumexp(log_w[..., None, :] - chernoff, axis=-1)  # (..., K_i)
+    component_entropy = 0.5 * (d * (1.0 + np.log(2 * np.pi)) + log_det)
+    terms = np.where(w > 0, w * (component_entropy - inner), 0.0)
+    return np.sum(terms, axis=-1)

@@ -29,7 +29,12 @@ from sklearn.base import BaseEstimator
 from sklearn.mixture import GaussianMixture
 
 from lfd_agents._validation import check_fitted, check_positions, check_trajectories, seed_from
-from lfd_agents.basis import multi_frequency_von_mises_basis, rbf_basis, von_mises_basis
+from lfd_agents.basis import (
+    multi_frequency_von_mises_basis,
+    rbf_basis,
+    ridge_weights,
+    von_mises_basis,
+)
 from lfd_agents.mixtures import condition_gaussian_mixture
 
 BasisName = Literal["rbf", "von_mises", "von_mises_multi"]
@@ -146,11 +151,7 @@ class ProMP(BaseEstimator):
             raise ValueError(
                 f"Y has shape {data.shape}, expected (n, {self.n_samples_}, {self.n_dims_})"
             )
-        phi = self.basis_
-        gram = phi.T @ phi + self.ridge * np.eye(phi.shape[1])
-        projector = np.linalg.solve(gram, phi.T)  # (n_basis, T)
-        weights = np.einsum("bt,ntd->ndb", projector, data)  # dimension-major
-        return weights.reshape(data.shape[0], -1)
+        return ridge_weights(self.basis_, data, self.ridge)
 
     def fit(self, Y: ArrayLike) -> ProMP:
         """Learn the weight distribution of demonstrations ``Y`` of shape (n_demos, T, D)."""
