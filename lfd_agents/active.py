@@ -394,19 +394,25 @@ class ActiveProMPAgent(BaseAgent):
             )
         return array
 
+    def _check_result(self, result: Result) -> None:
+        if result.modality is Modality.DEMONSTRATION and not result.trajectory.has(self.columns):
+            raise ValueError(
+                f"a demonstration lacks the movement columns {self.columns}; "
+                f"it has {result.trajectory.columns}"
+            )
+        if result.context.shape != self.context_low.shape:
+            raise ValueError(
+                f"a result has context shape {result.context.shape}, expected "
+                f"{self.context_low.shape}"
+            )
+
     def demonstration_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Contexts (n, D^c) and resampled movements (n, T, D) of the demonstrations so far."""
         contexts, movements = [], []
         for result in self.results_:
             if result.modality is not Modality.DEMONSTRATION:
                 continue
-            trajectory = result.trajectory
-            if not trajectory.has(self.columns):
-                raise ValueError(
-                    f"a demonstration lacks the movement columns {self.columns}; "
-                    f"it has {trajectory.columns}"
-                )
-            movement = trajectory.select(self.columns).resample(self.time)
+            movement = result.trajectory.select(self.columns).resample(self.time)
             contexts.append(result.context)
             movements.append(movement.values)
         n_context = self.context_low.size

@@ -211,6 +211,7 @@ class BaseAgent(abc.ABC):
             raise ValueError(
                 f"Cannot tell query {query.number}: it is not the query this agent asked."
             )
+        self._check_result(result)
         del self._pending[query.number]
         self._told.add(query.number)
         self.results_.append(result)
@@ -227,6 +228,7 @@ class BaseAgent(abc.ABC):
                     f"Cannot add the result of query {result.query.number}: "
                     "use tell() for asked queries."
                 )
+            self._check_result(result)
         if batch:
             self.results_.extend(batch)
             self._learn(batch)
@@ -247,6 +249,9 @@ class BaseAgent(abc.ABC):
         return sum(r.modality is Modality.EXECUTION for r in self.results_)
 
     # ---------------------------------------------------------- to implement
+    def _check_result(self, result: Result) -> None:  # noqa: B027 (an optional hook)
+        """Raise ValueError if this agent cannot learn from ``result`` (before it is stored)."""
+
     @abc.abstractmethod
     def _propose(
         self,

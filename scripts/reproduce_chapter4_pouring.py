@@ -1,0 +1,156 @@
+"""Reproduce thesis Figs. 4.7-4.9: active learning of Bayesian ProMPs on our pouring envs.
+
+    python scripts/reproduce_chapter4_pouring.py --dims 2 [--jobs 2] [--seeds 20] [--quick]
+
+For every method (Active, Random, GP, Conkey19) and seed: 2 random initial
+demonstrations, then 20 requested ones; the task cost of ``predict`` on the fixed test
+set after 0, 5, 10, 15 and 20 requests, and the mean epistemic entropy over the
+context space after every request. 1D and 2D requests are answered from the
+databases of ``scripts/make_pouring_databases.py`` (read from ``--databases`` if
+there, built otherwise); 3D demonstrations are made on request by the oracle.
+
+Writes ``<out>/pouring_{d}d.json`` (per-method medians and quartiles, every run, the
+one-sided Mann-Whitney tests of the issue's claims, wall time) and
+``<out>/fig_4_{7,8,9}.png``. ``--quick``: 3 seeds, 4 requests (6 demonstrations),
+small databases and test sets, TPE with 20 evaluations; no claims are tested.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from _common import output_dir, write_json
+
+from lfd_agents.experiments import chapter4
+from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database
+
+FIGURES = {1: "fig_4_7.png", 2: "fig_4_8.png", 3: "fig_4_9.png"}
+LABELS = {"active": "BGMM active", "random": "BGMM random", "gp": "GP", "conkey19": "Conkey19"}
+
+
+def quick_contexts(dims: int) -> np.ndarray:
+    """Coarse database contexts for --quick: 10 in 1D, a 4 x 4 sub-grid in 2D."""
+    contexts = database_contexts(dims)
+    if dims == 1:
+        return contexts[np.linspace(0, 99, 10).astype(int)]
+    keep = np.isin(np.round((contexts - 0.05) / 0.05), [0, 6, 13, 19]).all(axis=1)
+    return contexts[keep]
+
+
+def load_database(dims: int, folder: Path, quick: bool, jobs: int) -> PouringDatabase:
+    path = folder / f"pouring_{dims}d.npz"
+    if not quick and path.exists():
+        database = PouringDatabase.load(path)
+        if len(database) == len(database_contexts(dims)):
+            print(f"read {path}")
+            return database
+    print(f"building the {dims}D database ({'quick' if quick else 'full'})")
+    contexts = quick_contexts(dims) if quick else None
+    database = make_pouring_database(dims, contexts=contexts, n_jobs=jobs)
+    if not quick:
+        database.save(path)
+    return database
+
+
+def plot(summary: dict, dims: int, path: Path) -> None:
+    fig, (ax_entropy, ax_cost) = plt.subplots(1, 2, figsize=(11, 4))
+    for method, stats in summary.items():
+        label = LABELS.get(method, method)
+        requests = np.arange(len(stats["median_entropy"]))
+        line = ax_entropy.plot(requests, stats["median_entropy"], label=label)[0]
+        ax_entropy.fill_between(
+            requests, stats["q25_entropy"], stats["q75_entropy"], color=line.get_color(), alpha=0.2
+        )
+        at = np.array(stats["eval_at"])
+        ax_cost.plot(at, stats["median_cost"], marker="o", color=line.get_color(), label=label)
+        ax_cost.fill_between(
+            at, stats["q25_cost"], stats["q75_cost"], color=line.get_color(), alpha=0.2
+        )
+    ax_entropy.set_xlabel("requested demonstrations")
+    ax_entropy.set_ylabel("mean epistemic entropy (nats)")
+    ax_cost.set_xlabel("requested demonstrations")
+    ax_cost.set_ylabel("task cost (balls), test-set mean")
+    ax_cost.legend()
+    fig.suptitle(f"{dims}D-context pouring: median and quartiles over seeds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dims", type=int, nargs="+", default=[1, 2, 3], choices=[1, 2, 3])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--databases", default="results/pouring")
+    parser.add_argument("--out", default="results/chapter4")
+    args = parser.parse_args()
+    out = output_dir(args.out)
+    n_seeds = 3 if args.quick else args.seeds
+    n_requests = 4 if args.quick else 20
+    eval_at = (0, 4) if args.quick else chapter4.EVAL_AT
+    for dims in args.dims:
+        start = time.perf_counter()
+        database = (
+            load_database(dims, Path(args.databases), args.quick, args.jobs) if dims < 3 else None
+        )
+        setup = chapter4.pouring_setup(
+            dims,
+            database=database,
+            n_test=(5 if dims == 1 else 4) if args.quick else None,
+            n_evaluations=20 if args.quick else 100,
+        )
+        runs = chapter4.run_experiment(
+            setup,
+            seeds=range(n_seeds),
+            n_jobs=args.jobs,
+            n_requests=n_requests,
+            eval_at=eval_at,
+        )
+        summary = chapter4.summarise(runs)
+        claims = (
+            []
+            if args.quick
+            else [chapter4.compare(summary, *claim) for claim in chapter4.CLAIMS[dims]]
+        )
+        wall = time.perf_counter() - start
+        for method, stats in summary.items():
+            costs = ", ".join(
+                f"{n}: {c:.2f}" for n, c in zip(stats["eval_at"], stats["median_cost"], strict=True)
+            )
+            entropy = ", ".join(
+                f"{n}: {stats['median_entropy'][n]:.1f}" for n in stats["eval_at"]
+            )
+            print(f"{dims}D {method:9s} median cost {{{costs}}}  median entropy {{{entropy}}}")
+        for claim in claims:
+            print(f"{dims}D claim {claim['claim']}: p = {claim['p_value']:.4f} -> {claim['holds']}")
+        print(f"{dims}D wall time {wall:.0f} s on {args.jobs} processes")
+        write_json(
+            out / f"pouring_{dims}d.json",
+            {
+                "dims": dims,
+                "quick": args.quick,
+                "jobs": args.jobs,
+                "seeds": n_seeds,
+                "n_requests": n_requests,
+                "test_contexts": setup.test_contexts,
+                "wall_s": wall,
+                "claims": claims,
+                "summary": {
+                    m: {k: v for k, v in s.items() if not k.startswith("seed_")}
+                    for m, s in summary.items()
+                },
+                "runs": runs,
+            },
+        )
+        plot(summary, dims, out / FIGURES[dims])
+        print(f"wrote {out / FIGURES[dims]}")
+
+
+if __name__ == "__main__":
+    main()
