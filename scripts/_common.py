@@ -1,4 +1,4 @@
-"""Helpers shared by the experiment scripts: output folders, JSON and markdown tables."""
+"""Helpers shared by the experiment scripts: output folders, JSON, tables, pouring databases."""
 
 from __future__ import annotations
 
@@ -11,6 +11,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import numpy as np  # noqa: E402
+
+from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database  # noqa: E402
 from lfd_envs.data.storage import to_jsonable  # noqa: E402
 
 
@@ -37,3 +40,28 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 def write_markdown(path: Path, text: str) -> None:
     path.write_text(text)
     print(f"wrote {path}")
+
+
+def quick_contexts(dims: int) -> np.ndarray:
+    """Coarse database contexts for --quick: 10 in 1D, a 4 x 4 sub-grid in 2D."""
+    contexts = database_contexts(dims)
+    if dims == 1:
+        return contexts[np.linspace(0, 99, 10).astype(int)]
+    keep = np.isin(np.round((contexts - 0.05) / 0.05), [0, 6, 13, 19]).all(axis=1)
+    return contexts[keep]
+
+
+def pouring_database(dims: int, folder: Path, quick: bool, jobs: int) -> PouringDatabase:
+    """The full database from ``folder`` (built and saved there if missing), or a quick one."""
+    path = folder / f"pouring_{dims}d.npz"
+    if not quick and path.exists():
+        database = PouringDatabase.load(path)
+        if len(database) == len(database_contexts(dims)):
+            print(f"read {path}")
+            return database
+    print(f"building the {dims}D database ({'quick' if quick else 'full'})")
+    contexts = quick_contexts(dims) if quick else None
+    database = make_pouring_database(dims, contexts=contexts, n_jobs=jobs)
+    if not quick:
+        database.save(path)
+    return database

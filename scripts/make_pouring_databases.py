@@ -3,7 +3,7 @@
     python scripts/make_pouring_databases.py [--jobs 2] [--quick]
 
 1D: 100 demonstrations at c = 0.05 + 0.95 k / 99; 2D: a 20 x 20 grid (400). ``--quick``
-builds 10 and 4 x 4 instead. Writes ``<out>/pouring_{1,2}d.npz``, ``fig_4_6.png`` (a
+builds 10 and a 4 x 4 sub-grid instead. Writes ``<out>/pouring_{1,2}d.npz``, ``fig_4_6.png`` (a
 subset of demonstrations coloured by context) and ``summary.json`` with the oracle's
 task-cost statistics over each database and the build times.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, quick_contexts, write_json
 
 from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database
 
@@ -67,11 +67,7 @@ def main() -> None:
     summary: dict = {"quick": args.quick, "jobs": args.jobs, "seed": args.seed}
     databases = {}
     for dims in (1, 2):
-        contexts = database_contexts(dims)
-        if args.quick:
-            contexts = contexts[
-                np.linspace(0, len(contexts) - 1, 10 if dims == 1 else 16).astype(int)
-            ]
+        contexts = quick_contexts(dims) if args.quick else database_contexts(dims)
         start = time.perf_counter()
         database = make_pouring_database(dims, contexts=contexts, seed=args.seed, n_jobs=args.jobs)
         seconds = time.perf_counter() - start

@@ -23,37 +23,12 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, pouring_database, write_json
 
 from lfd_agents.experiments import chapter4
-from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database
 
 FIGURES = {1: "fig_4_7.png", 2: "fig_4_8.png", 3: "fig_4_9.png"}
 LABELS = {"active": "BGMM active", "random": "BGMM random", "gp": "GP", "conkey19": "Conkey19"}
-
-
-def quick_contexts(dims: int) -> np.ndarray:
-    """Coarse database contexts for --quick: 10 in 1D, a 4 x 4 sub-grid in 2D."""
-    contexts = database_contexts(dims)
-    if dims == 1:
-        return contexts[np.linspace(0, 99, 10).astype(int)]
-    keep = np.isin(np.round((contexts - 0.05) / 0.05), [0, 6, 13, 19]).all(axis=1)
-    return contexts[keep]
-
-
-def load_database(dims: int, folder: Path, quick: bool, jobs: int) -> PouringDatabase:
-    path = folder / f"pouring_{dims}d.npz"
-    if not quick and path.exists():
-        database = PouringDatabase.load(path)
-        if len(database) == len(database_contexts(dims)):
-            print(f"read {path}")
-            return database
-    print(f"building the {dims}D database ({'quick' if quick else 'full'})")
-    contexts = quick_contexts(dims) if quick else None
-    database = make_pouring_database(dims, contexts=contexts, n_jobs=jobs)
-    if not quick:
-        database.save(path)
-    return database
 
 
 def plot(summary: dict, dims: int, path: Path) -> None:
@@ -97,7 +72,9 @@ def main() -> None:
     for dims in args.dims:
         start = time.perf_counter()
         database = (
-            load_database(dims, Path(args.databases), args.quick, args.jobs) if dims < 3 else None
+            pouring_database(dims, Path(args.databases), args.quick, args.jobs)
+            if dims < 3
+            else None
         )
         setup = chapter4.pouring_setup(
             dims,
@@ -123,9 +100,7 @@ def main() -> None:
             costs = ", ".join(
                 f"{n}: {c:.2f}" for n, c in zip(stats["eval_at"], stats["median_cost"], strict=True)
             )
-            entropy = ", ".join(
-                f"{n}: {stats['median_entropy'][n]:.1f}" for n in stats["eval_at"]
-            )
+            entropy = ", ".join(f"{n}: {stats['median_entropy'][n]:.1f}" for n in stats["eval_at"])
             print(f"{dims}D {method:9s} median cost {{{costs}}}  median entropy {{{entropy}}}")
         for claim in claims:
             print(f"{dims}D claim {claim['claim']}: p = {claim['p_value']:.4f} -> {claim['holds']}")

@@ -23,6 +23,7 @@ nothing else uses.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -329,7 +330,8 @@ def entropy_maps(
 
     Returns, per iteration, the demonstrated contexts, the next requested context, the
     entropy on a ``resolution x resolution`` grid and the components' context marginals
-    (means and 2 x 2 covariances of the predictive).
+    (locations and 2 x 2 scale matrices of the predictive's Student-t components: a
+    component holding one demonstration has 2 degrees of freedom and no covariance).
     """
     from lfd_envs.oracles.database import DatabaseOracle
 
@@ -361,9 +363,7 @@ def entropy_maps(
                 "grid": setup_grid,
                 "entropy": model.epistemic_entropy(setup_grid),
                 "component_means": mixture.means,
-                "component_covariances": mixture.covariances()
-                if np.all(mixture.dofs > 2)
-                else mixture.scales,
+                "component_scales": mixture.scales,
                 "component_weights": mixture.weights,
             }
         )
@@ -425,12 +425,23 @@ def toy_uncertainties(
 def toy_gp(
     x: ArrayLike, y: ArrayLike, query: ArrayLike, noise_std: float
 ) -> dict[str, NDArray[np.float64]]:
-    """Fig. 4.4: a GP (squared-exponential, zero mean, fixed noise) on the toy data."""
+    """Fig. 4.4: a GP (squared-exponential, zero mean, fixed noise) on the toy data.
+
+    The kernel's amplitude and length scale are fitted by marginal likelihood within
+    bounds (length scale 0.5-20) for the given noise, as the thesis does not state them.
+    """
+    from sklearn.exceptions import ConvergenceWarning
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    kernel = ConstantKernel(1.0) * RBF(1.0) + WhiteKernel(noise_std**2, "fixed")
-    gp = GaussianProcessRegressor(kernel, random_state=0).fit(np.asarray(x, float)[:, None], y)
+    kernel = ConstantKernel(1.0, (1e-2, 1e3)) * RBF(2.0, (0.5, 20.0)) + WhiteKernel(
+        noise_std**2, "fixed"
+    )
+    with warnings.catch_warnings():
+        # With the low noise the length scale goes to its bound to fit the noisy cluster:
+        # that is the point of the figure, not a problem to report.
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        gp = GaussianProcessRegressor(kernel, random_state=0).fit(np.asarray(x, float)[:, None], y)
     mean, std = gp.predict(np.asarray(query, float)[:, None], return_std=True)
     return {"query": np.asarray(query, float), "mean": mean, "std": std, "kernel": str(gp.kernel_)}
 

@@ -1,0 +1,117 @@
+"""Benchmark the active-learning requests of chapter 4 against the issue's targets.
+
+    python scripts/bench_active.py [--quick]
+
+* ``ask()`` of the entropy strategy with 20 demonstrations over the 400-context 2D grid
+  (target < 0.5 s);
+* ``ask()`` with TPE over 100 evaluations in 3D (target < 5 s), 20 demonstrations of
+  the 3D shape (6-D pose, 100 samples);
+* the wall time of the full 2D figure on 2 cores (target < 60 min), as recorded by
+  ``scripts/reproduce_chapter4_pouring.py --dims 2`` in ``results/chapter4/pouring_2d.json``
+  (printed when that file holds a full run).
+
+The demonstrations are synthetic but of the pouring shapes (smooth context-dependent
+movements, T = 100): latency depends on the dimensions and the number of components,
+not on the physics. One BLAS thread; best of ``--repeats``. Writes
+``<out>/bench_active.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from _common import output_dir, write_json  # noqa: E402
+
+from lfd_agents import ActiveProMPAgent, Result  # noqa: E402
+from lfd_agents.active import make_strategy  # noqa: E402
+from lfd_agents.experiments.chapter4 import grid  # noqa: E402
+from lfd_envs.records import Trajectory  # noqa: E402
+from lfd_envs.tasks.pouring import POSE_COLUMNS  # noqa: E402
+
+TIME = np.linspace(0.0, 6.0, 100)
+
+
+def synthetic(context: np.ndarray, dims: int) -> Trajectory:
+    """A smooth movement whose shape depends on the context (tilt, or a 6-D pose)."""
+    bump = np.sin(np.pi * TIME / 6.0) ** 2
+    if dims < 3:
+        tilt = (2.4 - 0.6 * context[0] + 0.4 * context[-1]) * bump
+        return Trajectory(TIME, tilt[:, None], ("tilt",))
+    offsets = np.array([0.1, 0.05, 0.2, 0.0, 1.5, 0.0]) * (1 + context[[0, 1, 2, 0, 1, 2]])
+    pose = np.array([0.45, 0.05, 0.4, 0.0, 0.0, 0.0]) + np.outer(bump, offsets)
+    return Trajectory(TIME, pose, POSE_COLUMNS)
+
+
+def agent_with_demonstrations(dims: int, n: int, candidates: np.ndarray | None, evals: int):
+    rng = np.random.default_rng(0)
+    agent = ActiveProMPAgent(
+        make_strategy("active"),
+        context_low=np.full(dims, 0.05),
+        context_high=np.ones(dims),
+        candidates=candidates,
+        n_evaluations=evals,
+        columns=("tilt",) if dims < 3 else POSE_COLUMNS,
+        random_state=0,
+    )
+    contexts = rng.uniform(0.05, 1.0, (n, dims))
+    agent.add_results([Result(None, c, synthetic(c, dims), 0.0) for c in contexts])
+    return agent
+
+
+def best_ask(agent: ActiveProMPAgent, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        agent.ask()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and TPE evaluations")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--out", default="results")
+    args = parser.parse_args()
+    repeats = 2 if args.quick else args.repeats
+    results: dict = {"quick": args.quick, "repeats": repeats}
+
+    grid_agent = agent_with_demonstrations(2, 20, grid(20, 2), 100)
+    seconds = best_ask(grid_agent, repeats)
+    results["ask_grid_2d_400_s"] = seconds
+    print(
+        f"ask(), 20 demos, 400-context grid: {seconds:.3f} s (target 0.5 s: {0.5 / seconds:.1f}x)"
+    )
+
+    evals = 20 if args.quick else 100
+    tpe_agent = agent_with_demonstrations(3, 20, None, evals)
+    seconds = best_ask(tpe_agent, repeats)
+    results[f"ask_tpe_3d_{evals}_s"] = seconds
+    print(
+        f"ask(), 20 demos, TPE {evals} evaluations in 3D: {seconds:.3f} s "
+        f"(target 5 s: {5 / seconds:.1f}x)"
+    )
+
+    record = Path("results/chapter4/pouring_2d.json")
+    if record.exists():
+        run = json.loads(record.read_text())
+        if not run.get("quick") and run.get("seeds") == 20:
+            minutes = run["wall_s"] / 60
+            results["full_2d_figure_min"] = minutes
+            print(
+                f"full 2D figure ({run['jobs']} processes, recorded by the reproduction script): "
+                f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
+            )
+    write_json(output_dir(args.out) / "bench_active.json", results)
+
+
+if __name__ == "__main__":
+    main()

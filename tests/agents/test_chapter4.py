@@ -1,0 +1,106 @@
+"""Chapter 4 experiments: the quick variants of every script, and the statistics helpers."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lfd_agents.experiments import chapter4
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run_script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / name), *args],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+
+
+def test_pouring_reproduction_quick(tmp_path: Path) -> None:
+    """3 seeds x 4 methods x 6 demonstrations on the three pouring envs, end to end."""
+    run_script("reproduce_chapter4_pouring.py", "--quick", "--out", str(tmp_path))
+    for dims, figure in ((1, "fig_4_7.png"), (2, "fig_4_8.png"), (3, "fig_4_9.png")):
+        assert (tmp_path / figure).stat().st_size > 10_000
+        record = json.loads((tmp_path / f"pouring_{dims}d.json").read_text())
+        runs = record["runs"]
+        assert sorted({r["method"] for r in runs}) == sorted(chapter4.METHODS)
+        assert len(runs) == 3 * len(chapter4.METHODS)
+        n_test = len(record["test_contexts"])
+        for run in runs:
+            contexts = np.array(run["contexts"])
+            assert contexts.shape == (6, dims)
+            assert np.all((contexts >= 0.05 - 1e-9) & (contexts <= 1.0 + 1e-9))
+            assert np.array(run["costs"]).shape == (2, n_test)
+            assert np.all(np.array(run["costs"]) >= 0)
+            assert len(run["entropy"]) == 5 and np.all(np.isfinite(run["entropy"]))
+        # The same initial demonstrations for every method of a seed.
+        for seed in range(3):
+            firsts = {tuple(np.ravel(r["contexts"][:2])) for r in runs if r["seed"] == seed}
+            assert len(firsts) == 1
+
+
+def test_fig_4_10_quick_requests_far_from_the_first_demonstrations(tmp_path: Path) -> None:
+    run_script("reproduce_fig_4_10.py", "--quick", "--out", str(tmp_path))
+    record = json.loads((tmp_path / "fig_4_10.json").read_text())
+    assert len(record["frames"]) == 3
+    first = record["frames"][0]
+    demonstrated, request = np.array(first["demonstrated"]), np.array(first["next"])
+    assert np.min(np.linalg.norm(demonstrated - request, axis=1)) > 0.3
+    assert (tmp_path / "fig_4_10.png").exists()
+
+
+def test_toys_script_reproduces_the_coin_values(tmp_path: Path) -> None:
+    output = run_script("reproduce_fig_4_3_4_4.py", "--quick", "--out", str(tmp_path)).stdout
+    assert "gold 0.69, silver 0.64" in output
+    record = json.loads((tmp_path / "toys.json").read_text())
+    noisy, far = record["points"]["x=-2.5"], record["points"]["x=8.0"]
+    assert noisy["entropy_total"] > far["entropy_total"]  # total entropy chases noise
+    assert far["entropy_epistemic"] > noisy["entropy_epistemic"]  # epistemic does not
+    gp_low_noise = record["gp_std_at_left_cluster"]["0.1"]
+    assert gp_low_noise < 0.5  # overconfident on the noisy cluster (noise std 1)
+
+
+def test_bench_active_quick(tmp_path: Path) -> None:
+    output = run_script("bench_active.py", "--quick", "--out", str(tmp_path)).stdout
+    assert "400-context grid" in output and "TPE 20 evaluations" in output
+    record = json.loads((tmp_path / "bench_active.json").read_text())
+    assert record["ask_grid_2d_400_s"] > 0
+
+
+def test_compare_is_a_one_sided_mann_whitney_test() -> None:
+    rng = np.random.default_rng(0)
+    low, high = rng.normal(5, 1, (20, 2)), rng.normal(8, 1, (20, 2))
+    summary = {
+        "a": {"eval_at": [5, 10], "seed_costs": low},
+        "b": {"eval_at": [5, 10], "seed_costs": high},
+    }
+    better = chapter4.compare(summary, "a", 5, "b", 10)
+    assert better["holds"] and better["p_value"] < 1e-4
+    assert better["median_better"] == pytest.approx(np.median(low[:, 0]))
+    worse = chapter4.compare(summary, "b", 10, "a", 5)
+    assert not worse["holds"] and worse["p_value"] > 0.99
+
+
+def test_setups_follow_the_thesis() -> None:
+    with pytest.raises(ValueError, match="needs the 2D pouring database"):
+        chapter4.pouring_setup(2)
+    setup = chapter4.pouring_setup(3, n_test=7)
+    assert setup.candidates is None and setup.database is None
+    assert setup.test_contexts.shape == (7, 3)
+    assert setup.columns == ("pivot_x", "pivot_y", "pivot_z", "roll", "pitch", "yaw")
+    again = chapter4.pouring_setup(3, n_test=7)
+    np.testing.assert_array_equal(setup.test_contexts, again.test_contexts)
+    # The test set is not the entropy set, nor the initial contexts of any seed.
+    initial = np.vstack([chapter4.initial_contexts(setup, 2, s) for s in range(20)])
+    pool = np.vstack([setup.entropy_contexts, initial])
+    assert np.min(np.linalg.norm(setup.test_contexts[:, None] - pool[None], axis=2)) > 1e-6
+    np.testing.assert_allclose(chapter4.grid(5, 2)[:, 0][::5], np.linspace(0.05, 1.0, 5))
