@@ -15,7 +15,7 @@ from lfd_agents.history import History, ResultRecord
 from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
 from lfd_envs.data.storage import to_jsonable
 from lfd_envs.env import unwrap
-from lfd_envs.execution import execute
+from lfd_envs.execution import evaluate_movements, execute
 from lfd_envs.oracles.base import Oracle
 from lfd_envs.task import validate_context
 
@@ -60,11 +60,7 @@ def evaluate(
     """
     space = unwrap(env).context_space
     test = _contexts(contexts, space, "contexts", _env_name(env))
-    costs = np.empty(len(test))
-    for k, context in enumerate(test):
-        rollout = execute(env, agent.predict(context), context=context, seed=seed + k)
-        costs[k] = rollout.task_cost
-    return costs
+    return evaluate_movements(env, agent.predict, test, seed=seed)
 
 
 def run(

@@ -43,3 +43,11 @@ def make_pouring_2d(**env_kwargs: Any) -> LfdEnv:
 def make_pouring_3d(**env_kwargs: Any) -> LfdEnv:
     """``lfd/PandaPouring3D-v0``: context = (pitcher fill, desired mug fill, grasp height)."""
     return make_pouring(3, **env_kwargs)
+
+
+def make_throwing(**env_kwargs: Any) -> LfdEnv:
+    """``lfd/PandaThrowing-v0``: see :class:`lfd_envs.tasks.throwing.ThrowingTask`."""
+    from lfd_envs.oracles.throwing import ThrowingOracle
+    from lfd_envs.tasks.throwing import ThrowingTask
+
+    return LfdEnv(ThrowingTask(), oracle=ThrowingOracle, **env_kwargs)

@@ -7,7 +7,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.env import LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
@@ -109,3 +109,46 @@ def execute(
         info=outcome,
         commanded=None if policy is not None else trajectory,  # type: ignore[arg-type]
     )
+
+
+def evaluate_movements(
+    env: gym.Env[Any, Any],
+    movement_at: Callable[[NDArray[np.float64]], Trajectory],
+    contexts: ArrayLike,
+    *,
+    seed: int = 0,
+) -> NDArray[np.float64]:
+    """Task cost of executing ``movement_at(c)`` at every context ``c``: the one evaluation.
+
+    Learners (``agent.predict``), RL policies and scripted baselines are all evaluated
+    through this function, so that their costs are comparable.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An lfd_envs environment.
+    movement_at : callable
+        ``movement_at(context) -> Trajectory`` in the task's movement columns.
+    contexts : array-like of shape (n, n_context)
+        Test contexts, validated against the env's context space.
+    seed : int, default 0
+        Reset seed of the ``k``-th context is ``seed + k`` (common random numbers).
+
+    Returns
+    -------
+    ndarray of shape (n,)
+    """
+    from lfd_envs.task import validate_context
+
+    base = unwrap(env)
+    array = np.asarray(contexts, dtype=np.float64)
+    if array.ndim == 1 and base.context_space.shape == (1,):
+        array = array[:, None]
+    if array.ndim != 2:
+        raise ValueError(f"contexts must have shape (n, n_context), found {array.shape}")
+    costs = np.empty(len(array))
+    for k, raw in enumerate(array):
+        context = validate_context(raw, base.context_space, base.env_name)
+        rollout = execute(env, movement_at(context), context=context, seed=seed + k)
+        costs[k] = rollout.task_cost
+    return costs

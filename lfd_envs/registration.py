@@ -25,6 +25,8 @@ ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
     ("PandaPouring1D-v0", "lfd_envs.envs:make_pouring_1d", {}, 175),
     ("PandaPouring2D-v0", "lfd_envs.envs:make_pouring_2d", {}, 175),
     ("PandaPouring3D-v0", "lfd_envs.envs:make_pouring_3d", {}, 175),
+    # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
+    ("PandaThrowing-v0", "lfd_envs.envs:make_throwing", {}, 1200),
 )
 
 

@@ -1,0 +1,181 @@
+"""lfd/PandaThrowing-v0: the can, its release, the oracle, the database and its replay."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lfd_envs import execute
+from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals
+from lfd_envs.data.throwing import TRAJECTORY_COLUMNS
+from lfd_envs.oracles.throwing import movement_limits, movement_time, quintic_path
+from lfd_envs.records import JOINT_COLUMNS, Trajectory
+from lfd_envs.robot.panda import TORQUE_LIMITS
+from lfd_envs.tasks.throwing import (
+    CAN_HALF_HEIGHT,
+    CAN_RADIUS,
+    GOAL_HIGH,
+    GOAL_LOW,
+    N_MOVEMENT,
+    PLACE_RADIUS,
+    RELEASE_TIME,
+    START_QPOS,
+    evaluation_goals,
+    policy_task_cost,
+)
+
+
+@pytest.fixture(scope="module")
+def env():
+    environment = gym.make("lfd/PandaThrowing-v0")
+    yield environment
+    environment.close()
+
+
+def hold_start() -> Trajectory:
+    time = movement_time()
+    return Trajectory(time, np.tile(START_QPOS, (N_MOVEMENT, 1)), JOINT_COLUMNS)
+
+
+def test_the_can_is_held_until_the_release_then_falls_and_rests(env) -> None:
+    rollout = execute(env, hold_start(), context=[0.5, 0.0])
+    trajectory = rollout.trajectory
+    held = trajectory.time < RELEASE_TIME - 1e-6
+    offset = trajectory[["can_z"]][:, 0] - trajectory[["tcp_z"]][:, 0]
+    np.testing.assert_allclose(offset[held], offset[0], atol=1e-3)  # welded to the hand
+    # Dropped tilted from 0.7 m, it ends in a stable pose: upright or on its side.
+    height = trajectory["can_z"][-1]
+    assert min(abs(height - CAN_HALF_HEIGHT), abs(height - CAN_RADIUS)) < 2e-3
+    assert rollout.info["can_at_rest"] and rollout.info["terminated"]
+    assert rollout.info["landing_time"] > RELEASE_TIME
+    assert trajectory.n_steps >= N_MOVEMENT  # the episode runs at least the movement
+    final = np.asarray(rollout.info["final_position"])
+    assert rollout.task_cost == pytest.approx(np.linalg.norm(final[:2] - [0.5, 0.0]))
+
+
+def test_rewards_sum_to_the_start_distance_minus_the_task_cost(env) -> None:
+    env.reset(seed=0, options={"context": [1.0, 0.2]})
+    base = env.unwrapped
+    start_distance = base.task.floor_distance(base.physics)
+    total, info, done = 0.0, {}, False
+    rng = np.random.default_rng(0)
+    while not done:
+        _, reward, terminated, truncated, info = env.step(rng.uniform(-0.2, 0.2, 7))
+        total += reward
+        done = terminated or truncated
+    assert total == pytest.approx(start_distance - info["task_cost"], abs=1e-9)
+    assert info["mode"] in ("placed", "thrown")
+
+
+@pytest.mark.parametrize("goal", [[0.35, -0.3], [0.65, 0.2], [0.9, 0.0], [1.25, -0.3], [1.3, 0.3]])
+def test_oracle_reaches_goals_smoothly_within_the_limits(env, goal) -> None:
+    base = env.unwrapped
+    oracle, task = base.oracle, base.task
+    peak = {"torque": 0.0}
+    original = task.after_substep
+
+    def watch(physics):
+        ratio = np.abs(physics.data.actuator_force[:7]) / TORQUE_LIMITS
+        peak["torque"] = max(peak["torque"], float(ratio.max()))
+        original(physics)
+
+    task.after_substep = watch
+    try:
+        demonstration = oracle.demonstrate(goal, np.random.default_rng(0))
+    finally:
+        task.after_substep = original
+    placed = np.hypot(*goal) <= PLACE_RADIUS
+    assert demonstration.info["oracle_mode"] == ("place" if placed else "throw")
+    assert demonstration.info["mode"] == ("placed" if placed else "thrown")
+    assert demonstration.task_cost < (0.01 if placed else 0.05)
+    recorded = demonstration.trajectory.select(JOINT_COLUMNS)
+    limits = movement_limits(recorded)
+    assert limits["position"] < 0 and limits["velocity"] < 1.0
+    assert peak["torque"] < 1.0  # never saturated
+    # Smooth: no jerk spikes in the recorded joint angles.
+    acceleration = np.diff(recorded.values, n=2, axis=0) * 240.0**2
+    assert np.max(np.abs(acceleration)) < 60.0
+
+
+def test_oracle_property_on_a_sample_of_goals(env) -> None:
+    """Issue: median <= 3 cm and <= 10 cm on 95 % of goals (a random sample of 16)."""
+    rng = np.random.default_rng(123)
+    goals = rng.uniform(GOAL_LOW, GOAL_HIGH, (16, 2))
+    oracle = env.unwrapped.oracle
+    costs = np.array([oracle.demonstrate(g, rng).task_cost for g in goals])
+    assert np.median(costs) <= 0.03
+    assert np.mean(costs <= 0.10) >= 0.95
+
+
+def test_same_movement_same_landing(env) -> None:
+    movement = env.unwrapped.oracle.throw_movement(2.2, 0.1)
+    first = execute(env, movement, context=[1.0, 0.1])
+    second = execute(env, movement, context=[1.0, 0.1])
+    np.testing.assert_array_equal(first.trajectory.values, second.trajectory.values)
+    assert first.info["final_position"] == second.info["final_position"]
+
+
+def test_database_replay_reproduces_the_final_position(env, tmp_path) -> None:
+    goals = np.vstack([throwing_goals(2, 2, seed=5)])
+    database = make_throwing_database(goals, seed=5)
+    assert database.trajectories.shape == (4, N_MOVEMENT, 10)
+    assert database.columns == TRAJECTORY_COLUMNS
+    assert database.thrown.tolist() == [False, False, True, True]
+    loaded = ThrowingDatabase.load(database.save(tmp_path / "db"))
+    np.testing.assert_array_equal(loaded.trajectories, database.trajectories)
+    assert loaded.columns == database.columns
+    for k in range(len(database)):
+        movement = Trajectory(database.time, database.trajectories[k, :, :7], JOINT_COLUMNS)
+        replay = execute(env, movement, context=database.goals[k])
+        error = np.linalg.norm(
+            np.asarray(replay.info["final_position"][:2]) - database.final_positions[k, :2]
+        )
+        assert error < 0.02
+
+
+def test_goals_split_between_reach_and_beyond() -> None:
+    goals = throwing_goals(30, 40, seed=1)
+    radius = np.hypot(goals[:, 0], goals[:, 1])
+    assert np.all(radius[:30] <= PLACE_RADIUS) and np.all(radius[30:] > PLACE_RADIUS)
+    assert np.all((goals >= GOAL_LOW) & (goals <= GOAL_HIGH))
+    np.testing.assert_array_equal(throwing_goals(30, 40, seed=1), goals)
+    grid = evaluation_goals()
+    assert grid.shape == (25, 2)
+    np.testing.assert_allclose(grid.min(axis=0), GOAL_LOW)
+    np.testing.assert_allclose(grid.max(axis=0), GOAL_HIGH)
+
+
+def test_policy_task_cost_executes_every_goal(env) -> None:
+    goals = np.array([[0.4, 0.0], [0.6, 0.1]])
+    oracle = env.unwrapped.oracle
+    mean, costs = policy_task_cost(env, oracle.place_movement, goals)
+    assert costs.shape == (2,) and mean == pytest.approx(costs.mean())
+    assert np.all(costs < 0.01)
+
+
+def test_invalid_movements_and_goals_are_rejected(env) -> None:
+    with pytest.raises(ValueError, match=r"outside the valid range \[\[0.3, -0.35\], \[1.3, 0.35\]\]"):
+        env.reset(options={"context": [2.0, 0.0]})
+    bad = hold_start().values.copy()
+    bad[:, 3] = 0.5  # joint 4 must stay below -0.0698
+    with pytest.raises(ValueError, match=r"joint4 of the movement leaves its range"):
+        execute(env, Trajectory(movement_time(), bad, JOINT_COLUMNS), context=[0.5, 0.0])
+    with pytest.raises(ValueError, match="lacks columns"):
+        execute(env, Trajectory(movement_time(), bad[:, :3], ("a", "b", "c")), context=[0.5, 0])
+
+
+def test_quintic_path_meets_its_knots() -> None:
+    knots = [
+        (0.0, np.zeros(2), np.zeros(2)),
+        (1.0, np.array([1.0, -1.0]), np.array([2.0, 0.5])),
+        (2.0, np.array([3.0, 0.0]), np.zeros(2)),
+    ]
+    times = np.linspace(0, 2.5, 2501)
+    path = quintic_path(knots, times)
+    velocity = np.gradient(path, times, axis=0)
+    for t, q, v in knots:
+        k = int(round(t * 1000))
+        np.testing.assert_allclose(path[k], q, atol=1e-12)
+        np.testing.assert_allclose(velocity[min(k, 1999)], v, atol=5e-3)
+    np.testing.assert_allclose(path[-1], [3.0, 0.0])
