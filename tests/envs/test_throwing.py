@@ -155,7 +155,8 @@ def test_policy_task_cost_executes_every_goal(env) -> None:
 
 
 def test_invalid_movements_and_goals_are_rejected(env) -> None:
-    with pytest.raises(ValueError, match=r"outside the valid range \[\[0.3, -0.35\], \[1.3, 0.35\]\]"):
+    valid = r"outside the valid range \[\[0.3, -0.35\], \[1.3, 0.35\]\]"
+    with pytest.raises(ValueError, match=valid):
         env.reset(options={"context": [2.0, 0.0]})
     bad = hold_start().values.copy()
     bad[:, 3] = 0.5  # joint 4 must stay below -0.0698
