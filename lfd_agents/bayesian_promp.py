@@ -54,7 +54,7 @@ from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents._validation import check_fitted, check_trajectories, seed_from
 from lfd_agents.basis import rbf_basis, ridge_weights
-from lfd_agents.mixtures import gmm_entropy_lower_bound
+from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.student_t import ConditionalTMixture, TMixture
 
 
@@ -202,6 +202,7 @@ class BayesianProMP(BaseEstimator):
         self.mixture_, self.components_ = t_mixture_from_bgmm(
             self.bgmm_, min_component_mass=self.min_component_mass
         )
+        self._entropy_bounds: dict[float, ScaledGaussianMixtureEntropy] = {}
         return self
 
     # ------------------------------------------------------------ queries
@@ -249,24 +250,21 @@ class BayesianProMP(BaseEstimator):
             raise ValueError(f"predict takes one context, found {c.shape[0]}")
         return self.trajectory_from_weights(self.map_weights(c[0]))
 
-    def epistemic_entropy(
-        self, contexts: ArrayLike, *, alpha: float = 0.5, chunk_floats: int = 20_000_000
-    ) -> NDArray[np.float64]:
+    def epistemic_entropy(self, contexts: ArrayLike, *, alpha: float = 0.5) -> NDArray[np.float64]:
         """Lower bound of the entropy of the epistemic part at every context (Algorithm 5).
 
-        Vectorised over the contexts (m, D^c), in chunks of about ``chunk_floats``
-        numbers for the pairwise covariances.
+        Vectorised over the contexts (m, D^c): the moment-matched covariances are
+        ``s_k(c) S_k`` with fixed ``S_k``, so the bound is evaluated by
+        :class:`~lfd_agents.mixtures.ScaledGaussianMixtureEntropy`, built once per fit.
         """
         check_fitted(self, "mixture_")
         c = _check_contexts(contexts, self.n_context_, "contexts")
-        K, d = self.mixture_.n_components, self.mixture_.n_features - self.n_context_
-        chunk = max(1, int(chunk_floats // max(1, K * K * d * d)))
-        out = np.empty(c.shape[0])
-        for start in range(0, c.shape[0], chunk):
-            conditional = self.mixture_.condition(self.context_indices, c[start : start + chunk])
-            weights, means, covs = conditional.epistemic_gmm()
-            out[start : start + chunk] = gmm_entropy_lower_bound(weights, means, covs, alpha=alpha)
-        return out
+        conditional = self.mixture_.condition(self.context_indices, c)
+        bound = self._entropy_bounds.get(alpha)
+        if bound is None:
+            bound = ScaledGaussianMixtureEntropy(conditional.schur, alpha=alpha)
+            self._entropy_bounds[alpha] = bound
+        return bound(conditional.weights, conditional.means, conditional.epistemic_factors())
 
 
 def _check_contexts(value: ArrayLike, n_context: int | None, name: str) -> NDArray[np.float64]:

@@ -179,3 +179,83 @@ def gmm_entropy_lower_bound(
     component_entropy = 0.5 * (d * (1.0 + np.log(2 * np.pi)) + log_det)
     terms = np.where(w > 0, w * (component_entropy - inner), 0.0)
     return np.sum(terms, axis=-1)
+
+
+class ScaledGaussianMixtureEntropy:
+    """The entropy bound of Eqs. 4.13-4.14 for mixtures whose covariances are ``s_k S_k``.
+
+    The moment-matched epistemic part of a conditional Student-t mixture has exactly
+    this form: component ``k`` has the covariance ``s_k(c) S_k`` with a fixed matrix
+    ``S_k`` (the Schur complement) and a scalar ``s_k(c) = Delta_k^2(c) / (nu'_k - 2)``
+    that depends on the conditioning value. With ``S_i = L_i L_i^T`` and the eigen
+    decomposition ``L_i^-1 S_j L_i^-T = U Lambda U^T`` of every ordered pair, computed
+    once here, the pair matrix of the Chernoff distance is
+    ``L_i U ((1 - alpha) s_i I + alpha s_j Lambda) U^T L_i^T``: its log-determinant and
+    quadratic form cost O(d) per value after an O(d^2) projection, instead of a
+    Cholesky factorisation (O(d^3)) per pair and value. The result equals
+    :func:`gmm_entropy_lower_bound` of the explicit covariances (tested).
+
+    Parameters
+    ----------
+    shapes : array-like of shape (K, d, d)
+        The matrices ``S_k`` (symmetric positive definite).
+    alpha : float in [0, 1], default 0.5
+    """
+
+    def __init__(self, shapes: ArrayLike, *, alpha: float = 0.5) -> None:
+        if not 0.0 <= alpha <= 1.0:
+            raise ValueError(f"alpha must be in [0, 1], found {alpha}")
+        s = np.asarray(shapes, dtype=np.float64)
+        if s.ndim != 3 or s.shape[1] != s.shape[2]:
+            raise ValueError(f"shapes must have shape (K, d, d), found {s.shape}")
+        self.alpha = float(alpha)
+        self.n_components, self.n_features = s.shape[0], s.shape[1]
+        chol = np.linalg.cholesky(0.5 * (s + np.swapaxes(s, 1, 2)))
+        self.log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1)
+        K, d = self.n_components, self.n_features
+        self.eigenvalues = np.ones((K, K, d))
+        self.projections = np.zeros((K, K, d, d))
+        for i in range(K):
+            inverse = solve_triangular(chol[i], np.eye(d), lower=True)  # L_i^-1
+            for j in range(K):
+                if i == j:
+                    self.projections[i, j] = inverse
+                    continue
+                relative = inverse @ s[j] @ inverse.T
+                values, vectors = np.linalg.eigh(0.5 * (relative + relative.T))
+                self.eigenvalues[i, j] = values
+                self.projections[i, j] = vectors.T @ inverse
+
+    def __call__(
+        self, weights: ArrayLike, means: ArrayLike, factors: ArrayLike
+    ) -> NDArray[np.float64]:
+        """The bound for ``m`` mixtures: weights (m, K), means (m, K, d), factors (m, K) > 0."""
+        w = np.atleast_2d(np.asarray(weights, dtype=np.float64))
+        mu = np.asarray(means, dtype=np.float64).reshape(
+            w.shape[0], self.n_components, self.n_features
+        )
+        f = np.atleast_2d(np.asarray(factors, dtype=np.float64))
+        if f.shape != w.shape or w.shape[1] != self.n_components:
+            raise ValueError(
+                f"weights {w.shape} and factors {f.shape} must both be (m, {self.n_components})"
+            )
+        if np.any(~(f > 0)):
+            raise ValueError("factors must be > 0")
+        a, d = self.alpha, self.n_features
+        log_f = np.log(f)
+        log_det_i = d * log_f + self.log_det  # (m, K): log |s_i S_i|
+        delta = mu[:, :, None, :] - mu[:, None, :, :]  # (m, K_i, K_j, d)
+        u = np.einsum("ijab,mijb->mija", self.projections, delta)
+        pair = (1 - a) * f[:, :, None, None] + a * f[:, None, :, None] * self.eigenvalues[None]
+        quadratic = np.sum(u**2 / pair, axis=-1)
+        pair_log_det = self.log_det[None, :, None] + np.sum(np.log(pair), axis=-1)
+        chernoff = 0.5 * (1 - a) * a * quadratic + 0.5 * (
+            pair_log_det - (1 - a) * log_det_i[:, :, None] - a * log_det_i[:, None, :]
+        )
+        diagonal = np.arange(self.n_components)
+        chernoff[:, diagonal, diagonal] = 0.0
+        with np.errstate(divide="ignore"):
+            log_w = np.log(w)
+        inner = logsumexp(log_w[:, None, :] - chernoff, axis=-1)
+        entropy = 0.5 * (d * (1.0 + np.log(2 * np.pi)) + log_det_i)
+        return np.sum(np.where(w > 0, w * (entropy - inner), 0.0), axis=-1)

@@ -326,6 +326,15 @@ class ConditionalTMixture:
         """Epistemic scale matrices of Eq. 4.11, shape (m, K, d, d)."""
         return self._scaled(self.mahalanobis / self.dofs)
 
+    def epistemic_factors(self, floor: float = 1e-12) -> NDArray[np.float64]:
+        """``s_jk`` with ``Sigma~_jk = s_jk * schur[k]`` (Eq. 4.12), shape (m, K)."""
+        if np.any(self.dofs <= 2):
+            raise ValueError(
+                f"moment matching needs conditional dof > 2, found {self.dofs}: "
+                "components with almost no data have too few degrees of freedom"
+            )
+        return np.maximum(self.mahalanobis, floor) / (self.dofs - 2)
+
     def epistemic_gmm(
         self, floor: float = 1e-12
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -339,10 +348,4 @@ class ConditionalTMixture:
         -------
         weights (m, K), means (m, K, d), covariances (m, K, d, d)
         """
-        if np.any(self.dofs <= 2):
-            raise ValueError(
-                f"moment matching needs conditional dof > 2, found {self.dofs}: "
-                "components with almost no data have too few degrees of freedom"
-            )
-        factor = np.maximum(self.mahalanobis, floor) / (self.dofs - 2)
-        return self.weights, self.means, self._scaled(factor)
+        return self.weights, self.means, self._scaled(self.epistemic_factors(floor))

@@ -19,6 +19,7 @@ from lfd_agents import BayesianProMP
 from lfd_agents.bayesian_promp import t_mixture_from_bgmm
 from lfd_agents.experiments.chapter4 import coin_entropies, toy_dataset, toy_uncertainties
 from lfd_agents.mixtures import (
+    ScaledGaussianMixtureEntropy,
     condition_gaussian_mixture,
     gaussian_entropy,
     gmm_entropy_lower_bound,
@@ -244,6 +245,25 @@ def test_entropy_lower_bound_is_tight_for_a_well_separated_mixture() -> None:
     assert bound == pytest.approx(exact, abs=1e-6)
 
 
+@pytest.mark.parametrize("alpha", [0.5, 0.2])
+def test_scaled_entropy_bound_equals_the_explicit_one(alpha: float) -> None:
+    rng = np.random.default_rng(10)
+    K, d, m = 4, 12, 30
+    shapes = np.array([random_spd(rng, d) for _ in range(K)])
+    weights = rng.dirichlet(np.ones(K), m)
+    weights[0, 1] = 0.0  # a component of zero weight drops out
+    weights[0] /= weights[0].sum()
+    means = rng.normal(size=(m, K, d))
+    factors = rng.uniform(1e-3, 5.0, (m, K))
+    bound = ScaledGaussianMixtureEntropy(shapes, alpha=alpha)
+    explicit = gmm_entropy_lower_bound(
+        weights, means, factors[:, :, None, None] * shapes[None], alpha=alpha
+    )
+    np.testing.assert_allclose(bound(weights, means, factors), explicit, rtol=1e-10, atol=1e-10)
+    with pytest.raises(ValueError, match="factors must be > 0"):
+        bound(weights, means, np.zeros((m, K)))
+
+
 def test_entropy_of_one_gaussian_is_exact_and_batches_broadcast() -> None:
     rng = np.random.default_rng(9)
     covs = np.array([random_spd(rng, 4) for _ in range(6)])[:, None]
@@ -295,7 +315,9 @@ def test_epistemic_entropy_is_vectorised_and_lower_near_the_data() -> None:
     entropy = model.epistemic_entropy(grid)
     one_by_one = np.array([model.epistemic_entropy(c)[0] for c in grid])
     np.testing.assert_allclose(entropy, one_by_one, rtol=1e-10)
-    np.testing.assert_allclose(model.epistemic_entropy(grid, chunk_floats=1), entropy, rtol=1e-12)
+    conditional = model.condition(grid)
+    explicit = gmm_entropy_lower_bound(*conditional.epistemic_gmm())
+    np.testing.assert_allclose(entropy, explicit, rtol=1e-10)
     assert entropy[0] > entropy[20] and entropy[-1] > entropy[20]  # far ends above the middle
 
 
