@@ -203,6 +203,7 @@ class BayesianProMP(BaseEstimator):
             self.bgmm_, min_component_mass=self.min_component_mass
         )
         self._entropy_bounds: dict[float, ScaledGaussianMixtureEntropy] = {}
+        self._context_conditioner = self.mixture_.subset_conditioner(np.arange(self.n_context_))
         return self
 
     # ------------------------------------------------------------ queries
@@ -216,7 +217,7 @@ class BayesianProMP(BaseEstimator):
         """Conditional predictive over weights at contexts (D^c,) or (m, D^c) (Eqs. 4.4-4.11)."""
         check_fitted(self, "mixture_")
         c = _check_contexts(contexts, self.n_context_, "contexts")
-        return self.mixture_.condition(self.context_indices, c)
+        return self._context_conditioner(c)
 
     def context_log_density(self, contexts: ArrayLike) -> NDArray[np.float64]:
         """Log-density of the predictive's context marginal at contexts (m,)."""
@@ -238,10 +239,7 @@ class BayesianProMP(BaseEstimator):
 
     def map_weights(self, context: ArrayLike) -> NDArray[np.float64]:
         """The conditional mixture's mode among its component locations, (n_basis D,)."""
-        conditional = self.condition(context)
-        mixture = conditional.at(0)
-        candidates = mixture.means
-        return candidates[int(np.argmax(mixture.log_pdf(candidates)))]
+        return self.condition(context).at(0).mode()
 
     def predict(self, context: ArrayLike) -> NDArray[np.float64]:
         """The MAP trajectory at one context, shape (T, D)."""
@@ -259,7 +257,7 @@ class BayesianProMP(BaseEstimator):
         """
         check_fitted(self, "mixture_")
         c = _check_contexts(contexts, self.n_context_, "contexts")
-        conditional = self.mixture_.condition(self.context_indices, c)
+        conditional = self._context_conditioner(c)
         bound = self._entropy_bounds.get(alpha)
         if bound is None:
             bound = ScaledGaussianMixtureEntropy(conditional.schur, alpha=alpha)

@@ -181,13 +181,17 @@ class TMixture:
         ``values`` has shape (p,) or (m, p) for ``m`` conditioning values at once; the
         result always holds ``m`` (possibly 1) conditionals.
         """
+        return self.subset_conditioner(indices)(values)
+
+    def subset_conditioner(self, indices: ArrayLike) -> LinearConditioner:
+        """:meth:`conditioner` for observing the dimensions ``indices`` (the others are kept)."""
         idx = self._indices(indices)
         keep = np.setdiff1d(np.arange(self.n_features), idx)
         if keep.size == 0:
             raise ValueError("cannot condition on every dimension")
         observation = np.zeros((idx.size, self.n_features))
         observation[np.arange(idx.size), idx] = 1.0
-        return self.condition_linear(observation, values, keep=keep)
+        return self.conditioner(observation, keep=keep)
 
     def condition_linear(
         self,
@@ -210,52 +214,30 @@ class TMixture:
         keep : array-like of int, optional
             Dimensions of ``x`` to return (default all).
         """
+        return self.conditioner(observation, noise, keep=keep)(values)
+
+    def conditioner(
+        self,
+        observation: ArrayLike,
+        noise: ArrayLike | float = 0.0,
+        *,
+        keep: ArrayLike | None = None,
+    ) -> LinearConditioner:
+        """Conditioning on ``H x (+ e)`` factorised once, for repeated values."""
+        kept = None if keep is None else self._indices(keep)
+        return LinearConditioner(self, observation, noise, kept)
+
+    def linear_map(self, observation: ArrayLike) -> TMixture:
+        """The mixture of ``y = H x``: locations ``H m_k``, scales ``H L_k H^T``, same dofs."""
         h = np.atleast_2d(np.asarray(observation, dtype=np.float64))
-        if h.ndim != 2 or h.shape[1] != self.n_features:
+        if h.shape[1] != self.n_features:
             raise ValueError(f"observation has shape {h.shape}, expected (p, {self.n_features})")
-        p = h.shape[0]
-        y = np.asarray(values, dtype=np.float64)
-        y = y.reshape(1, -1) if y.ndim <= 1 else y
-        if y.shape[1] != p:
-            raise ValueError(f"values has shape {np.shape(values)}, expected ({p},) or (m, {p})")
-        if not np.all(np.isfinite(y)):
-            raise ValueError("values contains NaN or inf")
-        r = np.asarray(noise, dtype=np.float64)
-        r = r * np.eye(p) if r.ndim == 0 else r
-        if r.shape != (p, p):
-            raise ValueError(f"noise has shape {r.shape}, expected ({p}, {p}) or a float")
-        kept = np.arange(self.n_features) if keep is None else self._indices(keep)
-        K, m = self.n_components, y.shape[0]
-        means = np.empty((m, K, kept.size))
-        schur = np.empty((K, kept.size, kept.size))
-        mahalanobis = np.empty((m, K))
-        log_w = np.empty((m, K))
-        with np.errstate(divide="ignore"):
-            log_prior = np.log(self.weights)
-        for k in range(K):
-            lk = self.scales[k]
-            h_l = h @ lk[:, kept]  # (p, d_kept)
-            gram = h @ lk @ h.T + r
-            factor = cho_factor(0.5 * (gram + gram.T), lower=True)
-            residual = y - h @ self.means[k]  # (m, p)
-            solved = cho_solve(factor, residual.T)  # (p, m)
-            means[:, k] = self.means[k, kept] + solved.T @ h_l
-            schur_k = lk[np.ix_(kept, kept)] - h_l.T @ cho_solve(factor, h_l)
-            schur[k] = 0.5 * (schur_k + schur_k.T)
-            mahalanobis[:, k] = np.einsum("mp,pm->m", residual, solved)
-            log_det = 2.0 * np.sum(np.log(np.diag(factor[0])))
-            nu = self.dofs[k]
-            log_w[:, k] = log_prior[k] + (
-                gammaln((nu + p) / 2)
-                - gammaln(nu / 2)
-                - 0.5 * p * np.log(nu * np.pi)
-                - 0.5 * log_det
-                - 0.5 * (nu + p) * np.log1p(mahalanobis[:, k] / nu)
-            )
-        weights = np.exp(log_w - logsumexp(log_w, axis=1, keepdims=True))
-        return ConditionalTMixture(
-            weights, means, schur, self.dofs.copy(), self.dofs + p, mahalanobis
-        )
+        scales = np.einsum("pi,kij,qj->kpq", h, self.scales, h)
+        return TMixture(self.weights, self.means @ h.T, scales, self.dofs)
+
+    def mode(self) -> NDArray[np.float64]:
+        """The component location of highest mixture density (the MAP among them), (d,)."""
+        return self.means[int(np.argmax(self.log_pdf(self.means)))].copy()
 
     def _indices(self, indices: ArrayLike) -> NDArray[np.intp]:
         idx = np.atleast_1d(np.asarray(indices, dtype=np.intp))
@@ -264,6 +246,78 @@ class TMixture:
         if np.unique(idx).size != idx.size:
             raise ValueError(f"indices must be distinct, found {idx}")
         return idx
+
+
+class LinearConditioner:
+    """Conditioning of a :class:`TMixture` on ``H x (+ e) = y``, factorised once for many ``y``.
+
+    Per component the gain ``(H L_k H^T + R)^-1 H L_k``, the Schur complement and the
+    normalising terms do not depend on ``y``; calling the conditioner with values
+    (p,) or (m, p) costs two small products per component.
+    """
+
+    def __init__(
+        self,
+        mixture: TMixture,
+        observation: ArrayLike,
+        noise: ArrayLike | float,
+        keep: NDArray[np.intp] | None,
+    ) -> None:
+        h = np.atleast_2d(np.asarray(observation, dtype=np.float64))
+        if h.ndim != 2 or h.shape[1] != mixture.n_features:
+            raise ValueError(f"observation has shape {h.shape}, expected (p, {mixture.n_features})")
+        p = h.shape[0]
+        r = np.asarray(noise, dtype=np.float64)
+        r = r * np.eye(p) if r.ndim == 0 else r
+        if r.shape != (p, p):
+            raise ValueError(f"noise has shape {r.shape}, expected ({p}, {p}) or a float")
+        kept = np.arange(mixture.n_features) if keep is None else keep
+        K = mixture.n_components
+        self.mixture, self.observation, self.n_observed = mixture, h, p
+        self.observed_means = mixture.means @ h.T  # (K, p)
+        self.kept_means = mixture.means[:, kept]  # (K, d_kept)
+        self.gains = np.empty((K, p, kept.size))  # G^-1 H L[:, kept]
+        self.whiteners = np.empty((K, p, p))  # chol(G)^-1
+        self.schur = np.empty((K, kept.size, kept.size))
+        with np.errstate(divide="ignore"):
+            log_prior = np.log(mixture.weights)
+        self.log_constants = np.empty(K)
+        for k in range(K):
+            lk = mixture.scales[k]
+            h_l = h @ lk[:, kept]
+            gram = h @ lk @ h.T + r
+            factor = cho_factor(0.5 * (gram + gram.T), lower=True)
+            self.gains[k] = cho_solve(factor, h_l)
+            schur_k = lk[np.ix_(kept, kept)] - h_l.T @ self.gains[k]
+            self.schur[k] = 0.5 * (schur_k + schur_k.T)
+            lower = np.tril(factor[0])
+            self.whiteners[k] = solve_triangular(lower, np.eye(p), lower=True)
+            nu = mixture.dofs[k]
+            self.log_constants[k] = (
+                log_prior[k]
+                + gammaln((nu + p) / 2)
+                - gammaln(nu / 2)
+                - 0.5 * p * np.log(nu * np.pi)
+                - np.sum(np.log(np.diag(lower)))
+            )
+
+    def __call__(self, values: ArrayLike) -> ConditionalTMixture:
+        """The conditional mixtures at values (p,) or (m, p)."""
+        p = self.n_observed
+        y = np.asarray(values, dtype=np.float64)
+        y = y.reshape(1, -1) if y.ndim <= 1 else y
+        if y.ndim != 2 or y.shape[1] != p:
+            raise ValueError(f"values has shape {np.shape(values)}, expected ({p},) or (m, {p})")
+        if not np.all(np.isfinite(y)):
+            raise ValueError("values contains NaN or inf")
+        residual = y[:, None, :] - self.observed_means[None]  # (m, K, p)
+        whitened = np.einsum("kqp,mkp->mkq", self.whiteners, residual)
+        mahalanobis = np.sum(whitened**2, axis=-1)  # (m, K)
+        means = self.kept_means[None] + np.einsum("mkp,kpd->mkd", residual, self.gains)
+        dofs = self.mixture.dofs
+        log_w = self.log_constants[None] - 0.5 * (dofs + p)[None] * np.log1p(mahalanobis / dofs)
+        weights = np.exp(log_w - logsumexp(log_w, axis=1, keepdims=True))
+        return ConditionalTMixture(weights, means, self.schur, dofs.copy(), dofs + p, mahalanobis)
 
 
 @dataclass(frozen=True)
