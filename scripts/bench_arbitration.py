@@ -1,0 +1,88 @@
+"""Benchmark the chapter-5 agents: per-iteration ``ask()`` latency on one core.
+
+    python scripts/bench_arbitration.py [--quick]
+
+Each agent gets 10 demonstrations of the throwing shape (7 joints and the can, T = 639,
+30 bases per dimension: 300 weights) and is asked once (best of ``--repeats``): active
+imitation (target < 2 s), active intrinsic motivation, and the arbitration with its two
+refits (target < 10 s). The demonstrations come from the throwing database when
+``results/throwing/throwing.npz`` exists, else from a quick 10 + 10 database built here.
+The wall time of the full Fig. 5.8 experiment on 2 cores (target < 2 h) is read from
+``results/chapter5/chapter5_5.8.json`` when it holds a full run. Writes
+``<out>/bench_arbitration.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from _common import output_dir, write_json  # noqa: E402
+
+from lfd_agents import Result  # noqa: E402
+from lfd_agents.experiments import chapter5  # noqa: E402
+from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals  # noqa: E402
+from lfd_envs.oracles.database import DatabaseOracle  # noqa: E402
+
+TARGETS = {"active imitation": 2.0, "active intrinsic motivation": None, "arbitration": 10.0}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one repeat, 20 TPE evaluations")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out", default="results")
+    args = parser.parse_args()
+    path = Path("results/throwing/throwing.npz")
+    database = (
+        ThrowingDatabase.load(path)
+        if path.exists()
+        else make_throwing_database(throwing_goals(10, 10), n_jobs=1)
+    )
+    repeats = 1 if args.quick else args.repeats
+    evaluations = 20 if args.quick else 100
+    oracle, rng = DatabaseOracle(database), np.random.default_rng(0)
+    demonstrations = [
+        Result.from_rollout(oracle.demonstrate(g, rng))
+        for g in chapter5.initial_goals(database, 10, 0)
+    ]
+    results: dict = {"quick": args.quick, "repeats": repeats, "tpe_evaluations": evaluations}
+    for label, kind in (
+        ("active imitation", "imitation"),
+        ("active intrinsic motivation", "intrinsic"),
+        ("arbitration", "arbitration"),
+    ):
+        times = []
+        for _ in range(repeats):
+            agent = chapter5.make_agent(kind, 0, n_evaluations=evaluations)
+            agent.add_results(demonstrations)
+            start = time.perf_counter()
+            agent.ask()
+            times.append(time.perf_counter() - start)
+        seconds = min(times)
+        results[label] = seconds
+        target = TARGETS[label]
+        ratio = f" (target {target:.0f} s: {target / seconds:.1f}x)" if target else ""
+        print(f"{label}: ask() {seconds:.2f} s with 10 demonstrations{ratio}")
+    record = Path("results/chapter5/chapter5_5.8.json")
+    if record.exists():
+        run = json.loads(record.read_text())
+        if not run.get("quick") and run.get("seeds") == 20:
+            hours = run["wall_s"] / 3600
+            results["full_fig_5_8_h"] = hours
+            print(
+                f"full Fig. 5.8 ({run['jobs']} processes, recorded by the reproduction script): "
+                f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
+            )
+    write_json(output_dir(args.out) / "bench_arbitration.json", results)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,241 @@
+"""Chapter 5: via-point conditioning, expected entropy reduction and the three agents."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lfd_agents import Result
+from lfd_agents.arbitration import (
+    ActiveImitationAgent,
+    ArbitrationAgent,
+    IntrinsicallyMotivatedAgent,
+)
+from lfd_agents.movement_model import RobotObjectProMP
+from lfd_agents.protocol import Modality
+from lfd_agents.student_t import TMixture
+from lfd_envs.records import Trajectory
+
+ROOT = Path(__file__).resolve().parents[2]
+TIME = np.linspace(0.0, 1.0, 60)
+COLUMNS = ("q1", "q2", "obj_x", "obj_y")
+GOAL_LOW, GOAL_HIGH = np.array([0.0, -1.0]), np.array([2.0, 1.0])
+
+
+def demonstration(goal: np.ndarray, query=None) -> Result:
+    """A toy skill: two 'joints' whose swing sets where the 'object' ends."""
+    s = np.sin(np.pi * TIME / 2) ** 2
+    q1 = 0.8 * goal[0] * s
+    q2 = 0.5 * goal[1] * s
+    obj = np.outer(s, goal)
+    values = np.column_stack([q1, q2, obj])
+    return Result(query, goal, Trajectory(TIME, values, COLUMNS), 0.0)
+
+
+def agent(cls=ActiveImitationAgent, **kwargs):
+    return cls(
+        goal_low=GOAL_LOW,
+        goal_high=GOAL_HIGH,
+        columns=COLUMNS,
+        n_robot_dims=2,
+        time=TIME,
+        model=RobotObjectProMP(n_robot_dims=2, n_basis=10),
+        n_evaluations=25,
+        random_state=0,
+        **kwargs,
+    )
+
+
+# ------------------------------------------------------------------- maths
+
+
+def test_via_point_conditioning_equals_the_explicit_linear_transform() -> None:
+    """Condition [H x, x] jointly built by hand on its first block vs condition_linear."""
+    rng = np.random.default_rng(0)
+    K, d, p = 2, 5, 2
+    weights = np.array([0.3, 0.7])
+    means = rng.normal(size=(K, d))
+    scales = np.array(
+        [(lambda a: a @ a.T / d + 0.3 * np.eye(d))(rng.normal(size=(d, d))) for _ in range(K)]
+    )
+    dofs = np.array([6.0, 9.0])
+    h = rng.normal(size=(p, d))
+    mixture = TMixture(weights, means, scales, dofs)
+    y = rng.normal(size=(4, p))
+    linear = mixture.condition_linear(h, y)
+    augmented_means = np.hstack([means @ h.T, means])
+    augmented_scales = np.array(
+        [np.block([[h @ s @ h.T, h @ s], [s @ h.T, s]]) + 1e-12 * np.eye(p + d) for s in scales]
+    )
+    brute = TMixture(weights, augmented_means, augmented_scales, dofs).condition(np.arange(p), y)
+    np.testing.assert_allclose(linear.weights, brute.weights, rtol=1e-6)
+    np.testing.assert_allclose(linear.means, brute.means, atol=1e-6)
+    np.testing.assert_allclose(linear.scales(), brute.scales(), atol=1e-6)
+    # And against Monte Carlo: samples whose H x is near a likely y0.
+    y0 = h @ means[1] + 0.2
+    samples = mixture.sample(2_000_000, rng)
+    near = samples[np.linalg.norm(samples @ h.T - y0, axis=1) < 0.15]
+    conditional = mixture.condition_linear(h, y0).at(0)
+    mean = conditional.weights @ conditional.means
+    assert len(near) > 1500
+    standard_error = near.std(axis=0) / np.sqrt(len(near))
+    np.testing.assert_array_less(np.abs(near.mean(axis=0) - mean), 5 * standard_error + 0.02)
+
+
+def test_goal_marginal_is_the_linear_map_of_the_model() -> None:
+    learner = agent()
+    learner.add_results([demonstration(np.array(g)) for g in ([0.5, 0.2], [1.5, -0.3], [1.0, 0.6])])
+    model = learner.model_
+    marginal = model.goal_marginal()
+    h = model.goal_observation()
+    np.testing.assert_allclose(marginal.means, model.mixture_.means @ h.T)
+    # The MAP movement for a demonstrated goal ends the object at that goal.
+    final = model.trajectory(model.full_weights_for_goal([1.5, -0.3]))[-1, 2:]
+    np.testing.assert_allclose(final, [1.5, -0.3], atol=0.02)
+
+
+def test_expected_entropy_reduction_is_smaller_in_a_dense_region() -> None:
+    rng = np.random.default_rng(1)
+    cluster = np.column_stack([rng.uniform(0.2, 0.6, 8), rng.uniform(-0.8, -0.4, 8)])
+    learner = agent()
+    learner.add_results([demonstration(g) for g in cluster])
+    model = learner.model_
+    dense = model.weights(demonstration(np.array([0.4, -0.6])).trajectory.values[None])[0]
+    empty = model.weights(demonstration(np.array([1.8, 0.8])).trajectory.values[None])[0]
+    assert learner.expected_reduction(dense) < learner.expected_reduction(empty)
+
+
+# ------------------------------------------------------------------ agents
+
+
+def test_active_imitation_asks_far_from_the_demonstrations() -> None:
+    learner = agent()
+    learner.add_results(
+        [demonstration(np.array([0.3, -0.7])), demonstration(np.array([0.5, -0.5]))]
+    )
+    query = learner.ask()
+    assert query.modality is Modality.DEMONSTRATION
+    assert query.info["modality"] == "imitation" and query.info["strategy"] == "active"
+    assert np.linalg.norm(query.context - [0.4, -0.6]) > 0.8
+    assert np.all((query.context >= GOAL_LOW) & (query.context <= GOAL_HIGH))
+    prediction = learner.predict([1.0, 0.0])
+    assert prediction.columns == ("q1", "q2") and prediction.values.shape == (60, 2)
+
+
+@pytest.mark.parametrize("strategy", ["random", "min-lik"])
+def test_imitation_baselines_stay_in_the_goal_space(strategy: str) -> None:
+    learner = agent(imitation=strategy)
+    learner.add_results(
+        [demonstration(np.array([0.3, -0.7])), demonstration(np.array([0.5, -0.5]))]
+    )
+    for _ in range(3):
+        query = learner.ask()
+        assert np.all((query.context >= GOAL_LOW) & (query.context <= GOAL_HIGH))
+        learner.tell(demonstration(query.context, query))
+    assert [q.info["strategy"] for q in (r.query for r in learner.results_[2:])] == [strategy] * 3
+
+
+@pytest.mark.parametrize("strategy", ["active", "random"])
+def test_intrinsic_agent_executes_a_movement_clipped_to_the_robot_bounds(strategy: str) -> None:
+    learner = agent(
+        IntrinsicallyMotivatedAgent,
+        intrinsic=strategy,
+        robot_low=[-0.5, -0.5],
+        robot_high=[1.0, 0.3],
+    )
+    learner.add_results([demonstration(np.array(g)) for g in ([0.3, -0.7], [1.5, 0.5], [1.0, 0.0])])
+    query = learner.ask()
+    assert query.modality is Modality.EXECUTION and query.info["modality"] == "intrinsic"
+    assert query.trajectory is not None and query.trajectory.columns == ("q1", "q2")
+    assert np.all(query.trajectory.values >= [-0.5, -0.5]) and np.all(
+        query.trajectory.values <= [1.0, 0.3]
+    )
+    assert np.all((query.context >= GOAL_LOW) & (query.context <= GOAL_HIGH))
+    if strategy == "active":
+        assert "score" in query.info and len(query.info["pca"]) == 2
+
+
+def test_arbitration_records_both_reductions_and_takes_the_larger() -> None:
+    learner = agent(ArbitrationAgent)
+    learner.add_results([demonstration(np.array(g)) for g in ([0.3, -0.7], [1.5, 0.5], [1.0, 0.0])])
+    query = learner.ask()
+    info = query.info
+    larger = "imitation" if info["eer_imitation"] > info["eer_intrinsic"] else "intrinsic"
+    assert info["modality"] == larger
+    assert query.modality is (
+        Modality.DEMONSTRATION if larger == "imitation" else Modality.EXECUTION
+    )
+    random_choice = agent(ArbitrationAgent, choice="random", p_intrinsic=1.0)
+    random_choice.add_results([demonstration(np.array(g)) for g in ([0.3, -0.7], [1.5, 0.5])])
+    assert random_choice.ask().modality is Modality.EXECUTION
+
+
+def test_agent_validation() -> None:
+    with pytest.raises(ValueError, match="imitation must be one of"):
+        agent(imitation="best")
+    with pytest.raises(ValueError, match="choice must be 'active' or 'random'"):
+        agent(ArbitrationAgent, choice="sometimes")
+    with pytest.raises(ValueError, match="p_intrinsic must be in"):
+        agent(ArbitrationAgent, p_intrinsic=1.5)
+    learner = agent(IntrinsicallyMotivatedAgent)
+    with pytest.raises(RuntimeError, match="needs at least 2 results"):
+        learner.ask()
+    imitation = agent()
+    assert imitation.ask().info["strategy"] == "random (no model yet)"
+    with pytest.raises(RuntimeError, match="needs at least 2 results"):
+        imitation.predict([1.0, 0.0])
+    bad = Result(None, np.array([1.0, 0.0]), Trajectory(TIME, np.zeros((60, 2)), ("a", "b")), 0.0)
+    with pytest.raises(ValueError, match="lacks the columns"):
+        imitation.add_results([bad])
+    assert imitation.results_ == []
+
+
+# ----------------------------------------------------------------- scripts
+
+
+def test_chapter5_scripts_quick(tmp_path: Path) -> None:
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "reproduce_chapter5.py"),
+            "--quick",
+            "--out",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+        cwd=ROOT,
+    )
+    for figure in ("5_3", "5_4", "5_5", "5_6", "5_7", "5_8"):
+        assert (tmp_path / f"fig_{figure}.png").exists()
+    record = json.loads((tmp_path / "chapter5_5.8.json").read_text())
+    labels = {r["label"] for r in record["runs"]}
+    assert labels == {
+        "active",
+        "random arbitration",
+        "imitation only",
+        "imitation, same demonstrations",
+        "intrinsic only",
+    }
+    assert 0.0 <= record["share_intrinsic"] <= 1.0
+    for run in record["runs"]:
+        assert np.all(np.isfinite(run["costs"])) and np.all(np.array(run["costs"]) >= 0)
+    output = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "bench_arbitration.py"),
+            "--quick",
+            "--out",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    ).stdout
+    assert "active imitation" in output and "arbitration" in output
