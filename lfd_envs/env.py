@@ -166,6 +166,16 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         """Advance by one control period with a step-based action (see the task's docs)."""
         if self._episode_over:
             raise RuntimeError("the episode is over (or was never started): call reset() first")
+        return self.advance(self.action_reference(action))
+
+    def action_reference(self, action: ArrayLike) -> Reference:
+        """The reference of the next control period for a step-based ``action``.
+
+        Validated (shape, finite) and clipped to the action space; :meth:`step` is
+        ``advance(action_reference(action))``, and closed-loop policies given to
+        :func:`~lfd_envs.execute` can return it, so that a step-based policy (e.g. an
+        RL agent) runs through the same execution and evaluation path as movements.
+        """
         action_array = np.asarray(action, dtype=np.float64)
         if action_array.shape != self.action_space.shape:
             raise ValueError(
@@ -175,12 +185,19 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         if not np.all(np.isfinite(action_array)):
             raise ValueError(f"action must be finite, found {action_array}")
         action_array = np.clip(action_array, self.action_space.low, self.action_space.high)
-        assert self._setpoint is not None
+        if self._setpoint is None:
+            raise RuntimeError("call reset() first")
         t0 = self.physics.time
-        reference = self.task.action_reference(
+        return self.task.action_reference(
             self.physics, action_array, self._setpoint, t0, t0 + self.task.control_dt
         )
-        return self.advance(reference)
+
+    @property
+    def last_observation(self) -> NDArray[np.float64]:
+        """The observation returned by the last ``reset`` or ``step`` (a copy)."""
+        if self._last_obs is None:
+            raise RuntimeError("call reset() first")
+        return self._last_obs.copy()
 
     def render(self) -> NDArray[Any] | None:
         """Render the current state as ``render_mode`` says (None without a render mode)."""

@@ -13,7 +13,14 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 
-from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database  # noqa: E402
+from lfd_envs.data import (  # noqa: E402
+    PouringDatabase,
+    ThrowingDatabase,
+    database_contexts,
+    make_pouring_database,
+    make_throwing_database,
+    throwing_goals,
+)
 from lfd_envs.data.storage import to_jsonable  # noqa: E402
 
 
@@ -64,4 +71,17 @@ def pouring_database(dims: int, folder: Path, quick: bool, jobs: int) -> Pouring
     database = make_pouring_database(dims, contexts=contexts, n_jobs=jobs)
     if not quick:
         database.save(path)
+    return database
+
+
+def throwing_database(path: Path, quick: bool, jobs: int) -> ThrowingDatabase:
+    """The full throwing database from ``path`` (built and saved if missing), or a quick 10 + 10."""
+    if quick:
+        return make_throwing_database(throwing_goals(10, 10), n_jobs=jobs)
+    if path.exists():
+        print(f"read {path}")
+        return ThrowingDatabase.load(path)
+    print("building the throwing database")
+    database = make_throwing_database(n_jobs=jobs)
+    database.save(path)
     return database

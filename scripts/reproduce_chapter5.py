@@ -19,24 +19,12 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, throwing_database, write_json
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter5
-from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals
+from lfd_envs.data import ThrowingDatabase
 from lfd_envs.tasks.throwing import GOAL_HIGH, GOAL_LOW, evaluation_goals
-
-
-def load_database(path: Path, quick: bool, jobs: int) -> ThrowingDatabase:
-    if quick:
-        return make_throwing_database(throwing_goals(10, 10), n_jobs=jobs)
-    if path.exists():
-        print(f"read {path}")
-        return ThrowingDatabase.load(path)
-    print("building the throwing database")
-    database = make_throwing_database(n_jobs=jobs)
-    database.save(path)
-    return database
 
 
 def plot_curves(summary: dict, path: Path, title: str, log: bool = False) -> None:
@@ -146,7 +134,7 @@ def main() -> None:
     parser.add_argument("--out", default="results/chapter5")
     args = parser.parse_args()
     out = output_dir(args.out)
-    database = load_database(Path(args.database), args.quick, args.jobs)
+    database = throwing_database(Path(args.database), args.quick, args.jobs)
     seeds = range(2 if args.quick else args.seeds)
     budget = 3 if args.quick else 20
     eval_at = (0, 3) if args.quick else chapter5.EVAL_AT

@@ -7,10 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter4
+from lfd_envs.env import unwrap
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -35,10 +37,11 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
         assert sorted({r["method"] for r in runs}) == sorted(chapter4.METHODS)
         assert len(runs) == 3 * len(chapter4.METHODS)
         n_test = len(record["test_contexts"])
+        space = unwrap(gym.make(f"lfd/PandaPouring{dims}D-v0")).context_space
         for run in runs:
             contexts = np.array(run["contexts"])
             assert contexts.shape == (6, dims)
-            assert np.all((contexts >= 0.05 - 1e-9) & (contexts <= 1.0 + 1e-9))
+            assert np.all((contexts >= space.low - 1e-9) & (contexts <= space.high + 1e-9))
             assert np.array(run["costs"]).shape == (2, n_test)
             assert np.all(np.array(run["costs"]) >= 0)
             assert len(run["entropy"]) == 5 and np.all(np.isfinite(run["entropy"]))
