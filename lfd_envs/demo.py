@@ -203,8 +203,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     args = parser.parse_args(argv)
     figures: dict[str, dict[str, float]] = {}
     for controller in ("impedance", "joint"):
-        circle = track_circle(controller)  # type: ignore[arg-type]
-        step = step_response(controller)  # type: ignore[arg-type]
+        circle = track_circle(controller)
+        step = step_response(controller)
         figures[controller] = {
             "circle_rms_error_mm": 1e3 * circle.rms_error,
             "circle_max_error_mm": 1e3 * circle.max_error,
