@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--eval-every", type=int, default=None, help="default 100 (3)")
     parser.add_argument("--n-demonstrations", type=int, default=None, help="default 10 (3)")
     parser.add_argument("--methods", nargs="+", default=list(rc.RL_METHODS), choices=rc.RL_METHODS)
+    parser.add_argument("--n-test", type=int, default=None, help="fewer test contexts")
     parser.add_argument("--n-envs", type=int, default=2, help="SubprocVecEnv processes")
     parser.add_argument("--resume", action="store_true")
     parser.add_argument("--no-progress", action="store_true", help="no SB3 progress bar")
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> dict:
         database = pouring_database(int(args.task[-2]), Path("results/pouring"), quick, args.jobs)
     elif args.task == "throwing":
         database = throwing_database(Path("results/throwing/throwing.npz"), quick, args.jobs)
-    task = rc.comparison_task(args.task, database=database, quick=quick)
+    task = rc.comparison_task(args.task, database=database, quick=quick, n_test=args.n_test)
 
     start = time.perf_counter()
     learners: dict[str, list[History]] = {}

@@ -356,3 +356,20 @@ def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], before.eval_costs)
     assert second["budget_rollouts"] == 6
+
+
+def test_bench_rl_quick(tmp_path: Path) -> None:
+    out = tmp_path / "bench_rl.json"
+    subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "bench_rl.py"), "--quick", "--out", str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    record = json.loads(out.read_text())
+    for entry in record["envs"].values():
+        assert entry["raw_steps_per_s"] > 0 and entry["sb3_1proc_steps_per_s"] > 0
+        assert entry["overhead_1proc"] == pytest.approx(
+            1 - entry["sb3_1proc_steps_per_s"] / entry["raw_steps_per_s"]
+        )
