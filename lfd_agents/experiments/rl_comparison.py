@@ -378,6 +378,7 @@ def run_rl(
         if buffer_path.exists():
             model.load_replay_buffer(buffer_path)
         history = History.load(history_path)
+        history.metadata["budget_rollouts"] = budget
     else:
         model = rl.make_model(algorithm, train_env, seed=seed, **_model_settings(method, quick))
         history = History(
@@ -412,18 +413,19 @@ def run_rl(
     if history.eval_n_executions.size == 0:
         evaluate(0)
 
+    # Evaluate at every multiple of eval_every and at the budget itself.
+    pending = sorted(c for c in {*range(eval_every, budget + 1, eval_every), budget} if c > done)
+
     class Evaluations(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
             self.rollouts = done
-            self.next = done + eval_every
 
         def _on_step(self) -> bool:
             self.rollouts += int(np.sum(self.locals["dones"]))
-            while self.rollouts >= self.next and self.next <= budget:
-                evaluate(self.next)
-                self.next += eval_every
-            return self.rollouts < budget
+            while pending and self.rollouts >= pending[0]:
+                evaluate(pending.pop(0))
+            return bool(pending)
 
     if done < budget:
         model.learn(
