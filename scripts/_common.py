@@ -85,3 +85,18 @@ def throwing_database(path: Path, quick: bool, jobs: int) -> ThrowingDatabase:
     database = make_throwing_database(n_jobs=jobs)
     database.save(path)
     return database
+
+
+def random_step_rate(env: Any, seconds: float, seed: int = 0) -> float:
+    """Steps per second of ``env`` with random actions for ``seconds``, reset when done."""
+    import time
+
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        steps += 1
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)

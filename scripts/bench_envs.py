@@ -18,6 +18,7 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
+from _common import random_step_rate
 
 import lfd_envs
 
@@ -25,16 +26,7 @@ import lfd_envs
 def bench(env_id: str, seconds: float) -> dict[str, float]:
     env = gym.make(env_id)
     base = env.unwrapped
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
-        steps += 1
-        if terminated or truncated:
-            env.reset()
-    elapsed = time.perf_counter() - start
-    env_rate = steps / elapsed
+    env_rate = random_step_rate(env, seconds, 0)
     env.reset(seed=0)
     data = mujoco.MjData(base.model)
     data.qpos[:] = base.data.qpos

@@ -28,6 +28,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from _common import random_step_rate
 
 import lfd_envs
 from lfd_agents import rl
@@ -35,15 +36,7 @@ from lfd_agents import rl
 
 def _raw_rate(env_id: str, seconds: float, seed: int) -> float:
     env = gym.make(env_id)
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
-        steps += 1
-        if terminated or truncated:
-            env.reset()
-    rate = steps / (time.perf_counter() - start)
+    rate = random_step_rate(env, seconds, seed)
     env.close()
     return rate
 

@@ -1,6 +1,6 @@
 """Reinforcement learning against the learners from demonstration, on one task.
 
-:func:`compare` runs, on one task and on the task's fixed test contexts,
+``scripts/compare_rl.py`` runs, with these functions, on one task and its fixed test contexts,
 
 * the task's learners from demonstration (through :func:`lfd_agents.run`), evaluated
   after 1 .. ``n_demonstrations`` demonstrations;
