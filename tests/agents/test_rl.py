@@ -356,6 +356,15 @@ def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], before.eval_costs)
     assert second["budget_rollouts"] == 6
+    subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "summarise_rl.py"), "--root", str(tmp_path)],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    table = (tmp_path / "summary.md").read_text()
+    assert sum(line.startswith("| pouring1d") for line in table.splitlines()) == 3
 
 
 def test_bench_rl_quick(tmp_path: Path) -> None:
