@@ -2,10 +2,10 @@
 
     python scripts/summarise_rl.py [--root results/rl]
 
-Reads every ``compare_rl_<task>.json`` below ``<root>`` and writes ``<root>/summary.md``: per task,
-the best learner from demonstration and its cost, each RL method's mean test cost at
-its budget and the rollouts it needed to match the learner, the budget, seeds, number
-of test contexts and the wall time of the comparison.
+Reads every ``compare_rl_<task>.json`` below ``<root>`` and writes ``<root>/summary.md``:
+per task, the best learner from demonstration and its cost, each RL method's mean test
+cost at its budget and the rollouts it needed to match the learner, the budget, seeds,
+number of test contexts and the wall time of the comparison.
 """
 
 from __future__ import annotations
