@@ -229,8 +229,13 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     # ------------------------------------------------------------- mapping
     def weights(self, action: ArrayLike) -> NDArray[np.float64]:
         """The ProMP weights of an action (clipped to the action space)."""
-        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return self.mean + self.scale * a
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
+            raise ValueError(
+                f"action must be {self.action_space.shape} finite values, found shape {a.shape}"
+                + ("" if a.shape != self.action_space.shape else " with NaN or inf")
+            )
+        return self.mean + self.scale * np.clip(a, -1.0, 1.0)
 
     def movement(self, action: ArrayLike) -> Trajectory:
         """The movement an action encodes: ``Phi w`` per column, clipped to the bounds."""
@@ -267,6 +272,8 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self, action: ArrayLike
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Execute the whole movement of ``action``; reward = minus the task cost."""
+        if not hasattr(self, "_seed"):
+            raise RuntimeError("call reset() first")
         rollout = execute(self.env, self.movement(action), context=self.context, seed=self._seed)
         info = {k: v for k, v in rollout.info.items() if np.isscalar(v)}
         info["task_cost"] = rollout.task_cost

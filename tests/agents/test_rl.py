@@ -204,8 +204,14 @@ def test_episodic_validation() -> None:
     with pytest.raises(ValueError, match="mean and scale must have shape"):
         rl.EpisodicEnv(env, ("tilt",), time, np.zeros(3), np.ones(3))
     episodic = _episodic("lfd/PandaPouring1D-v0")
+    with pytest.raises(RuntimeError, match="reset"):
+        episodic.step(np.zeros(20))
     with pytest.raises(ValueError, match="context"):
         episodic.reset(options={"context": [7.0]})
+    with pytest.raises(ValueError, match=r"action must be \(20,\) finite values"):
+        episodic.weights(np.zeros(19))
+    with pytest.raises(ValueError, match="NaN"):
+        episodic.weights(np.full(20, np.nan))
 
 
 @pytest.mark.parametrize("env_id", ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v0"])
