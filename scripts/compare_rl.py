@@ -112,6 +112,7 @@ def main(argv: list[str] | None = None) -> dict:
         "eval_every": eval_every,
         "n_demonstrations": n_demos,
         "n_test": len(task.test_contexts),
+        "task_settings": task.settings,
         "reference": reference,
         "rollouts_to_match": matches,
         "curves": {

@@ -296,7 +296,7 @@ def wiping_on_robot(
     env = gym.make("lfd/PandaWiping-v0")
     base = unwrap(env)
     teacher = RhythmicOracle(base)
-    oracle: Any = teacher if duration is None else _FixedDurationOracle(teacher, duration)
+    oracle: Any = teacher if duration is None else FixedDurationOracle(teacher, duration)
     test = wiping_starts() if starts is None else np.asarray(starts, dtype=np.float64)
     agent = FMPAgent(
         mode=mode,
@@ -315,7 +315,7 @@ def wiping_on_robot(
     }
 
 
-class _FixedDurationOracle:
+class FixedDurationOracle:
     """A :class:`RhythmicOracle` whose wiping demonstrations last ``duration`` seconds."""
 
     def __init__(self, oracle: Any, duration: float) -> None:
@@ -323,4 +323,5 @@ class _FixedDurationOracle:
         self.duration = duration
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Any:
+        """A wiping demonstration of ``duration`` seconds from ``context``."""
         return self.oracle.demonstrate(context, rng, kind="wiping", duration=self.duration)

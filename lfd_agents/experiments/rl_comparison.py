@@ -113,7 +113,7 @@ def comparison_task(
 def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
     import gymnasium as gym
 
-    from lfd_agents.experiments.chapter3 import _FixedDurationOracle, wiping_starts
+    from lfd_agents.experiments.chapter3 import FixedDurationOracle, wiping_starts
     from lfd_agents.rhythmic import FMPAgent
     from lfd_envs.env import unwrap
 
@@ -122,8 +122,8 @@ def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
     test = wiping_starts()[: n_test or (2 if quick else None)]
     # The FMP learns from one long demonstration; the episodic scaling from 20-s ones.
     teacher = base.oracle
-    long_demo = _FixedDurationOracle(teacher, 30.0) if quick else teacher
-    episode = _FixedDurationOracle(teacher, base.task.episode_duration)
+    long_demo = FixedDurationOracle(teacher, 30.0) if quick else teacher
+    episode = FixedDurationOracle(teacher, base.task.episode_duration)
 
     def fmp(seed: int) -> tuple[Agent, Any, Any]:
         return FMPAgent(n_steps=n_steps, random_state=seed), 0, long_demo
