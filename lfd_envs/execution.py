@@ -113,7 +113,7 @@ def execute(
 
 def evaluate_movements(
     env: gym.Env[Any, Any],
-    movement_at: Callable[[NDArray[np.float64]], Trajectory],
+    movement_at: Callable[[NDArray[np.float64]], Trajectory | Policy],
     contexts: ArrayLike,
     *,
     seed: int = 0,
@@ -128,7 +128,9 @@ def evaluate_movements(
     env : gymnasium.Env
         An lfd_envs environment.
     movement_at : callable
-        ``movement_at(context) -> Trajectory`` in the task's movement columns.
+        ``movement_at(context)`` returns a Trajectory in the task's movement columns, or a
+        closed-loop policy ``policy(env) -> Reference`` (as :func:`execute` accepts; e.g. a
+        step-based RL policy through ``env.action_reference``).
     contexts : array-like of shape (n, n_context)
         Test contexts, validated against the env's context space.
     seed : int, default 0
