@@ -270,8 +270,17 @@ def arbitration(
         if r["label"] != "imitation only":
             continue
         by_count = dict(zip(r["eval_at"], r["costs"], strict=True))
+        demos_at = dict(zip(r["eval_at"], r["n_demonstrations"], strict=True))
+        # Restricted to the common eval points (the run also evaluated at the
+        # arbitration's per-seed counts, so its own lists differ in length across seeds).
         runs.append(
-            {**r, "eval_at": list(eval_at), "costs": np.array([by_count[k] for k in eval_at])}
+            {
+                **r,
+                "eval_at": list(eval_at),
+                "costs": np.array([by_count[k] for k in eval_at]),
+                "goal_costs": None,
+                "n_demonstrations": [demos_at[k] for k in eval_at],
+            }
         )
         runs.append(
             {
@@ -279,6 +288,7 @@ def arbitration(
                 "label": "imitation, same demonstrations",
                 "eval_at": list(eval_at),
                 "costs": np.array([by_count[k] for k in matched_counts[r["seed"]]]),
+                "goal_costs": None,
                 "n_demonstrations": matched_counts[r["seed"]],
             }
         )
