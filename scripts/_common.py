@@ -35,6 +35,27 @@ def write_json(path: Path, payload: Any) -> None:
     print(f"wrote {path}")
 
 
+def previous_runs(path: Path, expected: dict[str, Any]) -> list[dict[str, Any]]:
+    """The runs of an earlier result file, for ``--resume``; [] when there is none.
+
+    Every key of ``expected`` (the settings that determine a run: quick flag, budget, test
+    set, ...) must equal the file's value, else the runs cannot be reused and a
+    ``ValueError`` names the first setting that differs.
+    """
+    if not path.exists():
+        return []
+    previous = json.loads(path.read_text())
+    for key, value in expected.items():
+        stored = previous.get(key)
+        if stored is None or not np.array_equal(np.asarray(stored), np.asarray(value)):
+            raise ValueError(
+                f"cannot resume from {path}: its {key} is {stored!r}, this run's is {value!r}"
+            )
+    runs: list[dict[str, Any]] = previous["runs"]
+    print(f"resuming from {path}: {len(runs)} finished runs")
+    return runs
+
+
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     def cell(value: Any) -> str:
         return f"{value:.3g}" if isinstance(value, float) else str(value)

@@ -13,6 +13,9 @@ Writes ``<out>/pouring_{d}d.json`` (per-method medians and quartiles, every run,
 one-sided Mann-Whitney tests of the issue's claims, wall time) and
 ``<out>/fig_4_{7,8,9}.png``. ``--quick``: 3 seeds, 4 requests (6 demonstrations),
 small databases and test sets, TPE with 20 evaluations; no claims are tested.
+``--resume`` reuses the finished runs of an earlier ``pouring_{d}d.json`` with the same
+settings (runs are deterministic in the seed): ``--seeds 20 --resume`` after ``--seeds
+10`` runs only seeds 10-19.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, pouring_database, write_json
+from _common import output_dir, pouring_database, previous_runs, write_json
 
 from lfd_agents.experiments import chapter4
 
@@ -64,6 +67,12 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--databases", default="results/pouring")
     parser.add_argument("--out", default="results/chapter4")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the finished (method, seed) runs of pouring_<d>d.json in --out (same "
+        "--quick, requests and test set): only the missing seeds are run",
+    )
     args = parser.parse_args()
     out = output_dir(args.out)
     n_seeds = 3 if args.quick else args.seeds
@@ -82,12 +91,25 @@ def main() -> None:
             n_test=(5 if dims == 1 else 4) if args.quick else None,
             n_evaluations=20 if args.quick else 100,
         )
+        done = (
+            previous_runs(
+                out / f"pouring_{dims}d.json",
+                {
+                    "quick": args.quick,
+                    "n_requests": n_requests,
+                    "test_contexts": setup.test_contexts,
+                },
+            )
+            if args.resume
+            else []
+        )
         runs = chapter4.run_experiment(
             setup,
             seeds=range(n_seeds),
             n_jobs=args.jobs,
             n_requests=n_requests,
             eval_at=eval_at,
+            done=done,
         )
         summary = chapter4.summarise(runs)
         claims = (

@@ -5,7 +5,9 @@
 Reads the database of ``scripts/make_throwing_database.py`` (``--database``; built when
 missing). Task cost: the mean over the 5 x 5 goal grid of the resting can's distance to
 the goal for the MAP movement (``--quick``: 2 seeds, 3 iterations, a 3 x 3 grid, TPE
-with 15 evaluations, a 10 + 10 database; no claims tested). ``--seeds`` (default 20). Writes
+with 15 evaluations, a 10 + 10 database; no claims tested). ``--seeds`` (default 20);
+``--resume`` reuses the finished runs of an earlier result file (runs are deterministic in
+the seed), so ``--seeds 20 --resume`` after ``--seeds 10`` runs only seeds 10-19. Writes
 ``<out>/chapter5_<figure>.json`` (medians, quartiles, every run, the one-sided
 Mann-Whitney tests of the issue's claims, wall times) and ``<out>/fig_<figure>.png``
 (Fig. 5.7 comes with 5.8).
@@ -19,7 +21,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, throwing_database, write_json
+from _common import output_dir, previous_runs, throwing_database, write_json
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter5
@@ -132,6 +134,12 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--database", default="results/throwing/throwing.npz")
     parser.add_argument("--out", default="results/chapter5")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the finished (label, seed) runs of the figure's earlier JSON in --out "
+        "(same --quick; Figs. 5.4-5.6): only the missing seeds are run",
+    )
     args = parser.parse_args()
     out = output_dir(args.out)
     database = throwing_database(Path(args.database), args.quick, args.jobs)
@@ -148,20 +156,32 @@ def main() -> None:
             write_json(out / "chapter5_5.3.json", {"frames": frames})
             continue
         common = {"n_jobs": args.jobs, "budget": budget, "eval_at": eval_at, **settings, **test}
+        done = (
+            previous_runs(out / f"chapter5_{figure}.json", {"quick": args.quick})
+            if args.resume and figure != "5.8"
+            else []
+        )
         if figure == "5.4":
-            runs = chapter5.imitation(database, seeds, **common)
+            runs = chapter5.imitation(database, seeds, done=done, **common)
         elif figure == "5.5":
             n_more = budget
-            runs = chapter5.random_demonstrations(database, 10, seeds, n_jobs=args.jobs, **test)
+            runs = chapter5.random_demonstrations(
+                database, 10, seeds, n_jobs=args.jobs, done=done, **test
+            )
             runs += chapter5.random_demonstrations(
-                database, 10 + n_more, seeds, n_jobs=args.jobs, **test
+                database, 10 + n_more, seeds, n_jobs=args.jobs, done=done, **test
             )
             runs += chapter5.intrinsic(
-                database, seeds, initial=(10,), strategies=("active",), **common
+                database, seeds, initial=(10,), strategies=("active",), done=done, **common
             )
         elif figure == "5.6":
-            runs = chapter5.intrinsic(database, seeds, initial=(5, 10), **common)
+            runs = chapter5.intrinsic(database, seeds, initial=(5, 10), done=done, **common)
         elif figure == "5.8":
+            if args.resume:
+                raise SystemExit(
+                    "--resume does not apply to Fig. 5.8: the random arbitration's "
+                    "probability comes from every seed of the active one"
+                )
             result = chapter5.arbitration(database, seeds, **common)
             runs = result["runs"]
             extra = {
@@ -185,6 +205,8 @@ def main() -> None:
             plt.close(fig)
         else:
             raise SystemExit(f"unknown figure {figure}")
+        # The raw runs first: a failure in the summary must not lose hours of rollouts.
+        write_json(out / f"chapter5_{figure}_runs.json", {"runs": runs, **extra})
         summary = chapter5.summarise(runs)
         claims = [] if args.quick else claims_for(figure, summary, extra)
         wall = time.perf_counter() - start

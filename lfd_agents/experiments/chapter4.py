@@ -260,15 +260,29 @@ def run_experiment(
     seeds: Iterable[int] = range(20),
     *,
     n_jobs: int = 1,
+    done: Sequence[dict[str, Any]] = (),
     **kwargs: Any,
 ) -> list[dict[str, Any]]:
-    """:func:`run_method` for every (method, seed) pair, over ``n_jobs`` processes."""
+    """:func:`run_method` for every (method, seed) pair, over ``n_jobs`` processes.
+
+    ``done`` holds runs of an earlier call with the same setup and settings (for example
+    read back from the script's JSON): their (method, seed) pairs are not run again, so a
+    long experiment can be extended to more seeds. Runs are deterministic in the seed, so
+    the result is the one a single call would give. The caller checks that the settings
+    match; here every reused run must have the requested ``eval_at``.
+    """
     from joblib import Parallel, delayed
 
     jobs = [(m, s) for s in seeds for m in methods]
-    return list(
-        Parallel(n_jobs=n_jobs)(delayed(run_method)(setup, m, s, **kwargs) for m, s in jobs)
-    )
+    eval_at = list(kwargs.get("eval_at", EVAL_AT))
+    reused = {(r["method"], int(r["seed"])): r for r in done}
+    stale = [key for key, r in reused.items() if list(r["eval_at"]) != eval_at]
+    if stale:
+        raise ValueError(f"done runs {stale} were evaluated at other points than {eval_at}")
+    todo = [job for job in jobs if job not in reused]
+    fresh = Parallel(n_jobs=n_jobs)(delayed(run_method)(setup, m, s, **kwargs) for m, s in todo)
+    results = dict(zip(todo, fresh, strict=True))
+    return [results[job] if job in results else reused[job] for job in jobs]
 
 
 def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:

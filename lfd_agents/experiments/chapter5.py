@@ -120,12 +120,34 @@ def run_agent(
     }
 
 
-def _parallel(jobs: list[tuple[Any, ...]], n_jobs: int) -> list[dict[str, Any]]:
+def _parallel(
+    jobs: list[tuple[Any, ...]], n_jobs: int, done: Sequence[dict[str, Any]] = ()
+) -> list[dict[str, Any]]:
+    """:func:`run_agent` for every job, reusing the runs in ``done`` (same label and seed).
+
+    A reused run must have the job's ``eval_at``; runs are deterministic in the seed, so
+    reusing the runs of an earlier call with the same settings (the caller checks them)
+    extends an experiment to more seeds without repeating the finished ones.
+    """
     from joblib import Parallel, delayed
 
-    return list(
-        Parallel(n_jobs=n_jobs)(delayed(run_agent)(*args, **kwargs) for args, kwargs in jobs)
-    )
+    def key(args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[str, int]:
+        return kwargs.get("label") or args[1], int(args[2])
+
+    reused = {(r["label"], int(r["seed"])): r for r in done}
+    todo = []
+    for args, kwargs in jobs:
+        r = reused.get(key(args, kwargs))
+        if r is None:
+            todo.append((args, kwargs))
+        elif list(r["eval_at"]) != list(kwargs.get("eval_at", EVAL_AT)):
+            raise ValueError(
+                f"done run {key(args, kwargs)} was evaluated at {r['eval_at']}, "
+                f"not at {list(kwargs.get('eval_at', EVAL_AT))}"
+            )
+    fresh = Parallel(n_jobs=n_jobs)(delayed(run_agent)(*a, **k) for a, k in todo)
+    results = {key(*job): r for job, r in zip(todo, fresh, strict=True)}
+    return [results.get(key(*job)) or reused[key(*job)] for job in jobs]
 
 
 def imitation(
@@ -136,9 +158,10 @@ def imitation(
     budget: int = 20,
     eval_at: Sequence[int] = EVAL_AT,
     n_jobs: int = 1,
+    done: Sequence[dict[str, Any]] = (),
     **agent_kwargs: Any,
 ) -> list[dict[str, Any]]:
-    """Fig. 5.4: active imitation, Random and Min-Lik."""
+    """Fig. 5.4: active imitation, Random and Min-Lik (``done``: runs to reuse)."""
     jobs = [
         (
             (database, "imitation", s),
@@ -154,7 +177,7 @@ def imitation(
         for s in seeds
         for strategy in ("active", "random", "min-lik")
     ]
-    return _parallel(jobs, n_jobs)
+    return _parallel(jobs, n_jobs, done)
 
 
 def random_demonstrations(
@@ -164,6 +187,7 @@ def random_demonstrations(
     *,
     n_jobs: int = 1,
     test_goals: NDArray[np.float64] | None = None,
+    done: Sequence[dict[str, Any]] = (),
 ) -> list[dict[str, Any]]:
     """The model of ``n`` random database demonstrations, evaluated once (Fig. 5.5)."""
     jobs = [
@@ -179,7 +203,7 @@ def random_demonstrations(
         )
         for s in seeds
     ]
-    return _parallel(jobs, n_jobs)
+    return _parallel(jobs, n_jobs, done)
 
 
 def intrinsic(
@@ -191,6 +215,7 @@ def intrinsic(
     budget: int = 20,
     eval_at: Sequence[int] = EVAL_AT,
     n_jobs: int = 1,
+    done: Sequence[dict[str, Any]] = (),
     **agent_kwargs: Any,
 ) -> list[dict[str, Any]]:
     """Figs. 5.5, 5.6: intrinsic motivation after ``n`` random demonstrations."""
@@ -210,7 +235,7 @@ def intrinsic(
         for n in initial
         for strategy in strategies
     ]
-    return _parallel(jobs, n_jobs)
+    return _parallel(jobs, n_jobs, done)
 
 
 def arbitration(

@@ -49,6 +49,60 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
         for seed in range(3):
             firsts = {tuple(np.ravel(r["contexts"][:2])) for r in runs if r["seed"] == seed}
             assert len(firsts) == 1
+    # --resume finds every run of the 1D file finished and reproduces it unchanged.
+    before = json.loads((tmp_path / "pouring_1d.json").read_text())["runs"]
+    output = run_script(
+        "reproduce_chapter4_pouring.py",
+        "--quick",
+        "--dims",
+        "1",
+        "--resume",
+        "--out",
+        str(tmp_path),
+    ).stdout
+    assert f"{len(before)} finished runs" in output
+    assert json.loads((tmp_path / "pouring_1d.json").read_text())["runs"] == before
+
+
+def test_run_experiment_reuses_done_runs_and_runs_only_the_missing_pairs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    calls: list[tuple[str, int]] = []
+
+    def fake_run_method(setup: object, method: str, seed: int, **kwargs: object) -> dict:
+        calls.append((method, seed))
+        return {"method": method, "seed": seed, "eval_at": list(kwargs["eval_at"]), "new": True}
+
+    monkeypatch.setattr(chapter4, "run_method", fake_run_method)
+    done = [{"method": "gp", "seed": 1, "eval_at": [0, 5], "new": False}]
+    runs = chapter4.run_experiment(
+        None, methods=("gp", "random"), seeds=range(2), eval_at=(0, 5), done=done
+    )
+    assert calls == [("gp", 0), ("random", 0), ("random", 1)]
+    assert [(r["method"], r["seed"], r["new"]) for r in runs] == [
+        ("gp", 0, True),
+        ("random", 0, True),
+        ("gp", 1, False),
+        ("random", 1, True),
+    ]
+    with pytest.raises(ValueError, match="evaluated at other points"):
+        chapter4.run_experiment(None, methods=("gp",), seeds=[1], eval_at=(0, 10), done=done)
+
+
+def test_previous_runs_refuses_other_settings(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    from _common import previous_runs
+
+    path = tmp_path / "old.json"
+    assert previous_runs(path, {"quick": False}) == []
+    path.write_text(json.dumps({"quick": False, "test_contexts": [[0.1], [0.2]], "runs": [{}]}))
+    assert previous_runs(path, {"quick": False, "test_contexts": np.array([[0.1], [0.2]])}) == [{}]
+    with pytest.raises(ValueError, match="its test_contexts is"):
+        previous_runs(path, {"test_contexts": np.array([[0.1], [0.3]])})
+    with pytest.raises(ValueError, match="its n_requests is None"):
+        previous_runs(path, {"n_requests": 20})
 
 
 def test_fig_4_10_quick_requests_far_from_the_first_demonstrations(tmp_path: Path) -> None:
