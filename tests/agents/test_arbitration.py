@@ -282,3 +282,24 @@ def test_chapter5_scripts_quick(tmp_path: Path) -> None:
         cwd=ROOT,
     ).stdout
     assert "active imitation" in output and "arbitration" in output
+
+
+def test_policy_diagnostic_quick(tmp_path: Path) -> None:
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "diagnose_throwing_policy.py"),
+            "--quick",
+            "--seeds",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+        cwd=ROOT,
+    )
+    (row,) = json.loads((tmp_path / "diagnose_policy.json").read_text())["rows"]
+    for key in ("grid", "in_sample", "reconstruction"):
+        assert 0.0 <= row[f"{key}_median"] < 5.0 and np.isfinite(row[f"{key}_mean"])
+    assert 0.0 <= row["map_to_own_weights_median"] and row["weight_spread_median"] > 0

@@ -1,0 +1,92 @@
+"""Where the chapter-5 throwing policy's cost floor comes from (a diagnostic, not a figure).
+
+    python scripts/diagnose_throwing_policy.py [--seeds 2] [--sizes 10 30] [--quick]
+
+For each number ``n`` of random database demonstrations and seed, fits the imitation
+agent's model on them and executes three policies, reporting the median and mean task
+cost (m):
+
+* ``grid``: the MAP movement at the 5 x 5 evaluation goals (the figures' cost);
+* ``in_sample``: the MAP movement at the demonstrations' own goals;
+* ``reconstruction``: each demonstration's own fitted ProMP weights (what the basis
+  alone loses).
+
+It also gives the median distance between the MAP robot weights at a demonstration's
+goal and that demonstration's weights, against the median spread of the weights. A low
+reconstruction cost with a high in-sample cost says the floor is the model's
+goal -> movement map, not the basis or the data. Writes ``<out>/diagnose_policy.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from _common import output_dir, throwing_database, write_json
+
+from lfd_agents import run
+from lfd_agents.experiments import chapter5
+from lfd_envs.execution import evaluate_movements
+from lfd_envs.oracles.database import DatabaseOracle
+from lfd_envs.tasks.throwing import evaluation_goals
+
+
+def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
+    env = gym.make(chapter5.ENV_ID)
+    agent = chapter5.make_agent("imitation", seed)
+    goals = chapter5.initial_goals(database, n, seed)
+    run(agent, env, DatabaseOracle(database), 0, initial=goals, evaluate_at=[], seed=seed)
+    model = agent.model_
+    weights = model.training_weights_
+    robot = weights[:, model.robot_indices]
+
+    def own(goal: np.ndarray):
+        i = int(np.argmin(np.linalg.norm(goals - goal, axis=1)))
+        return agent._movement(model.trajectory(weights[i])[:, : agent.n_robot_dims])
+
+    costs = {
+        "grid": evaluate_movements(env, agent.predict, grid, seed=seed),
+        "in_sample": evaluate_movements(env, agent.predict, goals, seed=seed),
+        "reconstruction": evaluate_movements(env, own, goals, seed=seed),
+    }
+    env.close()
+    mapped = np.array([model.robot_weights_for_goal(g) for g in goals])
+    return {
+        "n": n,
+        "seed": seed,
+        **{f"{k}_median": float(np.median(v)) for k, v in costs.items()},
+        **{f"{k}_mean": float(np.mean(v)) for k, v in costs.items()},
+        "map_to_own_weights_median": float(np.median(np.linalg.norm(mapped - robot, axis=1))),
+        "weight_spread_median": float(
+            np.median(np.linalg.norm(robot - robot.mean(axis=0), axis=1))
+        ),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--database", default="results/throwing/throwing.npz")
+    parser.add_argument("--out", default="results/chapter5")
+    args = parser.parse_args()
+    database = throwing_database(Path(args.database), args.quick, 1)
+    grid = evaluation_goals(3 if args.quick else 5)
+    sizes = [4] if args.quick else args.sizes
+    rows = [diagnose(database, n, s, grid) for n in sizes for s in range(args.seeds)]
+    for r in rows:
+        print(
+            f"n={r['n']:2d} seed={r['seed']}: cost median (mean) grid {r['grid_median']:.3f} "
+            f"({r['grid_mean']:.3f}), in-sample {r['in_sample_median']:.3f} "
+            f"({r['in_sample_mean']:.3f}), reconstruction {r['reconstruction_median']:.3f} "
+            f"({r['reconstruction_mean']:.3f}); |w(goal_i) - w_i| "
+            f"{r['map_to_own_weights_median']:.2f} vs spread {r['weight_spread_median']:.2f}"
+        )
+    write_json(output_dir(args.out) / "diagnose_policy.json", {"quick": args.quick, "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
