@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +18,8 @@ from lfd_agents.movement_model import RobotObjectProMP
 from lfd_agents.protocol import Modality
 from lfd_agents.student_t import TMixture
 from lfd_envs.records import Trajectory
+from tests._scripts import run_script
 
-ROOT = Path(__file__).resolve().parents[2]
 TIME = np.linspace(0.0, 1.0, 60)
 COLUMNS = ("q1", "q2", "obj_x", "obj_y")
 GOAL_LOW, GOAL_HIGH = np.array([0.0, -1.0]), np.array([2.0, 1.0])
@@ -222,18 +220,7 @@ def test_experiments_reuse_done_runs_by_label_and_seed(monkeypatch: pytest.Monke
 
 
 def test_chapter5_scripts_quick(tmp_path: Path) -> None:
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "reproduce_chapter5.py"),
-            "--quick",
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
-        cwd=ROOT,
-    )
+    run_script("reproduce_chapter5.py", "--quick", "--out", str(tmp_path))
     for figure in ("5_3", "5_4", "5_5", "5_6", "5_7", "5_8"):
         assert (tmp_path / f"fig_{figure}.png").exists()
     record = json.loads((tmp_path / "chapter5_5.8.json").read_text())
@@ -250,55 +237,17 @@ def test_chapter5_scripts_quick(tmp_path: Path) -> None:
         assert np.all(np.isfinite(run["costs"])) and np.all(np.array(run["costs"]) >= 0)
     # --resume reuses every finished run of the figure's file.
     before = json.loads((tmp_path / "chapter5_5.6.json").read_text())["runs"]
-    output = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "reproduce_chapter5.py"),
-            "--quick",
-            "--figures",
-            "5.6",
-            "--resume",
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
+    output = run_script(
+        "reproduce_chapter5.py", "--quick", "--figures", "5.6", "--resume", "--out", str(tmp_path)
     ).stdout
     assert f"{len(before)} finished runs" in output
     assert json.loads((tmp_path / "chapter5_5.6.json").read_text())["runs"] == before
-    output = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "bench_arbitration.py"),
-            "--quick",
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    ).stdout
+    output = run_script("bench_arbitration.py", "--quick", "--out", str(tmp_path)).stdout
     assert "active imitation" in output and "arbitration" in output
 
 
 def test_policy_diagnostic_quick(tmp_path: Path) -> None:
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "diagnose_throwing_policy.py"),
-            "--quick",
-            "--seeds",
-            "1",
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
-        cwd=ROOT,
-    )
+    run_script("diagnose_throwing_policy.py", "--quick", "--seeds", "1", "--out", str(tmp_path))
     (row,) = json.loads((tmp_path / "diagnose_policy.json").read_text())["rows"]
     for key in ("grid", "in_sample", "reconstruction"):
         assert 0.0 <= row[f"{key}_median"] < 5.0 and np.isfinite(row[f"{key}_mean"])

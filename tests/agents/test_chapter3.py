@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,8 +9,7 @@ import pytest
 
 from lfd_agents.experiments import chapter3
 from lfd_envs.data import make_rhythmic_dataset
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests._scripts import run_script
 
 
 @pytest.fixture(scope="module")
@@ -63,11 +60,7 @@ def test_fmp_agent_wipes_through_the_runner_quick() -> None:
     "script", ["reproduce_table_3_1.py", "reproduce_fig_3_3.py", "reproduce_limit_cycles.py"]
 )
 def test_scripts_quick(script: str, tmp_path: Path) -> None:
-    subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / script), "--quick", "--out", str(tmp_path)],
-        check=True,
-        capture_output=True,
-    )
+    run_script(script, "--quick", "--out", str(tmp_path))
     assert any(p.suffix == ".json" for p in tmp_path.iterdir())
     assert any(p.suffix == ".md" for p in tmp_path.iterdir())
 
@@ -98,16 +91,6 @@ def test_generation_spread_full_scale() -> None:
 
 
 def test_quick_robot_script(tmp_path: Path) -> None:
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "scripts" / "reproduce_wiping_robot.py"),
-            "--quick",
-            "--out",
-            str(tmp_path),
-        ],
-        check=True,
-        capture_output=True,
-    )
+    run_script("reproduce_wiping_robot.py", "--quick", "--out", str(tmp_path))
     assert (tmp_path / "wiping_robot.md").exists()
     assert np.all(np.isfinite(np.load(tmp_path / "wiping_robot_history_mean.npz")["eval_costs"]))

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -13,18 +11,7 @@ import pytest
 
 from lfd_agents.experiments import chapter4
 from lfd_envs.env import unwrap
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def run_script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / name), *args],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+from tests._scripts import ROOT, run_script
 
 
 def test_pouring_reproduction_quick(tmp_path: Path) -> None:

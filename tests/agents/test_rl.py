@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -26,8 +24,8 @@ from lfd_agents.runner import _SEED_EVAL, evaluate  # noqa: E402
 from lfd_envs.env import unwrap  # noqa: E402
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402
+from tests._scripts import run_script  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
 ENV_IDS = (
     "lfd/PandaWiping-v0",
     "lfd/PandaPouring1D-v0",
@@ -35,6 +33,7 @@ ENV_IDS = (
     "lfd/PandaPouring3D-v0",
     "lfd/PandaThrowing-v0",
 )
+
 SMALL = {
     "PPO": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
     "SAC": {"learning_starts": 50, "batch_size": 32},
@@ -330,24 +329,17 @@ def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
     """The one-command comparison end to end on pouring 1D, then resumed to a larger budget."""
 
     def script(*args: str) -> dict:
-        subprocess.run(
-            [
-                sys.executable,
-                str(ROOT / "scripts" / "compare_rl.py"),
-                "--task",
-                "pouring1d",
-                "--quick",
-                "--no-progress",
-                "--out",
-                str(tmp_path),
-                "--jobs",
-                "1",
-                *args,
-            ],
-            check=True,
-            capture_output=True,
-            text=True,
-            cwd=ROOT,
+        run_script(
+            "compare_rl.py",
+            "--task",
+            "pouring1d",
+            "--quick",
+            "--no-progress",
+            "--out",
+            str(tmp_path),
+            "--jobs",
+            "1",
+            *args,
         )
         return json.loads((tmp_path / "compare_rl_pouring1d.json").read_text())
 
@@ -368,26 +360,14 @@ def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], before.eval_costs)
     assert second["budget_rollouts"] == 6
-    subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "summarise_rl.py"), "--root", str(tmp_path)],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+    run_script("summarise_rl.py", "--root", str(tmp_path))
     table = (tmp_path / "summary.md").read_text()
     assert sum(line.startswith("| pouring1d") for line in table.splitlines()) == 3
 
 
 def test_bench_rl_quick(tmp_path: Path) -> None:
     out = tmp_path / "bench_rl.json"
-    subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "bench_rl.py"), "--quick", "--out", str(out)],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+    run_script("bench_rl.py", "--quick", "--out", str(out))
     record = json.loads(out.read_text())
     for entry in record["envs"].values():
         assert entry["raw_steps_per_s"] > 0 and entry["sb3_1proc_steps_per_s"] > 0
