@@ -14,7 +14,13 @@ cost (m):
 It also gives the median distance between the MAP robot weights at a demonstration's
 goal and that demonstration's weights, against the median spread of the weights. A low
 reconstruction cost with a high in-sample cost says the floor is the model's
-goal -> movement map, not the basis or the data. Writes ``<out>/diagnose_policy.json``.
+goal -> movement map, not the basis or the data.
+
+Then, from ``--trial-start`` (10) demonstrations, ``--trials`` (8) active
+intrinsically-motivated executions per seed: how many landed inside G, and the median
+distance between where the can came to rest and where the model predicted (the goal the
+agent recorded, i.e. the predicted landing clipped into G). Writes
+``<out>/diagnose_policy.json``.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from lfd_agents import run
 from lfd_agents.experiments import chapter5
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.oracles.database import DatabaseOracle
-from lfd_envs.tasks.throwing import evaluation_goals
+from lfd_envs.tasks.throwing import GOAL_HIGH, GOAL_LOW, evaluation_goals
 
 
 def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
@@ -65,10 +71,34 @@ def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
     }
 
 
+def trial_outcomes(database, n_initial: int, n_trials: int, seed: int) -> dict:
+    env = gym.make(chapter5.ENV_ID)
+    agent = chapter5.make_agent("intrinsic", seed, intrinsic="active")
+    goals = chapter5.initial_goals(database, n_initial, seed)
+    run(agent, env, DatabaseOracle(database), n_trials, initial=goals, seed=seed)
+    env.close()
+    goal_columns = agent.columns[agent.n_robot_dims : agent.n_robot_dims + 2]
+    trials = agent.results_[n_initial:]
+    landed = np.array([r.trajectory.select(goal_columns).values[-1] for r in trials])
+    predicted = np.array([r.query.context for r in trials])
+    inside = np.all((landed >= GOAL_LOW) & (landed <= GOAL_HIGH), axis=1)
+    return {
+        "seed": seed,
+        "n_initial": n_initial,
+        "trials": len(trials),
+        "inside_goal_space": int(inside.sum()),
+        "landing_to_prediction_median": float(
+            np.median(np.linalg.norm(landed - predicted, axis=1))
+        ),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30])
+    parser.add_argument("--trials", type=int, default=8)
+    parser.add_argument("--trial-start", type=int, default=10)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--database", default="results/throwing/throwing.npz")
     parser.add_argument("--out", default="results/chapter5")
@@ -85,7 +115,18 @@ def main() -> None:
             f"({r['reconstruction_mean']:.3f}); |w(goal_i) - w_i| "
             f"{r['map_to_own_weights_median']:.2f} vs spread {r['weight_spread_median']:.2f}"
         )
-    write_json(output_dir(args.out) / "diagnose_policy.json", {"quick": args.quick, "rows": rows})
+    n_trials, start = (2, 4) if args.quick else (args.trials, args.trial_start)
+    trials = [trial_outcomes(database, start, n_trials, s) for s in range(args.seeds)]
+    for t in trials:
+        print(
+            f"seed={t['seed']}: {t['trials']} active trials from {t['n_initial']} demonstrations,"
+            f" {t['inside_goal_space']} landed inside G, median "
+            f"{t['landing_to_prediction_median']:.3f} m from the predicted landing point"
+        )
+    write_json(
+        output_dir(args.out) / "diagnose_policy.json",
+        {"quick": args.quick, "rows": rows, "trials": trials},
+    )
 
 
 if __name__ == "__main__":
