@@ -141,6 +141,11 @@ def main() -> None:
         "(same --quick; Figs. 5.4-5.6): only the missing seeds are run",
     )
     args = parser.parse_args()
+    if args.resume and "5.8" in args.figures:
+        parser.error(
+            "--resume does not apply to Fig. 5.8 (the random arbitration's probability comes "
+            "from every seed of the active one): leave 5.8 out of --figures"
+        )
     out = output_dir(args.out)
     database = throwing_database(Path(args.database), args.quick, args.jobs)
     seeds = range(2 if args.quick else args.seeds)
@@ -158,7 +163,7 @@ def main() -> None:
         common = {"n_jobs": args.jobs, "budget": budget, "eval_at": eval_at, **settings, **test}
         done = (
             previous_runs(out / f"chapter5_{figure}.json", {"quick": args.quick})
-            if args.resume and figure != "5.8"
+            if args.resume
             else []
         )
         if figure == "5.4":
@@ -177,11 +182,6 @@ def main() -> None:
         elif figure == "5.6":
             runs = chapter5.intrinsic(database, seeds, initial=(5, 10), done=done, **common)
         elif figure == "5.8":
-            if args.resume:
-                raise SystemExit(
-                    "--resume does not apply to Fig. 5.8: the random arbitration's "
-                    "probability comes from every seed of the active one"
-                )
             result = chapter5.arbitration(database, seeds, **common)
             runs = result["runs"]
             extra = {
