@@ -151,7 +151,7 @@ def run(
 
     def maybe_evaluate() -> None:
         if test is not None and len(history.results) in checkpoints:
-            costs = evaluate(agent, env, test, seed=_SEED_EVAL)
+            costs = evaluate(agent, env, test, seed=EVAL_SEED)
             history.add_evaluation(
                 counts[Modality.DEMONSTRATION], counts[Modality.EXECUTION], costs
             )
@@ -185,7 +185,7 @@ def run(
 
 
 #: Base reset seed of evaluations (see :func:`evaluate`).
-_SEED_EVAL = 10_000
+EVAL_SEED = 10_000
 
 
 def _answer(

@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 
 from lfd_agents.history import History
 from lfd_agents.protocol import Agent
-from lfd_agents.runner import _SEED_EVAL, run
+from lfd_agents.runner import EVAL_SEED, run
 
 TASKS = ("wiping", "pouring1d", "pouring2d", "pouring3d", "throwing")
 RL_METHODS = ("PPO", "SAC", "PPO-episodic")
@@ -398,7 +398,7 @@ def run_rl(
 
     def evaluate(rollouts: int) -> None:
         costs = evaluate_movements(
-            eval_env, movement_at(model), task.test_contexts, seed=_SEED_EVAL
+            eval_env, movement_at(model), task.test_contexts, seed=EVAL_SEED
         )
         history.add_evaluation(n_demos, rollouts, costs)
         if folder is not None:

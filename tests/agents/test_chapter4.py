@@ -92,6 +92,36 @@ def test_previous_runs_refuses_other_settings(
         previous_runs(path, {"n_requests": 20})
 
 
+def test_diagnose_pouring_quick(tmp_path: Path) -> None:
+    """The teacher's replays, and the per-method part read from a result file we control."""
+    setup = chapter4.pouring_setup(3, n_test=4)
+    low, high = setup.context_low, setup.context_high
+    corner, centre = np.vstack([low, high]), np.tile((low + high) / 2, (2, 1))
+    initial = np.tile(low, (2, 1))
+    runs = [
+        {"method": method, "seed": 0, "contexts": np.vstack([initial, asked]).tolist(),
+         "eval_at": [0, 2], "costs": [[10.0] * 4, [20.0] * 4]}
+        for method, asked in (("corners", corner), ("centre", centre))
+    ]  # fmt: skip
+    record = {"test_contexts": setup.test_contexts.tolist(), "runs": runs}
+    (tmp_path / "pouring_3d.json").write_text(json.dumps(record))
+    output = run_script(
+        "diagnose_pouring.py", "--quick", "--results", str(tmp_path), "--out", str(tmp_path)
+    ).stdout
+    assert "3D teacher on 4 test contexts" in output
+    result = json.loads((tmp_path / "diagnose_pouring_3d.json").read_text())
+    replays = np.array(result["teacher"]["replay_costs"])
+    assert replays.shape == (2, 4) and np.all(replays >= 0)
+    floor = replays[0].mean()
+    methods = result["methods"]
+    assert methods["corners"]["share_at_face"] == 1.0
+    assert methods["corners"]["median_face_distance"] == 0.0
+    assert methods["centre"]["share_at_face"] == 0.0
+    assert methods["centre"]["median_face_distance"] == pytest.approx(0.5)
+    excess = methods["corners"]["median_excess_over_teacher"]
+    assert excess == pytest.approx([10.0 - floor, 20.0 - floor])
+
+
 def test_fig_4_10_quick_requests_far_from_the_first_demonstrations(tmp_path: Path) -> None:
     run_script("reproduce_fig_4_10.py", "--quick", "--out", str(tmp_path))
     record = json.loads((tmp_path / "fig_4_10.json").read_text())

@@ -20,7 +20,7 @@ from lfd_agents.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis  # 
 from lfd_agents.experiments import rl_comparison as rc  # noqa: E402
 from lfd_agents.history import History, plot_histories  # noqa: E402
 from lfd_agents.movement_model import RobotObjectProMP  # noqa: E402
-from lfd_agents.runner import _SEED_EVAL, evaluate  # noqa: E402
+from lfd_agents.runner import EVAL_SEED, evaluate  # noqa: E402
 from lfd_envs.env import unwrap  # noqa: E402
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402
@@ -278,7 +278,7 @@ def test_agents_and_sb3_policies_share_one_evaluation() -> None:
     agent = _ConstantAgent(1.5)
     np.testing.assert_array_equal(
         evaluate(agent, env, contexts),
-        evaluate_movements(env, agent.predict, contexts, seed=_SEED_EVAL),
+        evaluate_movements(env, agent.predict, contexts, seed=EVAL_SEED),
     )
     # An episodic model whose action is the agent's movement (weights fitted to it).
     episodic = rl.EpisodicEnv.from_demonstrations(
@@ -295,12 +295,12 @@ def test_agents_and_sb3_policies_share_one_evaluation() -> None:
     np.testing.assert_allclose(
         zero(contexts[0]).values, agent.predict(contexts[0]).values, atol=1e-3
     )
-    episodic_costs = evaluate_movements(env, zero, contexts, seed=_SEED_EVAL)
+    episodic_costs = evaluate_movements(env, zero, contexts, seed=EVAL_SEED)
     np.testing.assert_array_equal(
-        episodic_costs, evaluate_movements(env, zero, contexts, seed=_SEED_EVAL)
+        episodic_costs, evaluate_movements(env, zero, contexts, seed=EVAL_SEED)
     )
     step = rl.make_model("PPO", rl.make_step_env("lfd/PandaPouring1D-v0"), **SMALL["PPO"])
-    costs = evaluate_movements(env, rl.StepPolicy(step).movement_at, contexts, seed=_SEED_EVAL)
+    costs = evaluate_movements(env, rl.StepPolicy(step).movement_at, contexts, seed=EVAL_SEED)
     assert costs.shape == (2,) and np.all(costs >= 0)
 
 

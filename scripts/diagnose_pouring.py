@@ -1,0 +1,190 @@
+"""How far the chapter-4 pouring costs can separate the strategies (a diagnostic, not a figure).
+
+    python scripts/diagnose_pouring.py --dims 3 [--repeats 3] [--results results/chapter4]
+
+Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_setup``):
+
+* ``teacher`` (simulation): at every test context, the teacher's demonstration (the env's
+  closed-loop oracle in 3D, the nearest database entry in 1D and 2D, as the experiment
+  answers requests) and the open-loop replay of its recorded movement, executed like the
+  evaluation (``evaluate_movements`` at ``lfd_agents.runner.EVAL_SEED``), and ``--repeats``
+  replays of copies perturbed by N(0, 1e-6) noise. The replay cost is what a learner that
+  reproduced the teacher's movement exactly would score; its spread over the perturbed
+  copies is the noise of the cost of one movement (the world is deterministic but the pour
+  is chaotic).
+* ``methods`` (no simulation; when ``<results>/pouring_<d>d.json`` exists, from
+  ``scripts/reproduce_chapter4_pouring.py`` with the same test set): per method and number
+  of requests, the median over seeds of the mean cost above the teacher's replay (at the
+  same contexts and reset seeds), and where the requested contexts lie: the median
+  distance to the nearest face of the context box, in fractions of its range, and the
+  share of requests within 5 % of a face (the test contexts' own values for reference).
+
+Writes ``<out>/diagnose_pouring_<d>d.json``. ``--quick``: the quick databases and test
+sets of ``reproduce_chapter4_pouring.py --quick``, one repeat, and no result file unless
+``--results`` is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from _common import output_dir, pouring_database, write_json
+
+from lfd_agents.experiments import chapter4
+from lfd_agents.runner import EVAL_SEED
+from lfd_envs.env import unwrap
+from lfd_envs.execution import evaluate_movements
+from lfd_envs.oracles.database import DatabaseOracle
+from lfd_envs.oracles.pouring import demonstration_movement
+from lfd_envs.records import Trajectory
+
+#: Standard deviation of the perturbations of the replayed movements (rad or m).
+PERTURBATION = 1e-6
+#: A requested context is "at a face" within this fraction of the context range.
+FACE_MARGIN = 0.05
+
+
+def face_distance(contexts: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Distance of each context to the nearest face of the box, in fractions of its range."""
+    scaled = (np.asarray(contexts) - low) / (high - low)
+    return np.minimum(scaled, 1.0 - scaled).min(axis=1)
+
+
+def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
+    """The teacher's demonstrations at the test contexts and their open-loop replays."""
+    env = gym.make(setup.env_id)
+    oracle = DatabaseOracle(setup.database) if setup.database is not None else unwrap(env).oracle
+    test = setup.test_contexts
+    rng = np.random.default_rng(seed)
+    demonstrations = [oracle.demonstrate(c, rng) for c in test]
+    movements = [demonstration_movement(d.trajectory, setup.columns) for d in demonstrations]
+
+    # Repeat 0 replays the recorded movement; repeat r >= 1 adds independent N(0, 1e-6)
+    # noise to every value (rad or m): the world is deterministic, so this is the spread of
+    # the cost of "one" movement (the pour is chaotic, scripts/bench_pouring_physics.py).
+    noise = np.random.default_rng([seed, 1])
+
+    def perturbed(m: Trajectory) -> Trajectory:
+        return Trajectory(
+            m.time, m.values + noise.normal(0.0, PERTURBATION, m.values.shape), m.columns
+        )
+
+    copies = [movements] + [[perturbed(m) for m in movements] for _ in range(repeats)]
+
+    def nearest(context: np.ndarray) -> int:
+        return int(np.argmin(np.linalg.norm(test - context, axis=1)))
+
+    replays = np.array(
+        [
+            evaluate_movements(env, lambda c, ms=ms: ms[nearest(c)], test, seed=EVAL_SEED)
+            for ms in copies
+        ]
+    )
+    env.close()
+    demo_costs = np.array([d.task_cost for d in demonstrations])
+    spread = replays.std(axis=0)
+    return {
+        "demonstration_costs": demo_costs,
+        "replay_costs": replays,
+        "demonstration_median_mean": [float(np.median(demo_costs)), float(demo_costs.mean())],
+        "replay_median_mean": [float(np.median(replays[0])), float(replays[0].mean())],
+        "replay_mean_over_repeats": float(replays.mean()),
+        "replay_std_over_perturbations_median_mean": [
+            float(np.median(spread)),
+            float(spread.mean()),
+        ],
+    }
+
+
+def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> dict:
+    """Per method: cost above the teacher's replay, and where its requests lie."""
+    if not np.allclose(np.asarray(record["test_contexts"]), setup.test_contexts):
+        raise ValueError("the result file was evaluated on another test set than this setup's")
+    low, high = setup.context_low, setup.context_high
+    out: dict = {
+        "test_contexts": {
+            "median_face_distance": float(np.median(face_distance(setup.test_contexts, low, high))),
+            "share_at_face": float(
+                np.mean(face_distance(setup.test_contexts, low, high) < FACE_MARGIN)
+            ),
+        }
+    }
+    for method in sorted({r["method"] for r in record["runs"]}):
+        runs = [r for r in record["runs"] if r["method"] == method]
+        # The first 2 contexts of every run are the random initial demonstrations.
+        requested = np.concatenate([np.asarray(r["contexts"])[2:] for r in runs])
+        distance = face_distance(requested, low, high)
+        excess = np.array([np.mean(np.asarray(r["costs"]) - floor, axis=1) for r in runs])
+        out[method] = {
+            "eval_at": runs[0]["eval_at"],
+            "median_excess_over_teacher": np.median(excess, axis=0),
+            "median_face_distance": float(np.median(distance)),
+            "share_at_face": float(np.mean(distance < FACE_MARGIN)),
+        }
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dims", type=int, choices=(1, 2, 3), default=3)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the oracle's variability")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--databases", default="results/pouring")
+    parser.add_argument(
+        "--results",
+        help="folder of pouring_<d>d.json (default results/chapter4; with --quick, none)",
+    )
+    parser.add_argument("--out", default="results/chapter4")
+    parser.add_argument("--jobs", type=int, default=1, help="processes to build a database")
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, found {args.repeats}")
+    out = output_dir(args.out)
+    database = (
+        None
+        if args.dims == 3
+        else pouring_database(args.dims, Path(args.databases), args.quick, args.jobs)
+    )
+    setup = chapter4.pouring_setup(
+        args.dims,
+        database=database,
+        n_test=(5 if args.dims == 1 else 4) if args.quick else None,
+    )
+    repeats = 1 if args.quick else args.repeats
+    payload: dict = {"dims": args.dims, "quick": args.quick, "repeats": repeats}
+    payload["teacher"] = teacher(setup, repeats, args.seed)
+    t = payload["teacher"]
+
+    def pair(values: list[float]) -> str:
+        return f"median {values[0]:.2f} mean {values[1]:.2f}"
+
+    print(
+        f"{args.dims}D teacher on {len(setup.test_contexts)} test contexts: demonstration "
+        f"{pair(t['demonstration_median_mean'])}; replay {pair(t['replay_median_mean'])}; "
+        f"replay std over {repeats + 1} perturbed copies "
+        f"{pair(t['replay_std_over_perturbations_median_mean'])}"
+    )
+    folder = args.results or (None if args.quick else "results/chapter4")
+    results = Path(folder or ".") / f"pouring_{args.dims}d.json"
+    if folder is not None and results.exists():
+        record = json.loads(results.read_text())
+        payload["methods"] = methods(setup, record, t["replay_costs"][0])
+        for name, row in payload["methods"].items():
+            excess = row.get("median_excess_over_teacher")
+            text = "" if excess is None else f"excess over teacher {np.round(excess, 2)}; "
+            print(
+                f"{args.dims}D {name:<13} {text}requests: median face distance "
+                f"{row['median_face_distance']:.3f}, share at a face {row['share_at_face']:.2f}"
+            )
+    else:
+        print(f"no result file ({results if folder else 'none with --quick'}): no per-method part")
+    write_json(out / f"diagnose_pouring_{args.dims}d.json", payload)
+
+
+if __name__ == "__main__":
+    main()
