@@ -397,9 +397,7 @@ def run_rl(
     start = time.perf_counter()
 
     def evaluate(rollouts: int) -> None:
-        costs = evaluate_movements(
-            eval_env, movement_at(model), task.test_contexts, seed=EVAL_SEED
-        )
+        costs = evaluate_movements(eval_env, movement_at(model), task.test_contexts, seed=EVAL_SEED)
         history.add_evaluation(n_demos, rollouts, costs)
         if folder is not None:
             assert model_path is not None and history_path is not None
