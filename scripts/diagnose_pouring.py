@@ -100,10 +100,19 @@ def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
     }
 
 
+def check_test_set(setup: chapter4.PouringSetup, record: dict) -> None:
+    """``ValueError`` unless the result file was evaluated on this setup's test set."""
+    stored = np.asarray(record["test_contexts"], dtype=np.float64)
+    if stored.shape != setup.test_contexts.shape or not np.allclose(stored, setup.test_contexts):
+        raise ValueError(
+            f"the result file's test set (shape {stored.shape}) is not this setup's "
+            f"(shape {setup.test_contexts.shape}): use the same --quick as the experiment"
+        )
+
+
 def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> dict:
     """Per method: cost above the teacher's replay, and where its requests lie."""
-    if not np.allclose(np.asarray(record["test_contexts"]), setup.test_contexts):
-        raise ValueError("the result file was evaluated on another test set than this setup's")
+    check_test_set(setup, record)
     low, high = setup.context_low, setup.context_high
     out: dict = {
         "test_contexts": {
@@ -155,6 +164,14 @@ def main() -> None:
         database=database,
         n_test=(5 if args.dims == 1 else 4) if args.quick else None,
     )
+    folder = args.results or (None if args.quick else "results/chapter4")
+    results = Path(folder or ".") / f"pouring_{args.dims}d.json"
+    record = json.loads(results.read_text()) if folder and results.exists() else None
+    if record is not None:
+        try:
+            check_test_set(setup, record)  # before the simulations
+        except ValueError as error:
+            parser.error(f"{results}: {error}")
     repeats = 1 if args.quick else args.repeats
     payload: dict = {"dims": args.dims, "quick": args.quick, "repeats": repeats}
     payload["teacher"] = teacher(setup, repeats, args.seed)
@@ -169,10 +186,7 @@ def main() -> None:
         f"replay std over {repeats + 1} perturbed copies "
         f"{pair(t['replay_std_over_perturbations_median_mean'])}"
     )
-    folder = args.results or (None if args.quick else "results/chapter4")
-    results = Path(folder or ".") / f"pouring_{args.dims}d.json"
-    if folder is not None and results.exists():
-        record = json.loads(results.read_text())
+    if record is not None:
         payload["methods"] = methods(setup, record, t["replay_costs"][0])
         for name, row in payload["methods"].items():
             excess = row.get("median_excess_over_teacher")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -120,6 +122,17 @@ def test_diagnose_pouring_quick(tmp_path: Path) -> None:
     assert methods["centre"]["median_face_distance"] == pytest.approx(0.5)
     excess = methods["corners"]["median_excess_over_teacher"]
     assert excess == pytest.approx([10.0 - floor, 20.0 - floor])
+    # A result file of another test set is refused before any simulation.
+    record["test_contexts"] = record["test_contexts"][:3]
+    (tmp_path / "pouring_3d.json").write_text(json.dumps(record))
+    refused = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "diagnose_pouring.py"), "--quick"]
+        + ["--results", str(tmp_path), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert refused.returncode == 2 and "is not this setup's" in refused.stderr
 
 
 def test_fig_4_10_quick_requests_far_from_the_first_demonstrations(tmp_path: Path) -> None:
