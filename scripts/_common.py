@@ -30,9 +30,13 @@ def output_dir(path: str | Path) -> Path:
     return out
 
 
-def write_json(path: Path, payload: Any) -> None:
-    path.write_text(json.dumps(to_jsonable(payload), indent=2))
-    print(f"wrote {path}")
+def write_json(path: Path, payload: Any, quiet: bool = False) -> None:
+    """Write ``payload`` as JSON, atomically (a crash mid-write leaves the old file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(to_jsonable(payload), indent=2))
+    tmp.replace(path)
+    if not quiet:
+        print(f"wrote {path}")
 
 
 def previous_runs(path: Path, expected: dict[str, Any]) -> list[dict[str, Any]]:

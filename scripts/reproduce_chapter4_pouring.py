@@ -15,7 +15,10 @@ one-sided Mann-Whitney tests of the issue's claims, wall time) and
 small databases and test sets, TPE with 20 evaluations; no claims are tested.
 ``--resume`` reuses the finished runs of an earlier ``pouring_{d}d.json`` with the same
 settings (runs are deterministic in the seed): ``--seeds 20 --resume`` after ``--seeds
-10`` runs only seeds 10-19.
+10`` runs only seeds 10-19. While it runs, every finished (method, seed) run is also
+written to ``<out>/pouring_{d}d.partial.json`` (removed once ``pouring_{d}d.json`` is
+written), and ``--resume`` reuses those too: an interrupted run loses only the runs in
+flight.
 """
 
 from __future__ import annotations
@@ -59,6 +62,18 @@ def plot(summary: dict, dims: int, path: Path) -> None:
     plt.close(fig)
 
 
+class Checkpoint:
+    """Appends each finished run to ``runs`` and rewrites ``path`` with ``header`` and them."""
+
+    def __init__(self, path: Path, header: dict, runs: list[dict]) -> None:
+        self.path, self.header, self.runs = path, header, runs
+
+    def __call__(self, run: dict) -> None:
+        """Record ``run`` and rewrite the checkpoint file."""
+        self.runs.append(run)
+        write_json(self.path, {**self.header, "runs": self.runs}, quiet=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dims", type=int, nargs="+", default=[1, 2, 3], choices=[1, 2, 3])
@@ -91,25 +106,25 @@ def main() -> None:
             n_test=(5 if dims == 1 else 4) if args.quick else None,
             n_evaluations=20 if args.quick else 100,
         )
-        done = (
-            previous_runs(
-                out / f"pouring_{dims}d.json",
-                {
-                    "quick": args.quick,
-                    "n_requests": n_requests,
-                    "test_contexts": setup.test_contexts,
-                },
-            )
-            if args.resume
-            else []
-        )
+        settings = {
+            "quick": args.quick,
+            "n_requests": n_requests,
+            "test_contexts": setup.test_contexts,
+        }
+        partial = out / f"pouring_{dims}d.partial.json"
+        done: dict[tuple[str, int], dict] = {}
+        if args.resume:
+            for path in (out / f"pouring_{dims}d.json", partial):
+                done.update({(r["method"], r["seed"]): r for r in previous_runs(path, settings)})
+        checkpoint = Checkpoint(partial, {"dims": dims, **settings}, list(done.values()))
         runs = chapter4.run_experiment(
             setup,
             seeds=range(n_seeds),
             n_jobs=args.jobs,
             n_requests=n_requests,
             eval_at=eval_at,
-            done=done,
+            done=list(done.values()),
+            on_run=checkpoint,
         )
         summary = chapter4.summarise(runs)
         claims = (
@@ -145,6 +160,7 @@ def main() -> None:
                 "runs": runs,
             },
         )
+        partial.unlink(missing_ok=True)
         plot(summary, dims, out / FIGURES[dims])
         print(f"wrote {out / FIGURES[dims]}")
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -261,6 +261,7 @@ def run_experiment(
     *,
     n_jobs: int = 1,
     done: Sequence[dict[str, Any]] = (),
+    on_run: Callable[[dict[str, Any]], None] | None = None,
     **kwargs: Any,
 ) -> list[dict[str, Any]]:
     """:func:`run_method` for every (method, seed) pair, over ``n_jobs`` processes.
@@ -270,6 +271,10 @@ def run_experiment(
     long experiment can be extended to more seeds. Runs are deterministic in the seed, so
     the result is the one a single call would give. The caller checks that the settings
     match; here every reused run must have the requested ``eval_at``.
+
+    ``on_run``, if given, is called with every fresh run as soon as it finishes (in the
+    order they finish), so a caller can checkpoint a long experiment; the returned list is
+    in (seed, method) order whatever the completion order.
     """
     from joblib import Parallel, delayed
 
@@ -280,8 +285,14 @@ def run_experiment(
     if stale:
         raise ValueError(f"done runs {stale} were evaluated at other points than {eval_at}")
     todo = [job for job in jobs if job not in reused]
-    fresh = Parallel(n_jobs=n_jobs)(delayed(run_method)(setup, m, s, **kwargs) for m, s in todo)
-    results = dict(zip(todo, fresh, strict=True))
+    results: dict[tuple[str, int], dict[str, Any]] = {}
+    finished = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
+        delayed(run_method)(setup, m, s, **kwargs) for m, s in todo
+    )
+    for result in finished:
+        results[(result["method"], int(result["seed"]))] = result
+        if on_run is not None:
+            on_run(result)
     return [results[job] if job in results else reused[job] for job in jobs]
 
 

@@ -38,8 +38,14 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
         for seed in range(3):
             firsts = {tuple(np.ravel(r["contexts"][:2])) for r in runs if r["seed"] == seed}
             assert len(firsts) == 1
-    # --resume finds every run of the 1D file finished and reproduces it unchanged.
-    before = json.loads((tmp_path / "pouring_1d.json").read_text())["runs"]
+    # An interrupted run leaves its finished runs in the partial file (removed on success);
+    # --resume finds every one of them and reproduces the result file unchanged.
+    assert not list(tmp_path.glob("*.partial.json"))
+    record = json.loads((tmp_path / "pouring_1d.json").read_text())
+    before = record["runs"]
+    (tmp_path / "pouring_1d.json").unlink()
+    settings = {k: record[k] for k in ("dims", "quick", "n_requests", "test_contexts")}
+    (tmp_path / "pouring_1d.partial.json").write_text(json.dumps({**settings, "runs": before}))
     output = run_script(
         "reproduce_chapter4_pouring.py",
         "--quick",
@@ -51,6 +57,7 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
     ).stdout
     assert f"{len(before)} finished runs" in output
     assert json.loads((tmp_path / "pouring_1d.json").read_text())["runs"] == before
+    assert not (tmp_path / "pouring_1d.partial.json").exists()
 
 
 def test_run_experiment_reuses_done_runs_and_runs_only_the_missing_pairs(
