@@ -71,10 +71,17 @@ def test_run_experiment_reuses_done_runs_and_runs_only_the_missing_pairs(
 
     monkeypatch.setattr(chapter4, "run_method", fake_run_method)
     done = [{"method": "gp", "seed": 1, "eval_at": [0, 5], "new": False}]
+    checkpointed: list[tuple[str, int]] = []
     runs = chapter4.run_experiment(
-        None, methods=("gp", "random"), seeds=range(2), eval_at=(0, 5), done=done
+        None,
+        methods=("gp", "random"),
+        seeds=range(2),
+        eval_at=(0, 5),
+        done=done,
+        on_run=lambda run: checkpointed.append((run["method"], run["seed"])),
     )
     assert calls == [("gp", 0), ("random", 0), ("random", 1)]
+    assert sorted(checkpointed) == sorted(calls)  # every fresh run, no reused one
     assert [(r["method"], r["seed"], r["new"]) for r in runs] == [
         ("gp", 0, True),
         ("random", 0, True),
