@@ -18,7 +18,8 @@ settings (runs are deterministic in the seed): ``--seeds 20 --resume`` after ``-
 10`` runs only seeds 10-19. While it runs, every finished (method, seed) run is also
 written to ``<out>/pouring_{d}d.partial.json`` (removed once ``pouring_{d}d.json`` is
 written), and ``--resume`` reuses those too: an interrupted run loses only the runs in
-flight.
+flight. The record's ``wall_s`` is the wall time of its last call, ``reused_runs`` the
+number of runs that call took from earlier ones.
 """
 
 from __future__ import annotations
@@ -116,6 +117,7 @@ def main() -> None:
         if args.resume:
             for path in (out / f"pouring_{dims}d.json", partial):
                 done.update({(r["method"], r["seed"]): r for r in previous_runs(path, settings)})
+        reused = sum((m, s) in done for s in range(n_seeds) for m in chapter4.METHODS)
         checkpoint = Checkpoint(partial, {"dims": dims, **settings}, list(done.values()))
         runs = chapter4.run_experiment(
             setup,
@@ -141,7 +143,10 @@ def main() -> None:
             print(f"{dims}D {method:9s} median cost {{{costs}}}  median entropy {{{entropy}}}")
         for claim in claims:
             print(f"{dims}D claim {claim['claim']}: p = {claim['p_value']:.4f} -> {claim['holds']}")
-        print(f"{dims}D wall time {wall:.0f} s on {args.jobs} processes")
+        print(
+            f"{dims}D wall time {wall:.0f} s on {args.jobs} processes"
+            + (f" ({reused} runs reused from earlier calls)" if reused else "")
+        )
         write_json(
             out / f"pouring_{dims}d.json",
             {
@@ -152,6 +157,7 @@ def main() -> None:
                 "n_requests": n_requests,
                 "test_contexts": setup.test_contexts,
                 "wall_s": wall,
+                "reused_runs": reused,
                 "claims": claims,
                 "summary": {
                     m: {k: v for k, v in s.items() if not k.startswith("seed_")}

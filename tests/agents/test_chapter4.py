@@ -42,6 +42,7 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
     # --resume finds every one of them and reproduces the result file unchanged.
     assert not list(tmp_path.glob("*.partial.json"))
     record = json.loads((tmp_path / "pouring_1d.json").read_text())
+    assert record["reused_runs"] == 0
     before = record["runs"]
     (tmp_path / "pouring_1d.json").unlink()
     settings = {k: record[k] for k in ("dims", "quick", "n_requests", "test_contexts")}
@@ -56,7 +57,8 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
         str(tmp_path),
     ).stdout
     assert f"{len(before)} finished runs" in output
-    assert json.loads((tmp_path / "pouring_1d.json").read_text())["runs"] == before
+    resumed = json.loads((tmp_path / "pouring_1d.json").read_text())
+    assert resumed["runs"] == before and resumed["reused_runs"] == len(before)
     assert not (tmp_path / "pouring_1d.partial.json").exists()
 
 
@@ -175,6 +177,27 @@ def test_bench_active_quick(tmp_path: Path) -> None:
     assert "400-context grid" in output and "TPE 20 evaluations" in output
     record = json.loads((tmp_path / "bench_active.json").read_text())
     assert record["ask_grid_2d_400_s"] > 0
+
+
+@pytest.mark.parametrize(
+    ("reused", "expected", "how"),
+    [(0, 50.0, "measured in one call"), (40, 80 * 90 / 2 / 60, "estimated")],
+)
+def test_bench_active_full_figure_time_is_measured_or_estimated_from_the_runs(
+    tmp_path: Path, reused: int, expected: float, how: str
+) -> None:
+    """A record completed by --resume timed only its last call: the runs' times are summed."""
+    runs = [{"wall_s": 90.0}] * 80
+    record = {"quick": False, "seeds": 20, "jobs": 2, "wall_s": 3000.0, "runs": runs}
+    path = tmp_path / "pouring_2d.json"
+    path.write_text(json.dumps({**record, "reused_runs": reused}))
+    output = run_script(
+        "bench_active.py", "--quick", "--out", str(tmp_path), "--record", str(path)
+    ).stdout
+    assert how in output
+    bench = json.loads((tmp_path / "bench_active.json").read_text())
+    assert bench["full_2d_figure_min"] == pytest.approx(expected)
+    assert bench["full_2d_figure_how"].startswith(how)
 
 
 def test_compare_is_a_one_sided_mann_whitney_test() -> None:
