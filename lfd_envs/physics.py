@@ -85,6 +85,40 @@ class PandaIndices:
 _INDEX_CACHE: weakref.WeakKeyDictionary[mujoco.MjModel, PandaIndices] = weakref.WeakKeyDictionary()
 
 
+def simulation_platform() -> dict[str, str]:
+    """The MuJoCo build and processor a simulation runs on, for the provenance of results.
+
+    A MuJoCo simulation is deterministic on one build and one processor, but the same code
+    on another processor (other SIMD paths, fused multiply-adds) rounds differently, and in
+    a chaotic scene such as the pour that changes the outcome after a few hundred steps.
+    Experiment runs record this so that a result file combining runs from several machines
+    (``--resume`` in another session) says so.
+
+    Returns
+    -------
+    dict
+        ``mujoco`` (version), ``machine`` (``platform.machine()``) and ``cpu`` (the first
+        ``model name`` of ``/proc/cpuinfo`` where there is one, else
+        ``platform.processor()``, else ``"unknown"``).
+    """
+    import platform
+
+    cpu = ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            cpu = next(
+                (line.split(":", 1)[1].strip() for line in info if line.startswith("model name")),
+                "",
+            )
+    except OSError:
+        pass
+    return {
+        "mujoco": mujoco.__version__,
+        "machine": platform.machine(),
+        "cpu": cpu or platform.processor() or "unknown",
+    }
+
+
 def full_mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
     """Dense joint-space inertia matrix, shape (nv, nv), from ``data.qM``.
 

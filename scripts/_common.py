@@ -60,6 +60,21 @@ def previous_runs(path: Path, expected: dict[str, Any]) -> list[dict[str, Any]]:
     return runs
 
 
+def platforms(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Where the runs were simulated: each distinct ``platform`` with its number of runs.
+
+    Runs repeat bit for bit only on one MuJoCo build and processor
+    (:func:`lfd_envs.physics.simulation_platform`), so a record completed by ``--resume``
+    on another machine says so here. Runs from before the field existed count as
+    ``"unrecorded"``.
+    """
+    counts: dict[str, int] = {}
+    for run in runs:
+        key = json.dumps(run.get("platform", "unrecorded"), sort_keys=True)
+        counts[key] = counts.get(key, 0) + 1
+    return [{"platform": json.loads(key), "runs": n} for key, n in counts.items()]
+
+
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     def cell(value: Any) -> str:
         return f"{value:.3g}" if isinstance(value, float) else str(value)

@@ -14,12 +14,13 @@ one-sided Mann-Whitney tests of the issue's claims, wall time) and
 ``<out>/fig_4_{7,8,9}.png``. ``--quick``: 3 seeds, 4 requests (6 demonstrations),
 small databases and test sets, TPE with 20 evaluations; no claims are tested.
 ``--resume`` reuses the finished runs of an earlier ``pouring_{d}d.json`` with the same
-settings (runs are deterministic in the seed): ``--seeds 20 --resume`` after ``--seeds
-10`` runs only seeds 10-19. While it runs, every finished (method, seed) run is also
+settings (runs are deterministic in the seed on one machine): ``--seeds 20 --resume``
+after ``--seeds 10`` runs only seeds 10-19. While it runs, every finished (method, seed) run is also
 written to ``<out>/pouring_{d}d.partial.json`` (removed once ``pouring_{d}d.json`` is
 written), and ``--resume`` reuses those too: an interrupted run loses only the runs in
 flight. The record's ``wall_s`` is the wall time of its last call, ``reused_runs`` the
-number of runs that call took from earlier ones.
+number of runs that call took from earlier ones, ``platforms`` the MuJoCo builds and
+processors the runs were simulated on (runs repeat bit for bit only on the same one).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, pouring_database, previous_runs, write_json
+from _common import output_dir, platforms, pouring_database, previous_runs, write_json
 
 from lfd_agents.experiments import chapter4
 
@@ -158,6 +159,7 @@ def main() -> None:
                 "test_contexts": setup.test_contexts,
                 "wall_s": wall,
                 "reused_runs": reused,
+                "platforms": platforms(runs),
                 "claims": claims,
                 "summary": {
                     m: {k: v for k, v in s.items() if not k.startswith("seed_")}

@@ -7,7 +7,8 @@ missing). Task cost: the mean over the 5 x 5 goal grid of the resting can's dist
 the goal for the MAP movement (``--quick``: 2 seeds, 3 iterations, a 3 x 3 grid, TPE
 with 15 evaluations, a 10 + 10 database; no claims tested). ``--seeds`` (default 20);
 ``--resume`` reuses the finished runs of an earlier result file (runs are deterministic in
-the seed), so ``--seeds 20 --resume`` after ``--seeds 10`` runs only seeds 10-19. Writes
+the seed on one MuJoCo build and processor; the record lists its runs' ``platforms``),
+so ``--seeds 20 --resume`` after ``--seeds 10`` runs only seeds 10-19. Writes
 ``<out>/chapter5_<figure>.json`` (medians, quartiles, every run, the one-sided
 Mann-Whitney tests of the issue's claims, wall times) and ``<out>/fig_<figure>.png``
 (Fig. 5.7 comes with 5.8).
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, previous_runs, throwing_database, write_json
+from _common import output_dir, platforms, previous_runs, throwing_database, write_json
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter5
@@ -234,6 +235,7 @@ def main() -> None:
                 "jobs": args.jobs,
                 "seeds": len(seeds),
                 "wall_s": wall,
+                "platforms": platforms(runs),
                 "claims": claims,
                 **extra,
                 "summary": {

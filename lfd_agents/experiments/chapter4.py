@@ -36,6 +36,7 @@ from lfd_agents.active import ActiveProMPAgent, make_strategy
 from lfd_agents.bayesian_promp import BayesianProMP
 from lfd_agents.runner import run
 from lfd_envs.data.pouring import PouringDatabase
+from lfd_envs.physics import simulation_platform
 
 #: The methods of thesis Figs. 4.7-4.9.
 METHODS = ("active", "random", "gp", "conkey19")
@@ -214,7 +215,9 @@ def run_method(
         ``method``, ``seed``, ``contexts`` (every demonstration's realised context, in
         order), ``eval_at``, ``costs`` (len(eval_at), n_test) task costs of ``predict``
         on the test set, ``entropy`` (n_requests + 1,) mean epistemic entropy after
-        0 .. n_requests requests, ``wall_s``.
+        0 .. n_requests requests, ``wall_s``, ``platform``
+        (:func:`lfd_envs.physics.simulation_platform`: runs repeat bit for bit only on the
+        same MuJoCo build and processor).
     """
     import gymnasium as gym
 
@@ -251,6 +254,7 @@ def run_method(
         "costs": np.asarray(history.eval_costs),
         "entropy": entropy,
         "wall_s": time.perf_counter() - start,
+        "platform": simulation_platform(),
     }
 
 
@@ -268,8 +272,10 @@ def run_experiment(
 
     ``done`` holds runs of an earlier call with the same setup and settings (for example
     read back from the script's JSON): their (method, seed) pairs are not run again, so a
-    long experiment can be extended to more seeds. Runs are deterministic in the seed, so
-    the result is the one a single call would give. The caller checks that the settings
+    long experiment can be extended to more seeds. Runs are deterministic in the seed on
+    one MuJoCo build and processor, so there the result is the one a single call would
+    give; reused runs made on another machine differ in the pour's rounding (each run
+    records its ``platform``). The caller checks that the settings
     match; here every reused run must have the requested ``eval_at``.
 
     ``on_run``, if given, is called with every fresh run as soon as it finishes (in the

@@ -34,6 +34,7 @@ from lfd_agents.arbitration import (
 )
 from lfd_agents.runner import run
 from lfd_envs.data.throwing import ThrowingDatabase
+from lfd_envs.physics import simulation_platform
 
 EVAL_AT = (0, 5, 10, 15, 20)
 ENV_ID = "lfd/PandaThrowing-v0"
@@ -78,7 +79,8 @@ def run_agent(
     dict
         ``label``, ``seed``, ``eval_at``, ``costs`` (len(eval_at),) mean test cost,
         ``goal_costs`` (len(eval_at), 25), ``modalities`` of the requests,
-        ``n_demonstrations`` (requested demonstrations at each eval point), ``wall_s``.
+        ``n_demonstrations`` (requested demonstrations at each eval point), ``wall_s``,
+        ``platform`` (:func:`lfd_envs.physics.simulation_platform`).
     """
     import gymnasium as gym
 
@@ -117,6 +119,7 @@ def run_agent(
         "n_demonstrations": [int(requested[k]) for k in eval_at],
         "scores": [dict(q.info) for q in (r.query for r in agent.results_) if q is not None],
         "wall_s": time.perf_counter() - start,
+        "platform": simulation_platform(),
     }
 
 
@@ -125,9 +128,10 @@ def _parallel(
 ) -> list[dict[str, Any]]:
     """:func:`run_agent` for every job, reusing the runs in ``done`` (same label and seed).
 
-    A reused run must have the job's ``eval_at``; runs are deterministic in the seed, so
-    reusing the runs of an earlier call with the same settings (the caller checks them)
-    extends an experiment to more seeds without repeating the finished ones.
+    A reused run must have the job's ``eval_at``; runs are deterministic in the seed on one
+    MuJoCo build and processor (each records its ``platform``), so reusing the runs of an
+    earlier call with the same settings (the caller checks them) extends an experiment to
+    more seeds without repeating the finished ones.
     """
     from joblib import Parallel, delayed
 

@@ -233,6 +233,7 @@ def test_chapter5_scripts_quick(tmp_path: Path) -> None:
         "intrinsic only",
     }
     assert 0.0 <= record["share_intrinsic"] <= 1.0
+    assert [p["runs"] for p in record["platforms"]] == [len(record["runs"])]
     for run in record["runs"]:
         assert np.all(np.isfinite(run["costs"])) and np.all(np.array(run["costs"]) >= 0)
     # --resume reuses every finished run of the figure's file.

@@ -13,6 +13,7 @@ import pytest
 
 from lfd_agents.experiments import chapter4
 from lfd_envs.env import unwrap
+from lfd_envs.physics import simulation_platform
 from tests._scripts import ROOT, run_script
 
 
@@ -34,6 +35,9 @@ def test_pouring_reproduction_quick(tmp_path: Path) -> None:
             assert np.array(run["costs"]).shape == (2, n_test)
             assert np.all(np.array(run["costs"]) >= 0)
             assert len(run["entropy"]) == 5 and np.all(np.isfinite(run["entropy"]))
+        # Every run says where it was simulated; the record sums them up.
+        assert all(run["platform"] == simulation_platform() for run in runs)
+        assert record["platforms"] == [{"platform": simulation_platform(), "runs": len(runs)}]
         # The same initial demonstrations for every method of a seed.
         for seed in range(3):
             firsts = {tuple(np.ravel(r["contexts"][:2])) for r in runs if r["seed"] == seed}
@@ -92,6 +96,24 @@ def test_run_experiment_reuses_done_runs_and_runs_only_the_missing_pairs(
     ]
     with pytest.raises(ValueError, match="evaluated at other points"):
         chapter4.run_experiment(None, methods=("gp",), seeds=[1], eval_at=(0, 10), done=done)
+
+
+def test_platforms_counts_each_distinct_platform_and_unrecorded_runs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.syspath_prepend(str(ROOT / "scripts"))
+    from _common import platforms
+
+    here = simulation_platform()
+    assert set(here) == {"mujoco", "machine", "cpu"} and all(here.values())
+    other = {**here, "cpu": "another processor"}
+    runs = [{"platform": here}, {}, {"platform": other}, {"platform": dict(here)}]
+    assert platforms(runs) == [
+        {"platform": here, "runs": 2},
+        {"platform": "unrecorded", "runs": 1},
+        {"platform": other, "runs": 1},
+    ]
+    assert platforms([]) == []
 
 
 def test_previous_runs_refuses_other_settings(
