@@ -88,10 +88,12 @@ _INDEX_CACHE: weakref.WeakKeyDictionary[mujoco.MjModel, PandaIndices] = weakref.
 def simulation_platform() -> dict[str, str]:
     """The MuJoCo build and processor a simulation runs on, for the provenance of results.
 
-    A MuJoCo simulation is deterministic on one build and one processor, but the same code
-    on another processor (other SIMD paths, fused multiply-adds) rounds differently, and in
-    a chaotic scene such as the pour that changes the outcome after a few hundred steps.
-    Experiment runs record this so that a result file combining runs from several machines
+    A MuJoCo simulation repeats bit for bit on one machine, but the same code and MuJoCo
+    version on another machine can round differently (most likely the processor's SIMD
+    and fused multiply-add paths), and in a chaotic scene such as the pour that changes the
+    outcome: a 2D pouring run of chapter 4 made on one machine was not reproduced on
+    another with MuJoCo 4.1.0 on both, while runs made on the second machine were. Experiment
+    runs record this so that a result file combining runs from several machines
     (``--resume`` in another session) says so.
 
     Returns
