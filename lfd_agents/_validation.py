@@ -1,4 +1,8 @@
-"""Input checks shared by the estimators (clear errors instead of numpy tracebacks)."""
+"""The estimators' checks: the package's one validation family plus sklearn's fitted check.
+
+Array, vector, matrix and trajectory checks are :mod:`lfd_envs.validation`'s (re-exported
+here for the estimators); this module adds what only estimators need.
+"""
 
 from __future__ import annotations
 
@@ -6,26 +10,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.exceptions import NotFittedError
 
+from lfd_envs.validation import check_matrix, check_trajectories
 
-def check_trajectories(Y: ArrayLike, *, owner: str, min_demos: int = 1) -> NDArray[np.float64]:
-    """``Y`` as float64 of shape (n_demos, T, D), finite, with at least ``min_demos`` rows."""
-    array = np.asarray(Y, dtype=np.float64)
-    if array.ndim == 2:
-        array = array[:, :, None]
-    if array.ndim != 3:
-        raise ValueError(f"{owner}.fit expects Y of shape (n_demos, T, D), found {array.shape}")
-    if array.shape[1] < 2:
-        raise ValueError(
-            f"{owner}.fit needs trajectories of at least 2 samples, found T = {array.shape[1]}"
-        )
-    if array.shape[0] < min_demos:
-        raise ValueError(
-            f"{owner} needs at least {min_demos} demonstrations, found {array.shape[0]}; "
-            "record more or lower n_components"
-        )
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{owner}.fit: Y contains NaN or inf")
-    return array
+__all__ = ["check_fitted", "check_positions", "check_trajectories", "seed_from"]
 
 
 def check_fitted(estimator: object, attribute: str) -> None:
@@ -47,13 +34,4 @@ def check_positions(
     values: ArrayLike, n_dims: int, *, name: str, owner: str
 ) -> NDArray[np.float64]:
     """Positions as (n, D), finite; a single position (D,) becomes (1, D)."""
-    array = np.asarray(values, dtype=np.float64)
-    if array.ndim == 1:
-        array = array[None, :]
-    if array.ndim != 2 or array.shape[1] != n_dims:
-        raise ValueError(
-            f"{owner}: {name} has shape {np.shape(values)}, expected (n, {n_dims}) or ({n_dims},)"
-        )
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{owner}: {name} contains NaN or inf")
-    return array
+    return check_matrix(values, n_dims, name=name, owner=owner)

@@ -18,10 +18,14 @@ of context -> movement plus an acquisition score:
 * :class:`MinLikelihood`: the BayesianProMP; the score is minus the log-density of
   its context marginal.
 
-The search is over a finite candidate set (the database contexts in 1D and 2D, as in
-the thesis) or, without candidates, hyperopt's TPE over the context box (thesis 3D:
-100 evaluations). Candidates already demonstrated are not proposed again (a database
-would answer with the same demonstration).
+The search (:func:`lfd_agents.search.maximise`) is over a finite candidate set (the
+database contexts in 1D and 2D, as in the thesis) or, without candidates, hyperopt's TPE
+over the context box (thesis 3D: 100 evaluations). Candidates already demonstrated are
+not proposed again (a database would answer with the same demonstration).
+
+Strategies are estimators in sklearn's manner: their hyperparameters (``random_state``
+included) are set in the constructor, and the agent fits a clone of its strategy whose
+``random_state`` it fills from its own when the strategy leaves it at None.
 """
 
 from __future__ import annotations
@@ -32,22 +36,29 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.base import clone
+from sklearn.base import BaseEstimator, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from lfd_agents._validation import check_fitted, seed_from
-from lfd_agents.basis import ridge_weights
-from lfd_agents.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis
+from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_agents.bayesian_promp import BayesianProMP
 from lfd_agents.mixtures import condition_gaussian_mixture, gmm_log_pdf
 from lfd_agents.protocol import BaseAgent, Modality, Result
+from lfd_agents.search import Method, SearchSpace, maximise
+from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
+from lfd_envs.validation import check_int, check_positive
 
 # ------------------------------------------------------------------ strategies
 
 
-class Strategy(abc.ABC):
-    """A model of context -> trajectory and a score of where to ask next (higher = ask)."""
+class Strategy(BaseEstimator, abc.ABC):
+    """A model of context -> trajectory and a score of where to ask next (higher = ask).
+
+    An estimator: hyperparameters, ``random_state`` among them, in the constructor;
+    :meth:`fit` learns and returns ``self``.
+    """
 
     #: Short name used in query info, histories and figures.
     name: ClassVar[str]
@@ -55,7 +66,7 @@ class Strategy(abc.ABC):
     uniform: ClassVar[bool] = False
 
     @abc.abstractmethod
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64], seed: int | None) -> None:
+    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:
         """Learn from contexts (n, D^c) and trajectories (n, T, D)."""
 
     @abc.abstractmethod
@@ -68,20 +79,25 @@ class Strategy(abc.ABC):
 
 
 class _BayesianProMPStrategy(Strategy):
-    """Strategies whose model is a :class:`BayesianProMP`."""
+    """Strategies whose model is a :class:`BayesianProMP` (its defaults when None)."""
 
-    def __init__(self, model: BayesianProMP | None = None) -> None:
-        self.model = BayesianProMP() if model is None else model
+    def __init__(
+        self,
+        model: BayesianProMP | None = None,
+        *,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        self.model = model
+        self.random_state = random_state
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64], seed: int | None) -> None:  # noqa: D102
-        self.model_ = clone(self.model).set_params(random_state=seed).fit(C, Y)
+    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:  # noqa: D102
+        model = BayesianProMP() if self.model is None else self.model
+        self.model_ = clone(model).set_params(random_state=self.random_state).fit(C, Y)
+        return self
 
     def predict(self, context: NDArray[np.float64]) -> NDArray[np.float64]:  # noqa: D102
         check_fitted(self, "model_")
         return self.model_.predict(context)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(model={self.model!r})"
 
 
 class EpistemicEntropy(_BayesianProMPStrategy):
@@ -132,18 +148,25 @@ class GPVariance(Strategy):
     name = "gp"
 
     def __init__(
-        self, *, length_scale: float = 1.0, output_variance: float = 0.01, noise: float = 1e-4
+        self,
+        *,
+        length_scale: float = 1.0,
+        output_variance: float = 0.01,
+        noise: float = 1e-4,
+        random_state: int | np.random.Generator | None = None,
     ) -> None:
         self.length_scale = length_scale
         self.output_variance = output_variance
         self.noise = noise
+        self.random_state = random_state  # unused: the GP is deterministic
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64], seed: int | None) -> None:  # noqa: D102
+    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:  # noqa: D102
         kernel = ConstantKernel(self.output_variance, "fixed") * RBF(self.length_scale, "fixed")
         self.shape_ = Y.shape[1:]
         self.gp_ = GaussianProcessRegressor(kernel, alpha=self.noise, optimizer=None).fit(
             C, Y.reshape(len(Y), -1)
         )
+        return self
 
     def predict(self, context: NDArray[np.float64]) -> NDArray[np.float64]:  # noqa: D102
         check_fitted(self, "gp_")
@@ -156,12 +179,6 @@ class GPVariance(Strategy):
         std = np.asarray(std)
         # One kernel for every output: the variance is the same for all of them.
         return (std if std.ndim == 1 else std.mean(axis=1)) ** 2
-
-    def __repr__(self) -> str:
-        return (
-            f"GPVariance(length_scale={self.length_scale}, "
-            f"output_variance={self.output_variance}, noise={self.noise})"
-        )
 
 
 class Conkey19(Strategy):
@@ -192,14 +209,16 @@ class Conkey19(Strategy):
         context_prior_std: float = 0.1,
         weight_prior_std: float = 1.0,
         ridge: float = 1e-6,
+        random_state: int | np.random.Generator | None = None,
     ) -> None:
         self.beta = beta
         self.n_basis = n_basis
         self.context_prior_std = context_prior_std
         self.weight_prior_std = weight_prior_std
         self.ridge = ridge
+        self.random_state = random_state  # unused: the incremental updates are deterministic
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64], seed: int | None) -> None:
+    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:
         """Replay the demonstrations in order through the incremental updates."""
         n, T, D = Y.shape
         self.n_context_, self.shape_ = C.shape[1], (T, D)
@@ -243,6 +262,7 @@ class Conkey19(Strategy):
         self.means_ = np.array(means)
         self.covariances_ = np.array(covs)
         self.weights_ = np.array(mass) / np.sum(mass)
+        return self
 
     def _context_distances(
         self,
@@ -280,9 +300,6 @@ class Conkey19(Strategy):
             axis=1
         )
 
-    def __repr__(self) -> str:
-        return f"Conkey19(beta={self.beta})"
-
 
 #: Strategy classes by name (the names used by the experiments).
 STRATEGIES: dict[str, type[Strategy]] = {
@@ -306,23 +323,36 @@ class ActiveProMPAgent(BaseAgent):
     Parameters
     ----------
     strategy : Strategy
-        Model and acquisition score (see the module docstring).
+        Model and acquisition score (see the module docstring); cloned at every fit.
     context_low, context_high : array-like of shape (D^c,)
         The context box.
     candidates : array-like of shape (n, D^c), optional
         Contexts to choose from (grid search). Without them, TPE searches the box.
     n_evaluations : int, default 100
         TPE evaluations per request (thesis 3D: 100).
-    columns : sequence of str, default ("tilt",)
-        Recorded columns that make up the movement.
-    duration : float, default 6.0
-        Movement duration (s): demonstrations are resampled on ``[0, duration]``.
-    n_samples : int, default 100
-        Samples per movement ``T`` (linear interpolation, thesis 4.6.1).
+    columns : sequence of str, optional
+        Recorded columns that make up the movement; by default the first demonstration's
+        ``info["movement_columns"]`` (every rollout of :func:`lfd_envs.execute` names the
+        task's), else all of its columns.
+    duration : float, optional
+        Movement duration (s): demonstrations are resampled on ``[0, duration]``; by
+        default the span of the first demonstration's time stamps.
+    n_samples : int, optional
+        Samples per movement ``T`` (linear interpolation, thesis 4.6.1); by default the
+        first demonstration's number of samples.
     movement_low, movement_high : array-like of shape (D,), optional
-        Predictions are clipped to these bounds (e.g. the tilt range of a task).
+        Predictions are clipped to these bounds (e.g. a task's ``movement_spec``).
     random_state : int, numpy Generator or None
-        Seeds random choices, TPE and the models.
+        Seeds random choices, TPE and, where it leaves its own at None, the strategy.
+
+    Attributes
+    ----------
+    columns_ : tuple of str
+    time_ : ndarray of shape (T,)
+        Resolved from the parameters or the first demonstration (sklearn's way: defaults
+        are resolved when data arrive).
+    strategy_ : Strategy
+        The fitted clone of ``strategy`` (after 2 demonstrations).
 
     Notes
     -----
@@ -338,9 +368,9 @@ class ActiveProMPAgent(BaseAgent):
         context_high: ArrayLike,
         candidates: ArrayLike | None = None,
         n_evaluations: int = 100,
-        columns: Sequence[str] = ("tilt",),
-        duration: float = 6.0,
-        n_samples: int = 100,
+        columns: Sequence[str] | None = None,
+        duration: float | None = None,
+        n_samples: int | None = None,
         movement_low: ArrayLike | None = None,
         movement_high: ArrayLike | None = None,
         random_state: int | np.random.Generator | None = None,
@@ -349,62 +379,66 @@ class ActiveProMPAgent(BaseAgent):
         if not isinstance(strategy, Strategy):
             raise TypeError(f"strategy must be a Strategy, found {type(strategy).__name__}")
         self.strategy = strategy
-        self.context_low = np.atleast_1d(np.asarray(context_low, dtype=np.float64))
-        self.context_high = np.atleast_1d(np.asarray(context_high, dtype=np.float64))
-        if self.context_low.shape != self.context_high.shape or np.any(
-            ~(self.context_low < self.context_high)
-        ):
-            raise ValueError(
-                f"context_low {self.context_low} must be below context_high {self.context_high}"
-            )
-        self.candidates = None if candidates is None else self._contexts(candidates, "candidates")
-        if int(n_evaluations) < 1:
-            raise ValueError(f"n_evaluations must be >= 1, found {n_evaluations}")
-        self.n_evaluations = int(n_evaluations)
-        self.columns = tuple(columns)
-        if not duration > 0 or int(n_samples) < 2:
-            raise ValueError(f"need duration > 0 and n_samples >= 2, found {duration}, {n_samples}")
-        self.duration = float(duration)
-        self.n_samples = int(n_samples)
+        self.box = ContextBox(context_low, context_high, owner="ActiveProMPAgent")
+        self.context_low, self.context_high = self.box.low, self.box.high
+        self.candidates = (
+            None
+            if candidates is None
+            else self.box.validate_many(candidates, name="candidates", min_rows=1, tolerance=1e-12)
+        )
+        self.n_evaluations = check_int(n_evaluations, name="n_evaluations", minimum=1)
+        self.columns = None if columns is None else tuple(columns)
+        self.duration = None if duration is None else check_positive(duration, name="duration")
+        self.n_samples = (
+            None if n_samples is None else check_int(n_samples, name="n_samples", minimum=2)
+        )
         self.movement_low = movement_low
         self.movement_high = movement_high
 
     # -------------------------------------------------------------- data
     @property
     def time(self) -> NDArray[np.float64]:
-        """Sample times of the movements (s)."""
-        return np.linspace(0.0, self.duration, self.n_samples)
+        """Sample times of the movements (s); known once the representation is resolved."""
+        if not hasattr(self, "time_"):
+            if self.duration is None or self.n_samples is None:
+                raise RuntimeError(
+                    "ActiveProMPAgent's movement time is resolved from its first "
+                    "demonstration; pass duration and n_samples to know it before"
+                )
+            return np.linspace(0.0, self.duration, self.n_samples)
+        return self.time_
 
-    def _contexts(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
-        array = np.asarray(value, dtype=np.float64)
-        n_context = self.context_low.size
-        if array.ndim == 1 and n_context == 1:
-            array = array[:, None]
-        if array.ndim != 2 or array.shape[1] != n_context or len(array) == 0:
-            raise ValueError(f"{name} has shape {np.shape(value)}, expected (n >= 1, {n_context})")
-        if not np.all(np.isfinite(array)):
-            raise ValueError(f"{name} contains NaN or inf")
-        outside = np.any(
-            (array < self.context_low - 1e-12) | (array > self.context_high + 1e-12), axis=1
-        )
-        if np.any(outside):
-            raise ValueError(
-                f"{name} has {int(outside.sum())} rows outside the context box "
-                f"[{self.context_low.tolist()}, {self.context_high.tolist()}]"
-            )
-        return array
+    def _representation(self, result: Result) -> tuple[tuple[str, ...], NDArray[np.float64]]:
+        """The movement's columns and time: fixed already, or resolved from ``result``."""
+        if hasattr(self, "time_"):
+            return self.columns_, self.time_
+        if self.columns is not None:
+            columns = self.columns
+        elif "movement_columns" in result.info:
+            columns = tuple(result.info["movement_columns"])
+        else:
+            columns = result.trajectory.columns
+        stamps = result.trajectory.time
+        duration = self.duration if self.duration is not None else float(stamps[-1] - stamps[0])
+        n_samples = self.n_samples if self.n_samples is not None else int(stamps.size)
+        return columns, np.linspace(0.0, duration, n_samples)
 
     def _check_result(self, result: Result) -> None:
-        if result.modality is Modality.DEMONSTRATION and not result.trajectory.has(self.columns):
-            raise ValueError(
-                f"a demonstration lacks the movement columns {self.columns}; "
-                f"it has {result.trajectory.columns}"
-            )
         if result.context.shape != self.context_low.shape:
             raise ValueError(
                 f"a result has context shape {result.context.shape}, expected "
                 f"{self.context_low.shape}"
             )
+        if result.modality is not Modality.DEMONSTRATION:
+            return
+        columns, _ = self._representation(result)
+        if not result.trajectory.has(columns):
+            raise ValueError(
+                f"a demonstration lacks the movement columns {columns}; "
+                f"it has {result.trajectory.columns}"
+            )
+        if not hasattr(self, "time_"):  # the first demonstration fixes the representation
+            self.columns_, self.time_ = self._representation(result)
 
     def demonstration_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Contexts (n, D^c) and resampled movements (n, T, D) of the demonstrations so far."""
@@ -412,48 +446,55 @@ class ActiveProMPAgent(BaseAgent):
         for result in self.results_:
             if result.modality is not Modality.DEMONSTRATION:
                 continue
-            movement = result.trajectory.select(self.columns).resample(self.time)
+            movement = result.trajectory.select(self.columns_).resample(self.time_)
             contexts.append(result.context)
             movements.append(movement.values)
-        n_context = self.context_low.size
+        n_context = self.box.dims
+        n_columns = len(getattr(self, "columns_", ()))
         return (
             np.array(contexts, dtype=np.float64).reshape(-1, n_context),
-            np.array(movements, dtype=np.float64).reshape(-1, self.n_samples, len(self.columns)),
+            np.array(movements, dtype=np.float64).reshape(-1, len(self.time), n_columns),
         )
 
     # ----------------------------------------------------------- protocol
     def _learn(self, results: list[Result]) -> None:
         contexts, movements = self.demonstration_data()
         if len(contexts) >= 2:
-            self.strategy.fit(contexts, movements, seed_from(self.random_state))
-            self.fitted_ = True
+            strategy = clone(self.strategy)
+            if strategy.random_state is None:
+                strategy.set_params(random_state=seed_from(self.random_state))
+            self.strategy_ = strategy.fit(contexts, movements)
+
+    @property
+    def fitted(self) -> bool:
+        """Whether a model has been fitted (2 demonstrations)."""
+        return hasattr(self, "strategy_")
 
     def _propose(
         self,
     ) -> tuple[Modality, NDArray[np.float64], None, Mapping[str, Any]]:
         name = self.strategy.name
-        fitted = getattr(self, "fitted_", False)
-        uniform = self.strategy.uniform or not fitted
+        uniform = self.strategy.uniform or not self.fitted
+        score = None if uniform else self.strategy_.score
+        method: Method
         if self.candidates is not None:
-            pool = self._open_candidates()
-            if uniform:
-                context = pool[int(self.rng_.integers(len(pool)))]
-                return (
-                    Modality.DEMONSTRATION,
-                    context,
-                    None,
-                    {"strategy": name, "search": "uniform"},
-                )
-            scores = self.strategy.score(pool)
-            best = int(np.argmax(scores))
-            info = {"strategy": name, "search": "grid", "score": float(scores[best])}
-            return Modality.DEMONSTRATION, pool[best], None, info
-        if uniform:
-            context = self.rng_.uniform(self.context_low, self.context_high)
-            return Modality.DEMONSTRATION, context, None, {"strategy": name, "search": "uniform"}
-        context, score = self._tpe()
-        info = {"strategy": name, "search": "tpe", "score": score}
-        return Modality.DEMONSTRATION, context, None, info
+            method = "uniform" if uniform else "grid"
+            found = maximise(
+                score, method=method, rng=self.rng_, candidates=self._open_candidates()
+            )
+        else:
+            method = "uniform" if uniform else "tpe"
+            found = maximise(
+                score,
+                method=method,
+                rng=self.rng_,
+                space=SearchSpace.box(self.box),
+                n_evaluations=self.n_evaluations,
+            )
+        info: dict[str, Any] = {"strategy": name, "search": method}
+        if not uniform:
+            info["score"] = found.score
+        return Modality.DEMONSTRATION, found.point, None, info
 
     def _open_candidates(self) -> NDArray[np.float64]:
         assert self.candidates is not None
@@ -467,36 +508,10 @@ class ActiveProMPAgent(BaseAgent):
             raise RuntimeError("every candidate context has been demonstrated already")
         return pool
 
-    def _tpe(self) -> tuple[NDArray[np.float64], float]:
-        from hyperopt import STATUS_OK, Trials, fmin, hp, tpe
-
-        names = [f"c{i}" for i in range(self.context_low.size)]
-        space = [
-            hp.uniform(n, lo, hi)
-            for n, lo, hi in zip(names, self.context_low, self.context_high, strict=True)
-        ]
-
-        def loss(values: Sequence[float]) -> dict[str, Any]:
-            score = float(self.strategy.score(np.asarray(values, dtype=np.float64)[None])[0])
-            return {"loss": -score, "status": STATUS_OK}
-
-        trials = Trials()
-        best = fmin(
-            loss,
-            space,
-            algo=tpe.suggest,
-            max_evals=self.n_evaluations,
-            trials=trials,
-            rstate=np.random.default_rng(int(self.rng_.integers(2**31 - 1))),
-            show_progressbar=False,
-        )
-        context = np.array([best[n] for n in names], dtype=np.float64)
-        return context, -float(trials.best_trial["result"]["loss"])
-
     # ------------------------------------------------------------- predict
     def predict(self, context: ArrayLike) -> Trajectory:
         """The strategy's model's movement at ``context`` (clipped to the movement bounds)."""
-        if not getattr(self, "fitted_", False):
+        if not self.fitted:
             raise RuntimeError(
                 "ActiveProMPAgent needs at least 2 demonstrations before it can predict"
             )
@@ -505,7 +520,7 @@ class ActiveProMPAgent(BaseAgent):
             raise ValueError(
                 f"context must be {self.context_low.size} finite values, found {context!r}"
             )
-        values = self.strategy.predict(c)
+        values = self.strategy_.predict(c)
         if self.movement_low is not None or self.movement_high is not None:
             values = np.clip(values, self.movement_low, self.movement_high)
-        return Trajectory(self.time, values, self.columns)
+        return Trajectory(self.time_, values, self.columns_)

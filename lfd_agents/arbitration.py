@@ -49,17 +49,12 @@ from sklearn.base import clone
 from lfd_agents._validation import seed_from
 from lfd_agents.movement_model import RobotObjectProMP
 from lfd_agents.protocol import BaseAgent, Modality, Result
+from lfd_agents.search import Score, SearchSpace, maximise
+from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
 
 IMITATION_STRATEGIES = ("active", "random", "min-lik")
 INTRINSIC_STRATEGIES = ("active", "random")
-
-
-def goal_grid(low: NDArray[np.float64], high: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-    """A regular ``n x n`` grid of the goal box."""
-    axes = [np.linspace(lo, hi, n) for lo, hi in zip(low, high, strict=True)]
-    mesh = np.meshgrid(*axes, indexing="ij")
-    return np.column_stack([m.ravel() for m in mesh])
 
 
 class SkillAgent(BaseAgent):
@@ -110,10 +105,8 @@ class SkillAgent(BaseAgent):
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         super().__init__(random_state=random_state)
-        self.goal_low = np.atleast_1d(np.asarray(goal_low, dtype=np.float64))
-        self.goal_high = np.atleast_1d(np.asarray(goal_high, dtype=np.float64))
-        if self.goal_low.shape != self.goal_high.shape or np.any(~(self.goal_low < self.goal_high)):
-            raise ValueError(f"goal_low {self.goal_low} must be below goal_high {self.goal_high}")
+        self.goal_box = ContextBox(goal_low, goal_high, owner=type(self).__name__, name="goal")
+        self.goal_low, self.goal_high = self.goal_box.low, self.goal_box.high
         self.columns = tuple(columns)
         if not 0 < n_robot_dims < len(self.columns):
             raise ValueError(
@@ -181,47 +174,28 @@ class SkillAgent(BaseAgent):
         return float(model.object_indices.size / 2 if self.beta is None else self.beta)
 
     # ------------------------------------------------------------ search
-    def _tpe(self, space: list[Any], loss: Any) -> tuple[NDArray[np.float64], float]:
-        from hyperopt import STATUS_OK, Trials, fmin, tpe
-
-        def wrapped(values: Sequence[float]) -> dict[str, Any]:
-            return {"loss": float(loss(np.asarray(values, dtype=np.float64))), "status": STATUS_OK}
-
-        trials = Trials()
-        best = fmin(
-            wrapped,
-            space,
-            algo=tpe.suggest,
-            max_evals=self.n_evaluations,
-            trials=trials,
-            rstate=np.random.default_rng(int(self.rng_.integers(2**31 - 1))),
-            show_progressbar=False,
-        )
-        keys = sorted(best, key=lambda k: int(k[1:]))
-        return np.array([best[k] for k in keys], dtype=np.float64), float(
-            trials.best_trial["result"]["loss"]
-        )
-
-    def _goal_space(self) -> list[Any]:
-        from hyperopt import hp
-
-        return [
-            hp.uniform(f"g{i}", lo, hi)
-            for i, (lo, hi) in enumerate(zip(self.goal_low, self.goal_high, strict=True))
-        ]
-
     def imitation_request(self) -> tuple[NDArray[np.float64], dict[str, Any]]:
         """The goal to ask a demonstration for, and why (Algorithm 6 or a baseline)."""
+        space = SearchSpace.box(self.goal_box)
         if self.imitation == "random" or not self.fitted:
-            goal = self.rng_.uniform(self.goal_low, self.goal_high)
-            return goal, {"strategy": "random" if self.fitted else "random (no model yet)"}
+            found = maximise(None, method="uniform", rng=self.rng_, space=space)
+            return found.point, {"strategy": "random" if self.fitted else "random (no model yet)"}
         model = self._require_model()
+        score: Score
         if self.imitation == "active":
-            goal, loss = self._tpe(self._goal_space(), lambda g: -model.goal_entropy(g)[0])
-            return goal, {"strategy": "active", "score": -loss}
-        marginal = model.goal_marginal()
-        goal, loss = self._tpe(self._goal_space(), lambda g: marginal.log_pdf(g[None])[0])
-        return goal, {"strategy": "min-lik", "score": -loss}
+            score = model.goal_entropy
+        else:
+            marginal = model.goal_marginal()
+
+            def least_likely(goals: NDArray[np.float64]) -> NDArray[np.float64]:
+                return -marginal.log_pdf(goals)
+
+            score = least_likely
+
+        found = maximise(
+            score, method="tpe", rng=self.rng_, space=space, n_evaluations=self.n_evaluations
+        )
+        return found.point, {"strategy": self.imitation, "score": found.score}
 
     def intrinsic_request(self) -> tuple[NDArray[np.float64], dict[str, Any]]:
         """The robot weights to execute, and why (Algorithm 7 or the random baseline)."""
@@ -230,8 +204,6 @@ class SkillAgent(BaseAgent):
         if self.intrinsic == "random":
             sample = model.robot_marginal().sample(1, self.rng_)[0]
             return sample, {"strategy": "random"}
-        from hyperopt import hp
-
         centre = robot.mean(axis=0)
         _, _, vt = np.linalg.svd(robot - centre, full_matrices=False)
         plane = vt[:2] if len(vt) >= 2 else np.vstack([vt[:1], np.zeros_like(vt[:1])])
@@ -242,22 +214,26 @@ class SkillAgent(BaseAgent):
             marginal.weights, marginal.means - plane @ centre, marginal.scales, marginal.dofs
         )
         beta = self._beta()
-        space = [
-            hp.normal(f"z{i}", float(projected[:, i].mean()), float(spread[i])) for i in (0, 1)
-        ]
 
-        def loss(z: NDArray[np.float64]) -> float:
-            w = centre + z @ plane
-            return -float(model.object_entropy(w)[0] + beta * marginal.log_pdf(z[None])[0])
+        def score(z: NDArray[np.float64]) -> NDArray[np.float64]:
+            w = centre + z[0] @ plane
+            return np.array([float(model.object_entropy(w)[0] + beta * marginal.log_pdf(z)[0])])
 
-        z, value = self._tpe(space, loss)
-        return centre + z @ plane, {"strategy": "active", "score": -value, "pca": z.tolist()}
+        found = maximise(
+            score,
+            method="tpe",
+            rng=self.rng_,
+            space=SearchSpace.normal(projected.mean(axis=0), spread),
+            n_evaluations=self.n_evaluations,
+        )
+        z = found.point
+        return centre + z @ plane, {"strategy": "active", "score": found.score, "pca": z.tolist()}
 
     # -------------------------------------------------------- arbitration
     def expected_entropy(self, model: RobotObjectProMP | None = None) -> float:
         """Eq. 5.2 on the agent's grid of G."""
         model = self._require_model() if model is None else model
-        return model.expected_entropy(goal_grid(self.goal_low, self.goal_high, self.entropy_grid))
+        return model.expected_entropy(self.goal_box.grid(self.entropy_grid))
 
     def expected_reduction(self, w_new: ArrayLike) -> float:
         """Eq. 5.3: ``EE(W) - EE(W + w_new)``, refitting the model on the augmented data."""
@@ -369,28 +345,9 @@ class ArbitrationAgent(SkillAgent):
         return self._execution(w_robot, {**intrinsic_info, **scores})
 
 
-def throwing_agent_kwargs() -> dict[str, Any]:
-    """The :class:`SkillAgent` settings of ``lfd/PandaThrowing-v0`` (columns, time, bounds)."""
-    from lfd_envs.data.throwing import TRAJECTORY_COLUMNS
-    from lfd_envs.robot import JOINT_LIMITS
-    from lfd_envs.tasks.throwing import CONTROL_RATE, GOAL_HIGH, GOAL_LOW, N_MOVEMENT
-
-    return {
-        "goal_low": GOAL_LOW,
-        "goal_high": GOAL_HIGH,
-        "columns": TRAJECTORY_COLUMNS,
-        "n_robot_dims": 7,
-        "time": np.arange(N_MOVEMENT) / CONTROL_RATE,
-        "robot_low": JOINT_LIMITS[:, 0],
-        "robot_high": JOINT_LIMITS[:, 1],
-    }
-
-
 __all__ = [
     "ActiveImitationAgent",
     "ArbitrationAgent",
     "IntrinsicallyMotivatedAgent",
     "SkillAgent",
-    "goal_grid",
-    "throwing_agent_kwargs",
 ]

@@ -154,6 +154,11 @@ def rbf_basis(
     return phi / phi.sum(axis=1, keepdims=True)
 
 
+def evenly_spread_rbf_basis(T: int, n_basis: int) -> NDArray[np.float64]:
+    """Thesis 4.6: ``n_basis`` normalised RBFs, centres evenly on ``0 .. T-1``, default width."""
+    return rbf_basis(T, n_basis, centres=np.linspace(0.0, T - 1.0, n_basis))
+
+
 def ridge_weights(basis: ArrayLike, Y: ArrayLike, ridge: float) -> NDArray[np.float64]:
     """Ridge-regression weights of trajectories ``Y`` (n, T, D) in ``basis`` (T, N).
 

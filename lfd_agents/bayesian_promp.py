@@ -53,14 +53,10 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents._validation import check_fitted, check_trajectories, seed_from
-from lfd_agents.basis import rbf_basis, ridge_weights
+from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
 from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.student_t import ConditionalTMixture, TMixture
-
-
-def evenly_spread_rbf_basis(T: int, n_basis: int) -> NDArray[np.float64]:
-    """Thesis 4.6: ``n_basis`` normalised RBFs, centres evenly on ``0 .. T-1``, default width."""
-    return rbf_basis(T, n_basis, centres=np.linspace(0.0, T - 1.0, n_basis))
+from lfd_envs.validation import as_float_array, check_matrix
 
 
 def t_mixture_from_bgmm(
@@ -165,8 +161,13 @@ class BayesianProMP(BaseEstimator):
     def fit(self, C: ArrayLike, Y: ArrayLike) -> BayesianProMP:
         """Learn from contexts ``C`` (n, D^c) and trajectories ``Y`` (n, T, D)."""
         data = check_trajectories(Y, owner="BayesianProMP", min_demos=2)
-        c_array = np.asarray(C, dtype=np.float64)
-        contexts = _check_contexts(c_array[:, None] if c_array.ndim == 1 else c_array, None, "C")
+        c_array = as_float_array(C, name="C", owner="BayesianProMP")
+        contexts = check_matrix(
+            c_array[:, None] if c_array.ndim == 1 else c_array,
+            name="C",
+            owner="BayesianProMP",
+            single_row=False,
+        )
         if contexts.shape[0] != data.shape[0]:
             raise ValueError(
                 f"C has {contexts.shape[0]} rows but Y has {data.shape[0]} demonstrations"
@@ -216,13 +217,13 @@ class BayesianProMP(BaseEstimator):
     def condition(self, contexts: ArrayLike) -> ConditionalTMixture:
         """Conditional predictive over weights at contexts (D^c,) or (m, D^c) (Eqs. 4.4-4.11)."""
         check_fitted(self, "mixture_")
-        c = _check_contexts(contexts, self.n_context_, "contexts")
+        c = check_matrix(contexts, self.n_context_, name="contexts")
         return self._context_conditioner(c)
 
     def context_log_density(self, contexts: ArrayLike) -> NDArray[np.float64]:
         """Log-density of the predictive's context marginal at contexts (m,)."""
         check_fitted(self, "mixture_")
-        c = _check_contexts(contexts, self.n_context_, "contexts")
+        c = check_matrix(contexts, self.n_context_, name="contexts")
         return self.mixture_.marginal(self.context_indices).log_pdf(c)
 
     def trajectory_from_weights(self, w: ArrayLike) -> NDArray[np.float64]:
@@ -243,7 +244,8 @@ class BayesianProMP(BaseEstimator):
 
     def predict(self, context: ArrayLike) -> NDArray[np.float64]:
         """The MAP trajectory at one context, shape (T, D)."""
-        c = _check_contexts(context, getattr(self, "n_context_", None), "context")
+        check_fitted(self, "mixture_")
+        c = check_matrix(context, self.n_context_, name="context")
         if c.shape[0] != 1:
             raise ValueError(f"predict takes one context, found {c.shape[0]}")
         return self.trajectory_from_weights(self.map_weights(c[0]))
@@ -256,25 +258,10 @@ class BayesianProMP(BaseEstimator):
         :class:`~lfd_agents.mixtures.ScaledGaussianMixtureEntropy`, built once per fit.
         """
         check_fitted(self, "mixture_")
-        c = _check_contexts(contexts, self.n_context_, "contexts")
+        c = check_matrix(contexts, self.n_context_, name="contexts")
         conditional = self._context_conditioner(c)
         bound = self._entropy_bounds.get(alpha)
         if bound is None:
             bound = ScaledGaussianMixtureEntropy(conditional.schur, alpha=alpha)
             self._entropy_bounds[alpha] = bound
         return bound(conditional.weights, conditional.means, conditional.epistemic_factors())
-
-
-def _check_contexts(value: ArrayLike, n_context: int | None, name: str) -> NDArray[np.float64]:
-    """Contexts as (m, D^c), finite; a single context (D^c,) becomes (1, D^c)."""
-    array = np.asarray(value, dtype=np.float64)
-    if array.ndim == 0:
-        array = array.reshape(1, 1)
-    if array.ndim == 1:
-        array = array[None, :] if n_context is None or array.size == n_context else array[:, None]
-    if array.ndim != 2 or (n_context is not None and array.shape[1] != n_context):
-        expected = "(m, D^c)" if n_context is None else f"(m, {n_context}) or ({n_context},)"
-        raise ValueError(f"{name} has shape {np.shape(value)}, expected {expected}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return array

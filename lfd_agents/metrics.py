@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import gaussian_filter
 from scipy.spatial import cKDTree
 
-from lfd_envs.data.rhythmic import fundamental_bin
+from lfd_envs.signals import fundamental_bin
 
 
 def kl_divergence(p: ArrayLike, q: ArrayLike) -> float:
@@ -128,7 +128,7 @@ def cycle_to_cycle_spread(trajectory: ArrayLike, period: int, *, skip: int = 0) 
 def fundamental_period(signal: ArrayLike) -> int:
     """Period (samples) of the fundamental frequency of a (n, D) signal.
 
-    The fundamental is :func:`lfd_envs.data.rhythmic.fundamental_bin` of the power summed
+    The fundamental is :func:`lfd_envs.signals.fundamental_bin` of the power summed
     over dimensions (the lowest bin with at least a quarter of the peak power).
     """
     values = np.asarray(signal, dtype=np.float64)

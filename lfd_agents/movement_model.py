@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.base import BaseEstimator
+from sklearn.base import BaseEstimator, clone
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
@@ -39,6 +39,7 @@ from lfd_agents.basis import rbf_basis, ridge_weights
 from lfd_agents.bayesian_promp import t_mixture_from_bgmm
 from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.student_t import ConditionalTMixture, LinearConditioner, TMixture
+from lfd_envs.validation import check_matrix
 
 
 class RobotObjectProMP(BaseEstimator):
@@ -144,8 +145,6 @@ class RobotObjectProMP(BaseEstimator):
     def refit_with(self, w_new: ArrayLike) -> RobotObjectProMP:
         """A copy of this model refitted on its data plus the weight vectors ``w_new``."""
         check_fitted(self, "mixture_")
-        from sklearn.base import clone
-
         extra = np.atleast_2d(np.asarray(w_new, dtype=np.float64))
         model = clone(self)
         model.n_samples_, model.n_dims_, model.basis_ = self.n_samples_, self.n_dims_, self.basis_
@@ -191,11 +190,13 @@ class RobotObjectProMP(BaseEstimator):
 
     def condition_on_goal(self, goals: ArrayLike) -> ConditionalTMixture:
         """``p(w_robot | goal)`` at goals (n_goal,) or (m, n_goal)."""
-        return self._goal_conditioner()(self._rows(goals, len(self.goal_dims), "goals"))
+        return self._goal_conditioner()(check_matrix(goals, len(self.goal_dims), name="goals"))
 
     def condition_on_robot(self, w_robot: ArrayLike) -> ConditionalTMixture:
         """``p(w_obj | w_robot)`` at robot weights (n_robot,) or (m, n_robot)."""
-        return self._object_conditioner()(self._rows(w_robot, self.robot_indices.size, "w_robot"))
+        return self._object_conditioner()(
+            check_matrix(w_robot, self.robot_indices.size, name="w_robot")
+        )
 
     def _entropy(self, key: str, conditional: ConditionalTMixture) -> NDArray[np.float64]:
         bound = self._bounds.get(key)
@@ -234,13 +235,13 @@ class RobotObjectProMP(BaseEstimator):
     def full_weights_for_goal(self, goal: ArrayLike) -> NDArray[np.float64]:
         """The most probable ``w`` (robot and object) given a goal: a demonstration's guess."""
         check_fitted(self, "mixture_")
-        rows = self._rows(goal, len(self.goal_dims), "goal")
+        rows = check_matrix(goal, len(self.goal_dims), name="goal")
         conditional = self.mixture_.condition_linear(self.goal_observation(), rows, self.goal_noise)
         return conditional.at(0).mode()
 
     def full_weights_for_robot(self, w_robot: ArrayLike) -> NDArray[np.float64]:
         """``[w_robot, MAP w_obj | w_robot]``: the most probable outcome of a robot movement."""
-        robot = self._rows(w_robot, self.robot_indices.size, "w_robot")[0]
+        robot = check_matrix(w_robot, self.robot_indices.size, name="w_robot")[0]
         objects = self.condition_on_robot(robot).at(0).mode()
         return np.concatenate([robot, objects])
 
@@ -263,15 +264,3 @@ class RobotObjectProMP(BaseEstimator):
                 f"Y has shape {data.shape}, expected (n, {self.n_samples_}, {self.n_dims_})"
             )
         return ridge_weights(self.basis_, data, self.ridge)
-
-    @staticmethod
-    def _rows(value: ArrayLike, size: int, name: str) -> NDArray[np.float64]:
-        array = np.asarray(value, dtype=np.float64)
-        array = array.reshape(1, -1) if array.ndim <= 1 else array
-        if array.ndim != 2 or array.shape[1] != size:
-            raise ValueError(
-                f"{name} has shape {np.shape(value)}, expected ({size},) or (m, {size})"
-            )
-        if not np.all(np.isfinite(array)):
-            raise ValueError(f"{name} contains NaN or inf")
-        return array

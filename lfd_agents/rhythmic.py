@@ -20,8 +20,8 @@ from lfd_agents._validation import check_fitted
 from lfd_agents.fmp import FourierMP
 from lfd_agents.promp import ProMP, promp_vm_mixture
 from lfd_agents.protocol import BaseAgent, Modality, Result
-from lfd_envs.data.rhythmic import WINDOW_LENGTH, WINDOW_STRIDE, cut_windows
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
+from lfd_envs.signals import WINDOW_LENGTH, WINDOW_STRIDE, cut_windows
 
 
 class RhythmicAgent(BaseAgent):

@@ -29,22 +29,22 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.wrappers import RescaleObservation
+from gymnasium.wrappers.utils import rescale_box
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_agents.basis import ridge_weights
-from lfd_agents.bayesian_promp import evenly_spread_rbf_basis
-from lfd_envs.env import LfdEnv, unwrap
+from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_envs.context_box import ContextBox
+from lfd_envs.control.reference import Reference
+from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.execution import execute
 from lfd_envs.records import Trajectory
-from lfd_envs.reference import Reference
 
 ALGORITHMS = ("PPO", "SAC", "TD3")
 
 
 def make_step_env(env_id: str, **kwargs: Any) -> gym.Env[Any, Any]:
     """``gym.make(env_id)`` with observations rescaled from their bounds to ``[-1, 1]``."""
-    from gymnasium.wrappers import RescaleObservation
-
     env = gym.make(env_id, **kwargs)
     shape = env.observation_space.shape
     assert shape is not None
@@ -78,8 +78,6 @@ def make_model(algorithm: str, env: Any, *, seed: int = 0, **kwargs: Any) -> Any
 
 def rescale_observation(observation: ArrayLike, space: gym.spaces.Box) -> NDArray[np.float32]:
     """The map of :func:`make_step_env` (Gymnasium's ``rescale_box``) onto ``[-1, 1]``."""
-    from gymnasium.wrappers.utils import rescale_box
-
     ones = np.ones(space.shape, np.float32)
     _, forward, _ = rescale_box(space, -ones, ones)
     return np.asarray(forward(np.asarray(observation, dtype=space.dtype)), dtype=np.float32)
@@ -175,8 +173,8 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.movement_low = movement_low
         self.movement_high = movement_high
         space = unwrap(env).context_space
-        self.context_low = space.low.astype(np.float64)
-        self.context_high = space.high.astype(np.float64)
+        self.context_box = ContextBox.from_space(space, "EpisodicEnv")
+        self.context_low, self.context_high = self.context_box.low, self.context_box.high
         self.observation_space = gym.spaces.Box(-1.0, 1.0, space.shape, dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (size,), dtype=np.float32)
         self.context = (self.context_low + self.context_high) / 2
@@ -247,9 +245,7 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def observe(self, context: ArrayLike) -> NDArray[np.float32]:
         """The observation of a context: rescaled from the context box to ``[-1, 1]``."""
-        c = np.asarray(context, dtype=np.float64)
-        unit = 2 * (c - self.context_low) / (self.context_high - self.context_low) - 1
-        return np.clip(unit, -1.0, 1.0).astype(np.float32)
+        return np.clip(self.context_box.to_unit(context), -1.0, 1.0).astype(np.float32)
 
     # ------------------------------------------------------------- gym API
     def reset(
@@ -259,12 +255,9 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         super().reset(seed=seed)
         options = dict(options or {})
         if options.get("context") is not None:
-            from lfd_envs.task import validate_context
-
-            space = unwrap(self.env).context_space
-            self.context = validate_context(options["context"], space, "EpisodicEnv")
+            self.context = self.context_box.validate(options["context"])
         else:
-            self.context = self.np_random.uniform(self.context_low, self.context_high)
+            self.context = self.context_box.sample(self.np_random)
         self._seed = int(self.np_random.integers(2**31 - 1))
         return self.observe(self.context), {"context": self.context.copy()}
 

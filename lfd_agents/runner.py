@@ -13,28 +13,20 @@ from tqdm.auto import tqdm
 
 from lfd_agents.history import History, ResultRecord
 from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
-from lfd_envs.data.storage import to_jsonable
-from lfd_envs.env import unwrap
+from lfd_envs.context_box import ContextBox
+from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute
-from lfd_envs.oracles.base import Oracle
-from lfd_envs.task import validate_context
+from lfd_envs.oracle import Oracle
+from lfd_envs.storage import to_jsonable
 
 
 def _env_name(env: gym.Env[Any, Any]) -> str:
     return unwrap(env).env_name
 
 
-def _contexts(
-    value: ArrayLike, space: gym.spaces.Box, name: str, owner: str
-) -> NDArray[np.float64]:
-    array = np.asarray(value, dtype=np.float64)
-    if array.ndim == 1 and space.shape == (1,):
-        array = array[:, None]
-    if array.ndim != 2 or array.shape[1:] != space.shape:
-        raise ValueError(
-            f"{name} has shape {array.shape}, expected (n, {space.shape[0]}) for {owner}"
-        )
-    return np.array([validate_context(c, space, owner) for c in array]).reshape(array.shape)
+def _box(env: gym.Env[Any, Any]) -> ContextBox:
+    base = unwrap(env)
+    return ContextBox.from_space(base.context_space, base.env_name)
 
 
 def evaluate(
@@ -58,8 +50,7 @@ def evaluate(
     -------
     ndarray of shape (n,)
     """
-    space = unwrap(env).context_space
-    test = _contexts(contexts, space, "contexts", _env_name(env))
+    test = _box(env).validate_many(contexts)
     return evaluate_movements(env, agent.predict, test, seed=seed)
 
 
@@ -111,19 +102,17 @@ def run(
     """
     if int(budget) != budget or budget < 0:
         raise ValueError(f"budget must be a non-negative integer, found {budget!r}")
-    space = unwrap(env).context_space
+    box = _box(env)
     name = _env_name(env)
     rng = np.random.default_rng(seed)
     oracle_rng, reset_rng, context_rng = rng.spawn(3)
     if isinstance(initial, (int, np.integer)):
         if initial < 0:
             raise ValueError(f"initial must be >= 0, found {initial}")
-        initial_contexts = context_rng.uniform(
-            space.low, space.high, size=(int(initial), *space.shape)
-        )
+        initial_contexts = box.sample(context_rng, int(initial))
     else:
-        initial_contexts = _contexts(initial, space, "initial", name)
-    test = None if test_contexts is None else _contexts(test_contexts, space, "test_contexts", name)
+        initial_contexts = box.validate_many(initial, name="initial")
+    test = None if test_contexts is None else box.validate_many(test_contexts, name="test_contexts")
     total = len(initial_contexts) + int(budget)
     checkpoints = (
         set(range(len(initial_contexts), total + 1)) if evaluate_at is None else set(evaluate_at)
@@ -133,7 +122,7 @@ def run(
         raise ValueError(f"evaluate_at contains {bad}, outside [0, {total}] for this budget")
 
     history = History(
-        test_contexts=np.zeros((0, space.shape[0])) if test is None else test,
+        test_contexts=np.zeros((0, box.dims)) if test is None else test,
         metadata={
             "agent": type(agent).__name__,
             "agent_params": _agent_params(agent),
@@ -174,7 +163,7 @@ def run(
         range(int(budget)), disable=not progress, desc=f"{type(agent).__name__} on {name}"
     ):
         query = agent.ask()
-        result = _answer(query, env, oracle, space, name, oracle_rng, reset_rng)
+        result = _answer(query, env, oracle, box, oracle_rng, reset_rng)
         agent.tell(result)
         record(result)
         maybe_evaluate()
@@ -192,15 +181,14 @@ def _answer(
     query: Query,
     env: gym.Env[Any, Any],
     oracle: Oracle,
-    space: gym.spaces.Box,
-    name: str,
+    box: ContextBox,
     oracle_rng: np.random.Generator,
     reset_rng: np.random.Generator,
 ) -> Result:
     if query.context is not None:
-        context = validate_context(query.context, space, name)
+        context = box.validate(query.context)
     else:
-        context = reset_rng.uniform(space.low, space.high).astype(np.float64)
+        context = box.sample(reset_rng)
     if query.modality is Modality.DEMONSTRATION:
         return Result.from_rollout(oracle.demonstrate(context, oracle_rng), query)
     assert query.trajectory is not None  # enforced by Query

@@ -4,12 +4,13 @@ Importing this package registers its environments with Gymnasium under the
 namespace ``lfd`` (see :mod:`lfd_envs.registration`).
 """
 
-from lfd_envs.env import LfdEnv
+from lfd_envs.context_box import validate_context
+from lfd_envs.environment import LfdEnv
 from lfd_envs.execution import execute
-from lfd_envs.oracles.base import Oracle
+from lfd_envs.oracle import Oracle
 from lfd_envs.records import Demonstration, Rollout, Trajectory
 from lfd_envs.registration import register_envs, registered_ids
-from lfd_envs.task import Task, validate_context
+from lfd_envs.task import Task
 
 register_envs()
 

@@ -9,9 +9,10 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.env import LfdEnv, unwrap
+from lfd_envs.context_box import ContextBox
+from lfd_envs.control.reference import Reference
+from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
-from lfd_envs.reference import Reference
 
 #: A closed-loop movement: called at every control period with the environment, it
 #: returns the reference to track during that period.
@@ -38,7 +39,7 @@ def execute(
         controller holds that sample; after its last sample it holds the last one
         until the episode ends (time limit or task termination). A callable is a
         closed-loop movement (a scripted teacher): ``policy(env)`` is called at every
-        control period and returns the :class:`~lfd_envs.reference.Reference` to track.
+        control period and returns the :class:`~lfd_envs.control.reference.Reference` to track.
     context : array-like, optional
         The episode's context; sampled from the env's ``np_random`` when omitted.
     seed : int, optional
@@ -52,7 +53,8 @@ def execute(
         The realised context; the recorded trajectory, one row per control period
         from time 0 (columns from ``task.record``); the task cost; ``info`` with the
         task's outcome terms, ``return`` (sum of rewards), ``sim_unstable``,
-        ``tracking_rmse`` (m or rad, over the whole episode) and ``n_steps``; and
+        ``tracking_rmse`` (m or rad, over the whole episode), ``n_steps``, ``terminated``
+        and ``movement_columns`` (the task's, which a learner imitates); and
         ``commanded``, the movement itself.
     """
     base = unwrap(env)
@@ -99,6 +101,7 @@ def execute(
             else float("nan"),
             "n_steps": len(rows) - 1,
             "terminated": bool(terminated),
+            "movement_columns": list(base.task.movement_columns),
         }
     )
     task_cost = outcome.pop("task_cost")
@@ -140,17 +143,10 @@ def evaluate_movements(
     -------
     ndarray of shape (n,)
     """
-    from lfd_envs.task import validate_context
-
     base = unwrap(env)
-    array = np.asarray(contexts, dtype=np.float64)
-    if array.ndim == 1 and base.context_space.shape == (1,):
-        array = array[:, None]
-    if array.ndim != 2:
-        raise ValueError(f"contexts must have shape (n, n_context), found {array.shape}")
+    array = ContextBox.from_space(base.context_space, base.env_name).validate_many(contexts)
     costs = np.empty(len(array))
-    for k, raw in enumerate(array):
-        context = validate_context(raw, base.context_space, base.env_name)
+    for k, context in enumerate(array):
         rollout = execute(env, movement_at(context), context=context, seed=seed + k)
         costs[k] = rollout.task_cost
     return costs

@@ -8,6 +8,7 @@ in the spirit of dm_control's ``Physics``. Nothing here knows about tasks.
 
 from __future__ import annotations
 
+import platform
 import weakref
 from dataclasses import dataclass
 
@@ -16,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lfd_envs.robot import panda
+from lfd_envs.rotations import mat_to_quat
 
 _WARNINGS_UNSTABLE = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -103,8 +105,6 @@ def simulation_platform() -> dict[str, str]:
         ``model name`` of ``/proc/cpuinfo`` where there is one, else
         ``platform.processor()``, else ``"unknown"``).
     """
-    import platform
-
     cpu = ""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as info:
@@ -145,33 +145,6 @@ def arm_jacobian(
     jacr = np.zeros((3, model.nv))
     mujoco.mj_jacSite(model, data, jacp, jacr, site)
     return np.vstack([jacp, jacr])[:, dofs]
-
-
-def quat_error(quat_desired: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotation vector ``r`` (world frame, rad) with ``R_desired = exp([r]) R``.
-
-    Parameters
-    ----------
-    quat_desired, quat : array-like of shape (4,)
-        Unit quaternions (w, x, y, z).
-
-    Returns
-    -------
-    ndarray of shape (3,)
-        Axis times angle, the angle in [0, pi].
-    """
-    local = np.zeros(3)
-    mujoco.mju_subQuat(local, np.asarray(quat_desired, float), np.asarray(quat, float))
-    rotation = np.zeros(9)
-    mujoco.mju_quat2Mat(rotation, np.asarray(quat, float))
-    return rotation.reshape(3, 3) @ local
-
-
-def mat_to_quat(matrix: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit quaternion (w, x, y, z) of a rotation matrix of shape (3, 3) or (9,)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.asarray(matrix, dtype=np.float64).reshape(9))
-    return quat
 
 
 class Physics:

@@ -20,13 +20,13 @@ NAMESPACE = "lfd"
 #: (name, entry point, kwargs, max_episode_steps) of every registered environment.
 ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
     # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
-    ("PandaWiping-v0", "lfd_envs.envs:make_wiping", {}, 400),
+    ("PandaWiping-v0", "lfd_envs.domains.wiping:make_wiping", {}, 400),
     # 7 s at 25 Hz (a 6 s movement, then 1 s for the balls to settle).
-    ("PandaPouring1D-v0", "lfd_envs.envs:make_pouring_1d", {}, 175),
-    ("PandaPouring2D-v0", "lfd_envs.envs:make_pouring_2d", {}, 175),
-    ("PandaPouring3D-v0", "lfd_envs.envs:make_pouring_3d", {}, 175),
+    ("PandaPouring1D-v0", "lfd_envs.domains.pouring:make_pouring_1d", {}, 175),
+    ("PandaPouring2D-v0", "lfd_envs.domains.pouring:make_pouring_2d", {}, 175),
+    ("PandaPouring3D-v0", "lfd_envs.domains.pouring:make_pouring_3d", {}, 175),
     # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
-    ("PandaThrowing-v0", "lfd_envs.envs:make_throwing", {}, 1200),
+    ("PandaThrowing-v0", "lfd_envs.domains.throwing:make_throwing", {}, 1200),
 )
 
 

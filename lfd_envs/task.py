@@ -3,7 +3,7 @@
 A :class:`Task` (as in dm_control) adds its objects to the robot's scene, places
 everything at the start of an episode from a *context*, defines observations,
 actions, rewards and the task cost, and turns a learner's movement into a
-controller reference. It never steps the physics: :class:`~lfd_envs.env.LfdEnv`
+controller reference. It never steps the physics: :class:`~lfd_envs.environment.LfdEnv`
 owns the loop.
 """
 
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -18,44 +19,82 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.context_box import ContextBox
+from lfd_envs.control.reference import Reference, Setpoints, Space
+from lfd_envs.control.tracking import ControllerSettings
 from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
-from lfd_envs.reference import Reference, Setpoints, Space
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.tracking import ControllerSettings
 
 
-def validate_context(context: ArrayLike, space: spaces.Box, owner: str) -> NDArray[np.float64]:
-    """Check a context against its space and return it as a float64 copy.
+@dataclass(frozen=True, eq=False)
+class MovementSpec:
+    """What a task's movement (the input of ``execute``) is made of.
 
-    Parameters
+    Attributes
     ----------
-    context : array-like
-        The proposed context.
-    space : gymnasium.spaces.Box
-        The valid contexts.
-    owner : str
-        Name used in error messages (e.g. the env id).
-
-    Raises
-    ------
-    ValueError
-        Naming the expected shape and range when the context does not fit.
+    columns : tuple of str
+        The movement's columns, in order.
+    low, high : ndarray of shape (len(columns),) or None
+        The declared range of each column (None: unbounded); learners may clip their
+        movements to it.
+    time : ndarray of shape (T,) or None
+        Sample times (s) of a demonstration's movement in the thesis's representation
+        (e.g. 100 samples over the 6-s pour), None where the task has none.
+    tolerance : float
+        How far beyond ``[low, high]`` a movement is still accepted (a spline's overshoot).
     """
-    array = np.asarray(context, dtype=np.float64)
-    if array.shape == () and space.shape == (1,):
-        array = array.reshape(1)
-    if array.shape != space.shape:
-        raise ValueError(f"context has shape {array.shape}, expected {space.shape} for {owner}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"context must be finite, found {array} for {owner}")
-    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
-    if np.any(array < low) or np.any(array > high):
-        raise ValueError(
-            f"context {array.tolist()} is outside the valid range "
-            f"[{low.tolist()}, {high.tolist()}] for {owner}"
-        )
-    return array.copy()
+
+    columns: tuple[str, ...]
+    low: NDArray[np.float64] | None = None
+    high: NDArray[np.float64] | None = None
+    time: NDArray[np.float64] | None = None
+    tolerance: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "columns", tuple(self.columns))
+        for name in ("low", "high", "time"):
+            value = getattr(self, name)
+            if value is not None:
+                array = np.array(value, dtype=np.float64)
+                array.setflags(write=False)
+                object.__setattr__(self, name, array)
+        n = len(self.columns)
+        for name in ("low", "high"):
+            value = getattr(self, name)
+            if value is not None and value.shape != (n,):
+                raise ValueError(f"{name} has shape {value.shape}, expected ({n},)")
+
+    def check(self, movement: Trajectory, owner: str) -> NDArray[np.float64]:
+        """The movement's values (T, len(columns)), after checking columns and range.
+
+        Raises
+        ------
+        ValueError
+            If a column is missing, or a value leaves ``[low - tolerance, high +
+            tolerance]`` (naming the column and its range).
+        """
+        missing = [c for c in self.columns if c not in movement.columns]
+        if missing:
+            raise ValueError(
+                f"the movement lacks columns {missing}; {owner} expects {self.columns}"
+            )
+        values = movement[list(self.columns)]
+        if self.low is not None or self.high is not None:
+            low = -np.inf if self.low is None else self.low - self.tolerance
+            high = np.inf if self.high is None else self.high + self.tolerance
+            bad = np.flatnonzero(np.any((values < low) | (values > high), axis=0))
+            if bad.size:
+                k = int(bad[0])
+                lo = -np.inf if self.low is None else self.low[k]
+                hi = np.inf if self.high is None else self.high[k]
+                raise ValueError(
+                    f"{self.columns[k]} of the movement leaves its range [{lo:.4f}, {hi:.4f}]"
+                    + (f" (+-{self.tolerance:g} accepted)" if self.tolerance else "")
+                    + f" for {owner}: found values in [{values[:, k].min():.4g}, "
+                    f"{values[:, k].max():.4g}]"
+                )
+        return np.asarray(values)
 
 
 class Task(abc.ABC):
@@ -79,6 +118,9 @@ class Task(abc.ABC):
         Task cost reported when the simulation went unstable.
     default_camera : str
         Camera rendered unless the env is given another.
+    physics_type : type of Physics
+        The named queries the env builds on its model (a domain's :class:`Physics`
+        subclass, e.g. with the positions of the task's objects).
     """
 
     name: str = "task"
@@ -88,6 +130,7 @@ class Task(abc.ABC):
     controller: Space = "task"
     worst_cost: float = 1.0
     default_camera: str = "front"
+    physics_type: type[Physics] = Physics
 
     # ---------------------------------------------------------------- spaces
     @property
@@ -106,9 +149,26 @@ class Task(abc.ABC):
         """The action space of the step-based interface."""
 
     @property
+    def context_box(self) -> ContextBox:
+        """:attr:`context_space` as a :class:`~lfd_envs.context_box.ContextBox`."""
+        return ContextBox.from_space(self.context_space, self.name)
+
+    @property
+    def movement_spec(self) -> MovementSpec:
+        """What the movement of :func:`~lfd_envs.execute` is made of (columns, range, time).
+
+        The default: the controller's space (tcp positions or joint angles), unbounded.
+        """
+        return MovementSpec(TCP_POSITION_COLUMNS if self.controller == "task" else JOINT_COLUMNS)
+
+    @property
     def movement_columns(self) -> tuple[str, ...]:
         """Columns of the movement a learner outputs for :func:`~lfd_envs.execute`."""
-        return TCP_POSITION_COLUMNS if self.controller == "task" else JOINT_COLUMNS
+        return self.movement_spec.columns
+
+    def movement_values(self, movement: Trajectory) -> NDArray[np.float64]:
+        """The values of ``movement``'s columns, checked by :attr:`movement_spec`."""
+        return self.movement_spec.check(movement, self.name)
 
     # ----------------------------------------------------------------- scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:  # noqa: B027
@@ -147,11 +207,7 @@ class Task(abc.ABC):
 
         The default accepts controller-space trajectories directly.
         """
-        missing = [c for c in self.movement_columns if c not in movement.columns]
-        if missing:
-            raise ValueError(
-                f"the movement lacks columns {missing}; {self.name} expects {self.movement_columns}"
-            )
+        self.movement_values(movement)
         return Reference(movement, default_quat=physics.tcp_quat())
 
     def segment_reference(

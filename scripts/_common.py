@@ -1,7 +1,8 @@
-"""Helpers shared by the experiment scripts: output folders, JSON, tables, pouring databases."""
+"""Helpers shared by the experiment scripts: arguments, output folders, JSON, databases."""
 
 from __future__ import annotations
 
+import argparse
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,15 +14,45 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 
-from lfd_envs.data import (  # noqa: E402
+from lfd_envs import storage
+from lfd_envs.domains.pouring.database import (
     PouringDatabase,
-    ThrowingDatabase,
     database_contexts,
     make_pouring_database,
+)
+from lfd_envs.domains.throwing.database import (
+    ThrowingDatabase,
     make_throwing_database,
     throwing_goals,
 )
-from lfd_envs.data.storage import to_jsonable  # noqa: E402
+
+
+def script_parser(
+    doc: str | None,
+    *,
+    out: str,
+    quick: str | None = "a small, fast variant (tested in CI)",
+    jobs: int | None = 1,
+    seed: int | None = 0,
+) -> argparse.ArgumentParser:
+    """The parser of a script with the arguments every script shares.
+
+    ``--out`` (default ``out``), ``--quick`` (help ``quick``), ``--jobs`` (processes,
+    default ``jobs``) and ``--seed`` (default ``seed``); pass None to leave out one a
+    script has no use for.
+    """
+    parser = argparse.ArgumentParser(
+        description=(doc or "").strip().splitlines()[0] if doc else None,
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--out", default=out, help="output folder or file")
+    if quick is not None:
+        parser.add_argument("--quick", action="store_true", help=quick)
+    if jobs is not None:
+        parser.add_argument("--jobs", type=int, default=jobs, help="processes")
+    if seed is not None:
+        parser.add_argument("--seed", type=int, default=seed, help="base seed")
+    return parser
 
 
 def output_dir(path: str | Path) -> Path:
@@ -31,10 +62,8 @@ def output_dir(path: str | Path) -> Path:
 
 
 def write_json(path: Path, payload: Any, quiet: bool = False) -> None:
-    """Write ``payload`` as JSON, atomically (a crash mid-write leaves the old file)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(to_jsonable(payload), indent=2))
-    tmp.replace(path)
+    """Write ``payload`` as JSON, atomically (:func:`lfd_envs.storage.write_json`)."""
+    storage.write_json(path, payload)
     if not quiet:
         print(f"wrote {path}")
 

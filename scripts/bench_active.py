@@ -1,4 +1,4 @@
-"""Benchmark the active-learning requests of chapter 4 against the issue's targets.
+"""Benchmark the active-learning requests of chapter 4 against their targets.
 
     python scripts/bench_active.py [--quick]
 
@@ -22,23 +22,23 @@ not on the physics. One BLAS thread; best of ``--repeats``. Writes
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from _common import output_dir, write_json  # noqa: E402
+from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import ActiveProMPAgent, Result  # noqa: E402
 from lfd_agents.active import make_strategy  # noqa: E402
-from lfd_agents.experiments.chapter4 import grid  # noqa: E402
+from lfd_envs.context_box import ContextBox  # noqa: E402
+from lfd_envs.domains.pouring.scene import POSE_COLUMNS
 from lfd_envs.records import Trajectory  # noqa: E402
-from lfd_envs.tasks.pouring import POSE_COLUMNS  # noqa: E402
 
 TIME = np.linspace(0.0, 6.0, 100)
 
@@ -87,21 +87,21 @@ def figure_minutes(run: dict) -> tuple[float, str]:
     return total / run["jobs"] / 60, "estimated: the runs' own wall times / processes"
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repeats and TPE evaluations")
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(
+        __doc__, out="results", quick="fewer repeats and TPE evaluations", jobs=None, seed=None
+    )
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--out", default="results")
     parser.add_argument(
         "--record",
         default="results/chapter4/pouring_2d.json",
         help="the 2D reproduction's record, for the full figure's wall time",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     repeats = 2 if args.quick else args.repeats
     results: dict = {"quick": args.quick, "repeats": repeats}
 
-    grid_agent = agent_with_demonstrations(2, 20, grid(20, 2), 100)
+    grid_agent = agent_with_demonstrations(2, 20, ContextBox([0.05] * 2, [1.0] * 2).grid(20), 100)
     seconds = best_ask(grid_agent, repeats)
     results["ask_grid_2d_400_s"] = seconds
     print(
@@ -129,6 +129,8 @@ def main() -> None:
                 f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
             )
     write_json(output_dir(args.out) / "bench_active.json", results)
+
+    return results
 
 
 if __name__ == "__main__":

@@ -14,32 +14,36 @@ The wall time of the full Fig. 5.8 experiment on 2 cores (target < 2 h) is read 
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from _common import output_dir, write_json  # noqa: E402
+from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import Result  # noqa: E402
 from lfd_agents.experiments import chapter5  # noqa: E402
-from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals  # noqa: E402
-from lfd_envs.oracles.database import DatabaseOracle  # noqa: E402
+from lfd_envs.domains.throwing.database import (
+    ThrowingDatabase,
+    make_throwing_database,
+    throwing_goals,
+)
+from lfd_envs.oracle import DatabaseOracle
 
 TARGETS = {"active imitation": 2.0, "active intrinsic motivation": None, "arbitration": 10.0}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="one repeat, 20 TPE evaluations")
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(
+        __doc__, out="results", quick="one repeat, 20 TPE evaluations", jobs=None, seed=None
+    )
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--out", default="results")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     path = Path("results/throwing/throwing.npz")
     database = (
         ThrowingDatabase.load(path)
@@ -82,6 +86,8 @@ def main() -> None:
                 f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
             )
     write_json(output_dir(args.out) / "bench_arbitration.json", results)
+
+    return results
 
 
 if __name__ == "__main__":

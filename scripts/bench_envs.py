@@ -10,15 +10,14 @@ with zero controls. All numbers come from one run on this machine.
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import random_step_rate
+from _common import random_step_rate, script_parser, write_json
 
 import lfd_envs
 
@@ -50,14 +49,12 @@ def bench(env_id: str, seconds: float) -> dict[str, float]:
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/bench_envs.json", quick=None, jobs=None, seed=None)
     parser.add_argument("--seconds", type=float, default=5.0, help="wall time per measurement")
-    parser.add_argument("--out", type=Path, default=Path("results/bench_envs.json"))
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     results = {env_id: bench(env_id, args.seconds) for env_id in lfd_envs.registered_ids()}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(results, indent=2))
+    write_json(Path(args.out), results)
     header = ("env", "steps/s", "RTF", "phys/s", "raw mj_step/s", "env/raw")
     print(f"{header[0]:28s} " + " ".join(f"{h:>9s}" for h in header[1:]))
     for env_id, r in results.items():
@@ -67,6 +64,7 @@ def main() -> None:
             f"{r['env_over_raw']:9.3f}"
         )
     print(f"numpy {np.__version__}, mujoco {mujoco.__version__}")
+    return results
 
 
 if __name__ == "__main__":

@@ -9,20 +9,20 @@ Writes ``results/bench_fmp.json``.
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
+from typing import Any
 
 # One core, as the targets state (before numpy loads its BLAS).
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from _common import output_dir, write_json  # noqa: E402
+from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents.fmp import FourierMP  # noqa: E402
 from lfd_agents.promp import promp_vm_mult  # noqa: E402
-from lfd_envs.data import make_rhythmic_dataset  # noqa: E402
+from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
 
 def best_of(function, repeats: int) -> float:
@@ -34,10 +34,10 @@ def best_of(function, repeats: int) -> float:
     return float(np.min(times))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results", quick=None, jobs=None, seed=None)
     parser.add_argument("--repeats", type=int, default=5)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     windows = make_rhythmic_dataset("eight", seed=0).windows[:300]
     start = windows[0, 0] + np.array([0.05, 0.05, 0.05])
     results: dict = {"n_windows": int(windows.shape[0]), "window": list(windows.shape[1:])}
@@ -50,7 +50,7 @@ def main() -> None:
     fmp, mult = results["FMP"], results["ProMP-VM-Mult"]
     results["fit_ratio_fmp_over_mult"] = fmp["fit_s"] / mult["fit_s"]
     results["generate_ratio_fmp_over_mult"] = fmp["generate_400_s"] / mult["generate_400_s"]
-    write_json(output_dir("results") / "bench_fmp.json", results)
+    write_json(output_dir(args.out) / "bench_fmp.json", results)
     for name in makers:
         r = results[name]
         print(
@@ -61,6 +61,7 @@ def main() -> None:
         f"FMP / ProMP-VM-Mult: fit x{results['fit_ratio_fmp_over_mult']:.2f}, "
         f"generation x{results['generate_ratio_fmp_over_mult']:.2f}"
     )
+    return results
 
 
 if __name__ == "__main__":

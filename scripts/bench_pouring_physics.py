@@ -16,16 +16,17 @@ Writes ``results/bench_pouring_physics.json``.
 
 from __future__ import annotations
 
-import argparse
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, script_parser, write_json
 
 from lfd_envs import LfdEnv, execute
+from lfd_envs.domains.pouring.scene import BallSettings
+from lfd_envs.domains.pouring.task import PouringTask
 from lfd_envs.records import Trajectory
-from lfd_envs.tasks.pouring import PouringPhysics, PouringTask
 
 _DEFAULTS = {
     "ball_joints": "free",
@@ -45,19 +46,19 @@ _STEPS = [
 ]
 
 
-def _levers() -> list[tuple[str, PouringPhysics]]:
+def _levers() -> list[tuple[str, BallSettings]]:
     settings, out = dict(_DEFAULTS), []
     for label, change in _STEPS:
         settings.update(change)
-        out.append((label, PouringPhysics(**settings)))
+        out.append((label, BallSettings(**settings)))
     return out
 
 
 LEVERS = _levers()
 
 
-def pour(physics: PouringPhysics, fill: float) -> dict:
-    env = LfdEnv(PouringTask(1, physics=physics))
+def pour(physics: BallSettings, fill: float) -> dict:
+    env = LfdEnv(PouringTask(1, ball_settings=physics))
     time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
     tilt = np.interp(time_axis, [0.0, 5.0, 6.0], [0.0, 2.4, 2.4])
     movement = Trajectory(time_axis, tilt[:, None], ("tilt",))
@@ -147,7 +148,7 @@ def replays(fills: list[float]) -> list[dict]:
     """The oracle's demonstrations replayed open loop (recorded tilt resampled to 100 samples)."""
     import gymnasium as gym
 
-    from lfd_envs.oracles.pouring import demonstration_movement
+    from lfd_envs.domains.pouring.oracle import demonstration_movement
 
     env = gym.make("lfd/PandaPouring1D-v0")
     base = env.unwrapped
@@ -166,10 +167,10 @@ def replays(fills: list[float]) -> list[dict]:
     return rows
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results", quick=None, jobs=None, seed=None)
     parser.add_argument("--fill", type=float, default=0.6)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     results = {"fill": args.fill, "levers": {}}
     for name, physics in LEVERS:
         result = pour(physics, args.fill)
@@ -190,7 +191,8 @@ def main() -> None:
     errors = [row["replay"] - row["demonstration"] for row in results["replays"]]
     results["replay_errors"] = errors
     print("open-loop replay of oracle demonstrations, replay - demonstration:", errors)
-    write_json(output_dir("results") / "bench_pouring_physics.json", results)
+    write_json(output_dir(args.out) / "bench_pouring_physics.json", results)
+    return results
 
 
 if __name__ == "__main__":

@@ -20,15 +20,13 @@ processes, repeated ``--repeats`` times; medians reported):
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import random_step_rate
+from _common import random_step_rate, script_parser, write_json
 
 import lfd_envs
 from lfd_agents import rl
@@ -82,11 +80,9 @@ def bench(env_id: str, seconds: float, repeats: int) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, out="results/bench_rl.json", jobs=None, seed=None)
     parser.add_argument("--seconds", type=float, default=4.0, help="wall time per measurement")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", type=Path, default=Path("results/bench_rl.json"))
     args = parser.parse_args(argv)
     ids = list(lfd_envs.registered_ids())
     seconds, repeats = (0.5, 1) if args.quick else (args.seconds, args.repeats)
@@ -94,8 +90,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         ids = ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v0"]
     results = {env_id: bench(env_id, seconds, repeats) for env_id in ids}
     payload = {"seconds": seconds, "repeats": repeats, "target_overhead": 0.30, "envs": results}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(payload, indent=2))
+    write_json(Path(args.out), payload, quiet=True)
     header = ("env", "raw/s", "sb3 1p/s", "sb3 2p/s", "ppo/s", "overhead", "2p/raw")
     print(f"{header[0]:26s} " + " ".join(f"{h:>9s}" for h in header[1:]))
     for env_id, r in results.items():

@@ -22,7 +22,6 @@ small SB3 batches, quick databases.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -31,19 +30,20 @@ from _common import (
     markdown_table,
     output_dir,
     pouring_database,
+    script_parser,
     throwing_database,
     write_json,
     write_markdown,
 )
 
 from lfd_agents.experiments import rl_comparison as rc
-from lfd_agents.history import History, plot_histories
+from lfd_agents.history import History
+from lfd_agents.plotting import plot_histories
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, out=None, jobs=2, seed=None)
     parser.add_argument("--task", required=True, choices=rc.TASKS)
-    parser.add_argument("--quick", action="store_true")
     parser.add_argument("--seeds", type=int, default=None, help="default 3 (quick 1)")
     parser.add_argument("--budget", type=int, default=None, help="rollouts; default 1000 (6)")
     parser.add_argument("--eval-every", type=int, default=None, help="default 100 (3)")
@@ -53,8 +53,6 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--n-envs", type=int, default=2, help="SubprocVecEnv processes")
     parser.add_argument("--resume", action="store_true")
     parser.add_argument("--no-progress", action="store_true", help="no SB3 progress bar")
-    parser.add_argument("--jobs", type=int, default=2, help="for building missing databases")
-    parser.add_argument("--out", default=None, help="default results/rl/<task>")
     args = parser.parse_args(argv)
     quick = args.quick
     seeds = range(args.seeds if args.seeds is not None else (1 if quick else 3))

@@ -26,20 +26,20 @@ sets of ``reproduce_chapter4_pouring.py --quick``, one repeat, and no result fil
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import output_dir, pouring_database, write_json
+from _common import output_dir, pouring_database, script_parser, write_json
 
 from lfd_agents.experiments import chapter4
 from lfd_agents.runner import EVAL_SEED
-from lfd_envs.env import unwrap
+from lfd_envs.domains.pouring.oracle import demonstration_movement
+from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements
-from lfd_envs.oracles.database import DatabaseOracle
-from lfd_envs.oracles.pouring import demonstration_movement
+from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.records import Trajectory
 
 #: Standard deviation of the perturbations of the replayed movements (rad or m).
@@ -137,20 +137,16 @@ def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> di
     return out
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/chapter4", jobs=1, seed=0)
     parser.add_argument("--dims", type=int, choices=(1, 2, 3), default=3)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--seed", type=int, default=0, help="seed of the oracle's variability")
-    parser.add_argument("--quick", action="store_true")
     parser.add_argument("--databases", default="results/pouring")
     parser.add_argument(
         "--results",
         help="folder of pouring_<d>d.json (default results/chapter4; with --quick, none)",
     )
-    parser.add_argument("--out", default="results/chapter4")
-    parser.add_argument("--jobs", type=int, default=1, help="processes to build a database")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, found {args.repeats}")
     out = output_dir(args.out)
@@ -198,6 +194,7 @@ def main() -> None:
     else:
         print(f"no result file ({results if folder else 'none with --quick'}): no per-method part")
     write_json(out / f"diagnose_pouring_{args.dims}d.json", payload)
+    return payload
 
 
 if __name__ == "__main__":

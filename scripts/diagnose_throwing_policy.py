@@ -25,18 +25,18 @@ agent recorded, i.e. the predicted landing clipped into G). Writes
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import output_dir, throwing_database, write_json
+from _common import output_dir, script_parser, throwing_database, write_json
 
 from lfd_agents import run
 from lfd_agents.experiments import chapter5
+from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals
 from lfd_envs.execution import evaluate_movements
-from lfd_envs.oracles.database import DatabaseOracle
-from lfd_envs.tasks.throwing import GOAL_HIGH, GOAL_LOW, evaluation_goals
+from lfd_envs.oracle import DatabaseOracle
 
 
 def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
@@ -93,16 +93,14 @@ def trial_outcomes(database, n_initial: int, n_trials: int, seed: int) -> dict:
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/chapter5", jobs=None, seed=None)
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30])
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--trial-start", type=int, default=10)
-    parser.add_argument("--quick", action="store_true")
     parser.add_argument("--database", default="results/throwing/throwing.npz")
-    parser.add_argument("--out", default="results/chapter5")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     database = throwing_database(Path(args.database), args.quick, 1)
     grid = evaluation_goals(3 if args.quick else 5)
     sizes = [4] if args.quick else args.sizes
@@ -123,10 +121,9 @@ def main() -> None:
             f" {t['inside_goal_space']} landed inside G, median "
             f"{t['landing_to_prediction_median']:.3f} m from the predicted landing point"
         )
-    write_json(
-        output_dir(args.out) / "diagnose_policy.json",
-        {"quick": args.quick, "rows": rows, "trials": trials},
-    )
+    payload = {"quick": args.quick, "rows": rows, "trials": trials}
+    write_json(output_dir(args.out) / "diagnose_policy.json", payload)
+    return payload
 
 
 if __name__ == "__main__":

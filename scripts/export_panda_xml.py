@@ -5,14 +5,28 @@ that read MJCF (e.g. ``python -m mujoco.viewer --mjcf lfd_envs/assets/panda.xml`
 ``tests/test_packaging.py`` checks that the export matches the code.
 """
 
+from __future__ import annotations
+
 from pathlib import Path
+from typing import Any
+
+from _common import script_parser
 
 from lfd_envs.robot import make_panda_spec
 
 OUT = Path(__file__).resolve().parents[1] / "lfd_envs" / "assets" / "panda.xml"
 
-if __name__ == "__main__":
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out=str(OUT), quick=None, jobs=None, seed=None)
+    args = parser.parse_args(argv)
     spec, _ = make_panda_spec()
     spec.compile()
-    OUT.write_text(spec.to_xml())
-    print(f"wrote {OUT}")
+    path = Path(args.out)
+    path.write_text(spec.to_xml())
+    print(f"wrote {path}")
+    return {"path": str(path)}
+
+
+if __name__ == "__main__":
+    main()

@@ -10,15 +10,19 @@ task-cost statistics over each database and the build times.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, quick_contexts, write_json
+from _common import output_dir, quick_contexts, script_parser, write_json
 
-from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database
+from lfd_envs.domains.pouring.database import (
+    PouringDatabase,
+    database_contexts,
+    make_pouring_database,
+)
 
 
 def statistics(database: PouringDatabase) -> dict:
@@ -56,13 +60,9 @@ def plot(databases: dict[int, PouringDatabase], path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="results/pouring")
-    args = parser.parse_args()
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/pouring", jobs=2, seed=0)
+    args = parser.parse_args(argv)
     out = output_dir(args.out)
     summary: dict = {"quick": args.quick, "jobs": args.jobs, "seed": args.seed}
     databases = {}
@@ -77,6 +77,8 @@ def main() -> None:
         print(f"{dims}D: {summary[f'{dims}d']}")
     plot(databases, out / "fig_4_6.png")
     write_json(out / "summary.json", summary)
+
+    return summary
 
 
 if __name__ == "__main__":

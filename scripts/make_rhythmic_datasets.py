@@ -4,26 +4,27 @@
     python scripts/make_rhythmic_datasets.py --quick    # 20 s each, for CI
 
 Writes ``<out>/{polishing,eight,wiping}.npz`` (load with
-``lfd_envs.data.RhythmicDataset.load``), a PNG of each (the path in 3-D and the
+``lfd_envs.domains.wiping.RhythmicDataset.load``), a PNG of each (the path in 3-D and the
 three coordinates over time) and ``<out>/summary.json`` with the window counts,
 the ink erased by the wiping demonstration and the generation times.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from _common import output_dir, script_parser, write_json
 from joblib import Parallel, delayed  # noqa: E402
 
-from lfd_envs.data import RhythmicDataset, make_rhythmic_dataset  # noqa: E402
-from lfd_envs.oracles.rhythmic import KINDS  # noqa: E402
+from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
+from lfd_envs.domains.wiping.oracle import KINDS
 
 TITLES = {"polishing": "Polishing", "eight": "8-shape drawing", "wiping": "Whiteboard wiping"}
 
@@ -73,23 +74,20 @@ def plot(dataset: RhythmicDataset, path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--quick", action="store_true", help="20 s per dataset instead of the thesis's"
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(
+        __doc__, out="results/rhythmic", quick="20 s per dataset instead of the thesis's"
     )
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("results/rhythmic"))
-    parser.add_argument("--jobs", type=int, default=1, help="processes (joblib)")
-    args = parser.parse_args()
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = parser.parse_args(argv)
+    out = output_dir(args.out)
     duration = 20.0 if args.quick else None
     summaries = Parallel(n_jobs=args.jobs)(
-        delayed(build)(k, args.seed, duration, args.out) for k in KINDS
+        delayed(build)(k, args.seed, duration, out) for k in KINDS
     )
     summary = {"seed": args.seed, "quick": args.quick, **dict(zip(KINDS, summaries, strict=True))}
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary, quiet=True)
     print(json.dumps(summary, indent=2))
+    return summary
 
 
 if __name__ == "__main__":

@@ -11,21 +11,25 @@ and throwing, the real-time factor of a rollout, the build time).
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, script_parser, write_json
 from matplotlib.patches import Rectangle
 
 import lfd_envs  # noqa: F401 (registers the envs)
 from lfd_envs import execute
-from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals
+from lfd_envs.domains.throwing.database import (
+    ThrowingDatabase,
+    make_throwing_database,
+    throwing_goals,
+)
+from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
-from lfd_envs.tasks.throwing import GOAL_HIGH, GOAL_LOW
 
 
 def errors(costs: np.ndarray) -> dict:
@@ -92,13 +96,9 @@ def plot_final_positions(database: ThrowingDatabase, path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="results/throwing")
-    args = parser.parse_args()
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/throwing", jobs=2, seed=0)
+    args = parser.parse_args(argv)
     out = output_dir(args.out)
     goals = throwing_goals(10, 10, seed=args.seed) if args.quick else throwing_goals(seed=args.seed)
     start = time.perf_counter()
@@ -125,6 +125,8 @@ def main() -> None:
     plot_trajectories(database, out / "fig_5_1.png")
     plot_final_positions(database, out / "fig_5_2.png")
     write_json(out / "summary.json", summary)
+
+    return summary
 
 
 if __name__ == "__main__":

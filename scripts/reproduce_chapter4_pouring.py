@@ -10,7 +10,7 @@ databases of ``scripts/make_pouring_databases.py`` (read from ``--databases`` if
 there, built otherwise); 3D demonstrations are made on request by the oracle.
 
 Writes ``<out>/pouring_{d}d.json`` (per-method medians and quartiles, every run, the
-one-sided Mann-Whitney tests of the issue's claims, wall time) and
+one-sided Mann-Whitney tests of the thesis's claims, wall time) and
 ``<out>/fig_4_{7,8,9}.png``. ``--quick``: 3 seeds, 4 requests (6 demonstrations),
 small databases and test sets, TPE with 20 evaluations; no claims are tested.
 ``--resume`` reuses the finished runs of an earlier ``pouring_{d}d.json`` with the same
@@ -25,13 +25,20 @@ processors the runs were simulated on (runs repeat bit for bit only on the same 
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, platforms, pouring_database, previous_runs, write_json
+from _common import (
+    output_dir,
+    platforms,
+    pouring_database,
+    previous_runs,
+    script_parser,
+    write_json,
+)
 
 from lfd_agents.experiments import chapter4
 
@@ -76,25 +83,23 @@ class Checkpoint:
         write_json(self.path, {**self.header, "runs": self.runs}, quiet=True)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/chapter4", jobs=2, seed=None)
     parser.add_argument("--dims", type=int, nargs="+", default=[1, 2, 3], choices=[1, 2, 3])
-    parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--quick", action="store_true")
     parser.add_argument("--databases", default="results/pouring")
-    parser.add_argument("--out", default="results/chapter4")
     parser.add_argument(
         "--resume",
         action="store_true",
         help="reuse the finished (method, seed) runs of pouring_<d>d.json in --out (same "
         "--quick, requests and test set): only the missing seeds are run",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     out = output_dir(args.out)
     n_seeds = 3 if args.quick else args.seeds
     n_requests = 4 if args.quick else 20
     eval_at = (0, 4) if args.quick else chapter4.EVAL_AT
+    records: dict[str, Any] = {}
     for dims in args.dims:
         start = time.perf_counter()
         database = (
@@ -148,29 +153,29 @@ def main() -> None:
             f"{dims}D wall time {wall:.0f} s on {args.jobs} processes"
             + (f" ({reused} runs reused from earlier calls)" if reused else "")
         )
-        write_json(
-            out / f"pouring_{dims}d.json",
-            {
-                "dims": dims,
-                "quick": args.quick,
-                "jobs": args.jobs,
-                "seeds": n_seeds,
-                "n_requests": n_requests,
-                "test_contexts": setup.test_contexts,
-                "wall_s": wall,
-                "reused_runs": reused,
-                "platforms": platforms(runs),
-                "claims": claims,
-                "summary": {
-                    m: {k: v for k, v in s.items() if not k.startswith("seed_")}
-                    for m, s in summary.items()
-                },
-                "runs": runs,
+        record = {
+            "dims": dims,
+            "quick": args.quick,
+            "jobs": args.jobs,
+            "seeds": n_seeds,
+            "n_requests": n_requests,
+            "test_contexts": setup.test_contexts,
+            "wall_s": wall,
+            "reused_runs": reused,
+            "platforms": platforms(runs),
+            "claims": claims,
+            "summary": {
+                m: {k: v for k, v in s.items() if not k.startswith("seed_")}
+                for m, s in summary.items()
             },
-        )
+            "runs": runs,
+        }
+        write_json(out / f"pouring_{dims}d.json", record)
+        records[f"{dims}d"] = record
         partial.unlink(missing_ok=True)
         plot(summary, dims, out / FIGURES[dims])
         print(f"wrote {out / FIGURES[dims]}")
+    return records
 
 
 if __name__ == "__main__":

@@ -10,24 +10,31 @@ with 15 evaluations, a 10 + 10 database; no claims tested). ``--seeds`` (default
 the seed on one MuJoCo build and processor; the record lists its runs' ``platforms``),
 so ``--seeds 20 --resume`` after ``--seeds 10`` runs only seeds 10-19. Writes
 ``<out>/chapter5_<figure>.json`` (medians, quartiles, every run, the one-sided
-Mann-Whitney tests of the issue's claims, wall times) and ``<out>/fig_<figure>.png``
+Mann-Whitney tests of the thesis's claims, wall times) and ``<out>/fig_<figure>.png``
 (Fig. 5.7 comes with 5.8).
 """
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, platforms, previous_runs, throwing_database, write_json
+from _common import (
+    output_dir,
+    platforms,
+    previous_runs,
+    script_parser,
+    throwing_database,
+    write_json,
+)
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter5
-from lfd_envs.data import ThrowingDatabase
-from lfd_envs.tasks.throwing import GOAL_HIGH, GOAL_LOW, evaluation_goals
+from lfd_envs.domains.throwing.database import ThrowingDatabase
+from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals
 
 
 def plot_curves(summary: dict, path: Path, title: str, log: bool = False) -> None:
@@ -60,7 +67,7 @@ def plot_curves(summary: dict, path: Path, title: str, log: bool = False) -> Non
 def plot_fig_5_3(database: ThrowingDatabase, path: Path, evaluations: int) -> list:
     """Goal selection of active imitation over the first 6 requests (no evaluation)."""
     from lfd_agents import Result
-    from lfd_envs.oracles.database import DatabaseOracle
+    from lfd_envs.oracle import DatabaseOracle
 
     oracle, rng = DatabaseOracle(database), np.random.default_rng(0)
     agent = chapter5.make_agent("imitation", 0, n_evaluations=evaluations)
@@ -127,21 +134,18 @@ def claims_for(figure: str, summary: dict, extra: dict) -> list:
     return []
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/chapter5", jobs=2, seed=None)
     parser.add_argument("--figures", nargs="+", default=["5.3", "5.4", "5.5", "5.6", "5.8"])
-    parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--quick", action="store_true")
     parser.add_argument("--database", default="results/throwing/throwing.npz")
-    parser.add_argument("--out", default="results/chapter5")
     parser.add_argument(
         "--resume",
         action="store_true",
         help="reuse the finished (label, seed) runs of the figure's earlier JSON in --out "
         "(same --quick; Figs. 5.4-5.6): only the missing seeds are run",
     )
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if args.resume and "5.8" in args.figures:
         parser.error(
             "--resume does not apply to Fig. 5.8 (the random arbitration's probability comes "
@@ -154,6 +158,7 @@ def main() -> None:
     eval_at = (0, 3) if args.quick else chapter5.EVAL_AT
     settings = {"n_evaluations": 15 if args.quick else 100}
     test = {"test_goals": evaluation_goals(3)} if args.quick else {}
+    records: dict[str, Any] = {}
     for figure in args.figures:
         start = time.perf_counter()
         extra: dict = {}
@@ -227,24 +232,24 @@ def main() -> None:
             f"Fig. {figure}",
             log=figure == "5.6",
         )
-        write_json(
-            out / f"chapter5_{figure}.json",
-            {
-                "figure": figure,
-                "quick": args.quick,
-                "jobs": args.jobs,
-                "seeds": len(seeds),
-                "wall_s": wall,
-                "platforms": platforms(runs),
-                "claims": claims,
-                **extra,
-                "summary": {
-                    k: {kk: vv for kk, vv in v.items() if kk != "seed_costs"}
-                    for k, v in summary.items()
-                },
-                "runs": runs,
+        record = {
+            "figure": figure,
+            "quick": args.quick,
+            "jobs": args.jobs,
+            "seeds": len(seeds),
+            "wall_s": wall,
+            "platforms": platforms(runs),
+            "claims": claims,
+            **extra,
+            "summary": {
+                k: {kk: vv for kk, vv in v.items() if kk != "seed_costs"}
+                for k, v in summary.items()
             },
-        )
+            "runs": runs,
+        }
+        write_json(out / f"chapter5_{figure}.json", record)
+        records[figure] = record
+    return records
 
 
 if __name__ == "__main__":

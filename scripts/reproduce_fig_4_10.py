@@ -12,12 +12,12 @@ Writes ``<out>/fig_4_10.png`` and ``fig_4_10.json`` (requested contexts, entropy
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, pouring_database, write_json
+from _common import output_dir, pouring_database, script_parser, write_json
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter4
@@ -32,14 +32,10 @@ def ellipse(mean: np.ndarray, cov: np.ndarray, weight: float) -> Ellipse:
     )
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--jobs", type=int, default=2)
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/chapter4", jobs=2, seed=0)
     parser.add_argument("--databases", default="results/pouring")
-    parser.add_argument("--out", default="results/chapter4")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     out = output_dir(args.out)
     database = pouring_database(2, Path(args.databases), args.quick, args.jobs)
     resolution = 15 if args.quick else 60
@@ -81,7 +77,9 @@ def main() -> None:
     ]
     for k, frame in enumerate(summary):
         print(f"iteration {k + 1}: next request {np.round(frame['next'], 3).tolist()}")
-    write_json(out / "fig_4_10.json", {"seed": args.seed, "quick": args.quick, "frames": summary})
+    payload = {"seed": args.seed, "quick": args.quick, "frames": summary}
+    write_json(out / "fig_4_10.json", payload)
+    return payload
 
 
 if __name__ == "__main__":

@@ -12,20 +12,20 @@ Writes ``<out>/fig_4_3.png``, ``fig_4_4.png`` and ``toys.json``.
 
 from __future__ import annotations
 
-import argparse
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, write_json
+from _common import output_dir, script_parser, write_json
 
 from lfd_agents.experiments import chapter4
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer query points")
-    parser.add_argument("--out", default="results/chapter4")
-    args = parser.parse_args()
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(
+        __doc__, out="results/chapter4", quick="fewer query points", jobs=None, seed=None
+    )
+    args = parser.parse_args(argv)
     out = output_dir(args.out)
     x, y = chapter4.toy_dataset()
     query = np.linspace(-10.0, 10.0, 41 if args.quick else 401)
@@ -88,15 +88,14 @@ def main() -> None:
     }
     for name, values in points.items():
         print(name, {k: round(v, 3) for k, v in values.items()})
-    write_json(
-        out / "toys.json",
-        {
-            "coins": coins,
-            "points": points,
-            "gp_std_at_left_cluster": {str(n): float(g["std"][at(-2.5)]) for n, g in gps.items()},
-            "gp_std_at_right_cluster": {str(n): float(g["std"][at(3.5)]) for n, g in gps.items()},
-        },
-    )
+    payload = {
+        "coins": coins,
+        "points": points,
+        "gp_std_at_left_cluster": {str(n): float(g["std"][at(-2.5)]) for n, g in gps.items()},
+        "gp_std_at_right_cluster": {str(n): float(g["std"][at(3.5)]) for n, g in gps.items()},
+    }
+    write_json(out / "toys.json", payload)
+    return payload
 
 
 if __name__ == "__main__":

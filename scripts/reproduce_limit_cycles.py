@@ -15,13 +15,11 @@ Writes ``limit_cycles.json``, ``limit_cycles.md`` and PNGs.
 
 from __future__ import annotations
 
-import argparse
-
 import matplotlib.pyplot as plt
-from _common import markdown_table, output_dir, write_json, write_markdown
+from _common import markdown_table, output_dir, script_parser, write_json, write_markdown
 
 from lfd_agents.experiments.chapter3 import generation_spread, limit_cycles
-from lfd_envs.data import make_rhythmic_dataset
+from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
 
 def plot_generations(dataset, result, path, title) -> None:
@@ -42,10 +40,7 @@ def plot_generations(dataset, result, path, title) -> None:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="results/chapter3")
+    parser = script_parser(__doc__, out="results/chapter3", jobs=None, seed=0)
     args = parser.parse_args(argv)
     out = output_dir(args.out)
     duration = 30.0 if args.quick else None

@@ -8,18 +8,14 @@ Writes ``table_3_1.json``, ``table_3_1.md`` and ``fig_3_9_heatmaps.png`` to ``--
 
 from __future__ import annotations
 
-import argparse
-
 import matplotlib.pyplot as plt
-from _common import markdown_table, output_dir, write_json, write_markdown
+from _common import markdown_table, output_dir, script_parser, write_json, write_markdown
 
 from lfd_agents.experiments.chapter3 import table_3_1
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default="results/chapter3")
+    parser = script_parser(__doc__, out="results/chapter3", jobs=None, seed=None)
     args = parser.parse_args(argv)
     out = output_dir(args.out)
     if args.quick:

@@ -13,18 +13,13 @@ history (npz + json).
 
 from __future__ import annotations
 
-import argparse
-
-from _common import markdown_table, output_dir, write_json, write_markdown
+from _common import markdown_table, output_dir, script_parser, write_json, write_markdown
 
 from lfd_agents.experiments.chapter3 import wiping_on_robot
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="results/chapter3")
+    parser = script_parser(__doc__, out="results/chapter3", jobs=None, seed=0)
     args = parser.parse_args(argv)
     out = output_dir(args.out)
     summary: dict = {"quick": args.quick, "seed": args.seed}

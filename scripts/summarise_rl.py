@@ -10,18 +10,17 @@ number of test contexts and the wall time of the comparison.
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
+from typing import Any
 
-from _common import markdown_table, write_markdown
+from _common import markdown_table, script_parser, write_markdown
 
 
-def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--root", default="results/rl")
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="results/rl", quick=None, jobs=None, seed=None)
     args = parser.parse_args(argv)
-    root = Path(args.root)
+    root = Path(args.out)
     rows = []
     for path in sorted(root.rglob("compare_rl_*.json")):
         record = json.loads(path.read_text())
@@ -56,7 +55,7 @@ def main(argv: list[str] | None = None) -> str:
     text = "# RL baselines against learning from demonstration\n\n" + markdown_table(header, rows)
     write_markdown(root / "summary.md", text)
     print(text)
-    return text
+    return {"rows": rows, "markdown": text}
 
 
 if __name__ == "__main__":

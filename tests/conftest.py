@@ -11,8 +11,7 @@ import pytest  # noqa: E402
 
 import lfd_envs  # noqa: E402
 from lfd_envs import LfdEnv  # noqa: E402
-from lfd_envs.oracles import ReachOracle  # noqa: E402
-from lfd_envs.tasks import ReachTask  # noqa: E402
+from lfd_envs.domains.reach import ReachOracle, ReachTask
 
 #: The example task, registered for the tests only (the package registers none of it).
 TEST_REACH_ID = "lfd_test/PandaReach-v0"

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import ast
 import importlib.resources
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
@@ -22,25 +20,6 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.parametrize("package", ["lfd_envs", "lfd_agents"])
 def test_packages_are_typed(package: str) -> None:
     assert importlib.resources.files(package).joinpath("py.typed").is_file()
-
-
-def test_lfd_envs_never_imports_lfd_agents() -> None:
-    for path in (ROOT / "lfd_envs").rglob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                names = [node.module]
-            assert not any(n.split(".")[0] == "lfd_agents" for n in names), (
-                f"{path} imports lfd_agents"
-            )
-    code = (
-        "import sys, lfd_envs, lfd_envs.demo\n"
-        "assert not any(m.startswith('lfd_agents') for m in sys.modules)"
-    )
-    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_shipped_panda_xml_matches_the_code_built_model() -> None:

@@ -14,9 +14,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import lfd_envs  # noqa: F401
 from lfd_agents.fmp import FourierMP
 from lfd_agents.metrics import (
     HeatmapGrid,
@@ -26,7 +28,13 @@ from lfd_agents.metrics import (
     limit_cycle_distance,
 )
 from lfd_agents.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
-from lfd_envs.data import RhythmicDataset, cut_periods, make_rhythmic_dataset
+from lfd_agents.rhythmic import FMPAgent
+from lfd_agents.runner import run
+from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
+from lfd_envs.domains.wiping.oracle import RhythmicOracle
+from lfd_envs.domains.wiping.task import CONTACT_HEIGHT
+from lfd_envs.environment import unwrap
+from lfd_envs.signals import cut_periods
 
 # --------------------------------------------------------------------- Table 3.1
 
@@ -176,7 +184,7 @@ def limit_cycles(
     """Distance to the demonstrated limit cycle after generating from several starts.
 
     Models: FMP (M = 10, windows), ProMP-VM with alignment (one aligned period of
-    40 samples, f = 1, one Gaussian: :func:`~lfd_envs.data.cut_periods`) and ProMP-VM
+    40 samples, f = 1, one Gaussian: :func:`~lfd_envs.signals.cut_periods`) and ProMP-VM
     with 10 Gaussians on the windows (f = periods per window). ProMPs are conditioned
     on the start (the most probable component's mean, extended periodically). The
     distance is :func:`~lfd_agents.metrics.limit_cycle_distance` over the last period.
@@ -258,8 +266,6 @@ def wiping_starts() -> NDArray[np.float64]:
     Two over the demonstrated area, three outside it (beyond the board's edges or high
     above it).
     """
-    from lfd_envs.tasks.wiping import CONTACT_HEIGHT
-
     return np.array(
         [
             [0.50, 0.00, CONTACT_HEIGHT + 0.06],
@@ -285,14 +291,6 @@ def wiping_on_robot(
     otherwise) and evaluates its 20 s movements on ``lfd/PandaWiping-v0`` at the start
     positions (each with a fresh seeded ink pattern).
     """
-    import gymnasium as gym
-
-    import lfd_envs  # noqa: F401 (registers the ids)
-    from lfd_agents.rhythmic import FMPAgent
-    from lfd_agents.runner import run
-    from lfd_envs.env import unwrap
-    from lfd_envs.oracles.rhythmic import RhythmicOracle
-
     env = gym.make("lfd/PandaWiping-v0")
     base = unwrap(env)
     teacher = RhythmicOracle(base)

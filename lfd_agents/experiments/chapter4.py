@@ -15,7 +15,7 @@
 The entropy curve is, for every method, the mean epistemic entropy of a
 :class:`~lfd_agents.BayesianProMP` (same seed) fitted to the demonstrations that
 method gathered: the same yardstick for all, and for Active and Random exactly their
-own model. The test sets follow the issue: the 1D database contexts, a 5 x 5 grid in
+own model. The test sets: the 1D database contexts, a 5 x 5 grid in
 2D, a fixed random set in 3D drawn from its own seed (:data:`TEST_SEED_3D`), which
 nothing else uses.
 """
@@ -28,14 +28,25 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import mannwhitneyu
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents.active import ActiveProMPAgent, make_strategy
-from lfd_agents.bayesian_promp import BayesianProMP
+from lfd_agents.bayesian_promp import BayesianProMP, t_mixture_from_bgmm
+from lfd_agents.mixtures import gmm_entropy_lower_bound
+from lfd_agents.protocol import Result
 from lfd_agents.runner import run
-from lfd_envs.data.pouring import PouringDatabase
+from lfd_envs.context_box import ContextBox
+from lfd_envs.domains.pouring import PouringDatabase
+from lfd_envs.environment import unwrap
+from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.physics import simulation_platform
 
 #: The methods of thesis Figs. 4.7-4.9.
@@ -66,7 +77,9 @@ class PouringSetup:
     columns : tuple of str
         Movement columns.
     movement_low, movement_high : ndarray or None
-        Bounds the predictions are clipped to.
+        Bounds the predictions are clipped to (the task's ``movement_spec``).
+    time : ndarray of shape (T,)
+        Sample times of the movements (the thesis's 100 samples over 6 s).
     n_evaluations : int
         TPE evaluations per request (3D).
     """
@@ -82,14 +95,13 @@ class PouringSetup:
     columns: tuple[str, ...]
     movement_low: NDArray[np.float64] | None
     movement_high: NDArray[np.float64] | None
+    time: NDArray[np.float64]
     n_evaluations: int = 100
 
-
-def grid(n_per_dim: int, dims: int, low: float = 0.05, high: float = 1.0) -> NDArray[np.float64]:
-    """A regular ``n_per_dim^dims`` grid of the box ``[low, high]^dims``, (n, dims)."""
-    axis = np.linspace(low, high, n_per_dim)
-    mesh = np.meshgrid(*([axis] * dims), indexing="ij")
-    return np.column_stack([m.ravel() for m in mesh])
+    @property
+    def box(self) -> ContextBox:
+        """The context box."""
+        return ContextBox(self.context_low, self.context_high, owner=self.env_id)
 
 
 def pouring_setup(
@@ -113,49 +125,46 @@ def pouring_setup(
     n_evaluations : int, default 100
         TPE evaluations per request (3D).
     """
-    import gymnasium as gym
-
-    from lfd_envs.env import unwrap
-    from lfd_envs.tasks.pouring import MAX_TILT
-
     if dims not in (1, 2, 3):
         raise ValueError(f"dims must be 1, 2 or 3, found {dims}")
     env_id = f"lfd/PandaPouring{dims}D-v0"
     base = unwrap(gym.make(env_id))
-    space = base.context_space
-    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
-    columns = tuple(base.task.movement_columns)
+    box = ContextBox.from_space(base.context_space, env_id)
+    spec = base.task.movement_spec
     base.close()
-    bounds: tuple[NDArray[np.float64] | None, NDArray[np.float64] | None] = (None, None)
+    if spec.time is None:
+        raise RuntimeError(f"{env_id} declares no movement time")
     if dims in (1, 2):
         if database is None or database.dims != dims:
             raise ValueError(f"the {dims}D experiment needs the {dims}D pouring database")
         candidates: NDArray[np.float64] | None = np.asarray(database.contexts)
         assert candidates is not None
         entropy_contexts = candidates
-        bounds = (np.zeros(1), np.full(1, MAX_TILT))
         if dims == 1:
             step = 1 if n_test is None else max(1, len(candidates) // n_test)
             test = candidates[::step]
         else:
             side = 5 if n_test is None else max(2, int(round(np.sqrt(n_test))))
-            test = grid(side, 2)
+            test = box.grid(side)
     else:
         candidates, database = None, None
-        test = np.random.default_rng(TEST_SEED_3D).uniform(low, high, (n_test or 25, 3))
-        entropy_contexts = np.random.default_rng(ENTROPY_SEED_3D).uniform(low, high, (200, 3))
+        test = box.sample(np.random.default_rng(TEST_SEED_3D), n_test or 25)
+        entropy_contexts = box.sample(np.random.default_rng(ENTROPY_SEED_3D), 200)
+    # The 3D pose's declared range is a sanity box: predictions are not clipped to it.
+    bounded = dims in (1, 2)
     return PouringSetup(
         dims,
         env_id,
-        low,
-        high,
+        np.array(box.low),
+        np.array(box.high),
         candidates,
         database,
         test,
         entropy_contexts,
-        columns,
-        bounds[0],
-        bounds[1],
+        spec.columns,
+        np.array(spec.low) if bounded and spec.low is not None else None,
+        np.array(spec.high) if bounded and spec.high is not None else None,
+        np.array(spec.time),
         n_evaluations,
     )
 
@@ -169,6 +178,8 @@ def make_agent(setup: PouringSetup, method: str, seed: int) -> ActiveProMPAgent:
         candidates=setup.candidates,
         n_evaluations=setup.n_evaluations,
         columns=setup.columns,
+        duration=float(setup.time[-1] - setup.time[0]),
+        n_samples=setup.time.size,
         movement_low=setup.movement_low,
         movement_high=setup.movement_high,
         random_state=seed,
@@ -180,7 +191,7 @@ def initial_contexts(setup: PouringSetup, n: int, seed: int) -> NDArray[np.float
     rng = np.random.default_rng([seed, 4])
     if setup.candidates is not None:
         return setup.candidates[rng.choice(len(setup.candidates), size=n, replace=False)]
-    return rng.uniform(setup.context_low, setup.context_high, (n, setup.dims))
+    return setup.box.sample(rng, n)
 
 
 def entropy_curve(
@@ -219,11 +230,6 @@ def run_method(
         (:func:`lfd_envs.physics.simulation_platform`: runs repeat bit for bit only on the
         same MuJoCo build and processor).
     """
-    import gymnasium as gym
-
-    from lfd_envs.env import unwrap
-    from lfd_envs.oracles.database import DatabaseOracle
-
     bad = [k for k in eval_at if not 0 <= k <= n_requests]
     if bad:
         raise ValueError(f"eval_at has {bad}, outside [0, n_requests = {n_requests}]")
@@ -282,8 +288,6 @@ def run_experiment(
     order they finish), so a caller can checkpoint a long experiment; the returned list is
     in (seed, method) order whatever the completion order.
     """
-    from joblib import Parallel, delayed
-
     jobs = [(m, s) for s in seeds for m in methods]
     eval_at = list(kwargs.get("eval_at", EVAL_AT))
     reused = {(r["method"], int(r["seed"])): r for r in done}
@@ -343,7 +347,7 @@ def compare(
     }
 
 
-#: The acceptance claims of the issue: (better, at, worse, at_worse) per context dimension.
+#: The thesis's claims of Figs. 4.7-4.9: (better, at, worse, at_worse) per context dimension.
 CLAIMS: dict[int, list[tuple[str, int, str, int]]] = {
     1: [("active", 5, "random", 5)] + [("active", n, "gp", n) for n in (5, 10, 15, 20)],
     2: [("active", 5, "random", 10), ("active", 10, "random", 20)],
@@ -364,28 +368,17 @@ def entropy_maps(
     (locations and 2 x 2 scale matrices of the predictive's Student-t components: a
     component holding one demonstration has 2 degrees of freedom and no covariance).
     """
-    from lfd_envs.oracles.database import DatabaseOracle
-
-    setup_grid = grid(resolution, 2)
+    setup = pouring_setup(2, database=database)
+    setup_grid = setup.box.grid(resolution)
     oracle = DatabaseOracle(database)
-    agent = ActiveProMPAgent(
-        make_strategy("active"),
-        context_low=[0.05, 0.05],
-        context_high=[1.0, 1.0],
-        candidates=database.contexts,
-        movement_low=[0.0],
-        movement_high=[2.8],
-        random_state=seed,
-    )
-    from lfd_agents.protocol import Result
-
+    agent = make_agent(setup, "active", seed)
     rng = np.random.default_rng([seed, 4])
     first = database.contexts[rng.choice(len(database), size=2, replace=False)]
     agent.add_results([Result.from_rollout(oracle.demonstrate(c, rng)) for c in first])
     frames = []
     for _ in range(n_iterations):
         query = agent.ask()
-        model = agent.strategy.model_  # type: ignore[attr-defined]
+        model = agent.strategy_.model_
         mixture = model.mixture_.marginal(model.context_indices)
         frames.append(
             {
@@ -424,11 +417,6 @@ def toy_uncertainties(
     The entropies are the closed-form lower bounds of the aleatoric, epistemic and full
     (aleatoric + epistemic) conditionals, each moment-matched to a GMM.
     """
-    from sklearn.mixture import BayesianGaussianMixture
-
-    from lfd_agents.bayesian_promp import t_mixture_from_bgmm
-    from lfd_agents.mixtures import gmm_entropy_lower_bound
-
     data = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
     bgmm = BayesianGaussianMixture(n_components=2, covariance_type="full", random_state=seed)
     mixture, _ = t_mixture_from_bgmm(bgmm.fit(data))
@@ -461,10 +449,6 @@ def toy_gp(
     The kernel's amplitude and length scale are fitted by marginal likelihood within
     bounds (length scale 0.5-20) for the given noise, as the thesis does not state them.
     """
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-
     kernel = ConstantKernel(1.0, (1e-2, 1e3)) * RBF(2.0, (0.5, 20.0)) + WhiteKernel(
         noise_std**2, "fixed"
     )

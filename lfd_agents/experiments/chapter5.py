@@ -2,7 +2,7 @@
 
 Every run starts from demonstrations drawn at random from the throwing database
 (:func:`initial_goals`: the same for every method of a seed), answers demonstration
-requests with the database's nearest entry (:class:`~lfd_envs.oracles.database.DatabaseOracle`)
+requests with the database's nearest entry (:class:`~lfd_envs.oracle.DatabaseOracle`)
 and executes the agents' own movements in the simulator, all through
 :func:`lfd_agents.run`; the task cost is the thesis's: the mean over the 5 x 5 goal grid
 of the distance between the resting can and the goal, for the MAP movement at that goal.
@@ -18,10 +18,12 @@ of the distance between the resting can and the goal, for the MAP movement at th
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from joblib import Parallel, delayed
 from numpy.typing import NDArray
 from scipy.stats import mannwhitneyu
 
@@ -30,14 +32,61 @@ from lfd_agents.arbitration import (
     ArbitrationAgent,
     IntrinsicallyMotivatedAgent,
     SkillAgent,
-    throwing_agent_kwargs,
 )
 from lfd_agents.runner import run
-from lfd_envs.data.throwing import ThrowingDatabase
+from lfd_envs.domains.throwing import (
+    GOAL_HIGH,
+    GOAL_LOW,
+    TRAJECTORY_COLUMNS,
+    ThrowingDatabase,
+    ThrowingTask,
+    evaluation_goals,
+)
+from lfd_envs.execution import evaluate_movements
+from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.physics import simulation_platform
+from lfd_envs.records import Trajectory
 
 EVAL_AT = (0, 5, 10, 15, 20)
 ENV_ID = "lfd/PandaThrowing-v0"
+
+
+def throwing_agent_kwargs() -> dict[str, Any]:
+    """The :class:`SkillAgent` settings of the thesis on ``lfd/PandaThrowing-v0``.
+
+    The goal space G, the 10 trajectory columns (7 joints, then the can), the task's
+    movement time (639 samples at 240 Hz) and the joint limits the movements are clipped to.
+    """
+    spec = ThrowingTask().movement_spec
+    assert spec.time is not None and spec.low is not None and spec.high is not None
+    return {
+        "goal_low": GOAL_LOW,
+        "goal_high": GOAL_HIGH,
+        "columns": TRAJECTORY_COLUMNS,
+        "n_robot_dims": len(spec.columns),
+        "time": np.array(spec.time),
+        "robot_low": np.array(spec.low),
+        "robot_high": np.array(spec.high),
+    }
+
+
+def policy_task_cost(
+    env: gym.Env[Any, Any],
+    movement_at: Callable[[NDArray[np.float64]], Trajectory],
+    goals: NDArray[np.float64] | None = None,
+) -> tuple[float, NDArray[np.float64]]:
+    """Thesis 5.5.1's task cost of a policy: the mean over the 5 x 5 goal grid.
+
+    ``movement_at(goal) -> Trajectory`` (e.g. ``agent.predict``) is executed at every goal
+    of :func:`~lfd_envs.domains.throwing.evaluation_goals` (or ``goals``) through
+    :func:`lfd_envs.execution.evaluate_movements`.
+
+    Returns
+    -------
+    mean cost (m), per-goal costs (m)
+    """
+    costs = evaluate_movements(env, movement_at, evaluation_goals() if goals is None else goals)
+    return float(np.mean(costs)), costs
 
 
 def initial_goals(database: ThrowingDatabase, n: int, seed: int) -> NDArray[np.float64]:
@@ -82,11 +131,6 @@ def run_agent(
         ``n_demonstrations`` (requested demonstrations at each eval point), ``wall_s``,
         ``platform`` (:func:`lfd_envs.physics.simulation_platform`).
     """
-    import gymnasium as gym
-
-    from lfd_envs.oracles.database import DatabaseOracle
-    from lfd_envs.tasks.throwing import evaluation_goals
-
     bad = [k for k in eval_at if not 0 <= k <= budget]
     if bad:
         raise ValueError(f"eval_at has {bad}, outside [0, budget = {budget}]")
@@ -133,7 +177,6 @@ def _parallel(
     earlier call with the same settings (the caller checks them) extends an experiment to
     more seeds without repeating the finished ones.
     """
-    from joblib import Parallel, delayed
 
     def key(args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[str, int]:
         return kwargs.get("label") or args[1], int(args[2])

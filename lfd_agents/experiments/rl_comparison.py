@@ -11,7 +11,7 @@
 
 all through :func:`lfd_envs.execution.evaluate_movements` with the runner's evaluation
 seed, and all stored as :class:`~lfd_agents.history.History` (``eval_n_demonstrations``,
-``eval_n_executions`` = rollouts), so that :func:`lfd_agents.history.plot_histories`
+``eval_n_executions`` = rollouts), so that :func:`lfd_agents.plotting.plot_histories`
 draws them together. :func:`rollouts_to_match` then gives, for each RL method, the
 number of rollouts after which its mean test cost (over seeds) first reaches the best
 learner's cost with ``n_demonstrations`` demonstrations.
@@ -39,12 +39,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from lfd_agents import rl
+from lfd_agents.basis import evenly_spread_rbf_basis, rbf_basis
+from lfd_agents.experiments import chapter4, chapter5
+from lfd_agents.experiments.chapter3 import FixedDurationOracle, wiping_starts
+from lfd_agents.experiments.chapter5 import throwing_agent_kwargs
 from lfd_agents.history import History
 from lfd_agents.protocol import Agent
+from lfd_agents.rhythmic import FMPAgent
+from lfd_agents.rl import EpisodicEnv
 from lfd_agents.runner import EVAL_SEED, run
+from lfd_envs.domains.throwing.task import evaluation_goals
+from lfd_envs.environment import unwrap
+from lfd_envs.execution import evaluate_movements
+from lfd_envs.oracle import DatabaseOracle
 
 TASKS = ("wiping", "pouring1d", "pouring2d", "pouring3d", "throwing")
 RL_METHODS = ("PPO", "SAC", "PPO-episodic")
@@ -111,11 +123,6 @@ def comparison_task(
 
 
 def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
-    import gymnasium as gym
-
-    from lfd_agents.experiments.chapter3 import FixedDurationOracle, wiping_starts
-    from lfd_agents.rhythmic import FMPAgent
-    from lfd_envs.env import unwrap
 
     base = unwrap(gym.make("lfd/PandaWiping-v0"))
     n_steps = int(round(base.task.episode_duration / base.task.control_dt))
@@ -149,8 +156,6 @@ def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
 
 
 def _pouring_task(dims: int, database: Any, quick: bool, n_test: int | None) -> ComparisonTask:
-    from lfd_agents.experiments import chapter4
-    from lfd_envs.oracles.database import DatabaseOracle
 
     setup = chapter4.pouring_setup(
         dims,
@@ -162,10 +167,6 @@ def _pouring_task(dims: int, database: Any, quick: bool, n_test: int | None) -> 
     if setup.database is not None:
         oracle: Any = DatabaseOracle(setup.database)
     else:
-        import gymnasium as gym
-
-        from lfd_envs.env import unwrap
-
         oracle = unwrap(gym.make(setup.env_id)).oracle
 
     def learner(method: str) -> Callable[[int], tuple[Agent, Any, Any]]:
@@ -196,10 +197,6 @@ def _pouring_task(dims: int, database: Any, quick: bool, n_test: int | None) -> 
 
 
 def _throwing_task(database: Any, quick: bool, n_test: int | None) -> ComparisonTask:
-    from lfd_agents.arbitration import throwing_agent_kwargs
-    from lfd_agents.experiments import chapter5
-    from lfd_envs.oracles.database import DatabaseOracle
-    from lfd_envs.tasks.throwing import evaluation_goals
 
     if database is None:
         raise ValueError("the throwing comparison needs the throwing database")
@@ -240,8 +237,6 @@ def run_learner(task: ComparisonTask, label: str, seed: int, n_demonstrations: i
     A learner that starts from no initial demonstration (FMP) asks for one: its
     single long demonstration.
     """
-    import gymnasium as gym
-
     agent, initial, oracle = task.learners[label](seed)
     n_initial = initial if isinstance(initial, int) else len(initial)
     budget = 1 if n_initial == 0 else n_demonstrations - n_initial
@@ -276,9 +271,6 @@ def demonstrations(task: ComparisonTask, n: int, seed: int) -> NDArray[np.float6
 
 def episodic_basis(task: ComparisonTask) -> NDArray[np.float64]:
     """The episodic action's basis: the task's learner's RBFs, shape (T, n_basis)."""
-    from lfd_agents.basis import rbf_basis
-    from lfd_agents.bayesian_promp import evenly_spread_rbf_basis
-
     if task.basis == "chapter5":
         return rbf_basis(task.time.size, task.n_basis)
     if task.basis == "evenly_spread":
@@ -288,10 +280,6 @@ def episodic_basis(task: ComparisonTask) -> NDArray[np.float64]:
 
 def episodic_env(task: ComparisonTask, n_demonstrations: int, seed: int) -> Any:
     """The task's :class:`~lfd_agents.rl.EpisodicEnv`, scaled from oracle demonstrations."""
-    import gymnasium as gym
-
-    from lfd_agents.rl import EpisodicEnv
-
     return EpisodicEnv.from_demonstrations(
         gym.make(task.env_id),
         demonstrations(task, n_demonstrations, seed),
@@ -335,13 +323,9 @@ def run_rl(
     episode. The history's ``eval_n_executions`` are rollouts and its
     ``eval_n_demonstrations`` the demonstrations used (the episodic scaling's).
     """
-    import gymnasium as gym
     import stable_baselines3 as sb3
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from lfd_agents import rl
-    from lfd_envs.execution import evaluate_movements
 
     if method not in RL_METHODS:
         raise ValueError(f"method must be one of {RL_METHODS}, found {method!r}")

@@ -11,6 +11,7 @@ from lfd_envs.robot.panda import (
     add_panda,
     build_panda_model,
     make_panda_spec,
+    straight_down_quat,
 )
 
 __all__ = [
@@ -25,4 +26,5 @@ __all__ = [
     "flange_pose",
     "forward_kinematics",
     "make_panda_spec",
+    "straight_down_quat",
 ]

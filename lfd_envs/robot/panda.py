@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lfd_envs.robot.kinematics import DH_PARAMETERS, FLANGE_OFFSET, forward_kinematics
+from lfd_envs.rotations import multiply_quats
 
 N_ARM_JOINTS = 7
 ARM_JOINTS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
@@ -414,3 +415,14 @@ def build_panda_model(**kwargs: object) -> mujoco.MjModel:
     """Compile the bare Panda scene of :func:`make_panda_spec` (same keyword arguments)."""
     spec, _ = make_panda_spec(**kwargs)  # type: ignore[arg-type]
     return spec.compile()
+
+
+def straight_down_quat(yaw: float = 0.0) -> NDArray[np.float64]:
+    """Tcp orientation (w, x, y, z) with the tool z axis pointing down, turned by ``yaw`` (rad).
+
+    At ``yaw = 0`` this is the tcp orientation of :data:`HOME_QPOS`.
+    """
+    # R = Rz(yaw) Rx(pi): in the home pose the hand's -45 deg offset and q7 = pi/4 cancel.
+    quat_home = np.array([0.0, 1.0, 0.0, 0.0])
+    quat_yaw = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    return multiply_quats(quat_yaw, quat_home)

@@ -7,7 +7,7 @@ import pytest
 
 from lfd_agents import ActiveProMPAgent, Result
 from lfd_agents.active import STRATEGIES, Conkey19, GPVariance, make_strategy
-from lfd_envs.oracles.database import DatabaseOracle
+from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.records import Trajectory
 
 TIME = np.linspace(0.0, 6.0, 100)
@@ -34,6 +34,7 @@ def agent_for(name: str, dims: int = 2, candidates: bool = True, seed: int = 0) 
         context_high=np.ones(dims),
         candidates=grid if candidates else None,
         n_evaluations=15,
+        columns=("tilt",),
         random_state=seed,
     )
 
@@ -80,7 +81,7 @@ def test_tpe_search_finds_a_high_entropy_context() -> None:
     agent.add_results([demo(np.array([0.45])), demo(np.array([0.6]))])
     query = agent.ask()
     grid = np.linspace(0.05, 1.0, 200)[:, None]
-    entropy = agent.strategy.model_.epistemic_entropy(grid)
+    entropy = agent.strategy_.model_.epistemic_entropy(grid)
     assert query.info["search"] == "tpe"
     assert query.info["score"] >= np.percentile(entropy, 80)
 
@@ -105,11 +106,9 @@ def test_learned_movement_generalises_to_a_new_context() -> None:
 def test_gp_interpolates_its_demonstrations_and_variance_grows_away() -> None:
     contexts = np.array([[0.2], [0.5], [0.8]])
     movements = np.stack([teacher(c).values for c in contexts])
-    exact = GPVariance(noise=1e-10)
-    exact.fit(contexts, movements, seed=0)
+    exact = GPVariance(noise=1e-10, random_state=0).fit(contexts, movements)
     np.testing.assert_allclose(exact.predict(contexts[1]), movements[1], atol=1e-4)
-    strategy = GPVariance()
-    strategy.fit(contexts, movements, seed=0)
+    strategy = GPVariance(random_state=0).fit(contexts, movements)
     variance = strategy.score(np.array([[0.5], [0.65], [1.0], [3.0]]))
     assert variance[0] < variance[1] < variance[2] < variance[3] <= 0.01 + 1e-12
 
@@ -118,8 +117,8 @@ def test_conkey19_grows_a_component_only_for_novel_contexts() -> None:
     close = np.array([[0.50], [0.52], [0.54], [0.56]])
     far = np.array([[0.1], [0.5], [0.9]])
     for contexts, expected in ((close, 1), (far, 3)):
-        strategy = Conkey19()
-        strategy.fit(contexts, np.stack([teacher(c).values for c in contexts]), seed=0)
+        strategy = Conkey19(random_state=0)
+        strategy.fit(contexts, np.stack([teacher(c).values for c in contexts]))
         assert len(strategy.weights_) == expected
     assert strategy.score(np.array([[0.5]]))[0] == pytest.approx(0.0)
     assert strategy.score(np.array([[0.7]]))[0] == pytest.approx(2.0)  # 0.2 / prior std 0.1
@@ -171,3 +170,20 @@ def test_database_oracle_answers_with_the_nearest_entry() -> None:
     assert demonstration.task_cost == 1.0
     with pytest.raises(ValueError, match="context must be 1 finite values"):
         oracle.demonstrate([np.nan], np.random.default_rng(0))
+
+
+def test_movement_representation_is_resolved_from_the_first_demonstration() -> None:
+    """Without columns, duration and samples the agent takes its first demonstration's."""
+    agent = ActiveProMPAgent(make_strategy("random"), context_low=[0.0], context_high=[1.0])
+    with pytest.raises(RuntimeError, match="resolved from its first demonstration"):
+        _ = agent.time
+    time = np.linspace(0.0, 3.0, 40)
+    recorded = Trajectory(time, np.column_stack([time, -time]), ("tilt", "other"))
+    info = {"movement_columns": ["tilt"]}
+    agent.add_results(
+        [Result(None, [0.2], recorded, 0.0, info), Result(None, [0.8], recorded, 0.0)]
+    )
+    assert agent.columns_ == ("tilt",)
+    np.testing.assert_array_equal(agent.time, time)
+    assert agent.predict([0.5]).columns == ("tilt",)
+    assert agent.demonstration_data()[1].shape == (2, 40, 1)

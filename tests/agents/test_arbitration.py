@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -14,6 +15,7 @@ from lfd_agents.arbitration import (
     ArbitrationAgent,
     IntrinsicallyMotivatedAgent,
 )
+from lfd_agents.experiments.chapter5 import policy_task_cost
 from lfd_agents.movement_model import RobotObjectProMP
 from lfd_agents.protocol import Modality
 from lfd_agents.student_t import TMixture
@@ -256,3 +258,12 @@ def test_policy_diagnostic_quick(tmp_path: Path) -> None:
     for key in ("grid", "in_sample", "reconstruction"):
         assert 0.0 <= row[f"{key}_median"] < 5.0 and np.isfinite(row[f"{key}_mean"])
     assert 0.0 <= row["map_to_own_weights_median"] and row["weight_spread_median"] > 0
+
+
+def test_policy_task_cost_executes_every_goal() -> None:
+    env = gym.make("lfd/PandaThrowing-v0")
+    goals = np.array([[0.4, 0.0], [0.6, 0.1]])
+    oracle = env.unwrapped.oracle
+    mean, costs = policy_task_cost(env, oracle.place_movement, goals)
+    assert costs.shape == (2,) and mean == pytest.approx(costs.mean())
+    assert np.all(costs < 0.01)

@@ -332,7 +332,7 @@ def test_bayesian_promp_validation() -> None:
     with pytest.raises(NotFittedError):
         BayesianProMP().epistemic_entropy([[0.5]])
     model = BayesianProMP().fit(contexts, trajectories)
-    with pytest.raises(ValueError, match=r"contexts has shape \(2, 3\), expected \(m, 1\)"):
+    with pytest.raises(ValueError, match=r"contexts has shape \(2, 3\), expected \(n, 1\)"):
         model.epistemic_entropy(np.zeros((2, 3)))
     with pytest.raises(ValueError, match="predict takes one context"):
         model.predict([[0.1], [0.2]])

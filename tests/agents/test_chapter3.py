@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter3
-from lfd_envs.data import make_rhythmic_dataset
+from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 from tests._scripts import run_script
 
 

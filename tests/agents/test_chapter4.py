@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter4
-from lfd_envs.env import unwrap
+from lfd_envs.environment import unwrap
 from lfd_envs.physics import simulation_platform
 from tests._scripts import ROOT, run_script
 
@@ -249,4 +249,4 @@ def test_setups_follow_the_thesis() -> None:
     initial = np.vstack([chapter4.initial_contexts(setup, 2, s) for s in range(20)])
     pool = np.vstack([setup.entropy_contexts, initial])
     assert np.min(np.linalg.norm(setup.test_contexts[:, None] - pool[None], axis=2)) > 1e-6
-    np.testing.assert_allclose(chapter4.grid(5, 2)[:, 0][::5], np.linspace(0.05, 1.0, 5))
+    np.testing.assert_allclose(np.unique(setup.box.grid(5)[:, 0]), np.linspace(0.05, 1.0, 5))

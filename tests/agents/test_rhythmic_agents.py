@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lfd_agents import FMPAgent, FourierMP, Modality, ProMPAgent, Result
-from lfd_envs.data import make_rhythmic_dataset
+from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 from lfd_envs.records import TCP_POSITION_COLUMNS
 
 

@@ -18,10 +18,11 @@ import lfd_envs  # noqa: E402,F401
 from lfd_agents import rl  # noqa: E402
 from lfd_agents.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis  # noqa: E402
 from lfd_agents.experiments import rl_comparison as rc  # noqa: E402
-from lfd_agents.history import History, plot_histories  # noqa: E402
+from lfd_agents.history import History
 from lfd_agents.movement_model import RobotObjectProMP  # noqa: E402
+from lfd_agents.plotting import plot_histories  # noqa: E402
 from lfd_agents.runner import EVAL_SEED, evaluate  # noqa: E402
-from lfd_envs.env import unwrap  # noqa: E402
+from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402
 from tests._scripts import run_script  # noqa: E402
@@ -107,7 +108,7 @@ def test_rescale_observation_matches_the_wrapper() -> None:
 
 def _episodic(env_id: str, n: int = 3, seed: int = 0, **kwargs: object) -> rl.EpisodicEnv:
     """An episodic env scaled from ``n`` valid movements: small waves around a posture."""
-    from lfd_envs.tasks.throwing import START_QPOS
+    from lfd_envs.domains.throwing.task import START_QPOS
 
     base = unwrap(gym.make(env_id))
     columns = base.task.movement_columns
@@ -161,9 +162,8 @@ def test_episodic_zero_action_is_the_demonstrations_mean() -> None:
 
 
 def _tiny_throwing_database() -> object:
-    from lfd_envs.data import ThrowingDatabase
-    from lfd_envs.data.throwing import TRAJECTORY_COLUMNS
-    from lfd_envs.tasks.throwing import CONTROL_RATE, N_MOVEMENT
+    from lfd_envs.domains.throwing.database import TRAJECTORY_COLUMNS, ThrowingDatabase
+    from lfd_envs.domains.throwing.task import CONTROL_RATE, N_MOVEMENT
 
     time = np.arange(N_MOVEMENT) / CONTROL_RATE
     return ThrowingDatabase(
@@ -360,7 +360,7 @@ def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], before.eval_costs)
     assert second["budget_rollouts"] == 6
-    run_script("summarise_rl.py", "--root", str(tmp_path))
+    run_script("summarise_rl.py", "--out", str(tmp_path))
     table = (tmp_path / "summary.md").read_text()
     assert sum(line.startswith("| pouring1d") for line in table.splitlines()) == 3
 

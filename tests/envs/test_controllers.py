@@ -6,18 +6,23 @@ import mujoco
 import numpy as np
 import pytest
 
-from lfd_envs.controllers import (
+from lfd_envs.control.ik import solve_ik
+from lfd_envs.control.impedance import (
     ImpedanceGains,
     _task_space_inertia,
     cartesian_impedance_torques,
-    clip_torques,
-    joint_pd_torques,
-    solve_ik,
+)
+from lfd_envs.control.joint import clip_torques, joint_pd_torques
+from lfd_envs.control.performance import step_response, track_circle
+from lfd_envs.physics import Physics
+from lfd_envs.robot import (
+    HOME_QPOS,
+    JOINT_LIMITS,
+    TORQUE_LIMITS,
+    build_panda_model,
     straight_down_quat,
 )
-from lfd_envs.demo import step_response, track_circle
-from lfd_envs.physics import Physics, quat_error
-from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, TORQUE_LIMITS, build_panda_model
+from lfd_envs.rotations import quat_error
 
 
 @pytest.fixture

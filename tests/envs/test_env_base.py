@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lfd_envs import LfdEnv, execute
+from lfd_envs.domains.reach import ReachTask
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
-from lfd_envs.tasks import ReachTask
 from tests.conftest import make_reach_env
 
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from lfd_envs.controllers import cartesian_impedance_torques
+from lfd_envs.control.impedance import cartesian_impedance_torques
 from lfd_envs.physics import Physics
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, TORQUE_LIMITS, VELOCITY_LIMITS, panda
 from lfd_envs.robot.kinematics import dh_transform, flange_pose, forward_kinematics

@@ -7,19 +7,17 @@ import numpy as np
 import pytest
 
 from lfd_envs import execute
-from lfd_envs.data import PouringDatabase, database_contexts, make_pouring_database
-from lfd_envs.oracles.pouring import demonstration_movement
-from lfd_envs.records import Trajectory
-from lfd_envs.tasks import pouring
-from lfd_envs.tasks.pouring import (
-    MAX_BALLS,
-    MUG_FULL,
-    PouringTask,
-    euler_to_matrix,
-    matrix_to_euler,
-    measured_tilt,
-    tilt_pose,
+from lfd_envs.domains.pouring import scene as pouring
+from lfd_envs.domains.pouring.database import (
+    PouringDatabase,
+    database_contexts,
+    make_pouring_database,
 )
+from lfd_envs.domains.pouring.oracle import demonstration_movement
+from lfd_envs.domains.pouring.scene import MAX_BALLS, MUG_FULL, measured_tilt, tilt_pose
+from lfd_envs.domains.pouring.task import PouringTask
+from lfd_envs.records import Trajectory
+from lfd_envs.rotations import euler_to_matrix, matrix_to_euler
 
 
 @pytest.fixture(scope="module")
@@ -142,6 +140,6 @@ def test_database_build_save_load_and_split_independence(tmp_path) -> None:
 
 def test_physics_options_are_validated() -> None:
     with pytest.raises(ValueError, match="ball_joints must be"):
-        pouring.PouringPhysics(ball_joints="ball")
+        pouring.BallSettings(ball_joints="ball")
     with pytest.raises(ValueError, match="context_dims must be 1, 2 or 3"):
         PouringTask(4)

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from lfd_envs.control.reference import Reference, hold
 from lfd_envs.records import (
     JOINT_COLUMNS,
     TCP_POSITION_COLUMNS,
@@ -14,7 +15,6 @@ from lfd_envs.records import (
     Rollout,
     Trajectory,
 )
-from lfd_envs.reference import Reference, hold
 
 
 def test_trajectory_is_read_only_and_copies_its_input() -> None:

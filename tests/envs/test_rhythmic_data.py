@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfd_envs.data import RhythmicDataset, cut_windows, make_rhythmic_dataset
-from lfd_envs.oracles.rhythmic import HumanVariability, intended_path, slow_drift
+from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
+from lfd_envs.domains.wiping.oracle import HumanVariability, intended_path, slow_drift
+from lfd_envs.signals import cut_windows
 
 
 @pytest.fixture(scope="module")

@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 
 from lfd_envs import execute
-from lfd_envs.data import ThrowingDatabase, make_throwing_database, throwing_goals
-from lfd_envs.data.throwing import TRAJECTORY_COLUMNS
-from lfd_envs.oracles.throwing import movement_limits, movement_time, quintic_path
-from lfd_envs.records import JOINT_COLUMNS, Trajectory
-from lfd_envs.robot.panda import TORQUE_LIMITS
-from lfd_envs.tasks.throwing import (
+from lfd_envs.domains.throwing.database import (
+    TRAJECTORY_COLUMNS,
+    ThrowingDatabase,
+    make_throwing_database,
+    throwing_goals,
+)
+from lfd_envs.domains.throwing.oracle import movement_limits, movement_time, quintic_path
+from lfd_envs.domains.throwing.task import (
     CAN_HALF_HEIGHT,
     CAN_RADIUS,
     GOAL_HIGH,
@@ -22,8 +24,9 @@ from lfd_envs.tasks.throwing import (
     RELEASE_TIME,
     START_QPOS,
     evaluation_goals,
-    policy_task_cost,
 )
+from lfd_envs.records import JOINT_COLUMNS, Trajectory
+from lfd_envs.robot.panda import TORQUE_LIMITS
 
 
 @pytest.fixture(scope="module")
@@ -144,14 +147,6 @@ def test_goals_split_between_reach_and_beyond() -> None:
     assert grid.shape == (25, 2)
     np.testing.assert_allclose(grid.min(axis=0), GOAL_LOW)
     np.testing.assert_allclose(grid.max(axis=0), GOAL_HIGH)
-
-
-def test_policy_task_cost_executes_every_goal(env) -> None:
-    goals = np.array([[0.4, 0.0], [0.6, 0.1]])
-    oracle = env.unwrapped.oracle
-    mean, costs = policy_task_cost(env, oracle.place_movement, goals)
-    assert costs.shape == (2,) and mean == pytest.approx(costs.mean())
-    assert np.all(costs < 0.01)
 
 
 def test_invalid_movements_and_goals_are_rejected(env) -> None:

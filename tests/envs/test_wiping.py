@@ -7,9 +7,15 @@ import numpy as np
 import pytest
 
 from lfd_envs import execute
+from lfd_envs.domains.wiping import task as wiping
+from lfd_envs.domains.wiping.task import (
+    CONTACT_HEIGHT,
+    INK_SHAPE,
+    cell_centers,
+    coarse_ink,
+    footprint,
+)
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
-from lfd_envs.tasks import wiping
-from lfd_envs.tasks.wiping import CONTACT_HEIGHT, INK_SHAPE, cell_centers, coarse_ink, footprint
 
 
 @pytest.fixture

@@ -1,0 +1,178 @@
+"""Pouring (thesis chapter 4, Section 4.6.1): the Panda pours balls from a pitcher into a mug.
+
+* :mod:`~lfd_envs.domains.pouring.scene`: constants, geometry and the scene builder;
+* :mod:`~lfd_envs.domains.pouring.physics`: :class:`PouringPhysics`, the scene's queries
+  (pitcher pose, ball counts);
+* :mod:`~lfd_envs.domains.pouring.task`: :class:`PouringTask` (episode, observation,
+  reward, task cost);
+* :mod:`~lfd_envs.domains.pouring.oracle`: :class:`PouringOracle`, the scripted teacher;
+* :mod:`~lfd_envs.domains.pouring.database`: the thesis's demonstration databases.
+
+The factories below are the entry points of ``lfd/PandaPouring{1,2,3}D-v0``; their
+docstrings are the environments' documentation.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from lfd_envs.domains.pouring.database import (
+    PouringDatabase,
+    database_contexts,
+    make_pouring_database,
+)
+from lfd_envs.domains.pouring.oracle import (
+    PouringOracle,
+    TeleoperationVariability,
+    demonstration_movement,
+)
+from lfd_envs.domains.pouring.physics import PouringPhysics
+from lfd_envs.domains.pouring.scene import BallSettings
+from lfd_envs.domains.pouring.task import DEMONSTRATION_SAMPLES, PouringTask
+from lfd_envs.environment import LfdEnv
+
+_CONTEXTS = {
+    1: "| 0 | pitcher fill (``round(100 c)`` balls; the target is a full mug, 50 balls) "
+    "| 1 | [0.05, 1] |",
+    2: "| 0 | pitcher fill (``round(100 c)`` balls) | 1 | [0.05, 1] |\n"
+    "| 1 | desired mug fill (target ``round(50 c)`` balls) | 1 | [0.05, 1] |",
+    3: "| 0 | pitcher fill (``round(100 c)`` balls) | 1 | [0.05, 1] |\n"
+    "| 1 | desired mug fill (target ``round(50 c)`` balls) | 1 | [0.05, 1] |\n"
+    "| 2 | grasp height (fraction of the pitcher's height from its base) | 1 | [0, 1] |",
+}
+_ACTIONS = {
+    False: "| 0 | tilt target ``(a + 1) / 2 * 2.8``, reached at <= 1.5 rad/s | rad | [-1, 1] |",
+    True: "| 0-2 | pouring-edge target: start + 0.15 a, reached at <= 0.3 m/s | m | [-1, 1] |\n"
+    "| 3-5 | roll, pitch, yaw target: start + 2.8 a, reached at <= 1.5 rad/s | rad | [-1, 1] |",
+}
+_MOVEMENTS = {
+    False: "column ``tilt`` (rad, in [0, 2.8], accepted 0.2 rad beyond): the pitcher's tilt "
+    "about its pouring edge, which stays above the mug",
+    True: "columns ``pivot_x, pivot_y, pivot_z`` (m, the pouring edge) and ``roll, pitch, "
+    "yaw`` (rad, extrinsic x-y-z angles of the pitcher frame, upright = 0; pouring is a "
+    "negative pitch, about world y)",
+}
+
+_DOC = """``lfd/PandaPouring{dims}D-v0``: pour a desired amount of balls from a held pitcher.
+
+## Description
+The Panda holds a square pitcher (inner 8.4 x 8.4 x 15 cm, a lid with a 5 x 4.5 cm spout
+notch) rigidly in its hand, filled with up to 100 rigid balls of 1 cm radius standing for
+liquid, and pours them into a mug (inner radius 4 cm, height 7.5 cm; "full" = 50 balls,
+about 60 reach the brim) on a stand in front of it. Thesis chapter 4, Section 4.6.1 (the
+thesis used rigid spheres because PyBullet has no fluids). The pour of rigid balls is
+chaotic: the count of one movement changes by a ball or two under 1e-6 rad perturbations.
+The movement (``lfd_envs.execute``) is {movement}; the robot tracks it with the
+Cartesian impedance controller. A movement lasts 6 s (100 samples in the databases), then
+its last pose is held for 1 s before the balls are counted.
+
+## Context
+| index | meaning | unit | range |
+|---|---|---|---|
+{contexts}
+
+## Action Space
+``Box(-1, 1, ({n_action},), float32)``, one action per 0.04 s:
+
+| index | meaning | unit | range |
+|---|---|---|---|
+{actions}
+
+## Observation Space
+``Box(({n_obs},), float32)``:
+
+| index | meaning | unit | range |
+|---|---|---|---|
+| 0-2 | pouring-edge position (world) | m | [-1.5, 1.5] |
+| 3-5 | pitcher roll, pitch, yaw (extrinsic x-y-z, upright = 0) | rad | [-pi, pi] |
+| 6-8 | pouring-edge velocity (world) | m/s | [-5, 5] |
+| 9-15 | joint angles joint1 ... joint7 | rad | joint limits |
+| 16 | balls in the mug / 50 | 1 | [0, 2] |
+| 17 | balls left in the pitcher / 100 | 1 | [0, 1] |
+| 18 | balls spilled / 100 | 1 | [0, 1] |
+| 19 | target / 50 | 1 | [0, 1] |
+| {context_rows} | the context (see Context) | 1 | the context box |
+
+## Rewards
+``progress``: the decrease of ``|balls in mug - target| / 50`` during the step (in
+``info["reward_progress"]``), so the return of an episode is ``(target - task_cost) / 50``.
+
+## Starting State
+The hand at one common start pose (1D, 2D: the pitcher upright, its pouring edge above the
+mug's near rim; 3D: the same hand pose 10 cm further in +x, the pitcher held at the
+context's grasp height), at rest; the balls settled in the pitcher (the same for every
+episode with the same fill). The reset seed only samples a context when none is given.
+
+## Episode End
+Never terminated; truncated after 7 s (175 steps). Task cost: ``|balls in mug - target|``
+(the thesis's l2 norm on the count). ``info`` at the end: ``balls_in_mug``,
+``balls_spilled``, ``balls_left``, ``balls_lost`` (outside the world: 0 in a sound
+simulation), ``target``, ``balls_initial``, ``is_success`` (within 2 balls).
+
+## Arguments
+``gym.make("lfd/PandaPouring{dims}D-v0", ball_settings=None, render_mode=None, width=480,
+height=480, camera=None)``: ``ball_settings`` a ``BallSettings`` (ball joints, contacts,
+solver, time step); the renderer's mode, image size and camera (``"front"`` by default,
+also ``"pour_view"``).
+``reset(options={{"context": c}})`` sets the context.
+
+## Version History
+* v0: initial version (rigid balls).
+"""
+
+
+def _document(dims: int) -> str:
+    six_dof = dims == 3
+    n_obs = 20 + dims
+    rows = "20" if dims == 1 else f"20-{19 + dims}"
+    return _DOC.format(
+        dims=dims,
+        movement=_MOVEMENTS[six_dof],
+        contexts=_CONTEXTS[dims],
+        n_action=6 if six_dof else 1,
+        actions=_ACTIONS[six_dof],
+        n_obs=n_obs,
+        context_rows=rows,
+    )
+
+
+def make_pouring(
+    context_dims: int, *, ball_settings: BallSettings | None = None, **env_kwargs: Any
+) -> LfdEnv:
+    """A pouring env with ``context_dims`` context dimensions (see the factories below)."""
+    task = PouringTask(context_dims, ball_settings=ball_settings)
+    return LfdEnv(task, oracle=PouringOracle, **env_kwargs)
+
+
+def make_pouring_1d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_pouring(1, **kwargs)
+
+
+def make_pouring_2d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_pouring(2, **kwargs)
+
+
+def make_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_pouring(3, **kwargs)
+
+
+make_pouring_1d.__doc__ = _document(1)
+make_pouring_2d.__doc__ = _document(2)
+make_pouring_3d.__doc__ = _document(3)
+
+__all__ = [
+    "DEMONSTRATION_SAMPLES",
+    "BallSettings",
+    "PouringDatabase",
+    "PouringOracle",
+    "PouringPhysics",
+    "PouringTask",
+    "TeleoperationVariability",
+    "database_contexts",
+    "demonstration_movement",
+    "make_pouring",
+    "make_pouring_1d",
+    "make_pouring_2d",
+    "make_pouring_3d",
+    "make_pouring_database",
+]

@@ -1,0 +1,207 @@
+"""Demonstration databases of the pouring tasks (thesis Section 4.6.1).
+
+* 1D: 100 demonstrations at the pitcher fills ``c = 0.05 + 0.95 k / 99``, k = 0..99;
+* 2D: a 20 x 20 grid, ``0.05 + 0.95 i / 19`` for both the pitcher and the mug fill
+  (the thesis's formula prints 99 for 19, which would not make a 20-point grid);
+* 3D: demonstrations are generated on request (:func:`make_pouring_database` with
+  explicit contexts).
+
+Each entry is the oracle's *recorded* movement resampled to 100 samples over the 6 s
+movement (:func:`lfd_envs.domains.pouring.oracle.demonstration_movement`) with its outcome.
+The demonstration at index ``k`` uses the random stream ``default_rng([seed, k])``,
+so a database does not depend on how it was split between processes.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from joblib import Parallel, delayed
+from numpy.typing import ArrayLike, NDArray
+
+from lfd_envs.context_box import ContextBox
+from lfd_envs.domains.pouring.oracle import demonstration_movement
+from lfd_envs.domains.pouring.scene import POSE_COLUMNS, TILT_COLUMN
+from lfd_envs.environment import unwrap
+from lfd_envs.storage import load_arrays, save_arrays
+
+OUTCOME_KEYS = (
+    "balls_in_mug",
+    "balls_spilled",
+    "balls_left",
+    "balls_lost",
+    "target",
+    "balls_initial",
+)
+
+
+def database_contexts(dims: int) -> NDArray[np.float64]:
+    """The thesis's database contexts: (100, 1) for 1D, (400, 2) for 2D.
+
+    ``0.05 + 0.95 k / (n - 1)`` per dimension (:meth:`ContextBox.grid`).
+    """
+    if dims in (1, 2):
+        box = ContextBox(np.full(dims, 0.05), np.ones(dims))
+        return box.grid(100 if dims == 1 else 20)
+    raise ValueError(
+        "the thesis has databases for 1D and 2D only; 3D demonstrations are made on "
+        f"request, found dims={dims}"
+    )
+
+
+@dataclass(frozen=True)
+class PouringDatabase:
+    """Demonstrations of one pouring environment.
+
+    Attributes
+    ----------
+    dims : int
+        Context dimension (1, 2 or 3).
+    contexts : ndarray of shape (n, dims)
+    time : ndarray of shape (T,)
+        Sample times of the movements (s).
+    columns : tuple of str
+        Movement columns (``("tilt",)`` or the 6-D pose).
+    movements : ndarray of shape (n, T, D)
+        Recorded movements resampled to ``T`` samples.
+    task_costs : ndarray of shape (n,)
+    outcomes : Mapping[str, ndarray of shape (n,)]
+        Ball counts (see :data:`OUTCOME_KEYS`).
+    metadata : Mapping[str, Any]
+    """
+
+    dims: int
+    contexts: NDArray[np.float64]
+    time: NDArray[np.float64]
+    columns: tuple[str, ...]
+    movements: NDArray[np.float64]
+    task_costs: NDArray[np.float64]
+    outcomes: Mapping[str, NDArray[np.int64]]
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("contexts", "time", "movements", "task_costs"):
+            array = np.array(getattr(self, name), dtype=np.float64)
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
+        object.__setattr__(self, "columns", tuple(self.columns))
+        object.__setattr__(
+            self, "outcomes", MappingProxyType({k: np.asarray(v) for k, v in self.outcomes.items()})
+        )
+        object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    def __len__(self) -> int:
+        return int(self.contexts.shape[0])
+
+    def feasible(self, margin: int = 5) -> NDArray[np.bool_]:
+        """Contexts whose pitcher holds at least ``margin`` balls more than the target."""
+        return np.asarray(self.outcomes["balls_initial"] >= self.outcomes["target"] + margin)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the database as a compressed npz (see :mod:`lfd_envs.storage`)."""
+        arrays = {
+            "contexts": np.asarray(self.contexts),
+            "time": np.asarray(self.time),
+            "movements": np.asarray(self.movements),
+            "task_costs": np.asarray(self.task_costs),
+            **{f"outcome_{k}": np.asarray(v) for k, v in self.outcomes.items()},
+        }
+        metadata = {**self.metadata, "kind": f"pouring-{self.dims}d", "columns": list(self.columns)}
+        return save_arrays(path, arrays, metadata)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> PouringDatabase:
+        """Read a database written by :meth:`save`."""
+        arrays, metadata = load_arrays(path)
+        kind = str(metadata.get("kind", ""))
+        if not kind.startswith("pouring-"):
+            raise ValueError(f"{path} holds a {kind!r} dataset, expected a pouring database")
+        dims = int(kind.removeprefix("pouring-").removesuffix("d"))
+        outcomes = {
+            k.removeprefix("outcome_"): v for k, v in arrays.items() if k.startswith("outcome_")
+        }
+        columns = tuple(metadata.pop("columns"))
+        return cls(
+            dims,
+            arrays["contexts"],
+            arrays["time"],
+            columns,
+            arrays["movements"],
+            arrays["task_costs"],
+            outcomes,
+            metadata,
+        )
+
+
+def _demonstrate(
+    dims: int, contexts: NDArray[np.float64], indices: Sequence[int], seed: int
+) -> list[dict[str, Any]]:
+    """Worker: the oracle's demonstrations at ``contexts[indices]`` (a fresh env per process)."""
+    env = gym.make(f"lfd_envs:lfd/PandaPouring{dims}D-v0")
+    base = unwrap(env)
+    oracle = base.oracle
+    if oracle is None:
+        raise RuntimeError(f"PandaPouring{dims}D-v0 was registered without an oracle")
+    out = []
+    for index in indices:
+        rng = np.random.default_rng([seed, int(index)])
+        demonstration = oracle.demonstrate(contexts[index], rng)
+        movement = demonstration_movement(demonstration.trajectory, base.task.movement_columns)
+        out.append(
+            {
+                "index": int(index),
+                "time": np.asarray(movement.time),
+                "movement": np.asarray(movement.values),
+                "task_cost": demonstration.task_cost,
+                **{k: int(demonstration.info[k]) for k in OUTCOME_KEYS},
+            }
+        )
+    env.close()
+    return out
+
+
+def make_pouring_database(
+    dims: int, *, contexts: ArrayLike | None = None, seed: int = 0, n_jobs: int = 1
+) -> PouringDatabase:
+    """Record the oracle's demonstrations at ``contexts`` (the thesis's grid by default).
+
+    Parameters
+    ----------
+    dims : {1, 2, 3}
+        Which environment.
+    contexts : array-like of shape (n, dims), optional
+        Required for 3D; :func:`database_contexts` otherwise.
+    seed : int, default 0
+        Seeds the teacher's variability (1D); entry ``k`` uses ``default_rng([seed, k])``.
+    n_jobs : int, default 1
+        Processes (joblib).
+    """
+    chosen = (
+        database_contexts(dims)
+        if contexts is None
+        else np.atleast_2d(np.asarray(contexts, dtype=np.float64))
+    )
+    if chosen.shape[1] != dims:
+        raise ValueError(f"contexts have shape {chosen.shape}, expected (n, {dims})")
+    chunks = [list(range(k, len(chosen), max(n_jobs, 1))) for k in range(max(n_jobs, 1))]
+    results = Parallel(n_jobs=n_jobs)(
+        delayed(_demonstrate)(dims, chosen, chunk, seed) for chunk in chunks if chunk
+    )
+    rows = sorted((row for part in results for row in part), key=lambda row: row["index"])
+    return PouringDatabase(
+        dims=dims,
+        contexts=chosen,
+        time=rows[0]["time"],
+        columns=POSE_COLUMNS if dims == 3 else (TILT_COLUMN,),
+        movements=np.stack([row["movement"] for row in rows]),
+        task_costs=np.array([row["task_cost"] for row in rows]),
+        outcomes={k: np.array([row[k] for row in rows]) for k in OUTCOME_KEYS},
+        metadata={"seed": seed, "n": len(rows), "samples": int(rows[0]["time"].size)},
+    )

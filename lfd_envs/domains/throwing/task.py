@@ -1,0 +1,347 @@
+"""Waste-throwing world of thesis chapter 5 (Section 5.5.1): put or throw a can on a goal.
+
+The Panda stands on the floor holding a drinks can from above (the can hangs below the
+fingers, its axis along the tool axis). In front of it a goal space G lies on the floor,
+partly within reach (the can can be put down there) and partly beyond it (the can must
+be thrown). The gripper opens at one fixed time step shared by every movement
+(:data:`RELEASE_STEP`), so a movement is fully described by the 7 joint angles; the
+recorded trajectory holds the 7 joint angles and the can's 3-D position, as in the
+thesis, besides the tcp.
+
+Holding: a **weld** equality between the hand and the can, switched off at the release
+step (the fingers open at the same time, visually); the can never collides with the
+robot, only with the floor. Contacts of the can are frictional with rolling friction
+(``condim`` 6) so that a landing can rolls a little and stops, like a dented can on
+carpet, instead of rolling away.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from lfd_envs.context_box import ContextBox
+from lfd_envs.control.reference import Reference, Setpoints
+from lfd_envs.control.tracking import ControllerSettings
+from lfd_envs.physics import Physics
+from lfd_envs.records import JOINT_COLUMNS, Trajectory
+from lfd_envs.robot import JOINT_LIMITS, VELOCITY_LIMITS, panda
+from lfd_envs.robot.panda import PandaHandles
+from lfd_envs.task import MovementSpec, Task
+
+CONTROL_RATE = 240.0  # (Hz) of the movement, as the thesis's database
+N_MOVEMENT = 639  # samples of a movement (thesis T)
+MOVEMENT_DURATION = (N_MOVEMENT - 1) / CONTROL_RATE  # (s) 2.658
+RELEASE_STEP = 420  # the gripper opens at this sample of every movement (1.75 s)
+RELEASE_TIME = RELEASE_STEP / CONTROL_RATE
+EPISODE_DURATION = 5.0  # (s) longest episode: the movement, flight and roll
+CAN_RADIUS = 0.033  # (m) a 330 ml drinks can
+CAN_HALF_HEIGHT = 0.061  # (m)
+CAN_MASS = 0.015  # (kg) empty aluminium
+#: Can centre beyond the tcp along the tool axis (m): the fingers hold it near its top.
+CAN_IN_TCP = 0.02
+CAN_FRICTION = (1.0, 0.01, 0.003)  # sliding, torsional (m), rolling (m)
+CAN_CONTYPE = 4  # collides with the world (conaffinity 1) only, never with the robot
+CAN_CONAFFINITY = 1
+GOAL_LOW = np.array([0.30, -0.35])  # (m) world x, y of the goal space G on the floor
+GOAL_HIGH = np.array([1.30, 0.35])
+#: Goals closer than this to the robot's axis can be reached by putting the can down
+#: (the oracle places there and throws beyond).
+PLACE_RADIUS = 0.70
+REST_SPEED = 0.02  # (m/s) the can rests below this speed ...
+REST_ANGULAR_SPEED = 0.3  # (rad/s) ... and this angular speed ...
+REST_DURATION = 0.1  # (s) ... held this long
+FLIGHT_THRESHOLD = 0.08  # (s) of free fall after release beyond which a movement threw
+CAN_COLUMNS: tuple[str, ...] = ("can_x", "can_y", "can_z")
+#: Start posture (rad): the arm in the x-z plane, the can held in front, 0.75 m high.
+#: Chosen (by a grid search) so that every placing and throwing movement of the oracle
+#: leaves it within 90 % of the joint velocity limits.
+START_QPOS = np.array([0.0, -0.6, 0.0, -1.8, 0.0, 1.7, np.pi / 4])
+
+
+class ThrowingTask(Task):
+    """Bring a held can to a goal on the floor: put it down there, or throw it.
+
+    The environment's documentation (spaces, rewards, episode end) is that of
+    :func:`lfd_envs.domains.throwing.make_throwing`, the entry point of
+    ``lfd/PandaThrowing-v0``.
+    """
+
+    name = "PandaThrowing"
+    physics_dt = 1.0 / 480.0
+    control_dt = 1.0 / CONTROL_RATE
+    episode_duration = EPISODE_DURATION
+    controller = "joint"
+    worst_cost = 2.0
+    default_camera = "side"
+
+    def __init__(self) -> None:
+        self.goal = (GOAL_LOW + GOAL_HIGH) / 2
+        self._command = START_QPOS.copy()
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.released = False
+        self.release_time = float("nan")
+        self.landing_time = float("nan")
+        self._rest_since: float | None = None
+        self._previous_distance = 0.0
+
+    # ----------------------------------------------------------------- spaces
+    @property
+    def context_space(self) -> spaces.Box:  # noqa: D102
+        return spaces.Box(GOAL_LOW, GOAL_HIGH, dtype=np.float64)
+
+    @property
+    def observation_space(self) -> spaces.Box:  # noqa: D102
+        low = np.concatenate(
+            [
+                JOINT_LIMITS[:, 0],
+                -3 * VELOCITY_LIMITS,
+                [-3.0, -3.0, -0.5],
+                [-20.0] * 3,
+                GOAL_LOW,
+                [0.0, 0.0],
+            ]
+        )
+        high = np.concatenate(
+            [
+                JOINT_LIMITS[:, 1],
+                3 * VELOCITY_LIMITS,
+                [3.0, 3.0, 3.0],
+                [20.0] * 3,
+                GOAL_HIGH,
+                [EPISODE_DURATION / MOVEMENT_DURATION, 1.0],
+            ]
+        )
+        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+    @property
+    def action_space(self) -> spaces.Box:  # noqa: D102
+        return spaces.Box(-1.0, 1.0, (7,), dtype=np.float32)
+
+    @property
+    def movement_spec(self) -> MovementSpec:
+        """The 7 joint angles within their limits (+-1 mrad), 639 samples at 240 Hz."""
+        return MovementSpec(
+            JOINT_COLUMNS,
+            JOINT_LIMITS[:, 0],
+            JOINT_LIMITS[:, 1],
+            np.arange(N_MOVEMENT) / CONTROL_RATE,
+            tolerance=1e-3,
+        )
+
+    # ------------------------------------------------------------------ scene
+    def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
+        """The can (free body, welded to the hand), the goal area and a camera."""
+        can = spec.worldbody.add_body(name="can", pos=[0.3, 0.0, 0.4])
+        can.add_freejoint(name="can")
+        can.add_geom(
+            name="can",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[CAN_RADIUS, CAN_HALF_HEIGHT, 0.0],
+            mass=CAN_MASS,
+            condim=6,
+            friction=list(CAN_FRICTION),
+            contype=CAN_CONTYPE,
+            conaffinity=CAN_CONAFFINITY,
+            rgba=[0.75, 0.1, 0.1, 1.0],
+        )
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_WELD,
+            name="grasp",
+            name1=robot.hand,
+            name2="can",
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            # anchor (3), pose of the can in the hand (pos 3, quat 4), torquescale, unused
+            data=[0.0, 0.0, 0.0, 0.0, 0.0, panda.TCP_OFFSET + CAN_IN_TCP]
+            + [1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+            solref=[0.005, 1.0],
+        )
+        centre = (GOAL_LOW + GOAL_HIGH) / 2
+        half = (GOAL_HIGH - GOAL_LOW) / 2
+        spec.worldbody.add_geom(
+            name="goal_space",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[*half, 0.0005],
+            pos=[*centre, 0.0005],
+            contype=0,
+            conaffinity=0,
+            rgba=[0.6, 0.6, 0.6, 0.5],
+        )
+        spec.worldbody.add_site(
+            name="goal",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[0.03, 0.001, 0.0],
+            pos=[*centre, 0.002],
+            rgba=[0.1, 0.7, 0.2, 0.9],
+        )
+        spec.worldbody.add_camera(
+            name="side", pos=[0.7, -2.6, 1.3], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.45, 0.9]
+        )
+
+    def _ids(self, model: mujoco.MjModel) -> tuple[int, int, int, int, int]:
+        can_body = model.body("can").id
+        joint = model.joint("can")
+        return (
+            can_body,
+            int(joint.qposadr[0]),
+            int(joint.dofadr[0]),
+            model.equality("grasp").id,
+            model.geom("can").id,
+        )
+
+    def initialize_episode(
+        self,
+        physics: Physics,
+        context: NDArray[np.float64],
+        rng: np.random.Generator,
+        options: Mapping[str, Any],
+    ) -> None:
+        """Arm at the start posture holding the can (weld on, fingers closed on it)."""
+        model, data = physics.model, physics.data
+        self.goal = np.array(context, dtype=np.float64)
+        self._reset_state()
+        self._command = START_QPOS.copy()
+        can_body, qadr, vadr, weld, _ = self._ids(model)
+        model.site_pos[model.site("goal").id, :2] = self.goal
+        physics.set_arm_qpos(START_QPOS)
+        physics.set_gripper(CAN_RADIUS)
+        data.eq_active[weld] = 1
+        tcp = physics.tcp_pos()
+        axis = physics.site_xmat(physics.robot.tcp_site)[:, 2]
+        data.qpos[qadr : qadr + 3] = tcp + CAN_IN_TCP * axis
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, physics.site_xmat(physics.robot.tcp_site).ravel())
+        data.qpos[qadr + 3 : qadr + 7] = quat
+        data.qvel[vadr : vadr + 6] = 0.0
+        mujoco.mj_forward(model, data)
+        self._can = (can_body, qadr, vadr, weld)
+        self._previous_distance = self.floor_distance(physics)
+
+    # ------------------------------------------------------------------- loop
+    def controller_settings(self, physics: Physics) -> ControllerSettings:
+        """Stiffer joint PD than the default, for fast throws (acceleration fed forward)."""
+        return _SETTINGS
+
+    def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
+        """Track the joint angles (validated against the joint limits)."""
+        self.movement_values(movement)
+        return Reference(movement.select(JOINT_COLUMNS))
+
+    def action_reference(
+        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+    ) -> Reference:
+        """Move each joint's command toward its target at most at its velocity limit."""
+        begin = self._command.copy()
+        centre, half = JOINT_LIMITS.mean(axis=1), np.diff(JOINT_LIMITS, axis=1)[:, 0] / 2
+        target = centre + half * action
+        limit = VELOCITY_LIMITS * (t1 - t0)
+        self._command = begin + np.clip(target - begin, -limit, limit)
+        return self.segment_reference(physics, begin, self._command, t0, t1)
+
+    def after_substep(self, physics: Physics) -> None:
+        """Release at the release time; watch for the landing and for rest."""
+        data = physics.data
+        can_body, _, vadr, weld = self._can
+        t = physics.time
+        if not self.released:
+            if t >= RELEASE_TIME - 1e-9:
+                data.eq_active[weld] = 0
+                physics.command_gripper(panda.FINGER_STROKE)
+                self.released = True
+                self.release_time = t
+            return
+        if np.isnan(self.landing_time) and self._touches_floor(physics):
+            self.landing_time = t
+        speed = np.linalg.norm(data.qvel[vadr : vadr + 3])
+        angular = np.linalg.norm(data.qvel[vadr + 3 : vadr + 6])
+        if speed < REST_SPEED and angular < REST_ANGULAR_SPEED:
+            if self._rest_since is None:
+                self._rest_since = t
+        else:
+            self._rest_since = None
+
+    def _touches_floor(self, physics: Physics) -> bool:
+        geom = self._ids(physics.model)[4]
+        contacts = physics.data.contact[: physics.data.ncon]
+        return bool(np.any((contacts.geom1 == geom) | (contacts.geom2 == geom)))
+
+    def at_rest(self, physics: Physics) -> bool:
+        """Whether the released can has rested for :data:`REST_DURATION`."""
+        return (
+            self.released
+            and self._rest_since is not None
+            and physics.time - self._rest_since >= REST_DURATION - 1e-9
+        )
+
+    def should_terminate(self, physics: Physics) -> bool:  # noqa: D102
+        return physics.time >= MOVEMENT_DURATION - 1e-9 and self.at_rest(physics)
+
+    # ---------------------------------------------------------------- outcome
+    def can_position(self, physics: Physics) -> NDArray[np.float64]:
+        """World position of the can's centre (m)."""
+        return physics.data.xpos[self._can[0]].copy()
+
+    def floor_distance(self, physics: Physics) -> float:
+        """Distance on the floor between the can's centre and the goal (m)."""
+        return float(np.linalg.norm(self.can_position(physics)[:2] - self.goal))
+
+    def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
+        vadr = self._can[2]
+        return np.concatenate(
+            [
+                physics.arm_qpos(),
+                physics.arm_qvel(),
+                self.can_position(physics),
+                physics.data.qvel[vadr : vadr + 3],
+                self.goal,
+                [physics.time / MOVEMENT_DURATION, float(self.released)],
+            ]
+        )
+
+    def get_reward(self, physics: Physics) -> dict[str, float]:
+        """Decrease of the can-goal distance on the floor during the step (m)."""
+        distance = self.floor_distance(physics)
+        progress = self._previous_distance - distance
+        self._previous_distance = distance
+        return {"progress": progress}
+
+    def task_cost(self, physics: Physics) -> float:  # noqa: D102
+        return self.floor_distance(physics)
+
+    def outcome(self, physics: Physics) -> dict[str, Any]:  # noqa: D102
+        flight = self.landing_time - self.release_time
+        return {
+            "final_position": self.can_position(physics).tolist(),
+            "goal": self.goal.tolist(),
+            "mode": "thrown" if not flight <= FLIGHT_THRESHOLD else "placed",
+            "landing_time": self.landing_time,
+            "flight_time": flight,
+            "can_at_rest": self.at_rest(physics),
+            "is_success": bool(self.floor_distance(physics) < 0.05),
+        }
+
+    def record(self, physics: Physics) -> dict[str, float]:
+        """Robot state and the can's position."""
+        row = super().record(physics)
+        row.update(zip(CAN_COLUMNS, self.can_position(physics).tolist(), strict=True))
+        return row
+
+
+def evaluation_goals(n_per_side: int = 5) -> NDArray[np.float64]:
+    """The thesis's evaluation grid: ``n x n`` goals evenly spread over G (corners included)."""
+    return ContextBox(GOAL_LOW, GOAL_HIGH).grid(n_per_side)
+
+
+#: Joint gains of the throwing task: stiffer than Franka's joint-impedance example so
+#: that the recorded joint angles follow the commanded ones closely at throwing speeds.
+_SETTINGS = ControllerSettings(
+    joint_stiffness=np.array([1500.0, 1500.0, 1500.0, 1500.0, 600.0, 400.0, 100.0]),
+    joint_damping=np.array([80.0, 80.0, 80.0, 80.0, 30.0, 25.0, 10.0]),
+)

@@ -1,0 +1,401 @@
+"""Rhythmic world of thesis chapter 3: wiping ink off a whiteboard lying flat on a table.
+
+The whiteboard lies **flat** on the table the robot stands on (board normal = world
++z), so that the impedance controller presses the eraser with a constant force
+against gravity-free contact geometry and the "low rotational stiffness about the
+board normal" of thesis 3.5.4 is a low stiffness about world z.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from lfd_envs.control.ik import solve_ik
+from lfd_envs.control.impedance import ImpedanceGains
+from lfd_envs.control.reference import Reference, Setpoints
+from lfd_envs.control.tracking import ControllerSettings
+from lfd_envs.physics import Physics
+from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
+from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
+from lfd_envs.robot.panda import PandaHandles
+from lfd_envs.task import Task
+
+BOARD_CENTER = np.array([0.5, 0.0])  # (m) world x, y of the board centre
+BOARD_HALF_SIZE = np.array([0.17, 0.28, 0.01])  # (m) half extents of the board
+BOARD_TOP = 2 * BOARD_HALF_SIZE[2]  # (m) height of the writing surface
+INK_SHAPE = (20, 40)  # cells along world x and y
+CELL_SIZE = 0.01  # (m)
+#: World x and y of the ink area's lower corner; the area is 0.20 m x 0.40 m.
+INK_ORIGIN = BOARD_CENTER - CELL_SIZE * np.array(INK_SHAPE) / 2
+ERASER_HALF_SIZE = np.array([0.06, 0.025, 0.015])  # (m) long axis along the tool's x
+#: Distance from the tcp to the eraser's wiping face along the tool axis (m).
+ERASER_FACE_OFFSET = 2 * ERASER_HALF_SIZE[2]
+#: Tcp height at which the eraser face touches the board (m).
+CONTACT_HEIGHT = BOARD_TOP + ERASER_FACE_OFFSET
+ERASE_FORCE = 2.0  # (N) pressure force above which the cells under the eraser are erased
+#: (s) time constant of the eraser's pressure: the low-pass filtered contact force. A
+#: rigid contact in MuJoCo chatters at the micrometre scale when it slides (the force
+#: alternates between 0 and twice its mean from one 2 ms step to the next), which a
+#: felt eraser would average out.
+PRESSURE_TIME_CONSTANT = 0.01
+ERASER_SOLREF = (0.05, 1.0)  # soft felt pad: a 50 ms contact time constant
+PRESS_FORCE = 10.0  # (N) pressing force added along -z by shifting the set-point
+STIFFNESS = np.array([1500.0, 1500.0, 1000.0, 120.0, 120.0, 5.0])  # (N/m, N m/rad)
+MAX_STEP = 0.02  # (m) largest set-point change per step (0.4 m/s at 20 Hz)
+CONTEXT_LOW = np.array([0.35, -0.22, CONTACT_HEIGHT + 0.05])
+CONTEXT_HIGH = np.array([0.65, 0.22, CONTACT_HEIGHT + 0.25])
+COARSE_SHAPE = (4, 8)  # blocks of the ink summary in the observation
+ERASER_GEOM = "eraser"
+INK_RGBA = (0.05, 0.1, 0.45, 1.0)
+BOARD_GEOM = "whiteboard"
+
+
+def cell_centers() -> NDArray[np.float64]:
+    """World (x, y) of every ink cell centre, shape (20, 40, 2)."""
+    ix, iy = np.meshgrid(np.arange(INK_SHAPE[0]), np.arange(INK_SHAPE[1]), indexing="ij")
+    return INK_ORIGIN + CELL_SIZE * (np.stack([ix, iy], axis=-1) + 0.5)
+
+
+def random_ink(rng: np.random.Generator, shape: tuple[int, int] = INK_SHAPE) -> NDArray[np.bool_]:
+    """A seeded pattern of marker strokes: 4-8 thick segments across the ink area.
+
+    Returns
+    -------
+    ndarray of bool, shape ``shape``
+        True where there is ink; at least 10 % of the cells are inked.
+    """
+    rows, cols = np.meshgrid(np.arange(shape[0]) + 0.5, np.arange(shape[1]) + 0.5, indexing="ij")
+    points = np.stack([rows, cols], axis=-1)
+    while True:
+        ink = np.zeros(shape, dtype=bool)
+        for _ in range(int(rng.integers(4, 9))):
+            start = rng.uniform([0, 0], shape)
+            end = rng.uniform([0, 0], shape)
+            width = rng.uniform(1.0, 2.5)  # half-thickness in cells
+            segment = end - start
+            length2 = max(float(segment @ segment), 1e-9)
+            along = np.clip(((points - start) @ segment) / length2, 0.0, 1.0)
+            nearest = start + along[..., None] * segment
+            ink |= np.linalg.norm(points - nearest, axis=-1) <= width
+        if ink.mean() >= 0.1:
+            return ink
+
+
+def footprint(
+    center: NDArray[np.float64], axis: NDArray[np.float64], half_size: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Cells whose centre lies under a rectangle on the board, shape (20, 40).
+
+    Parameters
+    ----------
+    center : ndarray of shape (2,)
+        World (x, y) of the rectangle's centre.
+    axis : ndarray of shape (2,)
+        Unit direction of the rectangle's first half-size in the board plane.
+    half_size : ndarray of shape (2,)
+        Half extents along ``axis`` and its perpendicular (m).
+    """
+    offset = cell_centers() - center
+    perpendicular = np.array([-axis[1], axis[0]])
+    return (np.abs(offset @ axis) <= half_size[0]) & (
+        np.abs(offset @ perpendicular) <= half_size[1]
+    )
+
+
+def coarse_ink(ink: NDArray[np.bool_], initial: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Fraction of each block's initial ink that is left, shape (4 * 8,).
+
+    Blocks that had no ink report 0.
+    """
+    by, bx = INK_SHAPE[0] // COARSE_SHAPE[0], INK_SHAPE[1] // COARSE_SHAPE[1]
+    left = ink.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
+    total = initial.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
+    return np.divide(left, total, out=np.zeros_like(left, dtype=float), where=total > 0).ravel()
+
+
+class WipingTask(Task):
+    """Wipe the ink off a whiteboard with an eraser held by the Panda.
+
+    The environment's documentation (spaces, rewards, episode end) is that of
+    :func:`lfd_envs.domains.wiping.make_wiping`, the entry point of ``lfd/PandaWiping-v0``.
+
+    Parameters
+    ----------
+    episode_duration : float, default 20
+        Time limit of an episode (s).
+    press_force : float, default 10
+        Force (N, 0-40) with which the eraser is pressed on the board, by shifting every
+        set-point down by ``press_force / 1000 N/m``.
+    """
+
+    name = "PandaWiping-v0"
+    physics_dt = 0.002
+    control_dt = 0.05
+    controller = "task"
+    worst_cost = 1.0
+    default_camera = "board_view"
+
+    def __init__(self, *, episode_duration: float = 20.0, press_force: float = PRESS_FORCE) -> None:
+        if not episode_duration > 0:
+            raise ValueError(f"episode_duration must be > 0 s, found {episode_duration}")
+        if not 0 <= press_force <= 40:
+            raise ValueError(f"press_force must be in [0, 40] N, found {press_force}")
+        self.episode_duration = float(episode_duration)
+        self.press_force = float(press_force)
+        self.quat = straight_down_quat()
+        self._gains = ImpedanceGains(stiffness=STIFFNESS)
+        self._settings = ControllerSettings(impedance=self._gains)
+        self._press_offset = self.press_force / STIFFNESS[2]
+        self._centers = cell_centers()
+        self.ink = np.zeros(INK_SHAPE, dtype=bool)
+        self.initial_ink = np.zeros(INK_SHAPE, dtype=bool)
+        self._command = np.zeros(3)
+        self._eraser = -1
+        self._board = -1
+        self._stats = np.zeros(4)  # steps, steps in contact, force sum, max force
+        self._previous_left = 1.0
+        self._pressure = 0.0  # (N) low-pass filtered contact force
+
+    # ------------------------------------------------------------------ spaces
+    @property
+    def context_space(self) -> spaces.Box:  # noqa: D102
+        return spaces.Box(CONTEXT_LOW, CONTEXT_HIGH, dtype=np.float64)
+
+    @property
+    def observation_space(self) -> spaces.Box:  # noqa: D102
+        n_blocks = COARSE_SHAPE[0] * COARSE_SHAPE[1]
+        low = np.concatenate(
+            [
+                -1.5 * np.ones(3),
+                -5 * np.ones(3),
+                JOINT_LIMITS[:, 0],
+                -3 * VELOCITY_LIMITS,
+                np.zeros(1 + n_blocks),
+            ]
+        )
+        high = np.concatenate(
+            [
+                1.5 * np.ones(3),
+                5 * np.ones(3),
+                JOINT_LIMITS[:, 1],
+                3 * VELOCITY_LIMITS,
+                np.ones(1 + n_blocks),
+            ]
+        )
+        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+    @property
+    def action_space(self) -> spaces.Box:  # noqa: D102
+        return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+
+    # ------------------------------------------------------------------- scene
+    def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
+        """Add the whiteboard and the eraser (a rigid part of the hand)."""
+        board = spec.worldbody.add_body(name="whiteboard", pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
+        board.add_geom(
+            name=BOARD_GEOM,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(BOARD_HALF_SIZE),
+            rgba=[0.97, 0.97, 0.99, 1.0],
+            friction=[0.3, 0.005, 0.0001],
+            contype=panda.WORLD_CONTYPE,
+            conaffinity=panda.WORLD_CONAFFINITY,
+        )
+        spec.worldbody.add_camera(
+            name="board_view", pos=[1.25, -0.55, 0.75], xyaxes=[0.55, 0.835, 0.0, -0.42, 0.28, 0.86]
+        )
+        hand = spec.body(robot.hand)
+        eraser = hand.add_body(
+            name="eraser", pos=[0.0, 0.0, panda.TCP_OFFSET + ERASER_HALF_SIZE[2]]
+        )
+        radius = ERASER_HALF_SIZE[2]
+        half_length = ERASER_HALF_SIZE[0] - radius
+        eraser.add_geom(
+            name=ERASER_GEOM,
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[-half_length, 0.0, 0.0, half_length, 0.0, 0.0],
+            size=[radius, 0.0, 0.0],
+            rgba=[0.2, 0.35, 0.8, 1.0],
+            mass=0.08,
+            friction=[0.3, 0.005, 0.0001],
+            condim=3,
+            priority=1,
+            solref=list(ERASER_SOLREF),
+            contype=panda.ROBOT_CONTYPE,
+            conaffinity=panda.ROBOT_CONAFFINITY,
+        )
+        eraser.add_site(name="eraser_face", pos=[0.0, 0.0, ERASER_HALF_SIZE[2]], size=[0.004, 0, 0])
+        # One visual tile per ink cell (no collision); its alpha shows the ink left.
+        ink = spec.worldbody.add_body(name="ink")
+        for ix, iy in np.ndindex(*INK_SHAPE):
+            x, y = self._centers[ix, iy]
+            ink.add_geom(
+                name=f"ink_{ix}_{iy}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[x, y, BOARD_TOP + 0.0003],
+                size=[0.48 * CELL_SIZE, 0.48 * CELL_SIZE, 0.0003],
+                rgba=list(INK_RGBA),
+                contype=0,
+                conaffinity=0,
+                group=2,
+            )
+
+    def initialize_episode(
+        self,
+        physics: Physics,
+        context: NDArray[np.float64],
+        rng: np.random.Generator,
+        options: Mapping[str, Any],
+    ) -> None:
+        """Put the tcp at the context (IK, tool down) and lay out the ink."""
+        unknown = set(options) - {"ink"}
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)} for {self.name}; known: ['ink']"
+            )
+        self._eraser = physics.model.geom(ERASER_GEOM).id
+        self._eraser_body = physics.model.body(ERASER_GEOM).id
+        self._board = physics.model.geom(BOARD_GEOM).id
+        self._ink_geoms = physics.model.geom("ink_0_0").id + np.arange(INK_SHAPE[0] * INK_SHAPE[1])
+        self._model = physics.model
+        if options.get("ink") is not None:
+            ink = np.asarray(options["ink"])
+            if ink.shape != INK_SHAPE:
+                raise ValueError(
+                    f"ink has shape {ink.shape}, expected {INK_SHAPE} (cells along x, y)"
+                )
+            ink = ink.astype(bool)
+            if not ink.any():
+                raise ValueError("ink must mark at least one cell")
+        else:
+            ink = random_ink(rng)
+        self.ink = ink.copy()
+        self.initial_ink = ink.copy()
+        self._show_ink()
+        solution = solve_ik(physics.model, context, self.quat, q_init=HOME_QPOS)
+        if not solution.success:
+            raise RuntimeError(f"no IK solution for the start position {context.tolist()}")
+        physics.set_arm_qpos(solution.qpos)
+        physics.set_gripper(0.0)
+        physics.forward()
+        self._command = np.array(context, dtype=np.float64)
+        self._stats = np.zeros(4)
+        self._previous_left = 1.0
+        self._pressure = 0.0
+
+    # -------------------------------------------------------------------- loop
+    def controller_settings(self, physics: Physics) -> ControllerSettings:  # noqa: D102
+        return self._settings
+
+    def _pressed(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        shifted = np.array(positions, dtype=np.float64)
+        shifted[:, 2] -= self._press_offset
+        return shifted
+
+    def action_reference(
+        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+    ) -> Reference:
+        """Move the tcp command by ``action * 2 cm`` (kept inside the workspace) during the step."""
+        begin = self._command.copy()
+        low = np.array([INK_ORIGIN[0] - 0.1, INK_ORIGIN[1] - 0.1, CONTACT_HEIGHT - 0.01])
+        high = np.array([INK_ORIGIN[0] + 0.3, INK_ORIGIN[1] + 0.5, CONTEXT_HIGH[2]])
+        self._command = np.clip(begin + MAX_STEP * np.asarray(action), low, high)
+        positions = self._pressed(np.array([begin, self._command]))
+        values = np.hstack([positions, np.tile(self.quat, (2, 1))])
+        return Reference(
+            Trajectory(np.array([t0, t1]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS),
+            interpolation="linear",
+        )
+
+    def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
+        """Track the movement's tcp positions, pressed down by ``press_force``, tool down."""
+        super().movement_reference(physics, movement)  # validates the columns
+        positions = self._pressed(movement[list(TCP_POSITION_COLUMNS)])
+        return Reference(
+            Trajectory(movement.time, positions, TCP_POSITION_COLUMNS), default_quat=self.quat
+        )
+
+    def contact_force(self, physics: Physics) -> float:
+        """Total normal force (N) between the eraser and the board."""
+        total = 0.0
+        wrench = np.zeros(6)
+        data = physics.data
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            if {contact.geom1, contact.geom2} == {self._eraser, self._board}:
+                mujoco.mj_contactForce(physics.model, data, i, wrench)
+                total += wrench[0]
+        return total
+
+    def after_substep(self, physics: Physics) -> None:
+        """Erase the cells under the eraser while its pressure exceeds 2 N."""
+        blend = min(physics.timestep / PRESSURE_TIME_CONSTANT, 1.0)
+        self._pressure += blend * (self.contact_force(physics) - self._pressure)
+        force = self._pressure
+        self._stats[0] += 1
+        if force > ERASE_FORCE:
+            self._stats[1] += 1
+            self._stats[2] += force
+            self._stats[3] = max(self._stats[3], force)
+            # The body's x axis is the eraser's long axis (the capsule geom's frame has
+            # its z axis along the capsule instead).
+            xmat = physics.data.xmat[self._eraser_body].reshape(3, 3)
+            axis = xmat[:2, 0] / (np.linalg.norm(xmat[:2, 0]) or 1.0)
+            center = physics.data.xpos[self._eraser_body][:2]
+            under = footprint(center, axis, ERASER_HALF_SIZE[:2])
+            if np.any(self.ink & under):
+                self.ink &= ~under
+                self._show_ink()
+
+    def _show_ink(self) -> None:
+        self._model.geom_rgba[self._ink_geoms, 3] = self.ink.ravel().astype(float)
+
+    def ink_fraction(self) -> float:
+        """Fraction of the initial ink that is left."""
+        return float(self.ink.sum() / max(self.initial_ink.sum(), 1))
+
+    def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
+        return np.concatenate(
+            [
+                physics.tcp_pos(),
+                physics.tcp_velocity()[:3],
+                physics.arm_qpos(),
+                physics.arm_qvel(),
+                [self.ink_fraction()],
+                coarse_ink(self.ink, self.initial_ink),
+            ]
+        )
+
+    def get_reward(self, physics: Physics) -> dict[str, float]:
+        """Fraction of the initial ink erased since the previous step."""
+        left = self.ink_fraction()
+        erased = self._previous_left - left
+        self._previous_left = left
+        return {"erased": erased}
+
+    def task_cost(self, physics: Physics) -> float:  # noqa: D102
+        return self.ink_fraction()
+
+    def outcome(self, physics: Physics) -> dict[str, Any]:  # noqa: D102
+        steps, in_contact, force_sum, force_max = self._stats
+        return {
+            "ink_left": int(self.ink.sum()),
+            "ink_initial": int(self.initial_ink.sum()),
+            "contact_fraction": float(in_contact / max(steps, 1)),
+            "mean_contact_force": float(force_sum / in_contact) if in_contact else 0.0,
+            "max_contact_force": float(force_max),
+            "is_success": bool(self.ink_fraction() <= 0.05),
+        }
+
+    def record(self, physics: Physics) -> dict[str, float]:
+        """Robot state plus the ink left (fraction) and the eraser's pressure (N)."""
+        row = super().record(physics)
+        row["ink_left"] = self.ink_fraction()
+        row["contact_force"] = self._pressure
+        return row

@@ -1,0 +1,327 @@
+"""The Gymnasium environment that composes robot physics, a task and an oracle.
+
+:class:`LfdEnv` owns the simulation loop. One env step lasts ``task.control_dt``
+seconds, during which the torque controller (joint PD or Cartesian impedance, as
+the task chooses) tracks a :class:`~lfd_envs.control.reference.Reference` at every physics
+step. Step-based agents (RL) produce that reference one step at a time through
+``task.action_reference``; whole movements go through :func:`lfd_envs.execute`,
+which calls the same :meth:`LfdEnv.advance`, so both share one execution path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from lfd_envs.context_box import validate_context
+from lfd_envs.control.reference import Reference, Setpoints, hold
+from lfd_envs.control.tracking import track
+from lfd_envs.physics import Physics
+from lfd_envs.rendering import RENDER_MODES, SceneRenderer
+from lfd_envs.robot import make_panda_spec
+from lfd_envs.task import Task
+
+#: Slack (s) when comparing simulated time with the episode duration.
+_TIME_EPS = 1e-9
+
+
+class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
+    """A Panda task in MuJoCo.
+
+    Parameters
+    ----------
+    task : Task
+        What the robot has to do.
+    oracle : callable, optional
+        ``oracle(env) -> Oracle``; the teacher is then ``env.unwrapped.oracle``.
+    render_mode : {"rgb_array", "depth_array", "human"}, optional
+        See :mod:`lfd_envs.rendering`.
+    width, height : int, default 480
+        Size of rendered images (pixels).
+    camera : str, optional
+        Camera to render from; the task's ``default_camera`` by default.
+
+    Attributes
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData
+        The simulation.
+    physics : Physics
+        Named queries on ``model`` and ``data`` (of the task's ``physics_type``).
+    context_space : gymnasium.spaces.Box
+        The valid contexts.
+    context : ndarray
+        The context of the current episode.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
+
+    def __init__(
+        self,
+        task: Task,
+        *,
+        oracle: Callable[[LfdEnv], Any] | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera: str | None = None,
+    ) -> None:
+        steps = task.control_dt / task.physics_dt
+        if not task.control_dt > 0 or abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            raise ValueError(
+                f"control_dt ({task.control_dt}) must be a positive multiple of "
+                f"physics_dt ({task.physics_dt}) for {task.name}"
+            )
+        self.task = task
+        spec, handles = make_panda_spec(timestep=task.physics_dt)
+        task.build_scene(spec, handles)
+        self.model: mujoco.MjModel = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.physics: Physics = task.physics_type(self.model, self.data)
+        self.n_substeps = int(round(steps))
+        self.context_space: gym.spaces.Box = task.context_space
+        self.observation_space: gym.spaces.Box = task.observation_space
+        self.action_space: gym.spaces.Box = task.action_space
+        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / task.control_dt))}
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(
+                f"render_mode must be one of {RENDER_MODES} or None, found {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._renderer = (
+            None
+            if render_mode is None
+            else SceneRenderer(
+                self.model,
+                render_mode,
+                width=width,
+                height=height,
+                camera=task.default_camera if camera is None else camera,
+            )
+        )
+        self.context: NDArray[np.float64] = np.asarray(
+            self.context_space.sample(), dtype=np.float64
+        )
+        self._setpoint: Setpoints | None = None
+        self._last_obs: NDArray[np.float64] | None = None
+        self._episode_over = True
+        self.episode_duration = float(task.episode_duration)
+        self.oracle = None if oracle is None else oracle(self)
+
+    # ---------------------------------------------------------------- gym API
+    def reset(
+        self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[NDArray[np.float64], dict[str, Any]]:
+        """Start an episode.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds ``self.np_random`` (contexts and any randomisation of the task).
+        options : mapping, optional
+            ``{"context": c}`` sets the context (validated against
+            :attr:`context_space`); without it a context is sampled from
+            ``np_random``. ``{"episode_duration": s}`` changes this episode's time
+            limit (s), e.g. for a teacher's long demonstration; the registered
+            ``max_episode_steps`` of ``gym.make`` still applies to ``step``. Tasks
+            may read further options.
+
+        Returns
+        -------
+        observation, info
+            ``info["context"]`` echoes the context.
+        """
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if options.get("context") is not None:
+            context = validate_context(options["context"], self.context_space, self.env_name)
+        else:
+            space = self.context_space
+            context = self.np_random.uniform(space.low, space.high).astype(np.float64)
+        self.context = context
+        duration = options.get("episode_duration", self.task.episode_duration)
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(
+                f"episode_duration must be a positive number of seconds, found {duration!r}"
+            )
+        self.episode_duration = float(duration)
+        mujoco.mj_resetData(self.model, self.data)
+        self.task.initialize_episode(self.physics, context, self.np_random, _task_options(options))
+        self.data.time = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        self.physics.reset_warnings()
+        self._setpoint = self._current_setpoint()
+        self._episode_over = False
+        observation = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return observation, {"context": context.copy()}
+
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """Advance by one control period with a step-based action (see the task's docs)."""
+        if self._episode_over:
+            raise RuntimeError("the episode is over (or was never started): call reset() first")
+        return self.advance(self.action_reference(action))
+
+    def action_reference(self, action: ArrayLike) -> Reference:
+        """The reference of the next control period for a step-based ``action``.
+
+        Validated (shape, finite) and clipped to the action space; :meth:`step` is
+        ``advance(action_reference(action))``, and closed-loop policies given to
+        :func:`~lfd_envs.execute` can return it, so that a step-based policy (e.g. an
+        RL agent) runs through the same execution and evaluation path as movements.
+        """
+        action_array = np.asarray(action, dtype=np.float64)
+        if action_array.shape != self.action_space.shape:
+            raise ValueError(
+                f"Action dimension mismatch. Expected {self.action_space.shape}, "
+                f"found {action_array.shape}"
+            )
+        if not np.all(np.isfinite(action_array)):
+            raise ValueError(f"action must be finite, found {action_array}")
+        action_array = np.clip(action_array, self.action_space.low, self.action_space.high)
+        if self._setpoint is None:
+            raise RuntimeError("call reset() first")
+        t0 = self.physics.time
+        return self.task.action_reference(
+            self.physics, action_array, self._setpoint, t0, t0 + self.task.control_dt
+        )
+
+    @property
+    def last_observation(self) -> NDArray[np.float64]:
+        """The observation returned by the last ``reset`` or ``step`` (a copy)."""
+        if self._last_obs is None:
+            raise RuntimeError("call reset() first")
+        return self._last_obs.copy()
+
+    def render(self) -> NDArray[Any] | None:
+        """Render the current state as ``render_mode`` says (None without a render mode)."""
+        if self._renderer is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to gym.make")
+            return None
+        return self._renderer.render(self.data)
+
+    def close(self) -> None:
+        """Release rendering resources."""
+        if self._renderer is not None:
+            self._renderer.close()
+
+    # ------------------------------------------------------- shared execution
+    def advance(
+        self, reference: Reference
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """Track ``reference`` for one control period; the step of both interfaces.
+
+        Returns
+        -------
+        observation, reward, terminated, truncated, info
+            As :meth:`step`. ``info`` holds ``reward_<term>`` for every reward term,
+            ``tracking_error`` (RMS over the period of the tracked position error, m
+            or rad), ``sim_unstable`` and, at the episode end, ``task_cost`` and the
+            task's outcome terms.
+        """
+        if self._episode_over:
+            raise RuntimeError("the episode is over (or was never started): call reset() first")
+        unstable, tracking = self._control_period(reference)
+        info: dict[str, Any] = {"time": self.physics.time, "sim_unstable": unstable is not None}
+        if unstable is not None:
+            observation = self._last_obs if self._last_obs is not None else self._observation()
+            reward = 0.0
+            terminated, truncated = False, True
+            info["unstable_reason"] = unstable
+            info["tracking_error"] = float("nan")
+        else:
+            observation = self._observation()
+            terms = self.task.get_reward(self.physics)
+            reward = float(sum(terms.values()))
+            info.update({f"reward_{name}": float(value) for name, value in terms.items()})
+            info["tracking_error"] = tracking
+            terminated = bool(self.task.should_terminate(self.physics))
+            truncated = self.physics.time >= self.episode_duration - _TIME_EPS
+        if terminated or truncated:
+            self._episode_over = True
+            if unstable is not None:
+                info["task_cost"] = float(self.task.worst_cost)
+            else:
+                info["task_cost"] = float(self.task.task_cost(self.physics))
+                info.update(self.task.outcome(self.physics))
+        if self.render_mode == "human":
+            self.render()
+        return observation, reward, terminated, truncated, info
+
+    @property
+    def env_name(self) -> str:
+        """The registered id if made by ``gym.make``, else the task's name (for messages)."""
+        return self.spec.id if self.spec is not None else self.task.name
+
+    @property
+    def last_setpoint(self) -> Setpoints:
+        """The set-point tracked at the end of the last control period (length 1)."""
+        if self._setpoint is None:
+            raise RuntimeError("call reset() first")
+        return self._setpoint
+
+    # ---------------------------------------------------------------- helpers
+    def _current_setpoint(self) -> Setpoints:
+        physics = self.physics
+        gripper = float(self.data.ctrl[physics.robot.gripper_actuator])
+        if self.task.controller == "joint":
+            reference = hold("joint", physics.arm_qpos(), gripper=gripper)
+        else:
+            reference = hold("task", physics.tcp_pos(), quat=physics.tcp_quat(), gripper=gripper)
+        return reference(np.array([physics.time]))
+
+    def _control_period(self, reference: Reference) -> tuple[str | None, float]:
+        outcome = track(
+            self.physics,
+            reference,
+            self.n_substeps,
+            settings=self.task.controller_settings(self.physics),
+            on_substep=self.task.after_substep,
+        )
+        if outcome.unstable_reason is None:
+            self._setpoint = reference(np.array([self.physics.time]))
+        return outcome.unstable_reason, outcome.rms_error
+
+    def _observation(self) -> NDArray[np.float64]:
+        observation = np.asarray(self.task.get_observation(self.physics), dtype=np.float64)
+        if observation.shape != self.observation_space.shape:
+            raise RuntimeError(
+                f"{self.task.name}.get_observation returned shape {observation.shape}, "
+                f"expected {self.observation_space.shape}"
+            )
+        if not np.all(np.isfinite(observation)):
+            observation = (
+                self._last_obs if self._last_obs is not None else np.zeros_like(observation)
+            )
+        space = self.observation_space
+        observation = np.clip(observation, space.low, space.high).astype(space.dtype)
+        self._last_obs = observation
+        return observation.copy()
+
+
+def unwrap(env: gym.Env[Any, Any]) -> LfdEnv:
+    """The :class:`LfdEnv` inside ``env`` (wrappers are looked through).
+
+    Raises
+    ------
+    TypeError
+        If ``env`` is not an lfd_envs environment.
+    """
+    base = env.unwrapped
+    if not isinstance(base, LfdEnv):
+        raise TypeError(f"expected an lfd_envs environment, found {type(base).__name__}")
+    return base
+
+
+def _task_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """Options other than the context, forwarded to ``task.initialize_episode``."""
+    return {
+        key: value for key, value in options.items() if key not in ("context", "episode_duration")
+    }

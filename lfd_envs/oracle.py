@@ -1,0 +1,114 @@
+"""Teachers: the :class:`Oracle` protocol, and :class:`DatabaseOracle`, a precomputed teacher.
+
+Every domain's scripted teacher (``lfd_envs.domains.<domain>.oracle``) implements
+:class:`Oracle`. :class:`DatabaseOracle` answers from a precomputed demonstration
+database (thesis 4.6.1): for reproducibility and a fair comparison the thesis
+precomputes the demonstrations of the 1D and 2D pouring tasks, and every method that
+requests a context receives the database's demonstration at the *nearest* database
+context (the demonstrator "gives the closest demonstration"). The returned
+demonstration's context is the database's, and ``info`` says which entry answered and
+how far it was from the request.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from lfd_envs.records import Demonstration, Trajectory
+
+
+@runtime_checkable
+class Oracle(Protocol):
+    """A teacher that demonstrates a task at a requested context.
+
+    Implementations execute their movement on a simulated robot (usually with
+    :func:`lfd_envs.execute`), so the demonstration holds *recorded* states, as a
+    kinesthetic demonstration would. Where a context cannot be achieved, an oracle
+    returns its closest attempt and says so in ``info``.
+    """
+
+    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
+        """Demonstrate the task at ``context``; ``rng`` drives any human-like variability."""
+        ...
+
+
+class DemonstrationDatabase(Protocol):
+    """What :class:`DatabaseOracle` needs (e.g. a pouring or throwing database)."""
+
+    @property
+    def contexts(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def time(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def columns(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def movements(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def task_costs(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+    @property
+    def outcomes(self) -> Mapping[str, NDArray[np.int64]]: ...  # noqa: D102
+
+
+class DatabaseOracle:
+    """Answer ``demonstrate(context)`` with the nearest entry of ``database``.
+
+    Parameters
+    ----------
+    database : DemonstrationDatabase
+        Contexts (n, n_context), movements (n, T, D) sampled at ``time`` with
+        ``columns``, task costs and outcome counts.
+    scale : array-like of shape (n_context,), optional
+        Per-dimension scale of the nearest-neighbour distance (default 1).
+    """
+
+    def __init__(self, database: DemonstrationDatabase, *, scale: ArrayLike | None = None) -> None:
+        contexts = np.asarray(database.contexts, dtype=np.float64)
+        if contexts.ndim != 2 or contexts.shape[0] == 0:
+            raise ValueError(
+                f"database.contexts must be (n >= 1, n_context), found {contexts.shape}"
+            )
+        self.database = database
+        self.scale = np.ones(contexts.shape[1]) if scale is None else np.asarray(scale, float)
+        if self.scale.shape != (contexts.shape[1],) or np.any(self.scale <= 0):
+            raise ValueError(f"scale must be {contexts.shape[1]} positive values, found {scale!r}")
+        self._contexts = contexts / self.scale
+
+    def nearest(self, context: ArrayLike) -> tuple[int, float]:
+        """Index of the nearest database context and its (scaled) distance."""
+        c = np.atleast_1d(np.asarray(context, dtype=np.float64))
+        if c.shape != (self._contexts.shape[1],) or not np.all(np.isfinite(c)):
+            raise ValueError(
+                f"context must be {self._contexts.shape[1]} finite values, found {context!r}"
+            )
+        distances = np.linalg.norm(self._contexts - c / self.scale, axis=1)
+        index = int(np.argmin(distances))
+        return index, float(distances[index])
+
+    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
+        """The nearest entry as a demonstration (``rng`` is unused: the data is fixed)."""
+        index, distance = self.nearest(context)
+        db = self.database
+        info: dict[str, object] = {k: int(v[index]) for k, v in db.outcomes.items()}
+        info.update(
+            {
+                "database_index": index,
+                "requested_context": np.asarray(context, dtype=np.float64).tolist(),
+                "distance": distance,
+                "movement_columns": list(db.columns),
+            }
+        )
+        return Demonstration(
+            context=db.contexts[index],
+            trajectory=Trajectory(db.time, db.movements[index], db.columns),
+            task_cost=float(db.task_costs[index]),
+            info=info,
+        )

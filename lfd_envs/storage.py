@@ -1,0 +1,131 @@
+"""One place where files are written and read: atomic writes, JSON, npz with metadata.
+
+* :func:`atomic_write` writes through a temporary file, fsyncs and renames, so that a
+  reader never sees a half-written file and a crash leaves the previous one;
+  :func:`write_json` writes JSON that way (numpy types converted by :func:`to_jsonable`).
+* Every dataset of the package is a dict of arrays plus metadata (kind, seed,
+  parameters, the package's format version): :func:`save_arrays` writes them into one
+  ``.npz`` whose ``__metadata__`` entry holds the metadata as JSON; :func:`load_arrays`
+  reads them back and checks the kind and the format version.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import os
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: Version of the on-disk layout; bumped when it changes meaning.
+FORMAT_VERSION = 1
+_METADATA_KEY = "__metadata__"
+
+
+def to_jsonable(value: Any) -> Any:
+    """Numpy scalars/arrays, tuples, enums and mappings as JSON types; others as ``repr``."""
+    if isinstance(value, Mapping):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, enum.Enum):
+        return to_jsonable(value.value)
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return repr(value)
+
+
+def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
+    """Write ``path`` through ``write(handle)`` into a temporary file, fsync, then rename.
+
+    A reader never sees a half-written file; on error nothing is left behind.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    descriptor, temporary = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+    )
+    try:
+        with os.fdopen(descriptor, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json(path: str | os.PathLike[str], payload: Any, *, indent: int | None = 2) -> Path:
+    """Write ``payload`` (through :func:`to_jsonable`) as JSON to ``path``, atomically.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    text = json.dumps(to_jsonable(payload), indent=indent, allow_nan=True).encode()
+    return atomic_write(Path(path), lambda handle: handle.write(text))
+
+
+def save_arrays(
+    path: str | os.PathLike[str], arrays: Mapping[str, NDArray[Any]], metadata: Mapping[str, Any]
+) -> Path:
+    """Write ``arrays`` and ``metadata`` (needs a ``"kind"``) to ``path`` (``.npz`` added).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    if "kind" not in metadata:
+        raise ValueError("metadata must name the dataset's 'kind'")
+    if _METADATA_KEY in arrays:
+        raise ValueError(f"{_METADATA_KEY!r} is reserved")
+    target = Path(path)
+    if target.suffix != ".npz":
+        target = target.with_name(target.name + ".npz")
+    payload = {**to_jsonable(metadata), "format_version": FORMAT_VERSION}
+    text = np.frombuffer(json.dumps(payload).encode(), dtype=np.uint8)
+    contents: dict[str, Any] = {_METADATA_KEY: text, **dict(arrays)}
+    return atomic_write(target, lambda handle: np.savez_compressed(handle, **contents))
+
+
+def load_arrays(
+    path: str | os.PathLike[str], *, kind: str | None = None
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+    """Read a file written by :func:`save_arrays`.
+
+    Parameters
+    ----------
+    path : path
+        The ``.npz`` file.
+    kind : str, optional
+        The expected ``metadata["kind"]``.
+
+    Raises
+    ------
+    ValueError
+        If the file is of another kind or format version.
+    """
+    with np.load(Path(path), allow_pickle=False) as archive:
+        if _METADATA_KEY not in archive:
+            raise ValueError(f"{path} is not an lfd_envs dataset (no metadata)")
+        metadata = json.loads(archive[_METADATA_KEY].tobytes().decode())
+        arrays = {key: np.array(archive[key]) for key in archive.files if key != _METADATA_KEY}
+    if metadata.get("format_version") != FORMAT_VERSION:
+        raise ValueError(
+            f"{path} has format version {metadata.get('format_version')}, expected {FORMAT_VERSION}"
+        )
+    if kind is not None and metadata.get("kind") != kind:
+        raise ValueError(f"{path} holds a {metadata.get('kind')!r} dataset, expected {kind!r}")
+    return arrays, metadata

@@ -1,0 +1,180 @@
+"""Checks of user input, shared by both halves of the package.
+
+Every check names the argument (``name``) and, where one is given, its owner (an env
+id, an estimator, an agent), says what was expected and what was found, and raises
+``ValueError`` (wrong shape, value or range) or ``TypeError`` (not numbers at all)
+instead of letting numpy fail deep inside a computation. Environments, controllers,
+records, agents and estimators all validate through these functions; the context box
+(:mod:`lfd_envs.context_box`) adds the range checks of contexts.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def where(name: str, owner: str | None = None) -> str:
+    """``"owner: name"`` (or ``name``), the subject of an error message."""
+    return f"{owner}: {name}" if owner else name
+
+
+def as_float_array(value: Any, *, name: str, owner: str | None = None) -> NDArray[np.float64]:
+    """``value`` as a float64 array; a clear ``TypeError`` for strings, dicts, ragged lists.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not numeric (a string, a mapping, ``None``, a ragged sequence).
+    """
+    if isinstance(value, (str, bytes, dict)) or value is None:
+        raise TypeError(
+            f"{where(name, owner)} must be numbers (an array-like of floats), "
+            f"found {type(value).__name__} {value!r:.60}"
+        )
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise TypeError(
+            f"{where(name, owner)} must be a rectangular array of numbers, found "
+            f"{type(value).__name__} that numpy cannot convert ({error})"
+        ) from None
+
+
+def check_finite(
+    array: NDArray[np.float64], *, name: str, owner: str | None = None
+) -> NDArray[np.float64]:
+    """``array`` unchanged if every value is finite, else a ``ValueError`` naming the first."""
+    if not np.all(np.isfinite(array)):
+        bad = np.argwhere(~np.isfinite(array))[0]
+        index = tuple(int(i) for i in bad) if array.ndim else ()
+        raise ValueError(
+            f"{where(name, owner)} contains NaN or inf (non-finite value "
+            f"{array[index] if index else array} at index {list(index)}): it must be finite"
+        )
+    return array
+
+
+def check_vector(
+    value: ArrayLike,
+    size: int | None = None,
+    *,
+    name: str,
+    owner: str | None = None,
+    broadcast_scalar: bool = False,
+    finite: bool = True,
+) -> NDArray[np.float64]:
+    """A 1-D float64 copy of ``value`` of length ``size`` (any length when None).
+
+    Parameters
+    ----------
+    broadcast_scalar : bool, default False
+        A scalar becomes ``size`` copies of itself (gains given as one number).
+    finite : bool, default True
+        Reject NaN and inf.
+    """
+    array = as_float_array(value, name=name, owner=owner)
+    if array.ndim == 0 and broadcast_scalar and size is not None:
+        array = np.full(size, float(array))
+    elif array.ndim == 0 and size == 1:
+        array = array.reshape(1)
+    expected = f"({size},)" if size is not None else "(n,)"
+    if array.ndim != 1 or (size is not None and array.shape != (size,)):
+        raise ValueError(f"{where(name, owner)} has shape {array.shape}, expected {expected}")
+    if finite:
+        check_finite(array, name=name, owner=owner)
+    return array.copy()
+
+
+def check_matrix(
+    value: ArrayLike,
+    n_columns: int | None = None,
+    *,
+    name: str,
+    owner: str | None = None,
+    single_row: bool = True,
+    min_rows: int = 0,
+    finite: bool = True,
+) -> NDArray[np.float64]:
+    """A 2-D float64 copy of ``value`` with ``n_columns`` columns (rows of a batch).
+
+    Parameters
+    ----------
+    single_row : bool, default True
+        Accept one row of shape ``(n_columns,)`` as ``(1, n_columns)``; with one column,
+        a vector of shape ``(n,)`` is read as ``n`` rows.
+    min_rows : int, default 0
+        Fewest rows accepted.
+    """
+    array = as_float_array(value, name=name, owner=owner)
+    if array.ndim == 0 and n_columns == 1 and single_row:
+        array = array.reshape(1, 1)
+    elif array.ndim == 1 and n_columns == 1:
+        array = array[:, None]
+    elif array.ndim == 1 and single_row and (n_columns is None or array.size == n_columns):
+        array = array[None, :]
+    columns = "d" if n_columns is None else str(n_columns)
+    if array.ndim != 2 or (n_columns is not None and array.shape[1] != n_columns):
+        raise ValueError(
+            f"{where(name, owner)} has shape {np.shape(array)}, expected (n, {columns})"
+            + (f" or ({columns},)" if single_row and n_columns not in (None, 1) else "")
+        )
+    if array.shape[0] < min_rows:
+        raise ValueError(
+            f"{where(name, owner)} needs at least {min_rows} rows, found {array.shape[0]}"
+        )
+    if finite:
+        check_finite(array, name=name, owner=owner)
+    return array.copy()
+
+
+def check_int(
+    value: Any, *, name: str, owner: str | None = None, minimum: int | None = None
+) -> int:
+    """``value`` as an int (a bool or a non-integral float is refused), at least ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{where(name, owner)} must be an integer, found {value!r}")
+    number = float(value)
+    if not number.is_integer():
+        raise TypeError(f"{where(name, owner)} must be an integer, found {value!r}")
+    integer = int(number)
+    if minimum is not None and integer < minimum:
+        raise ValueError(f"{where(name, owner)} must be >= {minimum}, found {integer}")
+    return integer
+
+
+def check_positive(value: Any, *, name: str, owner: str | None = None) -> float:
+    """``value`` as a finite float > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{where(name, owner)} must be a number, found {value!r}")
+    number = float(value)
+    if not (np.isfinite(number) and number > 0):
+        raise ValueError(f"{where(name, owner)} must be a finite number > 0, found {value!r}")
+    return number
+
+
+def check_trajectories(Y: ArrayLike, *, owner: str, min_demos: int = 1) -> NDArray[np.float64]:
+    """``Y`` as float64 of shape (n_demos, T, D), finite, with at least ``min_demos`` rows.
+
+    A 2-D ``Y`` (n_demos, T) is read as one dimension.
+    """
+    array = as_float_array(Y, name="Y", owner=f"{owner}.fit")
+    if array.ndim == 2:
+        array = array[:, :, None]
+    if array.ndim != 3:
+        raise ValueError(f"{owner}.fit expects Y of shape (n_demos, T, D), found {array.shape}")
+    if array.shape[1] < 2:
+        raise ValueError(
+            f"{owner}.fit needs trajectories of at least 2 samples, found T = {array.shape[1]}"
+        )
+    if array.shape[0] < min_demos:
+        raise ValueError(
+            f"{owner} needs at least {min_demos} demonstrations, found {array.shape[0]}; "
+            "record more or lower n_components"
+        )
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{owner}.fit: Y contains NaN or inf")
+    return array
