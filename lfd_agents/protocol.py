@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.records import Rollout, Trajectory
+from lfd_envs.validation import as_float_array, check_vector
 
 
 class Modality(enum.Enum):
@@ -39,11 +40,7 @@ class Modality(enum.Enum):
 def _readonly_vector(value: ArrayLike | None, name: str) -> NDArray[np.float64] | None:
     if value is None:
         return None
-    array = np.atleast_1d(np.array(value, dtype=np.float64))
-    if array.ndim != 1:
-        raise ValueError(f"{name} must be 1-D, found shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, found {array}")
+    array = check_vector(np.atleast_1d(as_float_array(value, name=name)), name=name)
     array.setflags(write=False)
     return array
 

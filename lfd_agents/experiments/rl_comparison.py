@@ -135,7 +135,7 @@ def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
     def fmp(seed: int) -> tuple[Agent, Any, Any]:
         return FMPAgent(n_steps=n_steps, random_state=seed), 0, long_demo
 
-    space = base.context_space
+    box = base.task.context_box
     return ComparisonTask(
         name="wiping",
         env_id="lfd/PandaWiping-v0",
@@ -148,9 +148,7 @@ def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
         movement_high=None,
         oracle=episode,
         learners={"FMP": fmp},
-        demonstration_contexts=lambda n, seed: np.random.default_rng([seed, 9]).uniform(
-            space.low, space.high, (n, 3)
-        ),
+        demonstration_contexts=lambda n, seed: box.sample(np.random.default_rng([seed, 9]), n),
         settings={"fmp_demonstration_s": 30.0 if quick else "oracle default (120)"},
     )
 

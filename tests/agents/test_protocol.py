@@ -92,7 +92,7 @@ def test_query_consistency_checks() -> None:
         Query(0, Modality.DEMONSTRATION, [0.0], TRAJ)
     with pytest.raises(TypeError, match="modality must be a Modality"):
         Query(0, "demonstration", [0.0])  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="context must be finite"):
+    with pytest.raises(ValueError, match="context contains NaN or inf"):
         Query(0, Modality.DEMONSTRATION, [np.nan])
 
 
