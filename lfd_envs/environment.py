@@ -19,15 +19,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import validate_context
-from lfd_envs.control.reference import Reference, Setpoints, hold
+from lfd_envs.control.joint import ServoSchedule, feedforward_of
+from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, hold
 from lfd_envs.control.tracking import track
 from lfd_envs.physics import Physics
+from lfd_envs.records import Trajectory
 from lfd_envs.rendering import RENDER_MODES, SceneRenderer
 from lfd_envs.robot import make_panda_spec
 from lfd_envs.task import Task
 
 #: Slack (s) when comparing simulated time with the episode duration.
-_TIME_EPS = 1e-9
+TIME_EPS = 1e-9
 
 
 class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
@@ -77,12 +79,23 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
                 f"physics_dt ({task.physics_dt}) for {task.name}"
             )
         self.task = task
-        spec, handles = make_panda_spec(timestep=task.physics_dt)
+        settings = task.controller_settings()
+        gains = (
+            (settings.joint_stiffness, settings.joint_damping)
+            if task.controller == "joint"
+            else None
+        )
+        spec, handles = make_panda_spec(timestep=task.physics_dt, joint_gains=gains)
         task.build_scene(spec, handles)
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.physics: Physics = task.physics_type(self.model, self.data)
         self.n_substeps = int(round(steps))
+        self._settings = settings
+        # Tasks that act at every physics step keep the per-step loop; others run a control
+        # period's steps in one mj_step call.
+        overrides = type(task).after_substep is not Task.after_substep
+        self._on_substep = task.after_substep if overrides else None
         self.context_space: gym.spaces.Box = task.context_space
         self.observation_space: gym.spaces.Box = task.observation_space
         self.action_space: gym.spaces.Box = task.action_space
@@ -107,6 +120,8 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             self.context_space.sample(), dtype=np.float64
         )
         self._setpoint: Setpoints | None = None
+        self._tracked: tuple[Reference | ServoSchedule | SetpointSchedule, float] | None = None
+        self._rollout_data: list[mujoco.MjData] = []
         self._last_obs: NDArray[np.float64] | None = None
         self._episode_over = True
         self.episode_duration = float(task.episode_duration)
@@ -154,7 +169,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         self.physics.reset_warnings()
-        self._setpoint = self._current_setpoint()
+        if self.task.controller == "joint":
+            feedforward_of(self.physics).set_base(self.data.qpos)
+        self._setpoint, self._tracked = self._current_setpoint(), None
         self._episode_over = False
         observation = self._observation()
         if self.render_mode == "human":
@@ -185,12 +202,13 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             )
         if not np.all(np.isfinite(action_array)):
             raise ValueError(f"action must be finite, found {action_array}")
-        action_array = np.clip(action_array, self.action_space.low, self.action_space.high)
-        if self._setpoint is None:
+        space = self.action_space
+        action_array = np.minimum(np.maximum(action_array, space.low), space.high)
+        if self._setpoint is None and self._tracked is None:
             raise RuntimeError("call reset() first")
         t0 = self.physics.time
         return self.task.action_reference(
-            self.physics, action_array, self._setpoint, t0, t0 + self.task.control_dt
+            self.physics, action_array, self.last_setpoint, t0, t0 + self.task.control_dt
         )
 
     @property
@@ -214,9 +232,14 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
 
     # ------------------------------------------------------- shared execution
     def advance(
-        self, reference: Reference
+        self, reference: Reference | ServoSchedule | SetpointSchedule, *, observe: bool = True
     ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
         """Track ``reference`` for one control period; the step of both interfaces.
+
+        ``reference`` is a :class:`Reference` or, for a whole movement, the plan of
+        :meth:`movement_plan`. ``observe=False`` skips the observation (the previous one
+        is returned and :attr:`last_observation` is not updated): :func:`lfd_envs.execute`
+        of an open-loop movement reads none.
 
         Returns
         -------
@@ -237,13 +260,15 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             info["unstable_reason"] = unstable
             info["tracking_error"] = float("nan")
         else:
-            observation = self._observation()
+            observation = (
+                self._observation() if observe or self._last_obs is None else self._last_obs
+            )
             terms = self.task.get_reward(self.physics)
             reward = float(sum(terms.values()))
             info.update({f"reward_{name}": float(value) for name, value in terms.items()})
             info["tracking_error"] = tracking
             terminated = bool(self.task.should_terminate(self.physics))
-            truncated = self.physics.time >= self.episode_duration - _TIME_EPS
+            truncated = self.physics.time >= self.episode_duration - TIME_EPS
         if terminated or truncated:
             self._episode_over = True
             if unstable is not None:
@@ -264,7 +289,14 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     def last_setpoint(self) -> Setpoints:
         """The set-point tracked at the end of the last control period (length 1)."""
         if self._setpoint is None:
-            raise RuntimeError("call reset() first")
+            if self._tracked is None:
+                raise RuntimeError("call reset() first")
+            reference, time = self._tracked
+            self._setpoint = (
+                reference.setpoint(time)
+                if isinstance(reference, (ServoSchedule, SetpointSchedule))
+                else reference(np.array([time]))
+            )
         return self._setpoint
 
     # ---------------------------------------------------------------- helpers
@@ -277,17 +309,51 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             reference = hold("task", physics.tcp_pos(), quat=physics.tcp_quat(), gripper=gripper)
         return reference(np.array([physics.time]))
 
-    def _control_period(self, reference: Reference) -> tuple[str | None, float]:
+    def _control_period(
+        self, reference: Reference | ServoSchedule | SetpointSchedule
+    ) -> tuple[str | None, float]:
+        if isinstance(reference, Reference) and self.task.controller == "joint":
+            # One period's servo set-point: also the start of the next step-based action.
+            reference = ServoSchedule.build(
+                self.physics, reference, self.physics.time, 1, self.n_substeps
+            )
         outcome = track(
             self.physics,
             reference,
             self.n_substeps,
-            settings=self.task.controller_settings(self.physics),
-            on_substep=self.task.after_substep,
+            settings=self._settings,
+            on_substep=self._on_substep,
         )
         if outcome.unstable_reason is None:
-            self._setpoint = reference(np.array([self.physics.time]))
+            self.task.after_period(self.physics)
+            # The set-point is computed only if a step-based action asks for it.
+            self._tracked, self._setpoint = (reference, self.physics.time), None
         return outcome.unstable_reason, outcome.rms_error
+
+    def rollout_data(self, n_threads: int) -> list[mujoco.MjData]:
+        """``n_threads`` scratch ``MjData`` of this env's model for ``mujoco.rollout`` (kept)."""
+        while len(self._rollout_data) < n_threads:
+            self._rollout_data.append(mujoco.MjData(self.model))
+        return self._rollout_data[:n_threads]
+
+    def movement_plan(self, movement: Trajectory) -> ServoSchedule | SetpointSchedule:
+        """What :meth:`advance` tracks for a whole movement, prepared once per episode.
+
+        The task's reference (:meth:`Task.movement_reference`) evaluated ahead for the rest
+        of the episode: the servo set-points of every control period for a joint-controlled
+        task (:class:`~lfd_envs.control.joint.ServoSchedule`), the set-points of every
+        physics step otherwise (:class:`~lfd_envs.control.reference.SetpointSchedule`), so
+        that a period evaluates no spline.
+        """
+        reference = self.task.movement_reference(self.physics, movement)
+        remaining = self.episode_duration - self.physics.time
+        periods = int(np.ceil(remaining / self.task.control_dt - TIME_EPS)) + 1
+        if self.task.controller == "joint":
+            return ServoSchedule.build(
+                self.physics, reference, self.physics.time, periods, self.n_substeps
+            )
+        steps = periods * self.n_substeps
+        return SetpointSchedule.build(reference, self.physics.time, steps, self.physics.timestep)
 
     def _observation(self) -> NDArray[np.float64]:
         observation = np.asarray(self.task.get_observation(self.physics), dtype=np.float64)

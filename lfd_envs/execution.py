@@ -6,13 +6,17 @@ from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
+import mujoco
+import mujoco.rollout
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
 from lfd_envs.control.reference import Reference
-from lfd_envs.environment import LfdEnv, unwrap
+from lfd_envs.environment import TIME_EPS, LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
+from lfd_envs.task import Task
+from lfd_envs.validation import check_int
 
 #: A closed-loop movement: called at every control period with the environment, it
 #: returns the reference to track during that period.
@@ -51,7 +55,7 @@ def execute(
     -------
     Rollout
         The realised context; the recorded trajectory, one row per control period
-        from time 0 (columns from ``task.record``); the task cost; ``info`` with the
+        from time 0 (``task.record_columns``); the task cost; ``info`` with the
         task's outcome terms, ``return`` (sum of rewards), ``sim_unstable``,
         ``tracking_rmse`` (m or rad, over the whole episode), ``n_steps``, ``terminated``
         and ``movement_columns`` (the task's, which a learner imitates); and
@@ -63,18 +67,17 @@ def execute(
         reset_options["context"] = context
     base.reset(seed=seed, options=reset_options)
     policy = None if isinstance(trajectory, Trajectory) else trajectory
-    reference = (
-        base.task.movement_reference(base.physics, trajectory)
-        if isinstance(trajectory, Trajectory)
-        else None
-    )
+    reference = base.movement_plan(trajectory) if isinstance(trajectory, Trajectory) else None
     times = [base.physics.time]
     rows = [base.task.record(base.physics)]
+    columns = base.task.record_columns
     total_reward = 0.0
     squared_errors = []
     while True:
+        # A closed-loop policy may read the observation; an open-loop movement does not.
         _, reward, terminated, truncated, info = base.advance(
-            policy(base) if policy is not None else reference  # type: ignore[arg-type]
+            policy(base) if policy is not None else reference,  # type: ignore[arg-type]
+            observe=policy is not None,
         )
         total_reward += reward
         if info["sim_unstable"]:
@@ -84,10 +87,7 @@ def execute(
         rows.append(base.task.record(base.physics))
         if terminated or truncated:
             break
-    columns = tuple(rows[0])
-    recorded = Trajectory(
-        np.array(times), np.array([[row[c] for c in columns] for row in rows]), columns
-    )
+    recorded = Trajectory(np.array(times), np.array(rows), columns)
     outcome = {
         key: value
         for key, value in info.items()
@@ -120,6 +120,8 @@ def evaluate_movements(
     contexts: ArrayLike,
     *,
     seed: int = 0,
+    n_threads: int = 1,
+    rollout: bool | None = None,
 ) -> NDArray[np.float64]:
     """Task cost of executing ``movement_at(c)`` at every context ``c``: the one evaluation.
 
@@ -138,6 +140,16 @@ def evaluate_movements(
         Test contexts, validated against the env's context space.
     seed : int, default 0
         Reset seed of the ``k``-th context is ``seed + k`` (common random numbers).
+    n_threads : int, default 1
+        Threads of MuJoCo's rollouts.
+    rollout : bool, optional
+        Run the movements as open-loop rollouts in MuJoCo's C threads
+        (``mujoco.rollout``). By default whenever they can be: every movement is a
+        Trajectory and the task gives its episodes' controls ahead
+        (:meth:`Task.open_loop_episode`, the joint-servo tasks); else, and with
+        ``rollout=False``, every movement runs through :func:`execute`. Both give the same
+        costs (within 1e-9 of the task's units: the solver's warm start is not carried
+        over the rollout's chunks of 0.1 s).
 
     Returns
     -------
@@ -145,8 +157,81 @@ def evaluate_movements(
     """
     base = unwrap(env)
     array = ContextBox.from_space(base.context_space, base.env_name).validate_many(contexts)
+    threads = check_int(n_threads, name="n_threads", minimum=1)
+    movements = [movement_at(context) for context in array]
+    if rollout is None:
+        rollout = all(isinstance(m, Trajectory) for m in movements) and _rolls_out(base)
+    if rollout:
+        return _rollout_costs(base, movements, array, seed, threads)
     costs = np.empty(len(array))
-    for k, context in enumerate(array):
-        rollout = execute(env, movement_at(context), context=context, seed=seed + k)
-        costs[k] = rollout.task_cost
+    for k, (context, movement) in enumerate(zip(array, movements, strict=True)):
+        costs[k] = execute(env, movement, context=context, seed=seed + k).task_cost
+    return costs
+
+
+#: Control periods simulated per chunk of the threaded evaluation (0.1 s at 240 Hz).
+ROLLOUT_CHUNK_S = 0.1
+
+
+def _rolls_out(base: LfdEnv) -> bool:
+    """Whether the task of ``base`` gives open-loop episodes (its method is overridden)."""
+    return type(base.task).open_loop_episode is not Task.open_loop_episode
+
+
+def _rollout_costs(
+    base: LfdEnv,
+    movements: list[Trajectory | Policy],
+    contexts: NDArray[np.float64],
+    seed: int,
+    n_threads: int,
+) -> NDArray[np.float64]:
+    """The costs of open-loop movements rolled out in chunks by ``mujoco.rollout``."""
+    model, task = base.model, base.task
+    n_periods = int(np.ceil(base.episode_duration / task.control_dt - TIME_EPS)) + 1
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states = np.empty((len(contexts), mujoco.mj_stateSize(model, spec)))
+    warmstart = np.empty((len(contexts), model.nv))
+    controls = []
+    control_spec = None
+    for k, (context, movement) in enumerate(zip(contexts, movements, strict=True)):
+        if not isinstance(movement, Trajectory):
+            raise TypeError("rollouts need open-loop movements (Trajectory), found a policy")
+        base.reset(seed=seed + k, options={"context": context})
+        episode = task.open_loop_episode(base.physics, base.movement_plan(movement), n_periods)
+        if episode is None:
+            raise RuntimeError(f"{task.name} gives no open-loop episode: use rollout=False")
+        controls.append(episode.controls)
+        control_spec = episode.control_spec
+        mujoco.mj_getState(model, base.data, states[k], spec)
+        warmstart[k] = base.data.qacc_warmstart
+    plan = np.stack(controls)
+    monitor = task.rollout_monitor(model, contexts)
+    datas = base.rollout_data(n_threads)
+    steps = base.n_substeps
+    chunk = max(1, int(round(ROLLOUT_CHUNK_S / task.control_dt)))
+    active = np.arange(len(contexts))
+    unstable = np.zeros(len(contexts), dtype=bool)
+    for first in range(0, n_periods, chunk):
+        periods = plan[active, first : first + chunk]
+        control = np.repeat(periods, steps, axis=1)
+        start = warmstart[active] if first == 0 else np.zeros((len(active), model.nv))
+        out, _ = mujoco.rollout.rollout(
+            model, datas, states[active], control, control_spec=control_spec,
+            initial_warmstart=start,
+        )  # fmt: skip
+        ended = np.zeros(len(active), dtype=bool)
+        for j in range(periods.shape[1]):
+            end_states = out[:, (j + 1) * steps - 1]
+            alive = ~ended
+            ended[alive] = monitor.update(active[alive], end_states[alive])
+        # MuJoCo resets a diverging simulation (time goes back) or leaves NaN behind.
+        expected = states[active, 0] + periods.shape[1] * steps * model.opt.timestep
+        broken = ~np.all(np.isfinite(out), axis=(1, 2)) | (out[:, -1, 0] < expected - 1e-6)
+        unstable[active[broken]] = True
+        states[active] = out[:, -1]
+        active = active[~(ended | broken)]
+        if active.size == 0:
+            break
+    costs = monitor.costs()
+    costs[unstable] = task.worst_cost
     return costs

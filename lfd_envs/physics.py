@@ -8,6 +8,7 @@ in the spirit of dm_control's ``Physics``. Nothing here knows about tasks.
 
 from __future__ import annotations
 
+import math
 import platform
 import weakref
 from dataclasses import dataclass
@@ -23,7 +24,9 @@ _WARNINGS_UNSTABLE = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADCTRL,
 )
+_WARNING_INDEX = np.array([int(w) for w in _WARNINGS_UNSTABLE], dtype=np.intp)
 
 
 @dataclass(frozen=True)
@@ -40,6 +43,9 @@ class PandaIndices:
     flange_site: int
     base_body: int
     hand_body: int
+    #: Gains (7,) of the arm's joint servos (N m/rad, N m s/rad); None for torque motors.
+    servo_stiffness: NDArray[np.float64] | None = None
+    servo_damping: NDArray[np.float64] | None = None
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> PandaIndices:
@@ -64,14 +70,16 @@ class PandaIndices:
             return int(index)
 
         joints = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.ARM_JOINTS]
+        actuators = np.array(
+            [find(mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in panda.ARM_ACTUATORS],
+            dtype=np.intp,
+        )
+        servo = bool(np.all(model.actuator_biastype[actuators] == mujoco.mjtBias.mjBIAS_AFFINE))
         fingers = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.FINGER_JOINTS]
         indices = cls(
             arm_qpos=np.array([model.jnt_qposadr[j] for j in joints], dtype=np.intp),
             arm_dof=np.array([model.jnt_dofadr[j] for j in joints], dtype=np.intp),
-            arm_actuators=np.array(
-                [find(mujoco.mjtObj.mjOBJ_ACTUATOR, name) for name in panda.ARM_ACTUATORS],
-                dtype=np.intp,
-            ),
+            arm_actuators=actuators,
             gripper_actuator=find(mujoco.mjtObj.mjOBJ_ACTUATOR, panda.GRIPPER_ACTUATOR),
             finger_qpos=np.array([model.jnt_qposadr[j] for j in fingers], dtype=np.intp),
             finger_dof=np.array([model.jnt_dofadr[j] for j in fingers], dtype=np.intp),
@@ -79,6 +87,8 @@ class PandaIndices:
             flange_site=find(mujoco.mjtObj.mjOBJ_SITE, panda.FLANGE_SITE),
             base_body=find(mujoco.mjtObj.mjOBJ_BODY, panda.BASE_BODY),
             hand_body=find(mujoco.mjtObj.mjOBJ_BODY, panda.HAND_BODY),
+            servo_stiffness=model.actuator_gainprm[actuators, 0].copy() if servo else None,
+            servo_damping=-model.actuator_biasprm[actuators, 2].copy() if servo else None,
         )
         _INDEX_CACHE[model] = indices
         return indices
@@ -147,6 +157,13 @@ def arm_jacobian(
     return np.vstack([jacp, jacr])[:, dofs]
 
 
+def _as_slice(indices: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """Contiguous indices as a slice (a view, no copy, when indexing), else the indices."""
+    if indices.size and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
 class Physics:
     """A ``(model, data)`` pair with the named queries of the Panda scene.
 
@@ -163,6 +180,11 @@ class Physics:
         self.data = mujoco.MjData(model) if data is None else data
         self.robot = PandaIndices.of(model)
         self._warning_counts = self._unstable_warning_counts()
+        #: The arm's entries of ``qpos``, ``qvel`` and ``ctrl`` (slices: views, no copies).
+        self.arm_q = _as_slice(self.robot.arm_qpos)
+        self.arm_v = _as_slice(self.robot.arm_dof)
+        self.arm_u = _as_slice(self.robot.arm_actuators)
+        self._fingers = [int(i) for i in self.robot.finger_qpos]
 
     # ------------------------------------------------------------------ state
     @property
@@ -177,15 +199,16 @@ class Physics:
 
     def arm_qpos(self) -> NDArray[np.float64]:
         """Arm joint angles (rad), shape (7,), a copy."""
-        return self.data.qpos[self.robot.arm_qpos].copy()
+        return self.data.qpos[self.arm_q].copy()
 
     def arm_qvel(self) -> NDArray[np.float64]:
         """Arm joint velocities (rad/s), shape (7,), a copy."""
-        return self.data.qvel[self.robot.arm_dof].copy()
+        return self.data.qvel[self.arm_v].copy()
 
     def gripper_opening(self) -> float:
         """Distance between the finger pads (m), 0 to 0.08."""
-        return float(np.sum(self.data.qpos[self.robot.finger_qpos]))
+        qpos = self.data.qpos
+        return float(qpos[self._fingers[0]] + qpos[self._fingers[1]])
 
     def set_arm_qpos(
         self, qpos: NDArray[np.float64], qvel: NDArray[np.float64] | None = None
@@ -279,20 +302,23 @@ class Physics:
         """Why the simulation is unstable since the last call, or None when it is fine.
 
         Unstable means a non-finite state or a new MuJoCo warning of bad
-        ``qacc``/``qvel``/``qpos`` (after which MuJoCo silently resets the state).
+        ``qacc``/``qvel``/``qpos`` (after which MuJoCo silently resets the state) or of a
+        bad control (NaN or huge ``ctrl``, which MuJoCo zeroes).
         """
         counts = self._unstable_warning_counts()
-        new = [
-            warning.name.removeprefix("mjWARN_")
-            for warning, now, before in zip(
-                _WARNINGS_UNSTABLE, counts, self._warning_counts, strict=True
-            )
-            if now > before
-        ]
-        self._warning_counts = counts
-        if new:
+        if (counts != self._warning_counts).any():
+            new = [
+                warning.name.removeprefix("mjWARN_")
+                for warning, now, before in zip(
+                    _WARNINGS_UNSTABLE, counts, self._warning_counts, strict=True
+                )
+                if now > before
+            ]
+            self._warning_counts = counts
             return "MuJoCo warning " + ", ".join(new)
-        if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
+        qpos, qvel = self.data.qpos, self.data.qvel
+        # One sum is non-finite as soon as one entry is (or the state is absurdly large).
+        if not math.isfinite(float(qpos @ qpos) + float(qvel @ qvel)):
             return "non-finite state"
         return None
 
@@ -301,8 +327,8 @@ class Physics:
         self._warning_counts = self._unstable_warning_counts()
 
     # ---------------------------------------------------------------- helpers
-    def _unstable_warning_counts(self) -> tuple[int, ...]:
-        return tuple(int(self.data.warning[int(w)].number) for w in _WARNINGS_UNSTABLE)
+    def _unstable_warning_counts(self) -> NDArray[np.int32]:
+        return self.data.warning.number[_WARNING_INDEX]
 
     def _relative_to_base(
         self, pos: NDArray[np.float64], xmat: NDArray[np.float64]

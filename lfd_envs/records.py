@@ -82,6 +82,23 @@ class Trajectory:
 
     # ------------------------------------------------------------------ build
     @classmethod
+    def trusted(
+        cls, time: NDArray[np.float64], values: NDArray[np.float64], columns: tuple[str, ...]
+    ) -> Trajectory:
+        """A trajectory of arrays the caller guarantees valid (no checks, no copies).
+
+        For the control loop's short-lived references, whose arrays it builds itself; the
+        arrays are made read-only. Anything from outside goes through the constructor.
+        """
+        trajectory = object.__new__(cls)
+        for array in (time, values):
+            array.setflags(write=False)
+        object.__setattr__(trajectory, "time", time)
+        object.__setattr__(trajectory, "values", values)
+        object.__setattr__(trajectory, "columns", columns)
+        return trajectory
+
+    @classmethod
     def from_columns(cls, time: ArrayLike, columns: Mapping[str, ArrayLike]) -> Trajectory:
         """Build from ``{name: array of shape (n_steps,)}`` (or (n_steps, k) named ``name_0..``)."""
         names: list[str] = []

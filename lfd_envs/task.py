@@ -12,7 +12,8 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from functools import cached_property
+from typing import Any, NamedTuple, Protocol
 
 import mujoco
 import numpy as np
@@ -20,7 +21,8 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
-from lfd_envs.control.reference import Reference, Setpoints, Space
+from lfd_envs.control.joint import ServoSchedule
+from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, Space
 from lfd_envs.control.tracking import ControllerSettings
 from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
@@ -83,7 +85,8 @@ class MovementSpec:
         if self.low is not None or self.high is not None:
             low = -np.inf if self.low is None else self.low - self.tolerance
             high = np.inf if self.high is None else self.high + self.tolerance
-            bad = np.flatnonzero(np.any((values < low) | (values > high), axis=0))
+            outside = (values.min(axis=0) < low) | (values.max(axis=0) > high)
+            bad = np.flatnonzero(outside)
             if bad.size:
                 k = int(bad[0])
                 lo = -np.inf if self.low is None else self.low[k]
@@ -95,6 +98,33 @@ class MovementSpec:
                     f"{values[:, k].max():.4g}]"
                 )
         return np.asarray(values)
+
+
+class OpenLoopEpisode(NamedTuple):
+    """An episode's controls ahead of time, for MuJoCo's threaded rollouts.
+
+    ``controls`` (n_periods, n_control): one row per control period, in the layout of
+    ``control_spec`` (an ``mjtState`` bit set such as ``CTRL | EQ_ACTIVE``), held for the
+    period's physics steps.
+    """
+
+    controls: NDArray[np.float64]
+    control_spec: int
+
+
+class RolloutMonitor(Protocol):
+    """Watches a batch of rolled-out episodes for their end and scores them (see Task)."""
+
+    def update(self, rows: NDArray[np.intp], states: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Episodes ``rows`` after one more control period; returns which ended there.
+
+        ``states`` (len(rows), nstate) are their ``mjSTATE_FULLPHYSICS`` states.
+        """
+        ...
+
+    def costs(self) -> NDArray[np.float64]:
+        """The task cost of every episode (each at its end)."""
+        ...
 
 
 class Task(abc.ABC):
@@ -153,7 +183,7 @@ class Task(abc.ABC):
         """:attr:`context_space` as a :class:`~lfd_envs.context_box.ContextBox`."""
         return ContextBox.from_space(self.context_space, self.name)
 
-    @property
+    @cached_property
     def movement_spec(self) -> MovementSpec:
         """What the movement of :func:`~lfd_envs.execute` is made of (columns, range, time).
 
@@ -188,8 +218,11 @@ class Task(abc.ABC):
         """
 
     # ------------------------------------------------------------------ loop
-    def controller_settings(self, physics: Physics) -> ControllerSettings:
-        """Gains of the controllers tracking this task's references (defaults here)."""
+    def controller_settings(self) -> ControllerSettings:
+        """Gains of the controllers tracking this task's references (defaults here).
+
+        A joint-controlled task's gains become the servos of its model, built once.
+        """
         return ControllerSettings()
 
     @abc.abstractmethod
@@ -225,12 +258,42 @@ class Task(abc.ABC):
         controller applies.
         """
         values = np.vstack([np.atleast_1d(begin), np.atleast_1d(end)]).astype(np.float64)
-        segment = Trajectory(np.array([t0, t1]), values, self.movement_columns)
+        segment = Trajectory.trusted(
+            np.array([t0, t1], dtype=np.float64), values, self.movement_columns
+        )
         reference = self.movement_reference(physics, segment)
         return Reference(reference.trajectory, interpolation="linear")
 
     def after_substep(self, physics: Physics) -> None:  # noqa: B027
-        """Update task state after every physics step (e.g. count particles); nothing by default."""
+        """Update task state after every physics step; nothing by default.
+
+        Override it only where the task must act at the physics rate (e.g. erase ink under a
+        pressed eraser): a task that overrides it cannot run a control period's physics
+        steps in one ``mj_step`` call. Prefer :meth:`after_period`.
+        """
+
+    def after_period(self, physics: Physics) -> None:  # noqa: B027
+        """Update task state after every control period (e.g. release, watch for rest)."""
+
+    # -------------------------------------------------------------- rollouts
+    def open_loop_episode(
+        self, physics: Physics, plan: ServoSchedule | SetpointSchedule, n_periods: int
+    ) -> OpenLoopEpisode | None:
+        """The controls of an episode that tracks ``plan`` open loop, or None.
+
+        A task whose control runs in MuJoCo's C (joint servos) and whose events during an
+        episode are known ahead (e.g. a release at a fixed time) returns them, so that
+        :func:`~lfd_envs.execution.evaluate_movements` can run many movements in C threads;
+        the rollouts must reproduce :func:`~lfd_envs.execute` (a test checks each task).
+        The default, None, keeps the sequential path. Called right after ``reset``.
+        """
+        return None
+
+    def rollout_monitor(
+        self, model: mujoco.MjModel, contexts: NDArray[np.float64]
+    ) -> RolloutMonitor:
+        """The watcher of a batch of open-loop rollouts at ``contexts`` (tasks that roll out)."""
+        raise NotImplementedError(f"{self.name} does not evaluate by rollouts")
 
     @abc.abstractmethod
     def get_observation(self, physics: Physics) -> NDArray[np.float64]:
@@ -252,9 +315,22 @@ class Task(abc.ABC):
         """Whether the episode is over before its time limit."""
         return False
 
-    def record(self, physics: Physics) -> dict[str, float]:
-        """One row of the recorded trajectory: robot (and, in subclasses, object) state."""
-        row = dict(zip(JOINT_COLUMNS, physics.arm_qpos().tolist(), strict=True))
-        row.update(zip(TCP_POSITION_COLUMNS, physics.tcp_pos().tolist(), strict=True))
-        row[GRIPPER_COLUMN] = physics.gripper_opening() / 2.0
+    #: Columns of :meth:`record`: the robot's; subclasses append their objects'.
+    record_columns: tuple[str, ...] = (*JOINT_COLUMNS, *TCP_POSITION_COLUMNS, GRIPPER_COLUMN)
+
+    def record(self, physics: Physics) -> NDArray[np.float64]:
+        """One row of the recorded trajectory, in the order of :attr:`record_columns`.
+
+        The robot's joint angles, tcp position and gripper opening per finger; subclasses
+        extend the row with :meth:`robot_record` and their objects' state.
+        """
+        return self.robot_record(physics)
+
+    @staticmethod
+    def robot_record(physics: Physics, extra: int = 0) -> NDArray[np.float64]:
+        """The robot's part of a row (the first 11 values), with ``extra`` slots after it."""
+        row = np.empty(11 + extra)
+        row[:7] = physics.data.qpos[physics.arm_q]
+        row[7:10] = physics.data.site_xpos[physics.robot.tcp_site]
+        row[10] = physics.gripper_opening() / 2.0
         return row

@@ -1,69 +1,237 @@
-"""Speed of every registered environment beside the raw MuJoCo step rate of its model.
+"""Speed of the environments against MuJoCo's raw step rate and against panda-gym.
 
-    python scripts/bench_envs.py [--seconds 5] [--out results/bench_envs.json]
+    python scripts/bench_envs.py [--seconds 2] [--rounds 3] [--quick] [--out FILE]
 
-For each id: env steps per second with random actions (controller, task hooks and
-observations included), the real-time factor (simulated seconds per wall-clock
-second), and ``mj_step`` per second on the same model from the same start state
-with zero controls. All numbers come from one run on this machine.
+Everything is measured in one run, in interleaved blocks: every subject runs for
+``--seconds`` per round and the rounds cycle through the subjects, so that the load of a
+shared machine falls on all of them alike. Printed and written:
+
+* per registered id: env steps per second with random actions (controller, task hooks and
+  observations included), the real-time factor (simulated seconds per wall-clock second),
+  the raw ``mj_step`` rate of the same model (zero controls, from the reset state) and the
+  ratio ``env steps/s x physics steps per env step / raw rate``;
+* when ``panda_gym`` is importable (the ``bench`` extra): ``PandaReach-v3`` and
+  ``PandaPush-v3`` steps per second and real-time factor (0.04 s per step), and our
+  real-time factor over theirs;
+* the time of one 25-goal throwing evaluation (the 5 x 5 grid of the goal space, the
+  oracle's placing movement or its drag-free ballistic throw at every goal) by
+  ``evaluate_movements`` sequentially and, where it takes ``n_threads``, threaded, with the
+  largest difference between the two sets of costs;
+* the real-time factor of a 7-s ``lfd/PandaPouring1D-v0`` episode with a full pitcher.
+
+The script uses only the public API (``gym.make``, ``lfd_envs.execute``,
+``evaluate_movements``, the throwing oracle's movement builders), so that the same file
+measures an older commit of the package (``PYTHONPATH=<checkout> python
+scripts/bench_envs.py``).
 """
 
 from __future__ import annotations
 
+import inspect
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import random_step_rate, script_parser, write_json
+from _common import script_parser, write_json
 
 import lfd_envs
+from lfd_envs import execute
+from lfd_envs.execution import evaluate_movements
+from lfd_envs.records import Trajectory
+
+#: Goals closer than this to the robot's base are reached by placing (the oracle's rule, m).
+PLACE_RADIUS = 0.70
+PANDA_GYM_IDS = ("PandaReach-v3", "PandaPush-v3")
+#: Simulated seconds per panda-gym step (timestep 0.002 s x 20 substeps).
+PANDA_GYM_DT = 0.04
+
+Block = Callable[[float], tuple[int, float]]
 
 
-def bench(env_id: str, seconds: float) -> dict[str, float]:
+def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
+    """A block runner of random actions on ``env_id``: (steps, simulated s) per call."""
+    if env_id in PANDA_GYM_IDS:
+        import panda_gym  # noqa: F401 (registers the ids)
+
+        env = gym.make(env_id)
+        dt, substeps = PANDA_GYM_DT, 20
+    else:
+        env = gym.make(env_id)
+        dt, substeps = float(env.unwrapped.task.control_dt), int(env.unwrapped.n_substeps)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+
+    def block(seconds: float) -> tuple[int, float]:
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            steps += 1
+            if terminated or truncated:
+                env.reset()
+        return steps, time.perf_counter() - start
+
+    return block, {"control_dt_s": dt, "physics_steps_per_env_step": substeps}
+
+
+def raw_block(env_id: str) -> Block:
+    """A block runner of ``mj_step`` with zero controls on the env's model, from its reset."""
     env = gym.make(env_id)
     base = env.unwrapped
-    env_rate = random_step_rate(env, seconds, 0)
     env.reset(seed=0)
-    data = mujoco.MjData(base.model)
-    data.qpos[:] = base.data.qpos
-    raw_steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for _ in range(100):
-            mujoco.mj_step(base.model, data)
-        raw_steps += 100
-    raw_rate = raw_steps / (time.perf_counter() - start)
-    control_dt = base.task.control_dt
-    physics_rate = env_rate * base.n_substeps
+    model = base.model
+    data = mujoco.MjData(model)
+    start_state = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(model, base.data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+
+    def block(seconds: float) -> tuple[int, float]:
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            mujoco.mj_setState(model, data, start_state, mujoco.mjtState.mjSTATE_INTEGRATION)
+            data.ctrl[:] = 0.0
+            for _ in range(200):
+                mujoco.mj_step(model, data)
+            steps += 200
+        return steps, time.perf_counter() - start
+
+    return block
+
+
+def interleaved(blocks: dict[str, Block], seconds: float, rounds: int) -> dict[str, float]:
+    """Steps per second of every block runner, measured in ``rounds`` interleaved rounds."""
+    totals = {name: [0, 0.0] for name in blocks}
+    for _ in range(rounds):
+        for name, block in blocks.items():
+            steps, wall = block(seconds)
+            totals[name][0] += steps
+            totals[name][1] += wall
+    return {name: steps / wall for name, (steps, wall) in totals.items()}
+
+
+def throwing_evaluation(quick: bool) -> dict[str, Any]:
+    """Wall time of the 25-goal evaluation, sequential and threaded where available."""
+    env = gym.make("lfd/PandaThrowing-v0")
+    base = env.unwrapped
+    oracle = base.oracle
+    space = base.context_space
+    side = 3 if quick else 5
+    axes = [np.linspace(lo, hi, side) for lo, hi in zip(space.low, space.high, strict=True)]
+    goals = np.column_stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")])
+    movements = {}
+    for goal in goals:
+        radius, azimuth = float(np.hypot(*goal)), float(np.arctan2(goal[1], goal[0]))
+        movements[tuple(goal)] = (
+            oracle.place_movement(goal)
+            if radius <= PLACE_RADIUS
+            else oracle.throw_movement(oracle.ballistic_speed(radius), azimuth)
+        )
+
+    def movement_at(goal: np.ndarray) -> Trajectory:
+        return movements[tuple(np.asarray(goal, dtype=np.float64))]
+
+    parameters = inspect.signature(evaluate_movements).parameters
+    threaded = "n_threads" in parameters
+    out: dict[str, Any] = {"goals": len(goals), "threaded_available": threaded}
+    start = time.perf_counter()
+    kwargs = {"rollout": False} if "rollout" in parameters else {}
+    sequential = evaluate_movements(env, movement_at, goals, **kwargs)
+    out["sequential_s"] = time.perf_counter() - start
+    out["mean_cost_m"] = float(np.mean(sequential))
+    if threaded:
+        start = time.perf_counter()
+        parallel = evaluate_movements(env, movement_at, goals, n_threads=2)
+        out["threaded_s"] = time.perf_counter() - start
+        out["threaded_speedup"] = out["sequential_s"] / out["threaded_s"]
+        out["max_cost_difference_m"] = float(np.max(np.abs(parallel - sequential)))
     env.close()
-    return {
-        "env_steps_per_s": env_rate,
-        "control_dt_s": control_dt,
-        "real_time_factor": env_rate * control_dt,
-        "physics_steps_per_s_in_env": physics_rate,
-        "raw_mj_step_per_s": raw_rate,
-        "env_over_raw": physics_rate / raw_rate,
-        "raw_real_time_factor": raw_rate * base.model.opt.timestep,
-    }
+    return out
+
+
+def pouring_episode() -> dict[str, float]:
+    """Real-time factor of a 7-s pour (a tilt ramp) with a full pitcher on v0."""
+    env = gym.make("lfd/PandaPouring1D-v0")
+    time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
+    tilt = np.interp(time_axis, [0.0, 5.0, 6.0], [0.0, 2.4, 2.4])[:, None]
+    movement = Trajectory(time_axis, tilt, ("tilt",))
+    execute(env, movement, context=[1.0])  # the first reset settles the balls: not timed
+    start = time.perf_counter()
+    rollout = execute(env, movement, context=[1.0])
+    wall = time.perf_counter() - start
+    simulated = float(rollout.trajectory.time[-1])
+    env.close()
+    return {"simulated_s": simulated, "wall_s": wall, "real_time_factor": simulated / wall}
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results/bench_envs.json", quick=None, jobs=None, seed=None)
-    parser.add_argument("--seconds", type=float, default=5.0, help="wall time per measurement")
+    parser = script_parser(
+        __doc__, out="results/bench_envs.json", quick="1 round of 1 s, a 3 x 3 grid", jobs=None
+    )
+    parser.add_argument("--seconds", type=float, default=2.0, help="wall time per block")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds")
     args = parser.parse_args(argv)
-    results = {env_id: bench(env_id, args.seconds) for env_id in lfd_envs.registered_ids()}
+    seconds, rounds = (1.0, 1) if args.quick else (args.seconds, args.rounds)
+    ids = list(lfd_envs.registered_ids())
+    try:
+        import panda_gym  # noqa: F401
+
+        ids += list(PANDA_GYM_IDS)
+    except ImportError:
+        print("panda_gym is not installed (pip install -e '.[bench]'): no panda-gym comparison")
+    blocks: dict[str, Block] = {}
+    settings: dict[str, dict[str, float]] = {}
+    for env_id in ids:
+        blocks[env_id], settings[env_id] = env_block(env_id, args.seed)
+        if env_id.startswith("lfd/"):
+            blocks[f"raw {env_id}"] = raw_block(env_id)
+    rates = interleaved(blocks, seconds, rounds)
+    envs: dict[str, Any] = {}
+    for env_id in ids:
+        rate, info = rates[env_id], settings[env_id]
+        row = {"env_steps_per_s": rate, **info, "real_time_factor": rate * info["control_dt_s"]}
+        if env_id.startswith("lfd/"):
+            raw = rates[f"raw {env_id}"]
+            row["raw_mj_step_per_s"] = raw
+            row["env_over_raw"] = rate * info["physics_steps_per_env_step"] / raw
+        envs[env_id] = row
+    results: dict[str, Any] = {"seconds": seconds, "rounds": rounds, "envs": envs}
+    reach = envs.get("PandaReach-v3")
+    if reach is not None:
+        results["real_time_factor_over_panda_reach"] = {
+            env_id: row["real_time_factor"] / reach["real_time_factor"]
+            for env_id, row in envs.items()
+            if env_id.startswith("lfd/")
+        }
+    results["throwing_evaluation"] = throwing_evaluation(args.quick)
+    results["pouring_v0_full_pitcher"] = pouring_episode()
+    results["versions"] = {"numpy": np.__version__, "mujoco": mujoco.__version__}
     write_json(Path(args.out), results)
-    header = ("env", "steps/s", "RTF", "phys/s", "raw mj_step/s", "env/raw")
-    print(f"{header[0]:28s} " + " ".join(f"{h:>9s}" for h in header[1:]))
-    for env_id, r in results.items():
+
+    header = ("env", "steps/s", "RTF", "raw/s", "env/raw", "RTF/reach")
+    print(f"{header[0]:26s} " + " ".join(f"{h:>9s}" for h in header[1:]))
+    over = results.get("real_time_factor_over_panda_reach", {})
+    for env_id, row in envs.items():
+        raw_rate = row.get("raw_mj_step_per_s", float("nan"))
+        ratio = row.get("env_over_raw", float("nan"))
         print(
-            f"{env_id:28s} {r['env_steps_per_s']:9.1f} {r['real_time_factor']:9.2f} "
-            f"{r['physics_steps_per_s_in_env']:9.0f} {r['raw_mj_step_per_s']:9.0f} "
-            f"{r['env_over_raw']:9.3f}"
+            f"{env_id:26s} {row['env_steps_per_s']:9.1f} {row['real_time_factor']:9.2f} "
+            f"{raw_rate:9.0f} {ratio:9.3f} {over.get(env_id, float('nan')):9.2f}"
         )
-    print(f"numpy {np.__version__}, mujoco {mujoco.__version__}")
+    evaluation = results["throwing_evaluation"]
+    line = (
+        f"{evaluation['goals']}-goal throwing evaluation: "
+        f"sequential {evaluation['sequential_s']:.2f} s"
+    )
+    if evaluation["threaded_available"]:
+        line += (
+            f", threaded {evaluation['threaded_s']:.2f} s (x{evaluation['threaded_speedup']:.1f},"
+            f" largest cost difference {evaluation['max_cost_difference_m']:.2e} m)"
+        )
+    print(line)
+    pour = results["pouring_v0_full_pitcher"]
+    print(f"pouring v0, full pitcher, 7-s episode: real-time factor {pour['real_time_factor']:.2f}")
     return results
 
 

@@ -26,15 +26,8 @@ import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-from _common import (
-    markdown_table,
-    output_dir,
-    pouring_database,
-    script_parser,
-    throwing_database,
-    write_json,
-    write_markdown,
-)
+from _common import markdown_table, output_dir, script_parser, write_json, write_markdown
+from _datasets import pouring_database, throwing_database
 
 from lfd_agents.experiments import rl_comparison as rc
 from lfd_agents.history import History

@@ -32,7 +32,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import output_dir, pouring_database, script_parser, write_json
+from _common import output_dir, script_parser, write_json
+from _datasets import pouring_database
 
 from lfd_agents.experiments import chapter4
 from lfd_agents.runner import EVAL_SEED

@@ -30,7 +30,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from _common import output_dir, script_parser, throwing_database, write_json
+from _common import output_dir, script_parser, write_json
+from _datasets import throwing_database
 
 from lfd_agents import run
 from lfd_agents.experiments import chapter5

@@ -16,7 +16,8 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, quick_contexts, script_parser, write_json
+from _common import output_dir, script_parser, write_json
+from _datasets import quick_contexts
 
 from lfd_envs.domains.pouring.database import (
     PouringDatabase,

@@ -31,14 +31,8 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import (
-    output_dir,
-    platforms,
-    pouring_database,
-    previous_runs,
-    script_parser,
-    write_json,
-)
+from _common import output_dir, platforms, previous_runs, script_parser, write_json
+from _datasets import pouring_database
 
 from lfd_agents.experiments import chapter4
 

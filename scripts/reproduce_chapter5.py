@@ -22,14 +22,8 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import (
-    output_dir,
-    platforms,
-    previous_runs,
-    script_parser,
-    throwing_database,
-    write_json,
-)
+from _common import output_dir, platforms, previous_runs, script_parser, write_json
+from _datasets import throwing_database
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter5

@@ -17,7 +17,8 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import output_dir, pouring_database, script_parser, write_json
+from _common import output_dir, script_parser, write_json
+from _datasets import pouring_database
 from matplotlib.patches import Ellipse
 
 from lfd_agents.experiments import chapter4

@@ -22,7 +22,6 @@ from lfd_envs.control.joint import clip_torques
 from lfd_envs.control.scratch import scratch
 from lfd_envs.physics import PandaIndices
 from lfd_envs.robot import panda
-from lfd_envs.rotations import quat_error
 from lfd_envs.validation import check_vector
 
 
@@ -182,13 +181,23 @@ def cartesian_impedance_torques(
     )
 
 
+_EYE7 = np.eye(7)
+
+
 class ImpedanceDynamics:
     """The configuration-dependent terms of the impedance law, refreshed on demand.
 
     ``J``, ``M^-1 J^T``, ``Lambda``, the damping matrix and the null-space projector
-    change slowly with the configuration; :func:`~lfd_envs.control.tracking.track` may refresh
-    them every few physics steps (``ControllerSettings.dynamics_period``) while the
-    feedback on the measured pose and velocity is computed at every step.
+    change slowly with the configuration; :func:`~lfd_envs.control.tracking.track` may
+    refresh them every few physics steps (``ControllerSettings.dynamics_period``) while the
+    feedback on the measured pose and velocity is computed at every step. At a refresh the
+    whole law is folded into one matrix, ``tau = W x + c + b(q, qd)`` with
+    ``x = [e, v_d, a_d, qd, q]`` (pose error, desired twist and linear acceleration, joint
+    velocities and angles), so that a physics step costs one product of a (7, 29) matrix:
+    ``W = [J^T K, J^T D, J^T Lambda_(:, :3), -(J^T D J + 2 sqrt(k0) N^T), -k0 N^T]`` and
+    ``c = k0 N^T q0`` for the null-space spring of stiffness ``k0`` toward ``q0``. The
+    eigen-decomposition of ``Lambda^-1`` (for ``Lambda`` and ``Lambda^1/2`` at once) runs at
+    the refresh rate only.
     """
 
     def __init__(self) -> None:
@@ -196,6 +205,11 @@ class ImpedanceDynamics:
         self.lam = np.zeros((6, 6))
         self.damping = np.zeros((6, 6))
         self.projector = np.eye(7)
+        self._law = np.zeros((7, 29))
+        self._offset = np.zeros(7)
+        self._x = np.zeros(29)
+        self._quat = np.zeros(4)
+        self._local = np.zeros(3)
 
     def refresh(
         self,
@@ -213,7 +227,19 @@ class ImpedanceDynamics:
         self.lam = lam
         self.damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
         # Dynamically consistent null-space projector N^T = I - J^T (Lambda J M^-1).
-        self.projector = np.eye(7) - jac.T @ (lam @ mass_inv_jt.T)
+        self.projector = _EYE7 - jac.T @ (lam @ mass_inv_jt.T)
+        k_null = gains.nullspace_stiffness
+        jt = jac.T
+        jt_damping = jt @ self.damping
+        law = self._law
+        law[:, 0:6] = jt @ gains._world  # type: ignore[attr-defined]
+        law[:, 6:12] = jt_damping
+        # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
+        # wherever the task-space inertia couples translation and rotation.
+        law[:, 12:15] = jt @ lam[:, :3]
+        law[:, 15:22] = -(jt_damping @ jac + 2.0 * np.sqrt(k_null) * self.projector)
+        law[:, 22:29] = -k_null * self.projector
+        self._offset = k_null * (self.projector @ gains.nullspace_posture)
 
     def torques(
         self,
@@ -226,21 +252,26 @@ class ImpedanceDynamics:
         acc_desired: NDArray[np.float64] | None,
         gains: ImpedanceGains,
     ) -> NDArray[np.float64]:
-        """The impedance torques with the stored terms and the measured state."""
+        """The impedance torques with the stored terms and the measured state.
+
+        ``gains`` must be those of the last :meth:`refresh` (they are folded in there).
+        """
+        x = self._x
+        x[0:3] = pos_desired - data.site_xpos[site]
+        # Orientation error: the rotation vector, world frame, from the desired attitude.
+        xmat = data.site_xmat[site]
+        mujoco.mju_mat2Quat(self._quat, xmat)
+        mujoco.mju_subQuat(self._local, quat_desired, self._quat)
+        x[3:6] = xmat.reshape(3, 3) @ self._local
+        x[6:12] = twist_desired
+        if acc_desired is None:
+            x[12:15] = 0.0
+        else:
+            x[12:15] = acc_desired
         dofs = robot.arm_dof
-        qd = data.qvel[dofs]
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, data.site_xmat[site])
-        error = np.concatenate([pos_desired - data.site_xpos[site], quat_error(quat_desired, quat)])
-        wrench = gains._world @ error + self.damping @ (twist_desired - self.jac @ qd)  # type: ignore[attr-defined]
-        if acc_desired is not None:
-            # The whole wrench Lambda (a_d, 0): the linear acceleration also needs a moment
-            # wherever the task-space inertia couples translation and rotation.
-            wrench += self.lam[:, :3] @ acc_desired
-        q = data.qpos[robot.arm_qpos]
-        k_null = gains.nullspace_stiffness
-        tau_null = k_null * (gains.nullspace_posture - q) - 2.0 * np.sqrt(k_null) * qd
-        tau = self.jac.T @ wrench + self.projector @ tau_null + data.qfrc_bias[dofs]
+        x[15:22] = data.qvel[dofs]
+        x[22:29] = data.qpos[robot.arm_qpos]
+        tau = self._law @ x + self._offset + data.qfrc_bias[dofs]
         return clip_torques(tau)
 
 

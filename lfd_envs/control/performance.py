@@ -17,8 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lfd_envs.control.ik import solve_ik
+from lfd_envs.control.joint import DEFAULT_JOINT_DAMPING, DEFAULT_JOINT_STIFFNESS
 from lfd_envs.control.reference import Reference, hold
-from lfd_envs.control.tracking import track
+from lfd_envs.control.tracking import ControllerSettings, track
 from lfd_envs.physics import Physics
 from lfd_envs.records import JOINT_COLUMNS, TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, build_panda_model, straight_down_quat
@@ -26,6 +27,11 @@ from lfd_envs.robot.kinematics import flange_pose
 from lfd_envs.rotations import quat_error
 
 Controller = Literal["impedance", "joint"]
+#: Physics steps between set-point updates of the joint servos (4 ms at the default 2 ms
+#: step, about the throwing world's 240 Hz movement rate).
+JOINT_UPDATE = 2
+#: The controllers' settings of the figures: defaults, the servos updated every JOINT_UPDATE.
+SETTINGS = ControllerSettings(joint_update=JOINT_UPDATE)
 
 #: Start pose of the demos: the home posture.
 START_QPOS = HOME_QPOS
@@ -48,10 +54,16 @@ class StepResult(NamedTuple):
     settling_time: float
 
 
-def _home_physics() -> Physics:
-    physics = Physics(build_panda_model())
+def _home_physics(controller: Controller = "impedance") -> Physics:
+    """The bare Panda at home: torque motors for the impedance law, servos for joint PD."""
+    gains = None
+    if controller == "joint":
+        gains = (DEFAULT_JOINT_STIFFNESS, DEFAULT_JOINT_DAMPING)
+    physics = Physics(build_panda_model(joint_gains=gains))
     physics.set_arm_qpos(START_QPOS)
     physics.set_gripper(0.0)
+    if controller == "joint":
+        physics.data.ctrl[physics.robot.arm_actuators] = START_QPOS
     physics.reset_warnings()
     return physics
 
@@ -79,7 +91,7 @@ def track_circle(
     splined by :class:`~lfd_envs.control.reference.Reference`. The error is measured at every
     physics step against the analytic circle, start-up transient included.
     """
-    physics = _home_physics()
+    physics = _home_physics(controller)
     quat = straight_down_quat()
     start = physics.tcp_pos()
     center = start - np.array([radius, 0.0, 0.0])
@@ -111,7 +123,7 @@ def track_circle(
         errors.append(float(np.linalg.norm(p.data.site_xpos[p.robot.tcp_site] - target)))
 
     n_steps = int(round(duration / physics.timestep))
-    outcome = track(physics, reference, n_steps, on_substep=measure)
+    outcome = track(physics, reference, n_steps, settings=SETTINGS, on_substep=measure)
     if outcome.unstable_reason is not None:
         raise RuntimeError(f"simulation unstable: {outcome.unstable_reason}")
     error = np.array(errors)
@@ -134,7 +146,7 @@ def step_response(
     ``position_tolerance`` and ``angle_tolerance`` (joint controller: every joint
     within ``angle_tolerance`` too); ``inf`` if it never settled.
     """
-    physics = _home_physics()
+    physics = _home_physics(controller)
     target = physics.tcp_pos() + np.asarray(offset)
     quat = straight_down_quat(yaw)
     target_q = solve_ik(physics.model, target, quat).qpos
@@ -158,7 +170,7 @@ def step_response(
         inside.append(ok)
 
     n_steps = int(round(duration / physics.timestep))
-    outcome = track(physics, reference, n_steps, on_substep=measure)
+    outcome = track(physics, reference, n_steps, settings=SETTINGS, on_substep=measure)
     if outcome.unstable_reason is not None:
         raise RuntimeError(f"simulation unstable: {outcome.unstable_reason}")
     flags = np.array(inside)

@@ -23,10 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
-import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation, Slerp
 
 from lfd_envs.records import (
     GRIPPER_COLUMN,
@@ -107,17 +107,24 @@ class Reference:
                     "or a default_quat"
                 )
         position = np.array(traj[list(columns)])
-        spline = None
-        if self.interpolation == "cubic" and traj.n_steps >= 3:
-            spline = CubicSpline(traj.time, position, axis=0, bc_type="not-a-knot")
-        elif self.interpolation == "cubic" and traj.n_steps == 2:
-            spline = CubicSpline(traj.time, position, axis=0, bc_type="natural")
+        constant = quats is not None and bool(np.all(quats == quats[0]))
+        object.__setattr__(self, "_constant_quat", constant)
+        object.__setattr__(self, "_slerp", None)  # built on first use (varying orientation)
         object.__setattr__(self, "_space", space)
         object.__setattr__(self, "_position", position)
-        object.__setattr__(self, "_spline", spline)
+        object.__setattr__(self, "_spline", None)  # built on first use (cubic only)
         object.__setattr__(self, "_quats", quats)
         gripper = np.array(traj[GRIPPER_COLUMN]) if GRIPPER_COLUMN in traj.columns else None
         object.__setattr__(self, "_gripper", gripper)
+
+    def _cubic(self) -> CubicSpline | None:
+        """The position spline (None for linear interpolation or a single sample)."""
+        spline = self._spline  # type: ignore[attr-defined]
+        if spline is None and self.interpolation == "cubic" and self.trajectory.n_steps >= 2:
+            bc = "not-a-knot" if self.trajectory.n_steps >= 3 else "natural"
+            spline = CubicSpline(self.trajectory.time, self._position, axis=0, bc_type=bc)  # type: ignore[attr-defined]
+            object.__setattr__(self, "_spline", spline)
+        return spline
 
     @property
     def space(self) -> Space:
@@ -138,10 +145,11 @@ class Reference:
         """Set-points at ``times`` (s), shape (n,)."""
         t = np.atleast_1d(np.asarray(times, dtype=np.float64))
         knots = self.trajectory.time
-        inside = (t >= knots[0]) & (t <= knots[-1])
-        clamped = np.clip(t, knots[0], knots[-1])
+        first, last = knots[0], knots[-1]
+        inside = (t >= first) & (t <= last)
+        clamped = np.minimum(np.maximum(t, first), last)
         position: NDArray[np.float64] = self._position  # type: ignore[attr-defined]
-        spline = self._spline  # type: ignore[attr-defined]
+        spline = self._cubic()
         dim = position.shape[1]
         if spline is not None:
             pos = spline(clamped)
@@ -152,10 +160,12 @@ class Reference:
             vel = np.zeros((t.size, dim))
             acc = np.zeros((t.size, dim))
         else:
-            pos = np.column_stack([np.interp(clamped, knots, position[:, j]) for j in range(dim)])
-            segment = np.clip(np.searchsorted(knots, clamped, side="right") - 1, 0, knots.size - 2)
-            slopes = np.diff(position, axis=0) / np.diff(knots)[:, None]
-            vel = slopes[segment] * inside[:, None]
+            segment = np.searchsorted(knots, clamped, side="right") - 1
+            segment = np.minimum(np.maximum(segment, 0), knots.size - 2)
+            span = knots[segment + 1] - knots[segment]
+            step = position[segment + 1] - position[segment]
+            pos = position[segment] + ((clamped - knots[segment]) / span)[:, None] * step
+            vel = step / span[:, None] * inside[:, None]
             acc = np.zeros((t.size, dim))
         quat = angvel = None
         if self.space == "task":
@@ -167,31 +177,82 @@ class Reference:
     def _orientation(
         self, t: NDArray[np.float64], inside: NDArray[np.bool_]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Slerp between the samples (scipy's, vectorised) and each segment's angular velocity."""
         quats: NDArray[np.float64] = self._quats  # type: ignore[attr-defined]
         knots = self.trajectory.time
-        out = np.empty((t.size, 4))
-        angvel = np.zeros((t.size, 3))
-        if knots.size == 1:
-            out[:] = quats[0]
-            return out, angvel
+        if knots.size == 1 or self._constant_quat:  # type: ignore[attr-defined]
+            return np.tile(quats[0], (t.size, 1)), np.zeros((t.size, 3))
+        slerp, segment_angvel = self._rotations()
+        out = slerp(t).as_quat()[:, [3, 0, 1, 2]]  # scipy's (x, y, z, w) -> (w, x, y, z)
         segment = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, knots.size - 2)
-        for k, (time, seg) in enumerate(zip(t, segment, strict=True)):
-            q0, q1 = quats[seg], quats[seg + 1]
-            span = knots[seg + 1] - knots[seg]
-            # Relative rotation q0^-1 q1 as a rotation vector in q0's frame.
-            rel = np.zeros(3)
-            mujoco.mju_subQuat(rel, q1, q0)
-            fraction = (time - knots[seg]) / span
-            step = np.zeros(4)
-            mujoco.mju_axisAngle2Quat(
-                step, rel / (np.linalg.norm(rel) or 1.0), np.linalg.norm(rel) * fraction
-            )
-            mujoco.mju_mulQuat(out[k], q0, step)
-            if inside[k]:
-                rot = np.zeros(9)
-                mujoco.mju_quat2Mat(rot, q0)
-                angvel[k] = rot.reshape(3, 3) @ rel / span
-        return out, angvel
+        return out, segment_angvel[segment] * inside[:, None]
+
+    def _rotations(self) -> tuple[Slerp, NDArray[np.float64]]:
+        """The slerp of the samples and each segment's world angular velocity (rad/s)."""
+        cached = self._slerp  # type: ignore[attr-defined]
+        if cached is None:
+            quats: NDArray[np.float64] = self._quats  # type: ignore[attr-defined]
+            knots = self.trajectory.time
+            rotations = Rotation.from_quat(quats[:, [1, 2, 3, 0]])
+            # Relative rotation of each segment in its first sample's frame, as a rotation
+            # vector; in the world frame and per second, the segment's angular velocity.
+            relative = (rotations[:-1].inv() * rotations[1:]).as_rotvec()
+            angvel = rotations[:-1].apply(relative) / np.diff(knots)[:, None]
+            cached = (Slerp(knots, rotations), angvel)
+            object.__setattr__(self, "_slerp", cached)
+        return cached
+
+
+@dataclass(frozen=True, eq=False)
+class SetpointSchedule:
+    """A reference's set-points at every physics step of an episode, computed ahead.
+
+    Step ``k`` is at ``start_time + k * dt``; after the last step the last set-point
+    holds. :meth:`LfdEnv.movement_plan` builds one per open-loop movement of a task-space
+    task, so that a control period evaluates no spline and no slerp.
+    """
+
+    start_time: float
+    dt: float
+    setpoints: Setpoints
+
+    @classmethod
+    def build(
+        cls, reference: Reference, start_time: float, n_steps: int, dt: float
+    ) -> SetpointSchedule:
+        """The set-points of ``n_steps`` steps of ``dt`` seconds from ``start_time``."""
+        return cls(start_time, dt, reference(start_time + dt * np.arange(n_steps)))
+
+    @property
+    def space(self) -> Space:
+        """The reference's space."""
+        return self.setpoints.space
+
+    def __len__(self) -> int:
+        return int(self.setpoints.position.shape[0])
+
+    def index(self, time: float) -> int:
+        """The step at ``time`` (clamped to the last one)."""
+        k = int(round((time - self.start_time) / self.dt))
+        return min(max(k, 0), len(self) - 1)
+
+    def rows(self, time: float, n_steps: int) -> Setpoints:
+        """The set-points of ``n_steps`` steps from ``time`` (the last one repeated after)."""
+        first = self.index(time)
+        index = np.minimum(np.arange(first, first + n_steps), len(self) - 1)
+        return Setpoints(
+            self.setpoints.space,
+            self.setpoints.position[index],
+            self.setpoints.velocity[index],
+            self.setpoints.acceleration[index],
+            None if self.setpoints.quat is None else self.setpoints.quat[index],
+            None if self.setpoints.angvel is None else self.setpoints.angvel[index],
+            None if self.setpoints.gripper is None else self.setpoints.gripper[index],
+        )
+
+    def setpoint(self, time: float) -> Setpoints:
+        """The set-point at ``time`` (length 1)."""
+        return self.rows(time, 1)
 
 
 def hold(
@@ -208,7 +269,8 @@ def hold(
     if gripper is not None:
         columns = columns + (GRIPPER_COLUMN,)
         values.append(float(gripper))
-    return Reference(Trajectory(np.zeros(1), np.array([values]), columns), interpolation="linear")
+    trajectory = Trajectory.trusted(np.zeros(1), np.array([values]), columns)
+    return Reference(trajectory, interpolation="linear")
 
 
 def minimum_jerk(start: ArrayLike, goal: ArrayLike, fraction: ArrayLike) -> NDArray[np.float64]:

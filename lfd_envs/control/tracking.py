@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lfd_envs.control import impedance, joint
-from lfd_envs.control.reference import Reference
+from lfd_envs.control.reference import Reference, SetpointSchedule
 from lfd_envs.physics import Physics
 
 
@@ -34,14 +34,17 @@ class ControllerSettings:
     #: Physics steps between refreshes of the impedance law's configuration-dependent
     #: terms (Jacobian, task-space inertia, damping, null-space projector); 1 = every step.
     dynamics_period: int = 1
+    #: Physics steps between updates of the joint servos' set-point; None: once per call
+    #: of :func:`track` (the environments call it once per control period).
+    joint_update: int | None = None
 
 
 class TrackingOutcome(NamedTuple):
     """What :func:`track` reports.
 
-    ``rms_error`` is the RMS over the physics steps of the distance between the
-    set-point and the measured position (tcp in m for task space, joint vector in rad
-    for joint space), NaN when the simulation went unstable.
+    ``rms_error`` is the RMS of the distance between the set-point and the measured
+    position (tcp in m for task space, at every physics step; joint vector in rad for
+    joint space, at every set-point update), NaN when the simulation went unstable.
     """
 
     unstable_reason: str | None
@@ -51,7 +54,7 @@ class TrackingOutcome(NamedTuple):
 
 def track(
     physics: Physics,
-    reference: Reference,
+    reference: Reference | joint.ServoSchedule | SetpointSchedule,
     n_steps: int,
     *,
     settings: ControllerSettings | None = None,
@@ -59,20 +62,29 @@ def track(
 ) -> TrackingOutcome:
     """Track ``reference`` for ``n_steps`` physics steps from the current state.
 
-    At every step the set-point at the current time is computed, the controller of
-    the reference's space turns it into torques (``mj_step1``, controller,
-    ``mj_step2``, so that the controller sees consistent kinematics), the gripper
-    servo receives the reference's gripper value if it has one. Stability is checked
-    at the end (MuJoCo's warning counters and a finite state). Ends with the
-    kinematics (``mj_kinematics``, ``mj_comPos``) of the final state, so that
-    positions, sites and Jacobians match it; contact data stay those of the last step.
+    * A task-space :class:`Reference` is tracked by the Cartesian impedance law in Python
+      at every physics step (``mj_step1``, law, ``mj_step2``, so that it sees consistent
+      kinematics), its configuration-dependent terms refreshed every
+      ``settings.dynamics_period`` steps.
+    * A joint-space reference is tracked by the model's own joint servos (the model must
+      be built with ``joint_gains``): the set-point and feed-forward of every period of
+      ``settings.joint_update`` physics steps (all ``n_steps`` by default) come from a
+      :class:`~lfd_envs.control.joint.ServoSchedule` (given, or built here from the
+      :class:`Reference`) and the period's steps run in one ``mj_step(nstep)`` call
+      (one by one when ``on_substep`` is given, with the same result).
+
+    The gripper servo receives the reference's gripper value if it has one. Stability is
+    checked at the end (MuJoCo's warning counters and a finite state). Ends with the
+    kinematics (``mj_kinematics``, ``mj_comPos``) of the final state, so that positions,
+    sites and Jacobians match it; contact data stay those of the last step.
 
     Parameters
     ----------
     physics : Physics
         The scene.
-    reference : Reference
-        What to track; times are simulation times (``data.time``).
+    reference : Reference, ServoSchedule or SetpointSchedule
+        What to track; times are simulation times (``data.time``). The schedules are a
+        movement's set-points computed ahead (:meth:`LfdEnv.movement_plan`).
     n_steps : int
         Number of physics steps.
     settings : ControllerSettings, optional
@@ -80,56 +92,102 @@ def track(
     on_substep : callable, optional
         Called with ``physics`` after every physics step.
     """
-    model, data = physics.model, physics.data
     settings = ControllerSettings() if settings is None else settings
-    setpoints = reference(data.time + model.opt.timestep * np.arange(n_steps))
-    robot = physics.robot
-    squared_error = 0.0
-    if setpoints.space == "task":
-        assert setpoints.quat is not None and setpoints.angvel is not None
-        twists = np.hstack([setpoints.velocity, setpoints.angvel])
-        quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
-        dynamics = impedance.ImpedanceDynamics()
-    for k in range(n_steps):
-        mujoco.mj_step1(model, data)
-        if setpoints.space == "task":
-            if k % settings.dynamics_period == 0:
-                dynamics.refresh(model, data, robot, robot.tcp_site, settings.impedance)
-            tau = dynamics.torques(
-                data,
-                robot,
-                robot.tcp_site,
-                setpoints.position[k],
-                quats[k],
-                twists[k],
-                setpoints.acceleration[k],
-                settings.impedance,
-            )
-            measured = data.site_xpos[robot.tcp_site]
-        else:
-            tau = joint.joint_pd_torques(
-                model,
-                data,
-                setpoints.position[k],
-                setpoints.velocity[k],
-                setpoints.acceleration[k],
-                stiffness=settings.joint_stiffness,
-                damping=settings.joint_damping,
-            )
-            measured = data.qpos[robot.arm_qpos]
-        squared_error += float(np.sum((setpoints.position[k] - measured) ** 2))
-        data.ctrl[robot.arm_actuators] = tau
-        if setpoints.gripper is not None:
-            data.ctrl[robot.gripper_actuator] = setpoints.gripper[k]
-        mujoco.mj_step2(model, data)
-        if on_substep is not None:
-            on_substep(physics)
+    if isinstance(reference, joint.ServoSchedule) or (
+        isinstance(reference, Reference) and reference.space == "joint"
+    ):
+        squared_error, samples = _track_joint(physics, reference, n_steps, settings, on_substep)
+    else:
+        if isinstance(reference, SetpointSchedule) and reference.space == "joint":
+            raise ValueError("joint-space set-points are tracked through a ServoSchedule")
+        squared_error, samples = _track_task(physics, reference, n_steps, settings, on_substep)
     # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
     # and a non-finite state stays non-finite.
     reason = physics.unstable_reason()
     if reason is not None:
         return TrackingOutcome(reason, n_steps, float("nan"))
     # Positions only (no collision or constraint solve): what observations and counts read.
+    model, data = physics.model, physics.data
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
-    return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(n_steps, 1))))
+    return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(samples, 1))))
+
+
+def _track_joint(
+    physics: Physics,
+    reference: Reference | joint.ServoSchedule,
+    n_steps: int,
+    settings: ControllerSettings,
+    on_substep: Callable[[Physics], None] | None,
+) -> tuple[float, int]:
+    """The joint servos' loop; returns the summed squared set-point error and its samples."""
+    model, data, robot = physics.model, physics.data, physics.robot
+    if isinstance(reference, joint.ServoSchedule):
+        schedule = reference
+    else:
+        steps = n_steps if settings.joint_update is None else settings.joint_update
+        periods = -(-n_steps // steps)
+        schedule = joint.ServoSchedule.build(physics, reference, data.time, periods, steps)
+    arm, qpos = physics.arm_u, physics.arm_q
+    squared_error, samples, done = 0.0, 0, 0
+    while done < n_steps:
+        k = schedule.index(data.time)
+        count = min(schedule.steps, n_steps - done)
+        error = schedule.position[k] - data.qpos[qpos]
+        squared_error += float(error @ error)
+        samples += 1
+        data.ctrl[arm] = schedule.ctrl[k]
+        if schedule.gripper is not None:
+            data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
+        if on_substep is None:
+            mujoco.mj_step(model, data, count)
+        else:
+            for _ in range(count):
+                mujoco.mj_step(model, data)
+                on_substep(physics)
+        done += count
+    return squared_error, samples
+
+
+def _track_task(
+    physics: Physics,
+    reference: Reference | SetpointSchedule,
+    n_steps: int,
+    settings: ControllerSettings,
+    on_substep: Callable[[Physics], None] | None,
+) -> tuple[float, int]:
+    """The impedance loop; returns the summed squared set-point error and its samples."""
+    model, data, robot = physics.model, physics.data, physics.robot
+    if isinstance(reference, SetpointSchedule):
+        setpoints = reference.rows(data.time, n_steps)
+    else:
+        setpoints = reference(data.time + model.opt.timestep * np.arange(n_steps))
+    assert setpoints.quat is not None and setpoints.angvel is not None
+    twists = np.hstack([setpoints.velocity, setpoints.angvel])
+    quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
+    dynamics = impedance.ImpedanceDynamics()
+    squared_error = 0.0
+    for k in range(n_steps):
+        mujoco.mj_step1(model, data)
+        if k % settings.dynamics_period == 0:
+            dynamics.refresh(model, data, robot, robot.tcp_site, settings.impedance)
+        tau = dynamics.torques(
+            data,
+            robot,
+            robot.tcp_site,
+            setpoints.position[k],
+            quats[k],
+            twists[k],
+            setpoints.acceleration[k],
+            settings.impedance,
+        )
+        squared_error += float(
+            np.sum((setpoints.position[k] - data.site_xpos[robot.tcp_site]) ** 2)
+        )
+        data.ctrl[robot.arm_actuators] = tau
+        if setpoints.gripper is not None:
+            data.ctrl[robot.gripper_actuator] = setpoints.gripper[k]
+        mujoco.mj_step2(model, data)
+        if on_substep is not None:
+            on_substep(physics)
+    return squared_error, n_steps

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.robot.kinematics import DH_PARAMETERS, FLANGE_OFFSET, forward_kinematics
 from lfd_envs.rotations import multiply_quats
@@ -184,6 +184,7 @@ def add_panda(
     pos: Sequence[float] = (0.0, 0.0, 0.0),
     quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
     spec: mujoco.MjSpec,
+    joint_gains: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> PandaHandles:
     """Add the Panda arm and hand under ``parent`` of ``spec``.
 
@@ -197,6 +198,13 @@ def add_panda(
         Base orientation in the parent frame (w, x, y, z).
     spec : mujoco.MjSpec
         The spec being built; receives the actuators and the finger coupling.
+    joint_gains : (stiffness, damping), optional
+        Arrays of shape (7,) (N m/rad, N m s/rad). Without them the arm actuators are
+        torque motors (``ctrl`` = torque, for controllers written in Python); with them
+        they are MuJoCo's own joint PD servos (:func:`joint_servo_ctrl` gives the ``ctrl``
+        of a set-point and feed-forward), the robot's bodies are gravity-compensated
+        through the actuators (``gravcomp`` and ``actgravcomp``), and the torque limits
+        clamp the sum of servo and gravity torques of each joint (``actuatorfrcrange``).
 
     Returns
     -------
@@ -227,7 +235,7 @@ def add_panda(
         body.ipos = list(com)
         body.fullinertia = list(inertia)
         body.explicitinertial = True
-        body.add_joint(
+        joint = body.add_joint(
             name=ARM_JOINTS[i - 1],
             type=mujoco.mjtJoint.mjJNT_HINGE,
             axis=[0.0, 0.0, 1.0],
@@ -236,6 +244,11 @@ def add_panda(
             damping=float(JOINT_DAMPING[i - 1]),
             armature=float(JOINT_ARMATURE[i - 1]),
         )
+        if joint_gains is not None:
+            joint.actgravcomp = True
+            joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            limit = float(TORQUE_LIMITS[i - 1])
+            joint.actfrcrange = [-limit, limit]
         bodies.append(body)
 
     for link, gtype, fromto, radius, rgba in _SEGMENTS:
@@ -276,6 +289,7 @@ def add_panda(
     )
     hand.add_site(name=TCP_SITE, pos=[0.0, 0.0, TCP_OFFSET], size=[0.005, 0, 0], group=4)
 
+    fingers = []
     for side, joint_name in zip((1.0, -1.0), FINGER_JOINTS, strict=True):
         finger = hand.add_body(
             name=f"finger{'_left' if side > 0 else '_right'}", pos=[0, 0, 0.0584]
@@ -293,6 +307,7 @@ def add_panda(
             damping=FINGER_DAMPING,
             armature=FINGER_ARMATURE,
         )
+        fingers.append(finger)
         # The finger's inner face is at |y| = joint position, so the opening is 2 q.
         finger.add_geom(
             type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -310,21 +325,46 @@ def add_panda(
             group=1,
         )
 
-    for joint_name, actuator_name, limit in zip(
-        ARM_JOINTS, ARM_ACTUATORS, TORQUE_LIMITS, strict=True
-    ):
-        spec.add_actuator(
-            name=actuator_name,
-            target=joint_name,
-            trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-            gainprm=[1.0] + [0.0] * 9,
-            biastype=mujoco.mjtBias.mjBIAS_NONE,
-            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            ctrlrange=[-float(limit), float(limit)],
-            forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            forcerange=[-float(limit), float(limit)],
-        )
+    if joint_gains is None:
+        for joint_name, actuator_name, limit in zip(
+            ARM_JOINTS, ARM_ACTUATORS, TORQUE_LIMITS, strict=True
+        ):
+            spec.add_actuator(
+                name=actuator_name,
+                target=joint_name,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+                gainprm=[1.0] + [0.0] * 9,
+                biastype=mujoco.mjtBias.mjBIAS_NONE,
+                ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                ctrlrange=[-float(limit), float(limit)],
+                forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                forcerange=[-float(limit), float(limit)],
+            )
+    else:
+        stiffness, damping = (np.broadcast_to(np.asarray(g, float), (7,)) for g in joint_gains)
+        if np.any(~(stiffness > 0)) or np.any(damping < 0):
+            raise ValueError(
+                f"joint_gains need stiffness > 0 and damping >= 0, found {stiffness}, {damping}"
+            )
+        # The servos' gravity compensation acts on every body of the robot.
+        for body in [*bodies[1:], hand, *fingers]:
+            body.gravcomp = 1.0
+        for joint_name, actuator_name, kp, kd in zip(
+            ARM_JOINTS, ARM_ACTUATORS, stiffness, damping, strict=True
+        ):
+            # force = kp ctrl - kp q - kd qd; the joint's actuatorfrcrange clamps it.
+            spec.add_actuator(
+                name=actuator_name,
+                target=joint_name,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+                gainprm=[float(kp)] + [0.0] * 9,
+                biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                biasprm=[0.0, -float(kp), -float(kd)] + [0.0] * 7,
+                ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+                forcelimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+            )
     # One servo drives both fingers through a tendon whose length is the mean finger
     # opening, so the squeeze is shared equally; the equality keeps the fingers symmetric.
     tendon = spec.add_tendon(name=GRIPPER_TENDON)
@@ -358,6 +398,7 @@ def make_panda_spec(
     timestep: float = 0.002,
     floor: bool = True,
     base_pos: Sequence[float] = (0.0, 0.0, 0.0),
+    joint_gains: tuple[ArrayLike, ArrayLike] | None = None,
 ) -> tuple[mujoco.MjSpec, PandaHandles]:
     """A spec with the Panda on a floor, lights and a camera; tasks add their scene to it.
 
@@ -369,6 +410,8 @@ def make_panda_spec(
         Add a ground plane at z = 0.
     base_pos : sequence of 3 floats, default (0, 0, 0)
         Position of the robot base in the world (m).
+    joint_gains : (stiffness, damping), optional
+        Joint PD servos instead of torque motors (see :func:`add_panda`).
 
     Returns
     -------
@@ -402,12 +445,9 @@ def make_panda_spec(
     spec.worldbody.add_camera(
         name="front", pos=[1.9, 0.0, 1.1], xyaxes=[0.0, 1.0, 0.0, -0.4, 0.0, 1.0]
     )
-    handles = add_panda(spec.worldbody, pos=base_pos, spec=spec)
-    spec.add_key(
-        name="home",
-        qpos=[*HOME_QPOS, 0.04, 0.04],
-        ctrl=[0.0] * N_ARM_JOINTS + [0.04],
-    )
+    handles = add_panda(spec.worldbody, pos=base_pos, spec=spec, joint_gains=joint_gains)
+    arm_ctrl = list(HOME_QPOS) if joint_gains is not None else [0.0] * N_ARM_JOINTS
+    spec.add_key(name="home", qpos=[*HOME_QPOS, 0.04, 0.04], ctrl=[*arm_ctrl, 0.04])
     return spec, handles
 
 

@@ -33,20 +33,20 @@ def physics() -> Physics:
 
 
 @pytest.mark.parametrize("controller", ["impedance", "joint"])
-def test_step_target_reached_within_2mm_and_0p02rad_in_2s(controller) -> None:
+def test_step_target_settles_within_2mm_and_0p02rad_in_0p6s(controller) -> None:
     result = step_response(controller, duration=2.0)
     assert result.position_error < 0.002
     assert result.orientation_error < 0.02
-    assert result.settling_time <= 2.0
+    assert result.settling_time < 0.6
     if controller == "joint":
         assert result.joint_error < 0.02
 
 
 @pytest.mark.parametrize("controller", ["impedance", "joint"])
-def test_tracks_half_hertz_circle_of_5cm_with_rms_below_5mm(controller) -> None:
+def test_tracks_half_hertz_circle_of_5cm_with_rms_below_1mm(controller) -> None:
     result = track_circle(controller, radius=0.05, frequency=0.5, periods=2)
     assert result.duration == pytest.approx(4.0)
-    assert result.rms_error < 0.005
+    assert result.rms_error < 0.001
 
 
 def test_joint_pd_is_gravity_compensation_at_the_target(physics: Physics) -> None:

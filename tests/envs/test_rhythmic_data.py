@@ -26,9 +26,9 @@ def _band_share(power: np.ndarray, k: int) -> np.ndarray:
     return (power[:, k - 1 : k + 2].sum(axis=1) / power.sum(axis=1)).mean(axis=0)
 
 
-def test_wiping_demonstration_erases_at_least_95_percent(wiping_dataset: RhythmicDataset) -> None:
+def test_wiping_demonstration_erases_at_least_99_percent(wiping_dataset: RhythmicDataset) -> None:
     assert wiping_dataset.metadata["duration"] == 120.0
-    assert 1.0 - wiping_dataset.metadata["task_cost"] >= 0.95
+    assert 1.0 - wiping_dataset.metadata["task_cost"] >= 0.99
     assert wiping_dataset.metadata["outcome"]["mean_contact_force"] > 5.0
 
 

@@ -25,6 +25,7 @@ from lfd_envs.domains.throwing.task import (
     START_QPOS,
     evaluation_goals,
 )
+from lfd_envs.execution import evaluate_movements
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
 from lfd_envs.robot.panda import TORQUE_LIMITS
 
@@ -76,18 +77,19 @@ def test_oracle_reaches_goals_smoothly_within_the_limits(env, goal) -> None:
     base = env.unwrapped
     oracle, task = base.oracle, base.task
     peak = {"torque": 0.0}
-    original = task.after_substep
+    original = task.after_period
 
     def watch(physics):
-        ratio = np.abs(physics.data.actuator_force[:7]) / TORQUE_LIMITS
+        # Servo, feed-forward and gravity torques together, as the joints receive them.
+        ratio = np.abs(physics.data.qfrc_actuator[:7]) / TORQUE_LIMITS
         peak["torque"] = max(peak["torque"], float(ratio.max()))
         original(physics)
 
-    task.after_substep = watch
+    task.after_period = watch
     try:
         demonstration = oracle.demonstrate(goal, np.random.default_rng(0))
     finally:
-        task.after_substep = original
+        task.after_period = original
     placed = np.hypot(*goal) <= PLACE_RADIUS
     assert demonstration.info["oracle_mode"] == ("place" if placed else "throw")
     assert demonstration.info["mode"] == ("placed" if placed else "thrown")
@@ -101,14 +103,46 @@ def test_oracle_reaches_goals_smoothly_within_the_limits(env, goal) -> None:
     assert np.max(np.abs(acceleration)) < 60.0
 
 
-def test_oracle_property_on_a_sample_of_goals(env) -> None:
-    """Issue: median <= 3 cm and <= 10 cm on 95 % of goals (a random sample of 16)."""
-    rng = np.random.default_rng(123)
-    goals = rng.uniform(GOAL_LOW, GOAL_HIGH, (16, 2))
+def _oracle_costs(env, n_place: int, n_throw: int) -> tuple[np.ndarray, np.ndarray]:
+    goals = throwing_goals(n_place, n_throw, seed=123)
     oracle = env.unwrapped.oracle
-    costs = np.array([oracle.demonstrate(g, rng).task_cost for g in goals])
-    assert np.median(costs) <= 0.03
-    assert np.mean(costs <= 0.10) >= 0.95
+    costs = np.array([oracle.demonstrate(g, np.random.default_rng(0)).task_cost for g in goals])
+    return costs[:n_place], costs[n_place:]
+
+
+def test_oracle_places_to_a_millimetre_and_throws_to_a_centimetre(env) -> None:
+    """The database's property on a sample: placements median < 1 mm, throws < 1 cm."""
+    placed, thrown = _oracle_costs(env, 8, 12)
+    assert np.median(placed) < 0.001
+    assert np.median(thrown) < 0.01 and np.mean(thrown <= 0.10) >= 0.9
+
+
+@pytest.mark.slow
+def test_oracle_property_over_the_whole_database(env) -> None:
+    """200 placements median < 1 mm; 260 throws median < 1 cm, <= 10 cm on >= 95 %."""
+    placed, thrown = _oracle_costs(env, 200, 260)
+    assert np.median(placed) < 0.001
+    assert np.median(thrown) < 0.01 and np.mean(thrown <= 0.10) >= 0.95
+
+
+def test_threaded_evaluation_gives_the_sequential_costs(env) -> None:
+    """mujoco.rollout in C threads reproduces execute() (warm start reset every 0.1 s)."""
+    oracle = env.unwrapped.oracle
+    goals = np.array([[0.5, -0.2], [0.9, 0.3], [1.25, -0.1]])
+    movements = {
+        tuple(g): oracle.place_movement(g)
+        if np.hypot(*g) <= PLACE_RADIUS
+        else oracle.throw_movement(oracle.ballistic_speed(float(np.hypot(*g))), 0.0)
+        for g in goals
+    }
+
+    def movement_at(goal):
+        return movements[tuple(goal)]
+
+    sequential = evaluate_movements(env, movement_at, goals, rollout=False)
+    threaded = evaluate_movements(env, movement_at, goals, n_threads=2)
+    np.testing.assert_allclose(threaded, sequential, rtol=0, atol=1e-9)
+    assert np.all(sequential > 0)
 
 
 def test_same_movement_same_landing(env) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, cast
 
 import mujoco
@@ -59,6 +60,8 @@ from lfd_envs.robot.panda import PandaHandles
 from lfd_envs.rotations import continuous_quats, euler_to_matrix, mat_to_quat, matrix_to_euler
 from lfd_envs.task import MovementSpec, Task
 
+#: The ball counts of :meth:`PouringTask.count`, in the order they are recorded.
+COUNT_KEYS = ("balls_in_mug", "balls_left", "balls_spilled", "balls_lost")
 #: Samples of a demonstration's movement after resampling (thesis: "aligned using linear
 #: interpolation"); the ProMPs of chapter 4 use this length.
 DEMONSTRATION_SAMPLES = 100
@@ -182,13 +185,14 @@ class PouringTask(Task):
         self.ball_settings = BallSettings() if ball_settings is None else ball_settings
         self.physics_dt = self.ball_settings.timestep
         self.name = self.config.name
-        # The impedance terms are refreshed every second step (8 ms): the pour is slow
-        # and this saves a fifth of the wall time (scripts/bench_pouring_physics.py).
+        # The impedance terms are refreshed every 5 steps (20 ms): the pour is slow; the
+        # tcp then stays within 0.15 mm of a refresh at every step
+        # (scripts/bench_impedance_refresh.py).
         self._settings = ControllerSettings(
             impedance=ImpedanceGains(
                 stiffness=np.array([2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0])
             ),
-            dynamics_period=2,
+            dynamics_period=5,
         )
         self._grasp = DEFAULT_GRASP
         self._n_balls = 0
@@ -199,6 +203,7 @@ class PouringTask(Task):
         self._context_values = np.zeros(self.config.context_dims)
         self._start_q: NDArray[np.float64] | None = None
         self._settle_cache: dict[int, NDArray[np.float64]] = {}
+        self._counted: tuple[float, dict[str, int]] | None = None
 
     # --------------------------------------------------------- episode state
     @property
@@ -251,7 +256,7 @@ class PouringTask(Task):
     def action_space(self) -> spaces.Box:  # noqa: D102
         return spaces.Box(-1.0, 1.0, (6 if self.config.six_dof else 1,), dtype=np.float32)
 
-    @property
+    @cached_property
     def movement_spec(self) -> MovementSpec:
         """The tilt in [0, 2.8] rad (1D, 2D) or the 6-D pitcher pose (3D), 100 samples over 6 s.
 
@@ -327,6 +332,7 @@ class PouringTask(Task):
             raise ValueError(f"unknown reset options {sorted(options)} for {self.name}")
         pouring = cast(PouringPhysics, physics)
         model = pouring.model
+        self._counted = None
         self._n_balls = int(round(MAX_BALLS * context[0]))
         self._target = (
             int(round(MUG_FULL * context[1])) if self.config.context_dims >= 2 else MUG_FULL
@@ -370,14 +376,16 @@ class PouringTask(Task):
         return self._start_q.copy()
 
     # -------------------------------------------------------------------- loop
-    def controller_settings(self, physics: Physics) -> ControllerSettings:  # noqa: D102
+    def controller_settings(self) -> ControllerSettings:  # noqa: D102
         return self._settings
 
     def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
         """Convert the tilt (or the 6-D pitcher pose) into tcp poses, splined."""
         values = self.movement_values(movement)
         poses = self._movement_to_tcp(values)
-        return Reference(Trajectory(movement.time, poses, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS))
+        return Reference(
+            Trajectory.trusted(movement.time, poses, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS)
+        )
 
     def action_reference(
         self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
@@ -400,8 +408,16 @@ class PouringTask(Task):
         return cast(PouringPhysics, physics).ball_positions(self._n_balls)
 
     def count(self, physics: Physics) -> dict[str, int]:
-        """Balls in the mug, left in the pitcher, spilled, lost (:meth:`PouringPhysics.count`)."""
-        return cast(PouringPhysics, physics).count(self._n_balls)
+        """Balls in the mug, left in the pitcher, spilled, lost (:meth:`PouringPhysics.count`).
+
+        Observation, reward and record of one control period read the same state: it is
+        counted once per simulated instant (the cache is cleared at every reset).
+        """
+        if self._counted is not None and self._counted[0] == physics.data.time:
+            return dict(self._counted[1])
+        counts = cast(PouringPhysics, physics).count(self._n_balls)
+        self._counted = (float(physics.data.time), counts)
+        return dict(counts)
 
     def pitcher_pose(self, physics: Physics) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Measured pouring-edge position (3,) and pitcher rotation (3, 3)."""
@@ -447,12 +463,15 @@ class PouringTask(Task):
             "is_success": bool(abs(counts["balls_in_mug"] - self._target) <= 2),
         }
 
-    def record(self, physics: Physics) -> dict[str, float]:
+    record_columns = (*Task.record_columns, TILT_COLUMN, *POSE_COLUMNS, *COUNT_KEYS)
+
+    def record(self, physics: Physics) -> NDArray[np.float64]:
         """Robot state, the pitcher's tilt and 6-D pose, and the ball counts."""
-        row = super().record(physics)
+        row = self.robot_record(physics, 7 + len(COUNT_KEYS))
         pivot, rotation = self.pitcher_pose(physics)
-        euler = matrix_to_euler(rotation @ PITCHER_UPRIGHT.T)
-        row[TILT_COLUMN] = measured_tilt(rotation)
-        row.update(zip(POSE_COLUMNS, [*pivot, *euler], strict=True))
-        row.update({k: float(v) for k, v in self.count(physics).items()})
+        row[11] = measured_tilt(rotation)
+        row[12:15] = pivot
+        row[15:18] = matrix_to_euler(rotation @ PITCHER_UPRIGHT.T)
+        counts = self.count(physics)
+        row[18:] = [counts[key] for key in COUNT_KEYS]
         return row

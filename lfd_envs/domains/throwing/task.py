@@ -18,6 +18,7 @@ carpet, instead of rolling away.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import cached_property
 from typing import Any
 
 import mujoco
@@ -26,13 +27,14 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from lfd_envs.context_box import ContextBox
-from lfd_envs.control.reference import Reference, Setpoints
+from lfd_envs.control.joint import ServoSchedule
+from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule
 from lfd_envs.control.tracking import ControllerSettings
 from lfd_envs.physics import Physics
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
 from lfd_envs.robot import JOINT_LIMITS, VELOCITY_LIMITS, panda
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.task import MovementSpec, Task
+from lfd_envs.task import MovementSpec, OpenLoopEpisode, Task
 
 CONTROL_RATE = 240.0  # (Hz) of the movement, as the thesis's database
 N_MOVEMENT = 639  # samples of a movement (thesis T)
@@ -89,7 +91,7 @@ class ThrowingTask(Task):
         self.released = False
         self.release_time = float("nan")
         self.landing_time = float("nan")
-        self._rest_since: float | None = None
+        self._rest_since = float("nan")  # (s) since when the released can rests
         self._previous_distance = 0.0
 
     # ----------------------------------------------------------------- spaces
@@ -125,7 +127,7 @@ class ThrowingTask(Task):
     def action_space(self) -> spaces.Box:  # noqa: D102
         return spaces.Box(-1.0, 1.0, (7,), dtype=np.float32)
 
-    @property
+    @cached_property
     def movement_spec(self) -> MovementSpec:
         """The 7 joint angles within their limits (+-1 mrad), 639 samples at 240 Hz."""
         return MovementSpec(
@@ -222,17 +224,20 @@ class ThrowingTask(Task):
         data.qvel[vadr : vadr + 6] = 0.0
         mujoco.mj_forward(model, data)
         self._can = (can_body, qadr, vadr, weld)
+        self._can_geom = model.geom("can").id
         self._previous_distance = self.floor_distance(physics)
 
     # ------------------------------------------------------------------- loop
-    def controller_settings(self, physics: Physics) -> ControllerSettings:
+    def controller_settings(self) -> ControllerSettings:
         """Stiffer joint PD than the default, for fast throws (acceleration fed forward)."""
         return _SETTINGS
 
     def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
         """Track the joint angles (validated against the joint limits)."""
-        self.movement_values(movement)
-        return Reference(movement.select(JOINT_COLUMNS))
+        values = self.movement_values(movement)
+        if movement.columns == JOINT_COLUMNS:
+            return Reference(movement)
+        return Reference(Trajectory.trusted(movement.time, values, JOINT_COLUMNS))
 
     def action_reference(
         self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
@@ -245,8 +250,13 @@ class ThrowingTask(Task):
         self._command = begin + np.clip(target - begin, -limit, limit)
         return self.segment_reference(physics, begin, self._command, t0, t1)
 
-    def after_substep(self, physics: Physics) -> None:
-        """Release at the release time; watch for the landing and for rest."""
+    def after_period(self, physics: Physics) -> None:
+        """Release at the release time; watch for the landing and for rest (every 1/240 s).
+
+        The release time is a control period's end (sample 420 of the movement), so the
+        can is let go at the same instant as at the physics rate; the landing is seen
+        within a period of the first floor contact.
+        """
         data = physics.data
         can_body, _, vadr, weld = self._can
         t = physics.time
@@ -259,25 +269,45 @@ class ThrowingTask(Task):
             return
         if np.isnan(self.landing_time) and self._touches_floor(physics):
             self.landing_time = t
-        speed = np.linalg.norm(data.qvel[vadr : vadr + 3])
-        angular = np.linalg.norm(data.qvel[vadr + 3 : vadr + 6])
-        if speed < REST_SPEED and angular < REST_ANGULAR_SPEED:
-            if self._rest_since is None:
-                self._rest_since = t
-        else:
-            self._rest_since = None
+        velocity = data.qvel[vadr : vadr + 6][None]
+        self._rest_since = float(rest_since_after(np.array([self._rest_since]), t, velocity)[0])
+
+    # -------------------------------------------------------------- rollouts
+    def open_loop_episode(
+        self, physics: Physics, plan: ServoSchedule | SetpointSchedule, n_periods: int
+    ) -> OpenLoopEpisode | None:
+        """The servo set-points, the gripper and the grasp weld of every period.
+
+        The weld is released and the gripper opened from the first period that starts at
+        the release time, as :meth:`after_period` does at the end of the period before.
+        """
+        if not isinstance(plan, ServoSchedule):
+            return None
+        model, data = physics.model, physics.data
+        spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_EQ_ACTIVE)
+        controls = np.empty((n_periods, model.nu + model.neq))
+        controls[:, : model.nu] = data.ctrl
+        controls[:, model.nu :] = data.eq_active
+        starts = physics.time + plan.period * np.arange(n_periods)
+        controls[:, physics.arm_u] = plan.ctrl[plan.indices(starts)]
+        released = starts >= RELEASE_TIME - 1e-9
+        controls[released, physics.robot.gripper_actuator] = panda.FINGER_STROKE
+        controls[released, model.nu + self._can[3]] = 0.0
+        return OpenLoopEpisode(controls, spec)
+
+    def rollout_monitor(self, model: mujoco.MjModel, contexts: NDArray[np.float64]) -> Any:
+        """Release, rest and end of every episode of a batch, as :meth:`after_period`."""
+        return _ThrowingMonitor(model, contexts, self)
 
     def _touches_floor(self, physics: Physics) -> bool:
-        geom = self._ids(physics.model)[4]
-        contacts = physics.data.contact[: physics.data.ncon]
+        contacts = physics.data.contact
+        geom = self._can_geom
         return bool(np.any((contacts.geom1 == geom) | (contacts.geom2 == geom)))
 
     def at_rest(self, physics: Physics) -> bool:
         """Whether the released can has rested for :data:`REST_DURATION`."""
-        return (
-            self.released
-            and self._rest_since is not None
-            and physics.time - self._rest_since >= REST_DURATION - 1e-9
+        return bool(
+            rested(np.array([self.released]), np.array([self._rest_since]), physics.time)[0]
         )
 
     def should_terminate(self, physics: Physics) -> bool:  # noqa: D102
@@ -290,7 +320,8 @@ class ThrowingTask(Task):
 
     def floor_distance(self, physics: Physics) -> float:
         """Distance on the floor between the can's centre and the goal (m)."""
-        return float(np.linalg.norm(self.can_position(physics)[:2] - self.goal))
+        x, y = physics.data.xpos[self._can[0], :2]
+        return float(np.hypot(x - self.goal[0], y - self.goal[1]))
 
     def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
         vadr = self._can[2]
@@ -327,11 +358,81 @@ class ThrowingTask(Task):
             "is_success": bool(self.floor_distance(physics) < 0.05),
         }
 
-    def record(self, physics: Physics) -> dict[str, float]:
+    record_columns = (*Task.record_columns, *CAN_COLUMNS)
+
+    def record(self, physics: Physics) -> NDArray[np.float64]:
         """Robot state and the can's position."""
-        row = super().record(physics)
-        row.update(zip(CAN_COLUMNS, self.can_position(physics).tolist(), strict=True))
+        row = self.robot_record(physics, 3)
+        row[11:] = physics.data.xpos[self._can[0]]
         return row
+
+
+class _ThrowingMonitor:
+    """The end and cost of rolled-out throwing episodes (the sequential episode's rules)."""
+
+    def __init__(self, model: mujoco.MjModel, goals: NDArray[np.float64], task: ThrowingTask):
+        n = len(goals)
+        joint = model.joint("can")
+        time_size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
+        self._qpos = time_size + int(joint.qposadr[0])
+        self._qvel = time_size + model.nq + int(joint.dofadr[0])
+        self._goals = np.asarray(goals, dtype=np.float64)
+        self._duration = task.episode_duration
+        self._released = np.zeros(n, dtype=bool)
+        self._rest_since = np.full(n, np.nan)
+        self._costs = np.full(n, np.nan)
+
+    def update(self, rows: NDArray[np.intp], states: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Release, then watch for rest; score the episodes that ended (see Task)."""
+        time = states[:, 0]
+        released = self._released[rows]
+        newly = ~released & (time >= RELEASE_TIME - 1e-9)
+        # As after_period: the period of the release watches nothing else.
+        watching = released
+        velocity = states[:, self._qvel : self._qvel + 6]
+        since = rest_since_after(self._rest_since[rows], time, velocity)
+        self._rest_since[rows] = np.where(watching, since, self._rest_since[rows])
+        self._released[rows] = released | newly
+        ended = (time >= MOVEMENT_DURATION - 1e-9) & rested(
+            self._released[rows], self._rest_since[rows], time
+        )
+        ended |= time >= self._duration - 1e-9
+        goals = self._goals[rows]
+        distance = np.hypot(
+            states[:, self._qpos] - goals[:, 0], states[:, self._qpos + 1] - goals[:, 1]
+        )
+        self._costs[rows] = np.where(ended, distance, self._costs[rows])
+        return ended
+
+    def costs(self) -> NDArray[np.float64]:
+        """Distances (m) of the resting cans from their goals."""
+        return self._costs.copy()
+
+
+def rest_since_after(
+    rest_since: NDArray[np.float64],
+    time: float | NDArray[np.float64],
+    velocity: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Since when each can rests (NaN: it moves), updated with its velocity at ``time``.
+
+    ``velocity`` (n, 6) is the can's linear and angular velocity; it rests below
+    :data:`REST_SPEED` and :data:`REST_ANGULAR_SPEED`. Shared by the episode's
+    :meth:`ThrowingTask.after_period` and the threaded evaluation, so that both decide
+    alike.
+    """
+    speed = np.sqrt(np.sum(velocity[:, :3] ** 2, axis=1))
+    angular = np.sqrt(np.sum(velocity[:, 3:] ** 2, axis=1))
+    resting = (speed < REST_SPEED) & (angular < REST_ANGULAR_SPEED)
+    return np.where(resting, np.where(np.isnan(rest_since), time, rest_since), np.nan)
+
+
+def rested(
+    released: NDArray[np.bool_], rest_since: NDArray[np.float64], time: float | NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Whether each released can has rested for :data:`REST_DURATION` at ``time``."""
+    with np.errstate(invalid="ignore"):
+        return released & ~np.isnan(rest_since) & (time - rest_since >= REST_DURATION - 1e-9)
 
 
 def evaluation_goals(n_per_side: int = 5) -> NDArray[np.float64]:

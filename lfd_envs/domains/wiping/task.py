@@ -8,6 +8,7 @@ board normal" of thesis 3.5.4 is a low stiffness about world z.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -88,7 +89,10 @@ def random_ink(rng: np.random.Generator, shape: tuple[int, int] = INK_SHAPE) -> 
 
 
 def footprint(
-    center: NDArray[np.float64], axis: NDArray[np.float64], half_size: NDArray[np.float64]
+    center: NDArray[np.float64],
+    axis: NDArray[np.float64],
+    half_size: NDArray[np.float64],
+    centers: NDArray[np.float64] | None = None,
 ) -> NDArray[np.bool_]:
     """Cells whose centre lies under a rectangle on the board, shape (20, 40).
 
@@ -100,12 +104,40 @@ def footprint(
         Unit direction of the rectangle's first half-size in the board plane.
     half_size : ndarray of shape (2,)
         Half extents along ``axis`` and its perpendicular (m).
+    centers : ndarray of shape (20, 40, 2), optional
+        :func:`cell_centers` (computed when omitted).
     """
-    offset = cell_centers() - center
+    under = np.zeros(INK_SHAPE, dtype=bool)
+    grid = cell_centers() if centers is None else centers
+    rows, cols = footprint_window(center, half_size)
+    if rows.start >= rows.stop or cols.start >= cols.stop:
+        return under
+    offset = grid[rows, cols] - center
     perpendicular = np.array([-axis[1], axis[0]])
-    return (np.abs(offset @ axis) <= half_size[0]) & (
+    under[rows, cols] = (np.abs(offset @ axis) <= half_size[0]) & (
         np.abs(offset @ perpendicular) <= half_size[1]
     )
+    return under
+
+
+def footprint_window(
+    center: NDArray[np.float64], half_size: NDArray[np.float64]
+) -> tuple[slice, slice]:
+    """The rows and columns of the cells a rectangle centred at ``center`` can cover.
+
+    Those within its circumradius (plus a cell) of the centre, whatever its orientation.
+    """
+    reach = math.hypot(float(half_size[0]), float(half_size[1])) + CELL_SIZE
+    x, y = float(center[0]) - INK_ORIGIN[0], float(center[1]) - INK_ORIGIN[1]
+    rows = slice(
+        min(max(math.floor((x - reach) / CELL_SIZE), 0), INK_SHAPE[0]),
+        min(max(math.ceil((x + reach) / CELL_SIZE), 0), INK_SHAPE[0]),
+    )
+    cols = slice(
+        min(max(math.floor((y - reach) / CELL_SIZE), 0), INK_SHAPE[1]),
+        min(max(math.ceil((y + reach) / CELL_SIZE), 0), INK_SHAPE[1]),
+    )
+    return rows, cols
 
 
 def coarse_ink(ink: NDArray[np.bool_], initial: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -150,7 +182,9 @@ class WipingTask(Task):
         self.press_force = float(press_force)
         self.quat = straight_down_quat()
         self._gains = ImpedanceGains(stiffness=STIFFNESS)
-        self._settings = ControllerSettings(impedance=self._gains)
+        # The impedance's configuration-dependent terms refreshed every 5 steps (100 Hz):
+        # scripts/bench_impedance_refresh.py measures what that costs in fidelity.
+        self._settings = ControllerSettings(impedance=self._gains, dynamics_period=5)
         self._press_offset = self.press_force / STIFFNESS[2]
         self._centers = cell_centers()
         self.ink = np.zeros(INK_SHAPE, dtype=bool)
@@ -161,6 +195,7 @@ class WipingTask(Task):
         self._stats = np.zeros(4)  # steps, steps in contact, force sum, max force
         self._previous_left = 1.0
         self._pressure = 0.0  # (N) low-pass filtered contact force
+        self._wrench = np.zeros(6)
 
     # ------------------------------------------------------------------ spaces
     @property
@@ -290,7 +325,7 @@ class WipingTask(Task):
         self._pressure = 0.0
 
     # -------------------------------------------------------------------- loop
-    def controller_settings(self, physics: Physics) -> ControllerSettings:  # noqa: D102
+    def controller_settings(self) -> ControllerSettings:  # noqa: D102
         return self._settings
 
     def _pressed(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -309,7 +344,7 @@ class WipingTask(Task):
         positions = self._pressed(np.array([begin, self._command]))
         values = np.hstack([positions, np.tile(self.quat, (2, 1))])
         return Reference(
-            Trajectory(np.array([t0, t1]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS),
+            Trajectory.trusted(np.array([t0, t1]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS),
             interpolation="linear",
         )
 
@@ -318,19 +353,23 @@ class WipingTask(Task):
         super().movement_reference(physics, movement)  # validates the columns
         positions = self._pressed(movement[list(TCP_POSITION_COLUMNS)])
         return Reference(
-            Trajectory(movement.time, positions, TCP_POSITION_COLUMNS), default_quat=self.quat
+            Trajectory.trusted(movement.time, positions, TCP_POSITION_COLUMNS),
+            default_quat=self.quat,
         )
 
     def contact_force(self, physics: Physics) -> float:
         """Total normal force (N) between the eraser and the board."""
-        total = 0.0
-        wrench = np.zeros(6)
         data = physics.data
-        for i in range(data.ncon):
-            contact = data.contact[i]
-            if {contact.geom1, contact.geom2} == {self._eraser, self._board}:
-                mujoco.mj_contactForce(physics.model, data, i, wrench)
-                total += wrench[0]
+        contacts = data.contact
+        eraser, board = self._eraser, self._board
+        first, second = contacts.geom1, contacts.geom2
+        pairs = np.flatnonzero(
+            ((first == eraser) & (second == board)) | ((first == board) & (second == eraser))
+        )
+        total = 0.0
+        for i in pairs:
+            mujoco.mj_contactForce(physics.model, data, int(i), self._wrench)
+            total += self._wrench[0]
         return total
 
     def after_substep(self, physics: Physics) -> None:
@@ -343,12 +382,16 @@ class WipingTask(Task):
             self._stats[1] += 1
             self._stats[2] += force
             self._stats[3] = max(self._stats[3], force)
+            center = physics.data.xpos[self._eraser_body][:2]
+            rows, cols = footprint_window(center, ERASER_HALF_SIZE[:2])
+            # Nothing left to erase near the eraser: the footprint cannot change the ink.
+            if not self.ink[rows, cols].any():
+                return
             # The body's x axis is the eraser's long axis (the capsule geom's frame has
             # its z axis along the capsule instead).
             xmat = physics.data.xmat[self._eraser_body].reshape(3, 3)
             axis = xmat[:2, 0] / (np.linalg.norm(xmat[:2, 0]) or 1.0)
-            center = physics.data.xpos[self._eraser_body][:2]
-            under = footprint(center, axis, ERASER_HALF_SIZE[:2])
+            under = footprint(center, axis, ERASER_HALF_SIZE[:2], self._centers)
             if np.any(self.ink & under):
                 self.ink &= ~under
                 self._show_ink()
@@ -393,9 +436,11 @@ class WipingTask(Task):
             "is_success": bool(self.ink_fraction() <= 0.05),
         }
 
-    def record(self, physics: Physics) -> dict[str, float]:
+    record_columns = (*Task.record_columns, "ink_left", "contact_force")
+
+    def record(self, physics: Physics) -> NDArray[np.float64]:
         """Robot state plus the ink left (fraction) and the eraser's pressure (N)."""
-        row = super().record(physics)
-        row["ink_left"] = self.ink_fraction()
-        row["contact_force"] = self._pressure
+        row = self.robot_record(physics, 2)
+        row[11] = self.ink_fraction()
+        row[12] = self._pressure
         return row
