@@ -18,11 +18,12 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.control.joint import clip_torques
 from lfd_envs.control.scratch import scratch
 from lfd_envs.physics import PandaIndices
 from lfd_envs.robot import panda
 from lfd_envs.validation import check_vector
+
+_LOWER_TORQUES = -panda.TORQUE_LIMITS
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,7 @@ class ImpedanceDynamics:
         self._law = np.zeros((7, 29))
         self._offset = np.zeros(7)
         self._x = np.zeros(29)
+        self._tau = np.zeros(7)
         self._quat = np.zeros(4)
         self._local = np.zeros(3)
 
@@ -255,6 +257,8 @@ class ImpedanceDynamics:
         """The impedance torques with the stored terms and the measured state.
 
         ``gains`` must be those of the last :meth:`refresh` (they are folded in there).
+        Returns this object's buffer (7,), overwritten by the next call: no allocation at
+        every physics step.
         """
         x = self._x
         x[0:3] = pos_desired - data.site_xpos[site]
@@ -271,8 +275,13 @@ class ImpedanceDynamics:
         dofs = robot.arm_dof
         x[15:22] = data.qvel[dofs]
         x[22:29] = data.qpos[robot.arm_qpos]
-        tau = self._law @ x + self._offset + data.qfrc_bias[dofs]
-        return clip_torques(tau)
+        tau = self._tau
+        np.dot(self._law, x, out=tau)
+        tau += self._offset
+        tau += data.qfrc_bias[dofs]
+        np.maximum(tau, _LOWER_TORQUES, out=tau)
+        np.minimum(tau, panda.TORQUE_LIMITS, out=tau)
+        return tau
 
 
 def impedance_torques_unchecked(
@@ -295,4 +304,4 @@ def impedance_torques_unchecked(
     dynamics.refresh(model, data, robot, site, gains)
     return dynamics.torques(
         data, robot, site, pos_desired, quat_desired, twist_desired, acc_desired, gains
-    )
+    ).copy()
