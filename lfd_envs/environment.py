@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import validate_context
+from lfd_envs.control.impedance import release_impedance
 from lfd_envs.control.joint import ServoSchedule, feedforward_of
 from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, hold
 from lfd_envs.control.tracking import track
@@ -85,7 +86,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             if task.controller == "joint"
             else None
         )
-        spec, handles = make_panda_spec(timestep=task.physics_dt, joint_gains=gains)
+        spec, handles = make_panda_spec(
+            timestep=task.physics_dt, joint_gains=gains, impedance=task.controller == "task"
+        )
         task.build_scene(spec, handles)
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -165,6 +168,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             )
         self.episode_duration = float(duration)
         mujoco.mj_resetData(self.model, self.data)
+        release_impedance(self.model)
         self.task.initialize_episode(self.physics, context, self.np_random, _task_options(options))
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
@@ -323,6 +327,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             self.n_substeps,
             settings=self._settings,
             on_substep=self._on_substep,
+            substep_stride=self.task.substep_stride,
         )
         if outcome.unstable_reason is None:
             self.task.after_period(self.physics)

@@ -46,6 +46,12 @@ class PandaIndices:
     #: Gains (7,) of the arm's joint servos (N m/rad, N m s/rad); None for torque motors.
     servo_stiffness: NDArray[np.float64] | None = None
     servo_damping: NDArray[np.float64] | None = None
+    #: The Cartesian impedance law's actuators (13,) on ``panda.IMPEDANCE_TENDONS``, the
+    #: indices (13, 7) of their tendons' joint coefficients in ``model.wrap_prm`` and the
+    #: ``data.act`` entries (6,) of the stiffness actuators; None without them.
+    impedance_actuators: NDArray[np.intp] | None = None
+    impedance_wrap: NDArray[np.intp] | None = None
+    impedance_act: NDArray[np.intp] | None = None
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> PandaIndices:
@@ -76,6 +82,21 @@ class PandaIndices:
         )
         servo = bool(np.all(model.actuator_biastype[actuators] == mujoco.mjtBias.mjBIAS_AFFINE))
         fingers = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.FINGER_JOINTS]
+        impedance: dict[str, NDArray[np.intp]] = {}
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, panda.IMPEDANCE_TENDONS[0]) >= 0:
+            tendons = [find(mujoco.mjtObj.mjOBJ_TENDON, n) for n in panda.IMPEDANCE_TENDONS]
+            impedance_actuators = np.array(
+                [find(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in panda.IMPEDANCE_TENDONS],
+                dtype=np.intp,
+            )
+            impedance = {
+                "impedance_actuators": impedance_actuators,
+                "impedance_wrap": np.array(
+                    [model.tendon_adr[t] + np.arange(panda.N_ARM_JOINTS) for t in tendons],
+                    dtype=np.intp,
+                ),
+                "impedance_act": model.actuator_actadr[impedance_actuators[:6]].astype(np.intp),
+            }
         indices = cls(
             arm_qpos=np.array([model.jnt_qposadr[j] for j in joints], dtype=np.intp),
             arm_dof=np.array([model.jnt_dofadr[j] for j in joints], dtype=np.intp),
@@ -89,6 +110,7 @@ class PandaIndices:
             hand_body=find(mujoco.mjtObj.mjOBJ_BODY, panda.HAND_BODY),
             servo_stiffness=model.actuator_gainprm[actuators, 0].copy() if servo else None,
             servo_damping=-model.actuator_biasprm[actuators, 2].copy() if servo else None,
+            **impedance,
         )
         _INDEX_CACHE[model] = indices
         return indices
@@ -297,6 +319,23 @@ class Physics:
     def forward(self) -> None:
         """Recompute every derived quantity of the current state (``mj_forward``)."""
         mujoco.mj_forward(self.model, self.data)
+
+    def sensor_history(self, sensor: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The stored samples of a scalar sensor with a history (``nsample`` > 0), oldest first.
+
+        MuJoCo keeps, for such a sensor, a ring of its last ``nsample`` values and the
+        simulation times of the states they describe (``data.history`` from
+        ``model.sensor_historyadr``: two header entries, then the times, then the values).
+        Returns views-free copies ``(times, values)`` of shape (nsample,). A test checks
+        the layout against per-step readings.
+        """
+        n, _ = self.model.sensor_history[sensor]
+        if n <= 0 or self.model.sensor_dim[sensor] != 1:
+            raise ValueError(f"sensor {sensor} is not a scalar sensor with a history")
+        first = int(self.model.sensor_historyadr[sensor]) + 2
+        ring = self.data.history[first : first + 2 * n]
+        order = np.argsort(ring[:n], kind="stable")
+        return ring[:n][order], ring[n:][order]
 
     def unstable_reason(self) -> str | None:
         """Why the simulation is unstable since the last call, or None when it is fine.

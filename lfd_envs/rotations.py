@@ -2,7 +2,10 @@
 
 Functions on the controllers' hot path (called at every physics step) use MuJoCo's own
 ``mju_*`` quaternion routines; the others use :class:`scipy.spatial.transform.Rotation`,
-so that no rotation maths of our own has to be trusted. Quaternions follow MuJoCo's
+so that little rotation maths of our own has to be trusted. The exception is
+:func:`slerp`, vectorised numpy because references are built at every control period
+and scipy's ``Slerp`` costs more than the physics of a period there; a test checks it
+against scipy's. Quaternions follow MuJoCo's
 (w, x, y, z) order; scipy's (x, y, z, w) is converted at the boundary.
 """
 
@@ -70,6 +73,78 @@ def continuous_quats(quats: ArrayLike) -> NDArray[np.float64]:
         if np.dot(out[k], out[k - 1]) < 0:
             out[k] = -out[k]
     return out
+
+
+def _cross(first: NDArray[np.float64], second: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise cross products of (n, 3) arrays (``np.cross`` costs more at these sizes)."""
+    a0, a1, a2 = first[:, 0], first[:, 1], first[:, 2]
+    b0, b1, b2 = second[:, 0], second[:, 1], second[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
+def _quat_products(first: NDArray[np.float64], second: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise quaternion products ``first[i] * second[i]``, shape (n, 4)."""
+    w1, v1 = first[:, :1], first[:, 1:]
+    w2, v2 = second[:, :1], second[:, 1:]
+    return np.hstack(
+        [w1 * w2 - np.sum(v1 * v2, axis=1, keepdims=True), w1 * v2 + w2 * v1 + _cross(v1, v2)]
+    )
+
+
+def _segment_rotvecs(quats: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation vectors (n - 1, 3) of ``conj(q_k) q_(k+1)`` (local frame, shortest way)."""
+    conjugate = quats[:-1] * np.array([1.0, -1.0, -1.0, -1.0])
+    relative = _quat_products(conjugate, quats[1:])
+    relative[relative[:, 0] < 0] *= -1.0
+    sine = np.linalg.norm(relative[:, 1:], axis=1)
+    angle = 2.0 * np.arctan2(sine, relative[:, 0])
+    scale = np.divide(angle, sine, out=np.zeros_like(angle), where=sine > 1e-300)
+    return relative[:, 1:] * scale[:, None]
+
+
+def slerp(
+    knots: NDArray[np.float64], quats: NDArray[np.float64], times: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Spherical linear interpolation of unit quaternions, and each segment's angular velocity.
+
+    Parameters
+    ----------
+    knots : ndarray of shape (n,)
+        Increasing sample times, n >= 2.
+    quats : ndarray of shape (n, 4)
+        Unit quaternions (w, x, y, z) at the knots.
+    times : ndarray of shape (m,)
+        Query times, inside ``[knots[0], knots[-1]]``.
+
+    Returns
+    -------
+    quat : ndarray of shape (m, 4)
+        Interpolated unit quaternions (the shortest way between neighbours, as scipy's
+        ``Slerp``).
+    angvel : ndarray of shape (m, 3)
+        World angular velocity (rad/s) of the segment each time falls in.
+    """
+    rotvecs = _segment_rotvecs(quats)
+    segment = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, knots.size - 2)
+    base = quats[segment]
+    fraction = (times - knots[segment]) / (knots[segment + 1] - knots[segment])
+    partial = rotvecs[segment] * fraction[:, None]
+    angle = np.linalg.norm(partial, axis=1)
+    half = 0.5 * angle
+    scale = np.divide(np.sin(half), angle, out=np.full_like(angle, 0.5), where=angle > 1e-300)
+    step = np.hstack([np.cos(half)[:, None], partial * scale[:, None]])
+    quat = _quat_products(base, step)
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    # The local rotation vector in the world frame: rotate it by the segment's start.
+    world = _rotate(quats[:-1], rotvecs) / np.diff(knots)[:, None]
+    return quat, world[segment]
+
+
+def _rotate(quats: NDArray[np.float64], vectors: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise rotation of ``vectors`` (n, 3) by unit quaternions (n, 4)."""
+    w, u = quats[:, :1], quats[:, 1:]
+    twice = 2.0 * _cross(u, vectors)
+    return vectors + w * twice + _cross(u, twice)
 
 
 # ------------------------------------------------------------ elsewhere (scipy)

@@ -264,12 +264,16 @@ class Task(abc.ABC):
         reference = self.movement_reference(physics, segment)
         return Reference(reference.trajectory, interpolation="linear")
 
-    def after_substep(self, physics: Physics) -> None:  # noqa: B027
-        """Update task state after every physics step; nothing by default.
+    #: Physics steps between two calls of :meth:`after_substep` (1: every step); the
+    #: steps in between run in one ``mj_step(nstep)`` call.
+    substep_stride: int = 1
 
-        Override it only where the task must act at the physics rate (e.g. erase ink under a
-        pressed eraser): a task that overrides it cannot run a control period's physics
-        steps in one ``mj_step`` call. Prefer :meth:`after_period`.
+    def after_substep(self, physics: Physics) -> None:  # noqa: B027
+        """Update task state after every :attr:`substep_stride` physics steps; nothing by default.
+
+        Override it only where the task must act faster than the control period (e.g. erase
+        ink under a pressed eraser), with the largest stride its fidelity allows: the steps
+        between two calls run in C, the call itself in Python. Prefer :meth:`after_period`.
         """
 
     def after_period(self, physics: Physics) -> None:  # noqa: B027

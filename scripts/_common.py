@@ -110,12 +110,17 @@ def write_markdown(path: Path, text: str) -> None:
 
 
 def random_step_rate(env: Any, seconds: float, seed: int = 0) -> float:
-    """Steps per second of ``env`` with random actions for ``seconds``, reset when done."""
+    """Steps per second of ``env`` with random actions for ``seconds``, reset when done.
+
+    The actions are drawn before the clock starts (256 of them, cycled), for every env
+    alike: the rate is the env's, not that of ``Box.sample``.
+    """
     env.reset(seed=seed)
     env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(256)]
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        _, _, terminated, truncated, _ = env.step(actions[steps % 256])
         steps += 1
         if terminated or truncated:
             env.reset()

@@ -64,11 +64,13 @@ def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
         dt, substeps = float(env.unwrapped.task.control_dt), int(env.unwrapped.n_substeps)
     env.reset(seed=seed)
     env.action_space.seed(seed)
+    # Drawn before the clock starts, for every env alike: the env's rate, not Box.sample's.
+    actions = [env.action_space.sample() for _ in range(256)]
 
     def block(seconds: float) -> tuple[int, float]:
         steps, start = 0, time.perf_counter()
         while time.perf_counter() - start < seconds:
-            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            _, _, terminated, truncated, _ = env.step(actions[steps % 256])
             steps += 1
             if terminated or truncated:
                 env.reset()

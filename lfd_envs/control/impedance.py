@@ -1,22 +1,41 @@
 """Cartesian impedance control of the Panda's tcp pose, as on the torque-controlled Panda.
 
-``tau = J^T (K e + D (v_d - v) + Lambda a_d) + N^T tau_null + b(q, qd)`` (thesis chapter 3)
-with a per-axis stiffness expressed in a chosen frame, a damping designed for the
-requested damping ratio from the task-space inertia ``Lambda`` (the factorisation design
-of Albu-Schaeffer et al., 2003: ``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)``, which is
-critical damping per axis for ``zeta = 1``), and a null-space posture spring projected
-with the dynamically consistent projector. The term ``-Lambda Jdot qd`` is neglected, as
-in Franka's own examples. Torques are clipped to the Panda's limits; ``data.ctrl`` is not
-written.
+``tau = J^T (K e + D (v_d - v) + Lambda a_d) + N (k0 (q0 - q) - d0 qd) + b(q, qd)``
+(thesis chapter 3) with a per-axis stiffness expressed in a chosen frame, a damping
+designed for the requested damping ratio from the task-space inertia ``Lambda`` (the
+factorisation design of Albu-Schaeffer et al., 2003: ``D = zeta (Lambda^1/2 K^1/2 +
+K^1/2 Lambda^1/2)``, which is critical damping per axis for ``zeta = 1``), and a null-space
+posture spring of stiffness ``k0`` and damping ``d0 = 2 sqrt(k0)`` projected with the
+kinematic projector ``N = I - J^+ J`` (as in Franka's ``cartesian_impedance_example_controller``;
+symmetric, so that MuJoCo's actuators can realise it). The term ``-Lambda Jdot qd`` is
+neglected, as in Franka's own examples. Torques are clipped to the Panda's limits.
+
+Two realisations of the one law:
+
+* :class:`ImpedanceActuators` runs it in MuJoCo's C, on a model built with
+  ``make_panda_spec(impedance=True)``: at every refresh (every few physics steps) the
+  configuration-dependent terms are factorised into the joint coefficients of 13 fixed
+  tendons (``K^1/2 R^T J``, ``L^T J`` with ``D = L L^T``, the null-space direction) whose
+  actuators apply ``J^T K (e - J dq)``, ``J^T D (v_d - J qd)`` and the null-space spring at
+  every physics step from the measured ``q`` and ``qd``; the pose error is linearised
+  about the refresh state (``e(q) = e_r - J (q - q_r)``), the set-point ramps linearly over
+  the refresh period (actuator activations), gravity is compensated by MuJoCo
+  (``gravcomp``) and Coriolis and payload forces and ``J^T Lambda a_d`` are held from the
+  refresh. :func:`~lfd_envs.control.tracking.track` uses it whenever the model has the
+  actuators.
+* :class:`ImpedanceDynamics` evaluates it in Python at every physics step (torques written
+  to plain torque motors; ``data.ctrl`` of the arm = torque), for models without them.
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from lfd_envs.control.scratch import scratch
 from lfd_envs.physics import PandaIndices
@@ -75,6 +94,11 @@ class ImpedanceGains:
         # Computed once: the controller runs at every physics step.
         object.__setattr__(self, "_world", self._rotated(stiffness))
         object.__setattr__(self, "_world_sqrt", self._rotated(np.sqrt(stiffness)))
+        # K^1/2 R^T (block-diagonal): its product with J gives the stiffness tendons.
+        root = np.zeros((6, 6))
+        root[:3, :3] = np.sqrt(stiffness[:3])[:, None] * frame.T
+        root[3:, 3:] = np.sqrt(stiffness[3:])[:, None] * frame.T
+        object.__setattr__(self, "_root", root)
 
     def _rotated(self, diagonal: NDArray[np.float64]) -> NDArray[np.float64]:
         rotation = self.frame
@@ -98,14 +122,52 @@ def _task_space_inertia(
     """``Lambda = (J M^-1 J^T)^-1`` and ``Lambda^1/2`` from ``J`` (6, 7) and ``M^-1 J^T`` (7, 6).
 
     A floor on the eigenvalues of ``Lambda^-1`` keeps the inverse finite at kinematic
-    singularities.
+    singularities. LAPACK is called directly (``dsyevd``): at 6 x 6 numpy's wrappers cost
+    more than the decomposition, and this runs at every refresh of the law.
     """
     inv_lambda = jacobian @ mass_inv_jt
-    eigenvalues, vectors = np.linalg.eigh(0.5 * (inv_lambda + inv_lambda.T))
+    eigenvalues, vectors, info = lapack.dsyevd(0.5 * (inv_lambda + inv_lambda.T))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dsyevd failed on J M^-1 J^T (info {info})")
     eigenvalues = np.maximum(eigenvalues, min_eig)
     lam = (vectors / eigenvalues) @ vectors.T
     lam_sqrt = (vectors / np.sqrt(eigenvalues)) @ vectors.T
     return lam, lam_sqrt
+
+
+def _factor(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(F, s)`` with ``matrix = F^T diag(s) F`` for a symmetric (6, 6) matrix.
+
+    Cholesky (``F = L^T``, ``s = 1``) when it is positive definite, else the
+    eigen-decomposition (``F = |w|^1/2 V^T``, ``s = sign(w)``).
+    """
+    lower, info = lapack.dpotrf(matrix, lower=1, clean=1)
+    if info == 0:
+        return lower.T, _ONES6
+    values, vectors, info = lapack.dsyevd(0.5 * (matrix + matrix.T))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dsyevd failed on the damping matrix (info {info})")
+    return np.sqrt(np.abs(values))[:, None] * vectors.T, np.sign(values)
+
+
+def _null_direction(jacobian: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A unit vector (7,) spanning the null space of a full-rank (6, 7) Jacobian."""
+    _, _, vt, info = lapack.dgesdd(jacobian)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgesdd failed on the Jacobian (info {info})")
+    return vt[-1]
+
+
+def nullspace_projector(jacobian: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The kinematic null-space projector ``I - J^+ J = n n^T`` (7, 7) of a (6, 7) Jacobian.
+
+    ``n`` is the unit null vector (:func:`_null_direction`): for the Panda's full-rank
+    Jacobian the null space is one direction, and this is the projector the tendon
+    realisation applies (at a singularity both keep the one direction of the smallest
+    singular value).
+    """
+    direction = _null_direction(jacobian)
+    return np.outer(direction, direction)
 
 
 def _arm_jacobian_and_mobility(
@@ -183,6 +245,7 @@ def cartesian_impedance_torques(
 
 
 _EYE7 = np.eye(7)
+_ONES6 = np.ones(6)
 
 
 class ImpedanceDynamics:
@@ -195,8 +258,8 @@ class ImpedanceDynamics:
     whole law is folded into one matrix, ``tau = W x + c + b(q, qd)`` with
     ``x = [e, v_d, a_d, qd, q]`` (pose error, desired twist and linear acceleration, joint
     velocities and angles), so that a physics step costs one product of a (7, 29) matrix:
-    ``W = [J^T K, J^T D, J^T Lambda_(:, :3), -(J^T D J + 2 sqrt(k0) N^T), -k0 N^T]`` and
-    ``c = k0 N^T q0`` for the null-space spring of stiffness ``k0`` toward ``q0``. The
+    ``W = [J^T K, J^T D, J^T Lambda_(:, :3), -(J^T D J + 2 sqrt(k0) N), -k0 N]`` and
+    ``c = k0 N q0`` for the null-space spring of stiffness ``k0`` toward ``q0``. The
     eigen-decomposition of ``Lambda^-1`` (for ``Lambda`` and ``Lambda^1/2`` at once) runs at
     the refresh rate only.
     """
@@ -228,8 +291,7 @@ class ImpedanceDynamics:
         self.jac = jac
         self.lam = lam
         self.damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
-        # Dynamically consistent null-space projector N^T = I - J^T (Lambda J M^-1).
-        self.projector = _EYE7 - jac.T @ (lam @ mass_inv_jt.T)
+        self.projector = nullspace_projector(jac)
         k_null = gains.nullspace_stiffness
         jt = jac.T
         jt_damping = jt @ self.damping
@@ -261,12 +323,7 @@ class ImpedanceDynamics:
         every physics step.
         """
         x = self._x
-        x[0:3] = pos_desired - data.site_xpos[site]
-        # Orientation error: the rotation vector, world frame, from the desired attitude.
-        xmat = data.site_xmat[site]
-        mujoco.mju_mat2Quat(self._quat, xmat)
-        mujoco.mju_subQuat(self._local, quat_desired, self._quat)
-        x[3:6] = xmat.reshape(3, 3) @ self._local
+        _pose_error(data, site, pos_desired, quat_desired, x[0:6], self._quat, self._local)
         x[6:12] = twist_desired
         if acc_desired is None:
             x[12:15] = 0.0
@@ -282,6 +339,178 @@ class ImpedanceDynamics:
         np.maximum(tau, _LOWER_TORQUES, out=tau)
         np.minimum(tau, panda.TORQUE_LIMITS, out=tau)
         return tau
+
+
+def _pose_error(
+    data: mujoco.MjData,
+    site: int,
+    pos_desired: NDArray[np.float64],
+    quat_desired: NDArray[np.float64],
+    out: NDArray[np.float64],
+    quat: NDArray[np.float64],
+    local: NDArray[np.float64],
+) -> None:
+    """Position and orientation error (6,) of ``site`` toward the desired pose, into ``out``.
+
+    The orientation error is the rotation vector, in the world frame, that turns the
+    site's attitude into the desired one.
+    """
+    out[0:3] = pos_desired - data.site_xpos[site]
+    xmat = data.site_xmat[site]
+    mujoco.mju_mat2Quat(quat, xmat)
+    mujoco.mju_subQuat(local, quat_desired, quat)
+    out[3:6] = xmat.reshape(3, 3) @ local
+
+
+class ImpedanceActuators:
+    """The impedance law in MuJoCo's C: actuators on fixed tendons, refreshed on demand.
+
+    For a model built with ``make_panda_spec(impedance=True)``; :func:`impedance_actuators`
+    gives the one instance of a ``(model, data)`` pair. :meth:`refresh` (after
+    ``mj_step1`` of the refresh step, so that kinematics, ``M`` and the bias forces belong
+    to the current state) writes, for the law about the refresh state ``q_r``:
+
+    * the stiffness tendons' coefficients ``B = K^1/2 R^T J`` (so ``B^T B = J^T K J``) and
+      activations ``act = K^1/2 R^T e_r + B q_r``, ramping (``ctrl`` = slope) to the value of
+      the set-point at the end of the period: the actuators apply
+      ``B^T (act - B q) = J^T K (e_r(t) - J (q - q_r))``;
+    * the damping tendons' coefficients ``C = L^T J`` with ``D = L L^T`` (Cholesky; an
+      eigen-decomposition with signed actuators if ``D`` is not positive definite) and
+      ``ctrl = L^T v_d``: ``C^T (ctrl - C qd) = J^T D (v_d - J qd)``;
+    * the null-space tendon along the unit null vector ``n`` of ``J`` (``N = n n^T``):
+      ``n (k0 n.q0 - k0 n.q - d0 n.qd)``;
+    * the arm motors' ``ctrl = J^T Lambda_(:, :3) a_d + (qfrc_bias - qfrc_gravcomp)``: the
+      desired acceleration's feed-forward plus Coriolis and the weight of any payload the
+      robot's ``gravcomp`` does not cover, held over the period.
+
+    Then the tendons' lengths, moments and velocities are recomputed, so that the rest of
+    the step (``mj_step2``) and the following ``mj_step`` calls apply the new law. The
+    joints' ``actuatorfrcrange`` clips the sum of every arm torque (gravity included), as
+    :class:`ImpedanceDynamics` clips its torques. The model's tendon coefficients are
+    written in place: one model per simulation (not shared by threads). Every array is a
+    view into the model or the data, made once: a refresh allocates little.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        robot = PandaIndices.of(model)
+        if robot.impedance_actuators is None or robot.impedance_wrap is None:
+            raise ValueError(
+                "the model has no impedance actuators: build it with "
+                "make_panda_spec(impedance=True)"
+            )
+        assert robot.impedance_act is not None
+        self.model, self.data, self.robot = model, data, robot
+        acts, wrap = _span(robot.impedance_actuators), _span(robot.impedance_wrap.ravel())
+        arm_q, arm_v, arm_u = (
+            _span(robot.arm_qpos),
+            _span(robot.arm_dof),
+            _span(robot.arm_actuators),
+        )
+        self._wrap = model.wrap_prm[wrap].reshape(13, 7)
+        self._bias = model.actuator_biasprm[acts]
+        self._act = data.act[_span(robot.impedance_act)]
+        self._ctrl = data.ctrl[acts]
+        self._actuator_velocity = data.actuator_velocity[acts]
+        self._arm_ctrl = data.ctrl[arm_u]
+        self._q, self._qd = data.qpos[arm_q], data.qvel[arm_v]
+        self._qfrc_bias, self._gravcomp = data.qfrc_bias[arm_v], data.qfrc_gravcomp[arm_v]
+        self._arm_v = arm_v
+        self._jac_full = np.zeros((6, model.nv))
+        self._minv_full = np.zeros((6, model.nv))
+        self.jac = np.zeros((6, 7))
+        self.lam = np.zeros((6, 6))
+        self.damping = np.zeros((6, 6))
+        self._coef = np.zeros((13, 7))
+        self._error = np.zeros((2, 6))
+        self._quat = np.zeros(4)
+        self._local = np.zeros(3)
+
+    def refresh(
+        self,
+        site: int,
+        gains: ImpedanceGains,
+        start: tuple[NDArray[np.float64], NDArray[np.float64]],
+        end: tuple[NDArray[np.float64], NDArray[np.float64]],
+        twist_desired: NDArray[np.float64],
+        acc_desired: NDArray[np.float64] | None,
+        duration: float,
+    ) -> None:
+        """Write the law about the current state for the next ``duration`` seconds.
+
+        ``start`` and ``end`` are the desired (position, unit quaternion) at the start and
+        the end of the period; ``twist_desired`` (6,) and ``acc_desired`` (3,) hold over it.
+        """
+        model, data = self.model, self.data
+        mujoco.mj_jacSite(model, data, self._jac_full[:3], self._jac_full[3:], site)
+        mujoco.mj_solveM(model, data, self._minv_full, self._jac_full)
+        jac = self._jac_full[:, self._arm_v]
+        lam, lam_sqrt = _task_space_inertia(jac, self._minv_full[:, self._arm_v].T)
+        k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
+        damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+        self.jac, self.lam, self.damping = jac, lam, damping
+        coef, root = self._coef, gains._root  # type: ignore[attr-defined]
+        np.dot(root, jac, out=coef[0:6])
+        factor, sign = _factor(damping)
+        np.dot(factor, jac, out=coef[6:12])
+        coef[12] = _null_direction(jac)
+        error = self._error
+        _pose_error(data, site, start[0], start[1], error[0], self._quat, self._local)
+        _pose_error(data, site, end[0], end[1], error[1], self._quat, self._local)
+        k_null = gains.nullspace_stiffness
+        self._wrap[:] = coef
+        self._bias[6:12, 2] = -sign
+        self._bias[12, 1] = -k_null
+        self._bias[12, 2] = -2.0 * np.sqrt(k_null)
+        ramp = root @ error.T  # (6, 2): the stiffness set-points at the start and the end
+        self._act[:] = ramp[:, 0] + coef[0:6] @ self._q
+        ctrl = self._ctrl
+        ctrl[0:6] = (ramp[:, 1] - ramp[:, 0]) / duration
+        ctrl[6:12] = sign * (factor @ twist_desired)
+        ctrl[12] = k_null * (coef[12] @ gains.nullspace_posture)
+        feedforward = self._arm_ctrl
+        np.subtract(self._qfrc_bias, self._gravcomp, out=feedforward)
+        if acc_desired is not None:
+            feedforward += jac.T @ (lam[:, :3] @ acc_desired)
+        # mj_step1 computed the tendons with the old coefficients: recompute what
+        # mj_step2 reads (lengths, moments, velocities of the actuators).
+        mujoco.mj_tendon(model, data)
+        mujoco.mj_transmission(model, data)
+        np.dot(coef, self._qd, out=self._actuator_velocity)
+
+    def hold(self) -> None:
+        """Stop the set-point ramp: the law keeps the last set-point until the next refresh."""
+        self._ctrl[0:6] = 0.0
+
+
+_ACTUATORS: weakref.WeakKeyDictionary[mujoco.MjData, ImpedanceActuators] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def release_impedance(model: mujoco.MjModel) -> None:
+    """Zero the impedance tendons' coefficients: no force from them until the next refresh.
+
+    Used at a reset and wherever the arm is held by other means; nothing happens for a
+    model without the tendons.
+    """
+    robot = PandaIndices.of(model)
+    if robot.impedance_wrap is not None:
+        model.wrap_prm[robot.impedance_wrap] = 0.0
+
+
+def _span(indices: NDArray[np.intp]) -> slice:
+    """Contiguous indices as a slice (views, not copies); the impedance parts are contiguous."""
+    if indices.size == 0 or not np.all(np.diff(indices) == 1):
+        raise ValueError(f"expected contiguous indices, found {indices}")
+    return slice(int(indices[0]), int(indices[-1]) + 1)
+
+
+def impedance_actuators(model: mujoco.MjModel, data: mujoco.MjData) -> ImpedanceActuators:
+    """The :class:`ImpedanceActuators` of ``(model, data)`` (made on first use, cached)."""
+    law = _ACTUATORS.get(data)
+    if law is None or law.model is not model:
+        law = _ACTUATORS[data] = ImpedanceActuators(model, data)
+    return law
 
 
 def impedance_torques_unchecked(

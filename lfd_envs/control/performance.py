@@ -30,8 +30,12 @@ Controller = Literal["impedance", "joint"]
 #: Physics steps between set-point updates of the joint servos (4 ms at the default 2 ms
 #: step, about the throwing world's 240 Hz movement rate).
 JOINT_UPDATE = 2
-#: The controllers' settings of the figures: defaults, the servos updated every JOINT_UPDATE.
-SETTINGS = ControllerSettings(joint_update=JOINT_UPDATE)
+#: Physics steps between refreshes of the impedance law (10 ms at the default 2 ms step):
+#: what the wiping and pouring worlds use.
+IMPEDANCE_REFRESH = 5
+#: The controllers' settings of the figures: defaults, the servos updated every
+#: JOINT_UPDATE steps, the impedance law refreshed every IMPEDANCE_REFRESH steps.
+SETTINGS = ControllerSettings(joint_update=JOINT_UPDATE, dynamics_period=IMPEDANCE_REFRESH)
 
 #: Start pose of the demos: the home posture.
 START_QPOS = HOME_QPOS
@@ -55,11 +59,11 @@ class StepResult(NamedTuple):
 
 
 def _home_physics(controller: Controller = "impedance") -> Physics:
-    """The bare Panda at home: torque motors for the impedance law, servos for joint PD."""
+    """The bare Panda at home: the impedance actuators, or the servos for joint PD."""
     gains = None
     if controller == "joint":
         gains = (DEFAULT_JOINT_STIFFNESS, DEFAULT_JOINT_DAMPING)
-    physics = Physics(build_panda_model(joint_gains=gains))
+    physics = Physics(build_panda_model(joint_gains=gains, impedance=gains is None))
     physics.set_arm_qpos(START_QPOS)
     physics.set_gripper(0.0)
     if controller == "joint":

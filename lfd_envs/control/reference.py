@@ -26,7 +26,6 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
-from scipy.spatial.transform import Rotation, Slerp
 
 from lfd_envs.records import (
     GRIPPER_COLUMN,
@@ -35,7 +34,7 @@ from lfd_envs.records import (
     TCP_QUAT_COLUMNS,
     Trajectory,
 )
-from lfd_envs.rotations import continuous_quats
+from lfd_envs.rotations import continuous_quats, slerp
 
 Space = Literal["joint", "task"]
 
@@ -109,7 +108,6 @@ class Reference:
         position = np.array(traj[list(columns)])
         constant = quats is not None and bool(np.all(quats == quats[0]))
         object.__setattr__(self, "_constant_quat", constant)
-        object.__setattr__(self, "_slerp", None)  # built on first use (varying orientation)
         object.__setattr__(self, "_space", space)
         object.__setattr__(self, "_position", position)
         object.__setattr__(self, "_spline", None)  # built on first use (cubic only)
@@ -177,30 +175,13 @@ class Reference:
     def _orientation(
         self, t: NDArray[np.float64], inside: NDArray[np.bool_]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Slerp between the samples (scipy's, vectorised) and each segment's angular velocity."""
+        """Slerp between the samples (:func:`lfd_envs.rotations.slerp`) and its angular velocity."""
         quats: NDArray[np.float64] = self._quats  # type: ignore[attr-defined]
         knots = self.trajectory.time
         if knots.size == 1 or self._constant_quat:  # type: ignore[attr-defined]
             return np.tile(quats[0], (t.size, 1)), np.zeros((t.size, 3))
-        slerp, segment_angvel = self._rotations()
-        out = slerp(t).as_quat()[:, [3, 0, 1, 2]]  # scipy's (x, y, z, w) -> (w, x, y, z)
-        segment = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, knots.size - 2)
-        return out, segment_angvel[segment] * inside[:, None]
-
-    def _rotations(self) -> tuple[Slerp, NDArray[np.float64]]:
-        """The slerp of the samples and each segment's world angular velocity (rad/s)."""
-        cached = self._slerp  # type: ignore[attr-defined]
-        if cached is None:
-            quats: NDArray[np.float64] = self._quats  # type: ignore[attr-defined]
-            knots = self.trajectory.time
-            rotations = Rotation.from_quat(quats[:, [1, 2, 3, 0]])
-            # Relative rotation of each segment in its first sample's frame, as a rotation
-            # vector; in the world frame and per second, the segment's angular velocity.
-            relative = (rotations[:-1].inv() * rotations[1:]).as_rotvec()
-            angvel = rotations[:-1].apply(relative) / np.diff(knots)[:, None]
-            cached = (Slerp(knots, rotations), angvel)
-            object.__setattr__(self, "_slerp", cached)
-        return cached
+        quat, angvel = slerp(knots, quats, t)
+        return quat, angvel * inside[:, None]
 
 
 @dataclass(frozen=True, eq=False)

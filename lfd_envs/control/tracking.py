@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -59,19 +59,25 @@ def track(
     *,
     settings: ControllerSettings | None = None,
     on_substep: Callable[[Physics], None] | None = None,
+    substep_stride: int = 1,
 ) -> TrackingOutcome:
     """Track ``reference`` for ``n_steps`` physics steps from the current state.
 
-    * A task-space :class:`Reference` is tracked by the Cartesian impedance law in Python
-      at every physics step (``mj_step1``, law, ``mj_step2``, so that it sees consistent
-      kinematics), its configuration-dependent terms refreshed every
-      ``settings.dynamics_period`` steps.
+    * A task-space :class:`Reference` is tracked by the Cartesian impedance law, refreshed
+      every ``settings.dynamics_period`` physics steps: in MuJoCo's C when the model has
+      the impedance actuators (``make_panda_spec(impedance=True)``,
+      :class:`~lfd_envs.control.impedance.ImpedanceActuators`: ``mj_step1``, refresh,
+      ``mj_step2``, then the period's other steps in one ``mj_step(nstep)`` call, the
+      set-point ramping linearly from its value at the period's start to its value at the
+      period's end), else in Python at every physics step (``mj_step1``, law,
+      ``mj_step2``).
     * A joint-space reference is tracked by the model's own joint servos (the model must
       be built with ``joint_gains``): the set-point and feed-forward of every period of
       ``settings.joint_update`` physics steps (all ``n_steps`` by default) come from a
       :class:`~lfd_envs.control.joint.ServoSchedule` (given, or built here from the
       :class:`Reference`) and the period's steps run in one ``mj_step(nstep)`` call
-      (one by one when ``on_substep`` is given, with the same result).
+      (in pieces of ``substep_stride`` steps when ``on_substep`` is given, with the same
+      result).
 
     The gripper servo receives the reference's gripper value if it has one. Stability is
     checked at the end (MuJoCo's warning counters and a finite state). Ends with the
@@ -90,17 +96,26 @@ def track(
     settings : ControllerSettings, optional
         Controller gains; defaults otherwise.
     on_substep : callable, optional
-        Called with ``physics`` after every physics step.
+        Called with ``physics`` after every ``substep_stride`` physics steps (and after
+        the last one).
+    substep_stride : int, default 1
+        Physics steps between two calls of ``on_substep``.
     """
+    if int(substep_stride) != substep_stride or substep_stride < 1:
+        raise ValueError(f"substep_stride must be a positive integer, found {substep_stride!r}")
     settings = ControllerSettings() if settings is None else settings
     if isinstance(reference, joint.ServoSchedule) or (
         isinstance(reference, Reference) and reference.space == "joint"
     ):
-        squared_error, samples = _track_joint(physics, reference, n_steps, settings, on_substep)
+        squared_error, samples = _track_joint(
+            physics, reference, n_steps, settings, on_substep, int(substep_stride)
+        )
     else:
         if isinstance(reference, SetpointSchedule) and reference.space == "joint":
             raise ValueError("joint-space set-points are tracked through a ServoSchedule")
-        squared_error, samples = _track_task(physics, reference, n_steps, settings, on_substep)
+        squared_error, samples = _track_task(
+            physics, reference, n_steps, settings, on_substep, int(substep_stride)
+        )
     # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
     # and a non-finite state stays non-finite.
     reason = physics.unstable_reason()
@@ -119,9 +134,10 @@ def _track_joint(
     n_steps: int,
     settings: ControllerSettings,
     on_substep: Callable[[Physics], None] | None,
+    stride: int,
 ) -> tuple[float, int]:
     """The joint servos' loop; returns the summed squared set-point error and its samples."""
-    model, data, robot = physics.model, physics.data, physics.robot
+    data, robot = physics.data, physics.robot
     if isinstance(reference, joint.ServoSchedule):
         schedule = reference
     else:
@@ -139,14 +155,36 @@ def _track_joint(
         data.ctrl[arm] = schedule.ctrl[k]
         if schedule.gripper is not None:
             data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
-        if on_substep is None:
-            mujoco.mj_step(model, data, count)
-        else:
-            for _ in range(count):
-                mujoco.mj_step(model, data)
-                on_substep(physics)
+        _steps(physics, done, count, n_steps, on_substep, stride)
         done += count
     return squared_error, samples
+
+
+def _steps(
+    physics: Physics,
+    first: int,
+    count: int,
+    n_steps: int,
+    on_substep: Callable[[Physics], None] | None,
+    stride: int,
+) -> None:
+    """Physics steps ``first .. first + count - 1`` of ``n_steps`` in ``mj_step(nstep)`` calls.
+
+    ``on_substep`` runs after every step whose number (from 1) is a multiple of ``stride``
+    and after the last of the ``n_steps``.
+    """
+    if count <= 0:
+        return
+    if on_substep is None:
+        mujoco.mj_step(physics.model, physics.data, count)
+        return
+    k, end = first, first + count
+    while k < end:
+        upto = min(end, (k // stride + 1) * stride)
+        mujoco.mj_step(physics.model, physics.data, upto - k)
+        k = upto
+        if k % stride == 0 or k == n_steps:
+            on_substep(physics)
 
 
 def _track_task(
@@ -155,16 +193,67 @@ def _track_task(
     n_steps: int,
     settings: ControllerSettings,
     on_substep: Callable[[Physics], None] | None,
+    stride: int,
 ) -> tuple[float, int]:
     """The impedance loop; returns the summed squared set-point error and its samples."""
     model, data, robot = physics.model, physics.data, physics.robot
+    dt = model.opt.timestep
     if isinstance(reference, SetpointSchedule):
-        setpoints = reference.rows(data.time, n_steps)
+        # One more row: the set-point at the end of the last period (the ramp's target).
+        setpoints = reference.rows(data.time, n_steps + 1)
     else:
-        setpoints = reference(data.time + model.opt.timestep * np.arange(n_steps))
+        setpoints = reference(data.time + dt * np.arange(n_steps + 1))
     assert setpoints.quat is not None and setpoints.angvel is not None
     twists = np.hstack([setpoints.velocity, setpoints.angvel])
     quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
+    period = settings.dynamics_period
+    if robot.impedance_actuators is None:
+        return _track_task_python(
+            physics, setpoints, twists, quats, n_steps, settings, on_substep, stride
+        )
+    law = impedance.impedance_actuators(model, data)
+    squared_error, samples, done = 0.0, 0, 0
+    while done < n_steps:
+        count = min(period, n_steps - done)
+        end = done + count
+        middle = done + count // 2
+        mujoco.mj_step1(model, data)
+        law.refresh(
+            robot.tcp_site,
+            settings.impedance,
+            (setpoints.position[done], quats[done]),
+            (setpoints.position[end], quats[end]),
+            twists[middle],
+            setpoints.acceleration[middle],
+            count * dt,
+        )
+        squared_error += float(
+            np.sum((setpoints.position[done] - data.site_xpos[robot.tcp_site]) ** 2)
+        )
+        samples += 1
+        if setpoints.gripper is not None:
+            data.ctrl[robot.gripper_actuator] = setpoints.gripper[middle]
+        mujoco.mj_step2(model, data)
+        if on_substep is not None and ((done + 1) % stride == 0 or done + 1 == n_steps):
+            on_substep(physics)
+        _steps(physics, done + 1, count - 1, n_steps, on_substep, stride)
+        done = end
+    law.hold()
+    return squared_error, samples
+
+
+def _track_task_python(
+    physics: Physics,
+    setpoints: Any,
+    twists: NDArray[np.float64],
+    quats: NDArray[np.float64],
+    n_steps: int,
+    settings: ControllerSettings,
+    on_substep: Callable[[Physics], None] | None,
+    stride: int,
+) -> tuple[float, int]:
+    """The impedance law in Python at every physics step (models with torque motors)."""
+    model, data, robot = physics.model, physics.data, physics.robot
     dynamics = impedance.ImpedanceDynamics()
     squared_error = 0.0
     for k in range(n_steps):
@@ -188,6 +277,6 @@ def _track_task(
         if setpoints.gripper is not None:
             data.ctrl[robot.gripper_actuator] = setpoints.gripper[k]
         mujoco.mj_step2(model, data)
-        if on_substep is not None:
+        if on_substep is not None and ((k + 1) % stride == 0 or k + 1 == n_steps):
             on_substep(physics)
     return squared_error, n_steps

@@ -58,6 +58,14 @@ ARM_ACTUATORS: tuple[str, ...] = tuple(f"torque{i}" for i in range(1, 8))
 FINGER_JOINTS: tuple[str, str] = ("finger_joint1", "finger_joint2")
 GRIPPER_ACTUATOR = "gripper"
 GRIPPER_TENDON = "finger_opening"
+#: Fixed tendons (and the actuators on them) of the Cartesian impedance law in C
+#: (``add_panda(impedance=True)``): 6 for the stiffness, 6 for the damping, 1 for the
+#: null space; their joint coefficients are written at every refresh of the law.
+IMPEDANCE_TENDONS = tuple(
+    [f"impedance_stiffness{i}" for i in range(6)]
+    + [f"impedance_damping{i}" for i in range(6)]
+    + ["impedance_nullspace"]
+)
 BASE_BODY = "link0"
 HAND_BODY = "hand"
 FLANGE_SITE = "flange"
@@ -185,6 +193,7 @@ def add_panda(
     quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
     spec: mujoco.MjSpec,
     joint_gains: tuple[ArrayLike, ArrayLike] | None = None,
+    impedance: bool = False,
 ) -> PandaHandles:
     """Add the Panda arm and hand under ``parent`` of ``spec``.
 
@@ -205,6 +214,15 @@ def add_panda(
         of a set-point and feed-forward), the robot's bodies are gravity-compensated
         through the actuators (``gravcomp`` and ``actgravcomp``), and the torque limits
         clamp the sum of servo and gravity torques of each joint (``actuatorfrcrange``).
+    impedance : bool, default False
+        Realise the Cartesian impedance law in MuJoCo's C
+        (:class:`~lfd_envs.control.impedance.ImpedanceActuators`): the bodies are
+        gravity-compensated through the actuators as with ``joint_gains``, the arm
+        motors carry the feed-forward torques, and the :data:`IMPEDANCE_TENDONS` (fixed
+        tendons over the seven arm joints) carry one actuator each: ``force = act - L``
+        (stiffness; ``act`` integrates ``ctrl``, a ramp of the set-point over a refresh
+        period), ``force = ctrl -+ dL/dt`` (damping) and ``force = ctrl - k L - d dL/dt``
+        (null space). The joints' ``actuatorfrcrange`` clamps the sum of every torque.
 
     Returns
     -------
@@ -244,7 +262,7 @@ def add_panda(
             damping=float(JOINT_DAMPING[i - 1]),
             armature=float(JOINT_ARMATURE[i - 1]),
         )
-        if joint_gains is not None:
+        if joint_gains is not None or impedance:
             joint.actgravcomp = True
             joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
             limit = float(TORQUE_LIMITS[i - 1])
@@ -325,7 +343,15 @@ def add_panda(
             group=1,
         )
 
-    if joint_gains is None:
+    if joint_gains is not None and impedance:
+        raise ValueError("joint_gains (joint servos) and impedance exclude each other")
+    if joint_gains is not None or impedance:
+        # Gravity compensation through the actuators acts on every body of the robot.
+        for body in [*bodies[1:], hand, *fingers]:
+            body.gravcomp = 1.0
+    if impedance:
+        _add_impedance_motors(spec)
+    elif joint_gains is None:
         for joint_name, actuator_name, limit in zip(
             ARM_JOINTS, ARM_ACTUATORS, TORQUE_LIMITS, strict=True
         ):
@@ -347,9 +373,6 @@ def add_panda(
             raise ValueError(
                 f"joint_gains need stiffness > 0 and damping >= 0, found {stiffness}, {damping}"
             )
-        # The servos' gravity compensation acts on every body of the robot.
-        for body in [*bodies[1:], hand, *fingers]:
-            body.gravcomp = 1.0
         for joint_name, actuator_name, kp, kd in zip(
             ARM_JOINTS, ARM_ACTUATORS, stiffness, damping, strict=True
         ):
@@ -390,7 +413,51 @@ def add_panda(
         name2=FINGER_JOINTS[0],
         data=[0.0, 1.0, 0.0, 0.0, 0.0] + [0.0] * 7,
     )
+    if impedance:
+        _add_impedance_tendons(spec)
     return PandaHandles()
+
+
+def _add_impedance_motors(spec: mujoco.MjSpec) -> None:
+    """Unlimited arm motors of the impedance law's feed-forward (see :func:`add_panda`)."""
+    for joint_name, actuator_name in zip(ARM_JOINTS, ARM_ACTUATORS, strict=True):
+        # The joints' actuatorfrcrange clamps the sum of motor, tendon and gravity torques.
+        spec.add_actuator(
+            name=actuator_name,
+            target=joint_name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            gainprm=[1.0] + [0.0] * 9,
+            biastype=mujoco.mjtBias.mjBIAS_NONE,
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+            forcelimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+        )
+
+
+def _add_impedance_tendons(spec: mujoco.MjSpec) -> None:
+    """The impedance tendons and their actuators (after the gripper's, see :func:`add_panda`)."""
+    for name in IMPEDANCE_TENDONS:
+        tendon = spec.add_tendon(name=name)
+        for joint_name in ARM_JOINTS:
+            tendon.wrap_joint(joint_name, 0.0)
+        stiffness = name.startswith("impedance_stiffness")
+        bias = {
+            "impedance_s": [0.0, -1.0, 0.0],
+            "impedance_d": [0.0, 0.0, -1.0],
+            "impedance_n": [0.0, 0.0, 0.0],  # gains written at every refresh
+        }[name[:11]]
+        spec.add_actuator(
+            name=name,
+            target=name,
+            trntype=mujoco.mjtTrn.mjTRN_TENDON,
+            dyntype=mujoco.mjtDyn.mjDYN_INTEGRATOR if stiffness else mujoco.mjtDyn.mjDYN_NONE,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            gainprm=[1.0] + [0.0] * 9,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            biasprm=bias + [0.0] * 7,
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+            forcelimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+        )
 
 
 def make_panda_spec(
@@ -399,6 +466,7 @@ def make_panda_spec(
     floor: bool = True,
     base_pos: Sequence[float] = (0.0, 0.0, 0.0),
     joint_gains: tuple[ArrayLike, ArrayLike] | None = None,
+    impedance: bool = False,
 ) -> tuple[mujoco.MjSpec, PandaHandles]:
     """A spec with the Panda on a floor, lights and a camera; tasks add their scene to it.
 
@@ -412,6 +480,9 @@ def make_panda_spec(
         Position of the robot base in the world (m).
     joint_gains : (stiffness, damping), optional
         Joint PD servos instead of torque motors (see :func:`add_panda`).
+    impedance : bool, default False
+        The Cartesian impedance law's actuators instead of torque motors (see
+        :func:`add_panda`).
 
     Returns
     -------
@@ -445,9 +516,17 @@ def make_panda_spec(
     spec.worldbody.add_camera(
         name="front", pos=[1.9, 0.0, 1.1], xyaxes=[0.0, 1.0, 0.0, -0.4, 0.0, 1.0]
     )
-    handles = add_panda(spec.worldbody, pos=base_pos, spec=spec, joint_gains=joint_gains)
+    handles = add_panda(
+        spec.worldbody, pos=base_pos, spec=spec, joint_gains=joint_gains, impedance=impedance
+    )
     arm_ctrl = list(HOME_QPOS) if joint_gains is not None else [0.0] * N_ARM_JOINTS
-    spec.add_key(name="home", qpos=[*HOME_QPOS, 0.04, 0.04], ctrl=[*arm_ctrl, 0.04])
+    extra = [0.0] * len(IMPEDANCE_TENDONS) if impedance else []
+    spec.add_key(
+        name="home",
+        qpos=[*HOME_QPOS, 0.04, 0.04],
+        ctrl=[*arm_ctrl, 0.04, *extra],
+        act=[0.0] * 6 if impedance else [],
+    )
     return spec, handles
 
 

@@ -161,3 +161,79 @@ def test_ik_reports_failure_for_an_unreachable_target(physics: Physics) -> None:
 
 def test_straight_down_quat_is_the_home_orientation(physics: Physics) -> None:
     assert np.linalg.norm(quat_error(straight_down_quat(), physics.tcp_quat())) < 1e-9
+
+
+def test_impedance_in_c_applies_the_python_law_at_the_refresh_state() -> None:
+    """The tendon actuators' torques equal the Python law's (clipped) at the refresh state.
+
+    Independent evidence for the C realisation: at the state where it is refreshed its
+    linearisation is exact, so MuJoCo's actuator torques (tendons, motors and gravity
+    compensation, clamped by actuatorfrcrange) must equal ImpedanceDynamics' torques.
+    """
+    from lfd_envs.control.impedance import ImpedanceDynamics, impedance_actuators
+
+    model = build_panda_model(impedance=True)
+    data = mujoco.MjData(model)
+    physics = Physics(model, data)
+    robot = physics.robot
+    rng = np.random.default_rng(3)
+    gains = ImpedanceGains(stiffness=[1500.0, 900.0, 1200.0, 100.0, 60.0, 20.0])
+    worst = 0.0
+    for _ in range(20):
+        q = HOME_QPOS + rng.uniform(-0.4, 0.4, 7)
+        physics.set_arm_qpos(q)
+        data.qvel[robot.arm_dof] = rng.normal(0.0, 0.5, 7)
+        mujoco.mj_step1(model, data)
+        pos = data.site_xpos[robot.tcp_site] + rng.normal(0.0, 0.01, 3)
+        quat = straight_down_quat(rng.uniform(-0.3, 0.3))
+        twist = rng.normal(0.0, 0.2, 6)
+        acc = rng.normal(0.0, 1.0, 3)
+        law = impedance_actuators(model, data)
+        law.refresh(robot.tcp_site, gains, (pos, quat), (pos, quat), twist, acc, 0.01)
+        mujoco.mj_fwdActuation(model, data)
+        applied = data.qfrc_actuator[robot.arm_dof].copy()
+        python = ImpedanceDynamics()
+        python.refresh(model, data, robot, robot.tcp_site, gains)
+        expected = python.torques(data, robot, robot.tcp_site, pos, quat, twist, acc, gains)
+        # The Python law includes the bias forces; MuJoCo adds gravity by gravcomp and
+        # the refresh holds Coriolis on the motors, so the totals are comparable.
+        worst = max(worst, float(np.max(np.abs(applied - expected))))
+    assert worst < 1e-8
+
+
+def test_impedance_in_c_tracks_like_the_python_law() -> None:
+    """One circle, one set of gains: the C law refreshed every 5 steps against Python at every step.
+
+    The tcp paths agree within a millimetre at every physics step.
+    """
+    from lfd_envs.control.reference import Reference
+    from lfd_envs.control.tracking import ControllerSettings, track
+    from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
+
+    paths = []
+    for impedance, period in ((True, 5), (False, 1)):
+        physics = Physics(build_panda_model(impedance=impedance))
+        assert (physics.robot.impedance_actuators is not None) == impedance
+        physics.set_arm_qpos(HOME_QPOS)
+        start = physics.tcp_pos()
+        time = np.linspace(0.0, 2.0, 201)
+        phase = np.pi * time
+        path = start + 0.05 * np.column_stack(
+            [np.cos(phase) - 1.0, np.sin(phase), np.zeros_like(phase)]
+        )
+        values = np.hstack([path, np.tile(straight_down_quat(), (time.size, 1))])
+        reference = Reference(Trajectory(time, values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS))
+        tcp: list[np.ndarray] = []
+
+        def record(p: Physics, tcp: list[np.ndarray] = tcp) -> None:
+            tcp.append(p.data.site_xpos[p.robot.tcp_site].copy())
+
+        track(
+            physics,
+            reference,
+            1000,
+            settings=ControllerSettings(dynamics_period=period),
+            on_substep=record,
+        )
+        paths.append(np.array(tcp))
+    assert np.max(np.linalg.norm(paths[0] - paths[1], axis=1)) < 0.001

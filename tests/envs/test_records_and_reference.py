@@ -123,3 +123,26 @@ def test_reference_errors_name_what_is_missing() -> None:
         hold("task", np.zeros(3))
     sp = hold("joint", np.ones(7), gripper=0.02)(np.array([0.0, 1.0]))
     np.testing.assert_array_equal(sp.gripper, [0.02, 0.02])
+
+
+def test_slerp_matches_scipy_on_random_quaternions() -> None:
+    from scipy.spatial.transform import Rotation, Slerp
+
+    from lfd_envs.rotations import slerp
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        n = int(rng.integers(2, 8))
+        knots = np.cumsum(rng.uniform(0.01, 1.0, n))
+        quats = rng.normal(size=(n, 4))
+        quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+        times = np.concatenate([rng.uniform(knots[0], knots[-1], 40), knots])
+        ours, angvel = slerp(knots, quats, times)
+        rotations = Rotation.from_quat(quats[:, [1, 2, 3, 0]])
+        expected = Slerp(knots, rotations)(times).as_quat()[:, [3, 0, 1, 2]]
+        sign = np.sign(np.sum(ours * expected, axis=1))[:, None]
+        np.testing.assert_allclose(ours, sign * expected, atol=1e-12)
+        relative = (rotations[:-1].inv() * rotations[1:]).as_rotvec()
+        world = rotations[:-1].apply(relative) / np.diff(knots)[:, None]
+        segment = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, n - 2)
+        np.testing.assert_allclose(angvel, world[segment], atol=1e-9)

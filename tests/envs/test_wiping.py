@@ -122,3 +122,33 @@ def test_return_equals_one_minus_task_cost(env) -> None:
 def test_low_rotational_stiffness_about_the_board_normal() -> None:
     stiffness = wiping.STIFFNESS
     assert stiffness[5] < 0.1 * min(stiffness[3], stiffness[4])
+
+
+def test_touch_history_holds_the_contact_force_of_every_physics_step(env) -> None:
+    """The pressure filter reads MuJoCo's touch history: it must be the per-step contact force."""
+    from lfd_envs.control.reference import hold
+    from lfd_envs.control.tracking import track
+    from lfd_envs.environment import unwrap
+
+    base = unwrap(env)
+    env.reset(seed=0, options={"context": [0.5, 0.0, wiping.CONTACT_HEIGHT + 0.05]})
+    task, physics = base.task, base.physics
+    pressed = physics.tcp_pos() - np.array([0.0, 0.0, 0.08])  # into the board
+    per_step: list[tuple[float, float]] = []
+
+    def record(p) -> None:
+        # After a step the contacts are those of the state at time - dt.
+        per_step.append((round(p.time - p.timestep, 9), task.contact_force(p)))
+
+    track(
+        physics,
+        hold("task", pressed, quat=task.quat),
+        200,
+        settings=task.controller_settings(),
+        on_substep=record,
+    )
+    times, forces = physics.sensor_history(task._touch)
+    assert times.size == task.substep_stride
+    recorded = dict(per_step)
+    np.testing.assert_allclose([recorded[round(float(t), 9)] for t in times], forces)
+    assert forces.max() > 1.0  # the eraser is pressed: the values are not all zero

@@ -133,8 +133,11 @@ def settled_ball_positions(physics: PouringPhysics, n_balls: int) -> NDArray[np.
     model.geom_conaffinity[funnel] = PITCHER_CONAFFINITY
     for _ in range(int(0.6 / model.opt.timestep)):
         mujoco.mj_step1(model, data)
-        data.ctrl[robot.arm_actuators] = joint_pd_torques(
-            model, data, held, stiffness=SETTLE_STIFFNESS, damping=SETTLE_DAMPING
+        # Torques on the motors; where the model compensates gravity in C (gravcomp),
+        # that part is already applied.
+        data.ctrl[robot.arm_actuators] = (
+            joint_pd_torques(model, data, held, stiffness=SETTLE_STIFFNESS, damping=SETTLE_DAMPING)
+            - data.qfrc_gravcomp[robot.arm_dof]
         )
         mujoco.mj_step2(model, data)
     model.geom_contype[lids] = PITCHER_CONTYPE

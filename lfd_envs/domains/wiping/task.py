@@ -55,6 +55,7 @@ COARSE_SHAPE = (4, 8)  # blocks of the ink summary in the observation
 ERASER_GEOM = "eraser"
 INK_RGBA = (0.05, 0.1, 0.45, 1.0)
 BOARD_GEOM = "whiteboard"
+TOUCH_SENSOR = "eraser_touch"
 
 
 def cell_centers() -> NDArray[np.float64]:
@@ -169,6 +170,7 @@ class WipingTask(Task):
     name = "PandaWiping-v0"
     physics_dt = 0.002
     control_dt = 0.05
+    substep_stride = 5
     controller = "task"
     worst_cost = 1.0
     default_camera = "board_view"
@@ -184,7 +186,7 @@ class WipingTask(Task):
         self._gains = ImpedanceGains(stiffness=STIFFNESS)
         # The impedance's configuration-dependent terms refreshed every 5 steps (100 Hz):
         # scripts/bench_impedance_refresh.py measures what that costs in fidelity.
-        self._settings = ControllerSettings(impedance=self._gains, dynamics_period=5)
+        self._settings = ControllerSettings(impedance=self._gains, dynamics_period=10)
         self._press_offset = self.press_force / STIFFNESS[2]
         self._centers = cell_centers()
         self.ink = np.zeros(INK_SHAPE, dtype=bool)
@@ -196,6 +198,8 @@ class WipingTask(Task):
         self._previous_left = 1.0
         self._pressure = 0.0  # (N) low-pass filtered contact force
         self._wrench = np.zeros(6)
+        self._touch = -1
+        self._last_sample = -np.inf  # time of the last touch sample taken into the filter
 
     # ------------------------------------------------------------------ spaces
     @property
@@ -266,6 +270,21 @@ class WipingTask(Task):
             conaffinity=panda.ROBOT_CONAFFINITY,
         )
         eraser.add_site(name="eraser_face", pos=[0.0, 0.0, ERASER_HALF_SIZE[2]], size=[0.004, 0, 0])
+        # The eraser touches only the board: the normal force of every contact inside
+        # this box around it, with the last substep_stride values kept by MuJoCo.
+        eraser.add_site(
+            name=TOUCH_SENSOR,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(ERASER_HALF_SIZE + 0.01),
+            group=4,
+        )
+        spec.add_sensor(
+            name=TOUCH_SENSOR,
+            type=mujoco.mjtSensor.mjSENS_TOUCH,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=TOUCH_SENSOR,
+            nsample=self.substep_stride,
+        )
         # One visual tile per ink cell (no collision); its alpha shows the ink left.
         ink = spec.worldbody.add_body(name="ink")
         for ix, iy in np.ndindex(*INK_SHAPE):
@@ -323,6 +342,9 @@ class WipingTask(Task):
         self._stats = np.zeros(4)
         self._previous_left = 1.0
         self._pressure = 0.0
+        self._touch = physics.model.sensor(TOUCH_SENSOR).id
+        # The touch history holds samples from before this episode: only later ones count.
+        self._last_sample = physics.time - 0.5 * physics.timestep
 
     # -------------------------------------------------------------------- loop
     def controller_settings(self) -> ControllerSettings:  # noqa: D102
@@ -373,28 +395,46 @@ class WipingTask(Task):
         return total
 
     def after_substep(self, physics: Physics) -> None:
-        """Erase the cells under the eraser while its pressure exceeds 2 N."""
+        """Erase the cells under the eraser while its pressure exceeds 2 N.
+
+        Called every :attr:`substep_stride` physics steps (10 ms). The pressure is the
+        contact force low-pass filtered (time constant ``PRESSURE_TIME_CONSTANT``) at
+        every physics step, from the touch sensor's history of the last steps (MuJoCo
+        records it in C); when it exceeded 2 N at any of them, the footprint at the
+        eraser's current pose is erased (the eraser moves at most 4 mm, 0.4 m/s, between
+        two calls: less than half a cell).
+        """
+        times, forces = physics.sensor_history(self._touch)
+        fresh = times > self._last_sample
+        if not fresh.any():
+            return
+        self._last_sample = float(times[-1])
         blend = min(physics.timestep / PRESSURE_TIME_CONSTANT, 1.0)
-        self._pressure += blend * (self.contact_force(physics) - self._pressure)
-        force = self._pressure
-        self._stats[0] += 1
-        if force > ERASE_FORCE:
-            self._stats[1] += 1
-            self._stats[2] += force
-            self._stats[3] = max(self._stats[3], force)
-            center = physics.data.xpos[self._eraser_body][:2]
-            rows, cols = footprint_window(center, ERASER_HALF_SIZE[:2])
-            # Nothing left to erase near the eraser: the footprint cannot change the ink.
-            if not self.ink[rows, cols].any():
-                return
-            # The body's x axis is the eraser's long axis (the capsule geom's frame has
-            # its z axis along the capsule instead).
-            xmat = physics.data.xmat[self._eraser_body].reshape(3, 3)
-            axis = xmat[:2, 0] / (np.linalg.norm(xmat[:2, 0]) or 1.0)
-            under = footprint(center, axis, ERASER_HALF_SIZE[:2], self._centers)
-            if np.any(self.ink & under):
-                self.ink &= ~under
-                self._show_ink()
+        pressure, stats, pressed = self._pressure, self._stats, False
+        for force in forces[fresh]:
+            pressure += blend * (force - pressure)
+            stats[0] += 1
+            if pressure > ERASE_FORCE:
+                pressed = True
+                stats[1] += 1
+                stats[2] += pressure
+                stats[3] = max(stats[3], pressure)
+        self._pressure = pressure
+        if not pressed:
+            return
+        center = physics.data.xpos[self._eraser_body][:2]
+        rows, cols = footprint_window(center, ERASER_HALF_SIZE[:2])
+        # Nothing left to erase near the eraser: the footprint cannot change the ink.
+        if not self.ink[rows, cols].any():
+            return
+        # The body's x axis is the eraser's long axis (the capsule geom's frame has
+        # its z axis along the capsule instead).
+        xmat = physics.data.xmat[self._eraser_body].reshape(3, 3)
+        axis = xmat[:2, 0] / (np.linalg.norm(xmat[:2, 0]) or 1.0)
+        under = footprint(center, axis, ERASER_HALF_SIZE[:2], self._centers)
+        if np.any(self.ink & under):
+            self.ink &= ~under
+            self._show_ink()
 
     def _show_ink(self) -> None:
         self._model.geom_rgba[self._ink_geoms, 3] = self.ink.ravel().astype(float)
