@@ -96,6 +96,25 @@ class History:
             costs_row if self.eval_costs.size == 0 else np.vstack([self.eval_costs, costs_row])
         )
 
+    def __repr__(self) -> str:
+        meta = self.metadata
+        last = f", last mean cost {self.mean_eval_costs[-1]:.4g}" if self.eval_costs.size else ""
+        return (
+            f"History(agent={meta.get('agent', '?')}, env={meta.get('env', '?')}, "
+            f"seed={meta.get('seed')}, {len(self.results)} results, "
+            f"{len(self.eval_n_results)} evaluations on {len(self.test_contexts)} contexts{last})"
+        )
+
+    def evaluation_summary(self) -> dict[str, Any]:
+        """The evaluations as JSON-able lists: counts, per-context and mean costs."""
+        return {
+            "eval_n_results": self.eval_n_results.tolist(),
+            "eval_n_demonstrations": self.eval_n_demonstrations.tolist(),
+            "eval_n_executions": self.eval_n_executions.tolist(),
+            "eval_costs": np.asarray(self.eval_costs).tolist(),
+            "mean_eval_costs": self.mean_eval_costs.tolist(),
+        }
+
     # --------------------------------------------------------------- queries
     @property
     def mean_eval_costs(self) -> NDArray[np.float64]:

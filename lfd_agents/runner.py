@@ -94,7 +94,8 @@ def run(
         Save the history there after every evaluation (so a long run leaves a
         usable record) and at the end.
     progress : bool, default False
-        Show a tqdm progress bar.
+        Show a tqdm progress bar (queries done, ETA, and after each evaluation the
+        demonstrations received and the mean test cost).
 
     Returns
     -------
@@ -159,14 +160,23 @@ def run(
         # The initial batch is learned at once: only the count after it can be evaluated.
         maybe_evaluate()
 
-    for _ in tqdm(
-        range(int(budget)), disable=not progress, desc=f"{type(agent).__name__} on {name}"
-    ):
-        query = agent.ask()
-        result = _answer(query, env, oracle, box, oracle_rng, reset_rng)
-        agent.tell(result)
-        record(result)
-        maybe_evaluate()
+    bar = tqdm(
+        total=int(budget), disable=not progress, desc=f"{type(agent).__name__} on {name}",
+        unit="query",
+    )  # fmt: skip
+    with bar:
+        for _ in range(int(budget)):
+            query = agent.ask()
+            result = _answer(query, env, oracle, box, oracle_rng, reset_rng)
+            agent.tell(result)
+            record(result)
+            maybe_evaluate()
+            bar.update(1)
+            if history.eval_costs.size:
+                bar.set_postfix(
+                    demonstrations=counts[Modality.DEMONSTRATION],
+                    cost=f"{history.mean_eval_costs[-1]:.4g}",
+                )
 
     if save_to is not None:
         history.save(save_to)

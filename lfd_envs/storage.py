@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import enum
+import hashlib
 import json
 import os
 import tempfile
@@ -98,6 +99,21 @@ def save_arrays(
     text = np.frombuffer(json.dumps(payload).encode(), dtype=np.uint8)
     contents: dict[str, Any] = {_METADATA_KEY: text, **dict(arrays)}
     return atomic_write(target, lambda handle: np.savez_compressed(handle, **contents))
+
+
+def dataset_digest(path: str | os.PathLike[str]) -> str:
+    """SHA-256 of a :func:`save_arrays` file's content: its metadata and arrays, in key order.
+
+    The same arrays and metadata give the same digest whatever the compression wrote, so
+    a dataset rebuilt deterministically keeps its digest.
+    """
+    arrays, metadata = load_arrays(path)
+    digest = hashlib.sha256(json.dumps(metadata, sort_keys=True).encode())
+    for key in sorted(arrays):
+        array = np.ascontiguousarray(arrays[key])
+        digest.update(f"{key}:{array.dtype.str}:{array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
 
 
 def load_arrays(

@@ -235,6 +235,17 @@ class Task(abc.ABC):
         relative to it.
         """
 
+    def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The step-based action that commands the movement variables to ``value`` next.
+
+        The inverse of :meth:`action_reference` for one control period: ``value`` holds
+        the movement's columns (:attr:`movement_columns`) at the end of the next period,
+        and the action, inside :attr:`action_space`, moves the task's command toward it
+        (as far as the action's range and the rate limits allow). It lets a movement,
+        e.g. an oracle's demonstration, be replayed through ``step`` (Minari export).
+        """
+        raise NotImplementedError(f"{self.name} has no step-based replay of movements")
+
     def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
         """Turn a learner's movement (see :attr:`movement_columns`) into a controller reference.
 

@@ -6,13 +6,13 @@
   (target < 0.5 s);
 * ``ask()`` with TPE over 100 evaluations in 3D (target < 5 s), 20 demonstrations of
   the 3D shape (6-D pose, 100 samples);
-* the wall time of the full 2D figure on 2 cores (target < 60 min), read from the record
-  of ``scripts/reproduce_chapter4_pouring.py --dims 2`` (``--record``, default
-  ``results/chapter4/pouring_2d.json``) when it holds a full 20-seed run. A record made in
-  one call gives its measured wall time; a record completed with ``--resume`` measured only
-  its last call, so the figure's time is then estimated as the sum of its runs' own wall
-  times divided by the number of processes (which ignores load imbalance and the database
-  read, and so slightly flatters the figure), and labelled as an estimate.
+* the wall time of the full 2D figure on 2 cores (target < 60 min), read from the summary
+  of ``lfd run pouring-2d`` (``--record``, default ``lfd-output/pouring-2d/summary.json``)
+  when it holds a full 20-seed run. A summary made in one call gives its measured wall
+  time; one completed with ``--resume`` measured only its last call, so the figure's time
+  is then estimated as the sum of its runs' own wall times divided by the number of
+  workers (which ignores load imbalance and the database build, and so slightly flatters
+  the figure), and labelled as an estimate.
 
 The demonstrations are synthetic but of the pouring shapes (smooth context-dependent
 movements, T = 100): latency depends on the dimensions and the number of components,
@@ -79,23 +79,28 @@ def best_ask(agent: ActiveProMPAgent, repeats: int) -> float:
     return min(times)
 
 
-def figure_minutes(run: dict) -> tuple[float, str]:
-    """The full figure's wall time in minutes, and whether it was measured or estimated."""
-    if run.get("reused_runs") == 0:
-        return run["wall_s"] / 60, "measured in one call"
-    total = sum(r["wall_s"] for r in run["runs"])
-    return total / run["jobs"] / 60, "estimated: the runs' own wall times / processes"
+def figure_minutes(experiment: dict) -> tuple[float, str]:
+    """The full figure's wall time in minutes, and whether it was measured or estimated.
+
+    ``experiment`` is the ``"experiment"`` entry of an ``lfd run`` summary.
+    """
+    if experiment.get("reused_runs") == 0:
+        return experiment["call_wall_s"] / 60, "measured in one call"
+    return (
+        experiment["run_wall_s"] / experiment["n_jobs"] / 60,
+        "estimated: the runs' own wall times / workers",
+    )
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(
-        __doc__, out="results", quick="fewer repeats and TPE evaluations", jobs=None, seed=None
+        __doc__, out="lfd-output", quick="fewer repeats and TPE evaluations", jobs=None, seed=None
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument(
         "--record",
-        default="results/chapter4/pouring_2d.json",
-        help="the 2D reproduction's record, for the full figure's wall time",
+        default="lfd-output/pouring-2d/summary.json",
+        help="the summary of `lfd run pouring-2d`, for the full figure's wall time",
     )
     args = parser.parse_args(argv)
     repeats = 2 if args.quick else args.repeats
@@ -119,13 +124,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
     record = Path(args.record)
     if record.exists():
-        run = json.loads(record.read_text())
-        if not run.get("quick") and run.get("seeds") == 20:
-            minutes, how = figure_minutes(run)
+        experiment = json.loads(record.read_text())["experiment"]
+        if not experiment.get("quick") and len(experiment.get("seeds", [])) == 20:
+            minutes, how = figure_minutes(experiment)
             results["full_2d_figure_min"] = minutes
             results["full_2d_figure_how"] = how
             print(
-                f"full 2D figure ({run['jobs']} processes, {how}): "
+                f"full 2D figure ({experiment['n_jobs']} workers, {how}): "
                 f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
             )
     write_json(output_dir(args.out) / "bench_active.json", results)

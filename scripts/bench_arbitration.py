@@ -5,11 +5,11 @@
 Each agent gets 10 demonstrations of the throwing shape (7 joints and the can, T = 639,
 30 bases per dimension: 300 weights) and is asked once (best of ``--repeats``): active
 imitation (target < 2 s), active intrinsic motivation, and the arbitration with its two
-refits (target < 10 s). The demonstrations come from the throwing database when
-``results/throwing/throwing.npz`` exists, else from a quick 10 + 10 database built here.
-The wall time of the full Fig. 5.8 experiment on 2 cores (target < 2 h) is read from
-``results/chapter5/chapter5_5.8.json`` when it holds a full run. Writes
-``<out>/bench_arbitration.json``.
+refits (target < 10 s). The demonstrations come from the throwing database of ``lfd run``
+(``<out>/databases/throwing.npz``) when it exists, else from the quick 10 + 10 database
+(built there if missing). The wall time of the full Fig. 5.8 experiment (target < 2 h) is
+read from ``<out>/fig-5.8/summary.json`` when it holds a full 20-seed run made in one
+call. Writes ``<out>/bench_arbitration.json``.
 """
 
 from __future__ import annotations
@@ -28,28 +28,26 @@ from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import Result  # noqa: E402
 from lfd_agents.experiments import chapter5  # noqa: E402
-from lfd_envs.domains.throwing.database import (
-    ThrowingDatabase,
-    make_throwing_database,
-    throwing_goals,
+from lfd_agents.experiments.databases import (  # noqa: E402
+    database_path,
+    ensure_database,
+    load_database,
 )
-from lfd_envs.oracle import DatabaseOracle
+from lfd_envs.oracle import DatabaseOracle  # noqa: E402
 
 TARGETS = {"active imitation": 2.0, "active intrinsic motivation": None, "arbitration": 10.0}
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(
-        __doc__, out="results", quick="one repeat, 20 TPE evaluations", jobs=None, seed=None
+        __doc__, out="lfd-output", quick="one repeat, 20 TPE evaluations", jobs=None, seed=None
     )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
-    path = Path("results/throwing/throwing.npz")
-    database = (
-        ThrowingDatabase.load(path)
-        if path.exists()
-        else make_throwing_database(throwing_goals(10, 10), n_jobs=1)
-    )
+    folder = Path(args.out) / "databases"
+    full = database_path("throwing", False, folder).exists()
+    entry = ensure_database("throwing", quick=not full, folder=folder)
+    database = load_database(entry["path"], entry["digest"])
     repeats = 1 if args.quick else args.repeats
     evaluations = 20 if args.quick else 100
     oracle, rng = DatabaseOracle(database), np.random.default_rng(0)
@@ -75,14 +73,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         target = TARGETS[label]
         ratio = f" (target {target:.0f} s: {target / seconds:.1f}x)" if target else ""
         print(f"{label}: ask() {seconds:.2f} s with 10 demonstrations{ratio}")
-    record = Path("results/chapter5/chapter5_5.8.json")
+    record = Path(args.out) / "fig-5.8" / "summary.json"
     if record.exists():
-        run = json.loads(record.read_text())
-        if not run.get("quick") and run.get("seeds") == 20:
-            hours = run["wall_s"] / 3600
+        experiment = json.loads(record.read_text())["experiment"]
+        full_run = len(experiment["seeds"]) == 20 and experiment["reused_runs"] == 0
+        if not experiment["quick"] and full_run:
+            hours = experiment["call_wall_s"] / 3600
             results["full_fig_5_8_h"] = hours
             print(
-                f"full Fig. 5.8 ({run['jobs']} processes, recorded by the reproduction script): "
+                f"full Fig. 5.8 ({experiment['n_jobs']} workers, measured by lfd run): "
                 f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
             )
     write_json(output_dir(args.out) / "bench_arbitration.json", results)

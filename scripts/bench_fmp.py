@@ -4,7 +4,7 @@
 
 Both models are measured in the same run on the same 8-shape windows (a 3-min dataset
 has 349; the first 300 are used). Targets: fit < 5 s, generation < 50 ms.
-Writes ``results/bench_fmp.json``.
+Writes ``<out>/bench_fmp.json`` (default ``lfd-output/``).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def best_of(function, repeats: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results", quick=None, jobs=None, seed=None)
+    parser = script_parser(__doc__, out="lfd-output", quick=None, jobs=None, seed=None)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args(argv)
     windows = make_rhythmic_dataset("eight", seed=0).windows[:300]

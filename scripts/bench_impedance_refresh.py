@@ -2,8 +2,9 @@
 
     python scripts/bench_impedance_refresh.py [--quick] [--periods 1 2 5 10 25]
 
-The Cartesian impedance law runs at every physics step; its Jacobian, task-space
-inertia, damping and null-space projector may be refreshed every ``n`` steps
+The Cartesian impedance law runs in MuJoCo's C at every physics step, linearised about
+the state of its last refresh (Jacobian, task-space inertia, damping, null-space
+direction, and the set-point ramp), which happens every ``n`` steps
 (``ControllerSettings.dynamics_period``). For each ``n`` this runs the same wiping
 demonstration of the rhythmic teacher (seeded, 15 s of rhythm; ``--quick``: 5 s) and the
 same 6-s pour of a fixed tilt ramp (the tcp only: the ball count of a pour is chaotic), and
@@ -84,7 +85,7 @@ def deviation(tcp: np.ndarray, reference: np.ndarray) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(
-        __doc__, out="results/bench_impedance_refresh.json", quick="5 s of wiping", jobs=None
+        __doc__, out="lfd-output/bench_impedance_refresh.json", quick="5 s of wiping", jobs=None
     )
     parser.add_argument("--periods", type=int, nargs="+", default=[1, 2, 5, 10, 25])
     args = parser.parse_args(argv)

@@ -11,7 +11,7 @@ at which the first balls leave the pitcher for several fills (the oracle's fit),
 much the count changes when one movement is perturbed by 1e-12 to 1e-6 rad (the pour
 is chaotic), what a quasi-static pour (a held tilt) leaves for offsets of 1e-9 rad,
 and what open-loop replays of the oracle's demonstrations give.
-Writes ``results/bench_pouring_physics.json``.
+Writes ``<out>/bench_pouring_physics.json`` (default ``lfd-output/``).
 """
 
 from __future__ import annotations
@@ -168,7 +168,7 @@ def replays(fills: list[float]) -> list[dict]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results", quick=None, jobs=None, seed=None)
+    parser = script_parser(__doc__, out="lfd-output", quick=None, jobs=None, seed=None)
     parser.add_argument("--fill", type=float, default=0.6)
     args = parser.parse_args(argv)
     results = {"fill": args.fill, "levers": {}}

@@ -1,6 +1,6 @@
 """Env steps per second through stable-baselines3 beside each env's own step rate.
 
-    python scripts/bench_rl.py [--seconds 4] [--repeats 3] [--out results/bench_rl.json]
+    python scripts/bench_rl.py [--seconds 4] [--repeats 3] [--out lfd-output/bench_rl.json]
     python scripts/bench_rl.py --quick        # 0.5 s, one repeat, two envs (tested in CI)
 
 For every registered env, in one run and interleaved (raw, SB3 1 process, SB3 2
@@ -80,7 +80,7 @@ def bench(env_id: str, seconds: float, repeats: int) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results/bench_rl.json", jobs=None, seed=None)
+    parser = script_parser(__doc__, out="lfd-output/bench_rl.json", jobs=None, seed=None)
     parser.add_argument("--seconds", type=float, default=4.0, help="wall time per measurement")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)

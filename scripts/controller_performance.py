@@ -17,7 +17,7 @@ from lfd_envs.control import performance
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results", quick=None, jobs=None, seed=None)
+    parser = script_parser(__doc__, out="lfd-output", quick=None, jobs=None, seed=None)
     args = parser.parse_args(argv)
     figures = performance.main([])
     write_json(output_dir(Path(args.out)) / "controllers.json", figures)

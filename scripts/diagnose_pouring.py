@@ -1,6 +1,6 @@
 """How far the chapter-4 pouring costs can separate the strategies (a diagnostic, not a figure).
 
-    python scripts/diagnose_pouring.py --dims 3 [--repeats 3] [--results results/chapter4]
+    python scripts/diagnose_pouring.py --dims 3 [--repeats 3] [--results lfd-output/pouring-3d]
 
 Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_setup``):
 
@@ -12,16 +12,16 @@ Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_set
   reproduced the teacher's movement exactly would score; its spread over the perturbed
   copies is the noise of the cost of one movement (the world is deterministic but the pour
   is chaotic).
-* ``methods`` (no simulation; when ``<results>/pouring_<d>d.json`` exists, from
-  ``scripts/reproduce_chapter4_pouring.py`` with the same test set): per method and number
+* ``methods`` (no simulation; when the folder of ``lfd run pouring-<d>d`` exists, with the
+  same test set; ``--results``, default ``<out>/pouring-<d>d``): per method and number
   of requests, the median over seeds of the mean cost above the teacher's replay (at the
   same contexts and reset seeds), and where the requested contexts lie: the median
   distance to the nearest face of the context box, in fractions of its range, and the
   share of requests within 5 % of a face (the test contexts' own values for reference).
 
 Writes ``<out>/diagnose_pouring_<d>d.json``. ``--quick``: the quick databases and test
-sets of ``reproduce_chapter4_pouring.py --quick``, one repeat, and no result file unless
-``--results`` is given.
+sets of ``lfd run pouring-<d>d --quick``, one repeat, and no runs unless ``--results`` is
+given.
 """
 
 from __future__ import annotations
@@ -33,10 +33,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from _common import output_dir, script_parser, write_json
-from _datasets import pouring_database
 
 from lfd_agents.experiments import chapter4
+from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_agents.runner import EVAL_SEED
+from lfd_agents.sweep import load_runs
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements
@@ -101,6 +102,15 @@ def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
     }
 
 
+def load_record(folder: Path) -> dict:
+    """The test set and the runs' results of an ``lfd run pouring-<d>d`` folder."""
+    summary = json.loads((folder / "summary.json").read_text())
+    return {
+        "test_contexts": summary["test_contexts"],
+        "runs": [run["result"] for run in load_runs(folder)],
+    }
+
+
 def check_test_set(setup: chapter4.PouringSetup, record: dict) -> None:
     """``ValueError`` unless the result file was evaluated on this setup's test set."""
     stored = np.asarray(record["test_contexts"], dtype=np.float64)
@@ -139,31 +149,31 @@ def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> di
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results/chapter4", jobs=1, seed=0)
+    parser = script_parser(__doc__, out="lfd-output", jobs=1, seed=0)
     parser.add_argument("--dims", type=int, choices=(1, 2, 3), default=3)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--databases", default="results/pouring")
     parser.add_argument(
         "--results",
-        help="folder of pouring_<d>d.json (default results/chapter4; with --quick, none)",
+        help="folder of `lfd run pouring-<d>d` (default <out>/pouring-<d>d; with --quick, none)",
     )
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, found {args.repeats}")
     out = output_dir(args.out)
-    database = (
-        None
-        if args.dims == 3
-        else pouring_database(args.dims, Path(args.databases), args.quick, args.jobs)
-    )
+    database = None
+    if args.dims < 3:
+        entry = ensure_database(
+            f"pouring{args.dims}d", quick=args.quick, folder=out / "databases", n_jobs=args.jobs
+        )
+        database = load_database(entry["path"], entry["digest"])
     setup = chapter4.pouring_setup(
         args.dims,
         database=database,
         n_test=(5 if args.dims == 1 else 4) if args.quick else None,
     )
-    folder = args.results or (None if args.quick else "results/chapter4")
-    results = Path(folder or ".") / f"pouring_{args.dims}d.json"
-    record = json.loads(results.read_text()) if folder and results.exists() else None
+    folder = args.results or (None if args.quick else str(out / f"pouring-{args.dims}d"))
+    results = Path(folder or ".")
+    record = load_record(results) if folder and (results / "summary.json").exists() else None
     if record is not None:
         try:
             check_test_set(setup, record)  # before the simulations

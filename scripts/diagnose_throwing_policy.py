@@ -31,10 +31,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from _common import output_dir, script_parser, write_json
-from _datasets import throwing_database
 
 from lfd_agents import run
 from lfd_agents.experiments import chapter5
+from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.oracle import DatabaseOracle
@@ -95,14 +95,14 @@ def trial_outcomes(database, n_initial: int, n_trials: int, seed: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="results/chapter5", jobs=None, seed=None)
+    parser = script_parser(__doc__, out="lfd-output", jobs=None, seed=None)
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30])
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--trial-start", type=int, default=10)
-    parser.add_argument("--database", default="results/throwing/throwing.npz")
     args = parser.parse_args(argv)
-    database = throwing_database(Path(args.database), args.quick, 1)
+    entry = ensure_database("throwing", quick=args.quick, folder=Path(args.out) / "databases")
+    database = load_database(entry["path"], entry["digest"])
     grid = evaluation_goals(3 if args.quick else 5)
     sizes = [4] if args.quick else args.sizes
     rows = [diagnose(database, n, s, grid) for n in sizes for s in range(args.seeds)]

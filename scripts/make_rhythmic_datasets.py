@@ -76,7 +76,7 @@ def plot(dataset: RhythmicDataset, path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(
-        __doc__, out="results/rhythmic", quick="20 s per dataset instead of the thesis's"
+        __doc__, out="lfd-output/rhythmic", quick="20 s per dataset instead of the thesis's"
     )
     args = parser.parse_args(argv)
     out = output_dir(args.out)

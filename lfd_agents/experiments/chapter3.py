@@ -1,4 +1,4 @@
-"""The experiments of thesis chapter 3 as library functions (the scripts only plot and save).
+"""The experiments of thesis chapter 3 as library functions (the catalogue runs them).
 
 * :func:`table_3_1`: 8-shape heat-map KL divergences of FMP and ProMP-VM-Mult.
 * :func:`toy_point_to_point`: Fig. 3.3, symmetrised FMP against an RBF ProMP mixture.

@@ -1,12 +1,12 @@
-"""The experiments of thesis chapter 4 as library functions (the scripts only plot and save).
+"""The experiments of thesis chapter 4 as library functions (the catalogue runs them).
 
 * :func:`pouring_setup` and :func:`run_method`: one active-learning run of a method
   (Active, Random, GP, Conkey19, Min-Lik) on ``lfd/PandaPouring{1,2,3}D-v0``:
   2 initial demonstrations, then requested ones; the task cost of ``predict``
   executed on a fixed test set at given numbers of requested demonstrations, and the
   mean epistemic entropy over the context space after every demonstration.
-* :func:`run_experiment`: every (method, seed) pair with joblib; :func:`summarise`
-  and :func:`compare`: medians and one-sided Mann-Whitney tests.
+* :func:`summarise` and :func:`compare`: medians and one-sided Mann-Whitney tests (the
+  (method, seed) runs are listed in :mod:`lfd_agents.experiments.catalogue`).
 * :func:`entropy_maps`: Fig. 4.10, the entropy over the 2D context space during the
   first iterations.
 * :func:`toy_dataset`, :func:`toy_uncertainties`, :func:`toy_gp`: Figs. 4.3 and 4.4;
@@ -24,13 +24,12 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import mannwhitneyu
 from sklearn.exceptions import ConvergenceWarning
@@ -262,48 +261,6 @@ def run_method(
         "wall_s": time.perf_counter() - start,
         "platform": simulation_platform(),
     }
-
-
-def run_experiment(
-    setup: PouringSetup,
-    methods: Iterable[str] = METHODS,
-    seeds: Iterable[int] = range(20),
-    *,
-    n_jobs: int = 1,
-    done: Sequence[dict[str, Any]] = (),
-    on_run: Callable[[dict[str, Any]], None] | None = None,
-    **kwargs: Any,
-) -> list[dict[str, Any]]:
-    """:func:`run_method` for every (method, seed) pair, over ``n_jobs`` processes.
-
-    ``done`` holds runs of an earlier call with the same setup and settings (for example
-    read back from the script's JSON): their (method, seed) pairs are not run again, so a
-    long experiment can be extended to more seeds. Runs are deterministic in the seed on
-    one MuJoCo build and processor, so there the result is the one a single call would
-    give; reused runs made on another machine differ in the pour's rounding (each run
-    records its ``platform``). The caller checks that the settings
-    match; here every reused run must have the requested ``eval_at``.
-
-    ``on_run``, if given, is called with every fresh run as soon as it finishes (in the
-    order they finish), so a caller can checkpoint a long experiment; the returned list is
-    in (seed, method) order whatever the completion order.
-    """
-    jobs = [(m, s) for s in seeds for m in methods]
-    eval_at = list(kwargs.get("eval_at", EVAL_AT))
-    reused = {(r["method"], int(r["seed"])): r for r in done}
-    stale = [key for key, r in reused.items() if list(r["eval_at"]) != eval_at]
-    if stale:
-        raise ValueError(f"done runs {stale} were evaluated at other points than {eval_at}")
-    todo = [job for job in jobs if job not in reused]
-    results: dict[tuple[str, int], dict[str, Any]] = {}
-    finished = Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-        delayed(run_method)(setup, m, s, **kwargs) for m, s in todo
-    )
-    for result in finished:
-        results[(result["method"], int(result["seed"]))] = result
-        if on_run is not None:
-            on_run(result)
-    return [results[job] if job in results else reused[job] for job in jobs]
 
 
 def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:

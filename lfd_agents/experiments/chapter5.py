@@ -1,4 +1,4 @@
-"""The experiments of thesis chapter 5 on ``lfd/PandaThrowing-v0`` (scripts only plot and save).
+"""The experiments of thesis chapter 5 on ``lfd/PandaThrowing-v0`` (the catalogue runs them).
 
 Every run starts from demonstrations drawn at random from the throwing database
 (:func:`initial_goals`: the same for every method of a seed), answers demonstration
@@ -7,23 +7,23 @@ and executes the agents' own movements in the simulator, all through
 :func:`lfd_agents.run`; the task cost is the thesis's: the mean over the 5 x 5 goal grid
 of the distance between the resting can and the goal, for the MAP movement at that goal.
 
-* :func:`imitation` (Fig. 5.4): active imitation against Random and Min-Lik.
-* :func:`intrinsic` (Figs. 5.5, 5.6): intrinsic motivation after ``n`` random
-  demonstrations, active or random; :func:`random_demonstrations`: ``n`` random
-  demonstrations only.
-* :func:`arbitration` (Figs. 5.7, 5.8): the active choice of modality and its baselines.
-* :func:`compare`: one-sided Mann-Whitney tests on per-seed costs.
+* :func:`run_agent`: one run (an agent kind, its strategies, a seed); the figures'
+  (label, seed) runs are listed in :mod:`lfd_agents.experiments.catalogue`.
+* :func:`goal_selection` (Fig. 5.3): the goals active imitation requests first.
+* :func:`arbitration_results` (Figs. 5.7, 5.8): the arbitration's shares of modalities
+  and the imitation baselines at the arbitration's numbers of demonstrations.
+* :func:`summarise`, :func:`compare`, :func:`claims`: medians, quartiles and the
+  one-sided Mann-Whitney tests of the thesis's claims on per-seed costs.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from joblib import Parallel, delayed
 from numpy.typing import NDArray
 from scipy.stats import mannwhitneyu
 
@@ -33,6 +33,7 @@ from lfd_agents.arbitration import (
     IntrinsicallyMotivatedAgent,
     SkillAgent,
 )
+from lfd_agents.protocol import Result
 from lfd_agents.runner import run
 from lfd_envs.domains.throwing import (
     GOAL_HIGH,
@@ -167,208 +168,95 @@ def run_agent(
     }
 
 
-def _parallel(
-    jobs: list[tuple[Any, ...]], n_jobs: int, done: Sequence[dict[str, Any]] = ()
+def goal_selection(
+    database: ThrowingDatabase, *, n_requests: int = 6, n_evaluations: int = 100, seed: int = 0
 ) -> list[dict[str, Any]]:
-    """:func:`run_agent` for every job, reusing the runs in ``done`` (same label and seed).
+    """Fig. 5.3: the goal marginal and the next request over the first ``n_requests``.
 
-    A reused run must have the job's ``eval_at``; runs are deterministic in the seed on one
-    MuJoCo build and processor (each records its ``platform``), so reusing the runs of an
-    earlier call with the same settings (the caller checks them) extends an experiment to
-    more seeds without repeating the finished ones.
+    Active imitation from two random database demonstrations; each request is answered
+    by the database (no evaluation). Per request: the demonstrated final can positions,
+    the next goal and the goal marginal's components (means, 2 x 2 scales, weights).
     """
-
-    def key(args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[str, int]:
-        return kwargs.get("label") or args[1], int(args[2])
-
-    reused = {(r["label"], int(r["seed"])): r for r in done}
-    todo = []
-    for args, kwargs in jobs:
-        r = reused.get(key(args, kwargs))
-        if r is None:
-            todo.append((args, kwargs))
-        elif list(r["eval_at"]) != list(kwargs.get("eval_at", EVAL_AT)):
-            raise ValueError(
-                f"done run {key(args, kwargs)} was evaluated at {r['eval_at']}, "
-                f"not at {list(kwargs.get('eval_at', EVAL_AT))}"
-            )
-    fresh = Parallel(n_jobs=n_jobs)(delayed(run_agent)(*a, **k) for a, k in todo)
-    results = {key(*job): r for job, r in zip(todo, fresh, strict=True)}
-    return [results.get(key(*job)) or reused[key(*job)] for job in jobs]
-
-
-def imitation(
-    database: ThrowingDatabase,
-    seeds: Iterable[int] = range(20),
-    *,
-    n_initial: int = 2,
-    budget: int = 20,
-    eval_at: Sequence[int] = EVAL_AT,
-    n_jobs: int = 1,
-    done: Sequence[dict[str, Any]] = (),
-    **agent_kwargs: Any,
-) -> list[dict[str, Any]]:
-    """Fig. 5.4: active imitation, Random and Min-Lik (``done``: runs to reuse)."""
-    jobs = [
-        (
-            (database, "imitation", s),
-            {
-                "n_initial": n_initial,
-                "budget": budget,
-                "eval_at": eval_at,
-                "imitation": strategy,
-                "label": strategy,
-                **agent_kwargs,
-            },
+    oracle, rng = DatabaseOracle(database), np.random.default_rng(seed)
+    agent = make_agent("imitation", seed, n_evaluations=n_evaluations)
+    first = initial_goals(database, 2, seed)
+    agent.add_results([Result.from_rollout(oracle.demonstrate(g, rng)) for g in first])
+    frames = []
+    for _ in range(n_requests):
+        query = agent.ask()
+        marginal = agent.model_.goal_marginal()
+        finals = np.column_stack(
+            [
+                [r.trajectory["can_x"][-1] for r in agent.results_],
+                [r.trajectory["can_y"][-1] for r in agent.results_],
+            ]
         )
-        for s in seeds
-        for strategy in ("active", "random", "min-lik")
-    ]
-    return _parallel(jobs, n_jobs, done)
-
-
-def random_demonstrations(
-    database: ThrowingDatabase,
-    n: int,
-    seeds: Iterable[int],
-    *,
-    n_jobs: int = 1,
-    test_goals: NDArray[np.float64] | None = None,
-    done: Sequence[dict[str, Any]] = (),
-) -> list[dict[str, Any]]:
-    """The model of ``n`` random database demonstrations, evaluated once (Fig. 5.5)."""
-    jobs = [
-        (
-            (database, "imitation", s),
+        frames.append(
             {
-                "n_initial": n,
-                "budget": 0,
-                "eval_at": (0,),
-                "label": f"{n} random demos",
-                "test_goals": test_goals,
-            },
+                "demonstrated": finals,
+                "next": np.asarray(query.context),
+                "means": marginal.means,
+                "scales": marginal.scales,
+                "weights": marginal.weights,
+            }
         )
-        for s in seeds
-    ]
-    return _parallel(jobs, n_jobs, done)
+        assert query.context is not None
+        agent.tell(Result.from_rollout(oracle.demonstrate(query.context, rng), query))
+    return frames
 
 
-def intrinsic(
-    database: ThrowingDatabase,
-    seeds: Iterable[int] = range(20),
-    *,
-    initial: Sequence[int] = (5, 10),
-    strategies: Sequence[str] = ("active", "random"),
-    budget: int = 20,
-    eval_at: Sequence[int] = EVAL_AT,
-    n_jobs: int = 1,
-    done: Sequence[dict[str, Any]] = (),
-    **agent_kwargs: Any,
-) -> list[dict[str, Any]]:
-    """Figs. 5.5, 5.6: intrinsic motivation after ``n`` random demonstrations."""
-    jobs = [
-        (
-            (database, "intrinsic", s),
-            {
-                "n_initial": n,
-                "budget": budget,
-                "eval_at": eval_at,
-                "intrinsic": strategy,
-                "label": f"{strategy} IM from {n}",
-                **agent_kwargs,
-            },
-        )
-        for s in seeds
-        for n in initial
-        for strategy in strategies
-    ]
-    return _parallel(jobs, n_jobs, done)
+def arbitration_results(
+    runs: Sequence[dict[str, Any]],
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Figs. 5.7, 5.8 from the runs of the active arbitration and its baselines.
 
+    The active arbitration ("active") chose a modality at every iteration; its share of
+    intrinsic motivation is the random arbitration's probability (the baselines are run
+    after it). "imitation only" was also evaluated at the numbers of demonstrations the
+    arbitration had requested at each eval point (same seed, so the same initial
+    demonstrations); it becomes two labels: "imitation only" at the common eval points,
+    and "imitation, same demonstrations" at the arbitration's counts.
 
-def arbitration(
-    database: ThrowingDatabase,
-    seeds: Iterable[int] = range(20),
-    *,
-    n_initial: int = 2,
-    budget: int = 20,
-    eval_at: Sequence[int] = EVAL_AT,
-    n_jobs: int = 1,
-    **agent_kwargs: Any,
-) -> dict[str, Any]:
-    """Figs. 5.7, 5.8: the active arbitration, then its baselines.
-
-    Phase 1 runs the active arbitration for every seed; its share of intrinsic
-    motivation sets the random arbitration's probability. Phase 2 runs the random
-    arbitration, imitation only, intrinsic motivation only, and imitation only evaluated
-    at the number of demonstrations the arbitration had requested at each eval point
-    (same seed, so the same initial demonstrations and choices).
+    Returns
+    -------
+    runs : list of dict
+        The runs to summarise.
+    extra : dict
+        ``share_intrinsic`` and ``per_iteration_intrinsic`` (the active arbitration's).
     """
-    seeds = list(seeds)
-    common = {"n_initial": n_initial, "budget": budget, **agent_kwargs}
-    active = _parallel(
-        [
-            ((database, "arbitration", s), {**common, "eval_at": eval_at, "label": "active"})
-            for s in seeds
-        ],
-        n_jobs,
-    )
+    active = [r for r in runs if r["label"] == "active"]
     modalities = np.array([r["modalities"] for r in active]) == "execution"
-    share = float(modalities.mean())
-    matched_counts = {r["seed"]: r["n_demonstrations"] for r in active}
-    jobs = []
-    for s in seeds:
-        jobs.append(
-            (
-                (database, "arbitration", s),
-                {
-                    **common,
-                    "eval_at": eval_at,
-                    "choice": "random",
-                    "p_intrinsic": share,
-                    "label": "random arbitration",
-                },
-            )
-        )
-        needed = sorted(set(eval_at) | set(matched_counts[s]))
-        jobs.append(
-            ((database, "imitation", s), {**common, "eval_at": needed, "label": "imitation only"})
-        )
-        jobs.append(
-            ((database, "intrinsic", s), {**common, "eval_at": eval_at, "label": "intrinsic only"})
-        )
-    baselines = _parallel(jobs, n_jobs)
-    runs = active + [r for r in baselines if r["label"] != "imitation only"]
-    for r in baselines:
+    matched = {r["seed"]: r["n_demonstrations"] for r in active}
+    eval_at = list(active[0]["eval_at"])
+    out = [r for r in runs if r["label"] != "imitation only"]
+    for r in runs:
         if r["label"] != "imitation only":
             continue
         by_count = dict(zip(r["eval_at"], r["costs"], strict=True))
         demos_at = dict(zip(r["eval_at"], r["n_demonstrations"], strict=True))
         # Restricted to the common eval points (the run also evaluated at the
         # arbitration's per-seed counts, so its own lists differ in length across seeds).
-        runs.append(
+        common = {**r, "eval_at": eval_at, "goal_costs": None}
+        out.append(
             {
-                **r,
-                "eval_at": list(eval_at),
+                **common,
                 "costs": np.array([by_count[k] for k in eval_at]),
-                "goal_costs": None,
                 "n_demonstrations": [demos_at[k] for k in eval_at],
             }
         )
-        runs.append(
+        out.append(
             {
-                **r,
+                **common,
                 "label": "imitation, same demonstrations",
-                "eval_at": list(eval_at),
-                "costs": np.array([by_count[k] for k in matched_counts[r["seed"]]]),
-                "goal_costs": None,
-                "n_demonstrations": matched_counts[r["seed"]],
+                "costs": np.array([by_count[k] for k in matched[r["seed"]]]),
+                "n_demonstrations": matched[r["seed"]],
             }
         )
-    return {
-        "share_intrinsic": share,
+    extra = {
+        "share_intrinsic": float(modalities.mean()),
         "per_iteration_intrinsic": modalities.mean(axis=0),
-        "runs": runs,
     }
+    return out, extra
 
 
 def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -414,3 +302,32 @@ def compare(
         "p_value": float(test.pvalue),
         "significant": bool(test.pvalue < 0.05),
     }
+
+
+def claims(figure: str, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """The thesis's claims of Fig. ``figure`` ("5.4", "5.5", "5.6", "5.8") tested on ``summary``."""
+    c = compare
+    if figure == "5.4":
+        return [c(summary, "active", n, "random", n) for n in (10, 15, 20)] + [
+            c(summary, "active", n, "min-lik", n) for n in (5, 10, 15, 20)
+        ]
+    if figure == "5.5":
+        return [
+            c(summary, "active IM from 10", 20, "10 random demos", 0),
+            c(summary, "30 random demos", 0, "active IM from 10", 20),
+        ]
+    if figure == "5.6":
+        out = []
+        for n in (5, 10):
+            out.append(c(summary, f"active IM from {n}", 10, f"active IM from {n}", 0))
+            out += [
+                c(summary, f"active IM from {n}", k, f"random IM from {n}", k) for k in (10, 20)
+            ]
+        return out
+    if figure == "5.8":
+        return [
+            c(summary, "active", 20, "imitation only", 20, alternative="greater"),
+            c(summary, "active", 15, "imitation, same demonstrations", 15),
+            c(summary, "active", 20, "imitation, same demonstrations", 20),
+        ]
+    return []

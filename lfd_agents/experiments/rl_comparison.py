@@ -34,7 +34,7 @@ Choices (no thesis counterpart):
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -434,7 +434,9 @@ def mean_curve(histories: Sequence[History]) -> tuple[NDArray[np.int64], NDArray
     return x, np.mean([h.mean_eval_costs[:n] for h in histories], axis=0)
 
 
-def reference_cost(learners: dict[str, Sequence[History]], n_demonstrations: int) -> dict[str, Any]:
+def reference_cost(
+    learners: Mapping[str, Sequence[History]], n_demonstrations: int
+) -> dict[str, Any]:
     """The best learner's mean test cost at ``n_demonstrations`` (or at its last evaluation)."""
     best: dict[str, Any] = {}
     for label, histories in learners.items():

@@ -195,58 +195,7 @@ def test_agent_validation() -> None:
     assert imitation.results_ == []
 
 
-def test_experiments_reuse_done_runs_by_label_and_seed(monkeypatch: pytest.MonkeyPatch) -> None:
-    from lfd_agents.experiments import chapter5
-
-    calls: list[tuple[str, int]] = []
-
-    def fake_run_agent(database: object, kind: str, seed: int, **kwargs: object) -> dict:
-        calls.append((str(kwargs["label"]), seed))
-        return {"label": kwargs["label"], "seed": seed, "eval_at": list(kwargs["eval_at"])}
-
-    monkeypatch.setattr(chapter5, "run_agent", fake_run_agent)
-    done = [{"label": "random IM from 5", "seed": 0, "eval_at": [0, 5], "reused": True}]
-    runs = chapter5.intrinsic(None, range(2), initial=(5,), eval_at=(0, 5), done=done)
-    assert calls == [("active IM from 5", 0), ("active IM from 5", 1), ("random IM from 5", 1)]
-    assert [(r["label"], r["seed"], r.get("reused", False)) for r in runs] == [
-        ("active IM from 5", 0, False),
-        ("random IM from 5", 0, True),
-        ("active IM from 5", 1, False),
-        ("random IM from 5", 1, False),
-    ]
-    with pytest.raises(ValueError, match="was evaluated at"):
-        chapter5.intrinsic(None, [0], initial=(5,), eval_at=(0, 10), done=done)
-
-
 # ----------------------------------------------------------------- scripts
-
-
-def test_chapter5_scripts_quick(tmp_path: Path) -> None:
-    run_script("reproduce_chapter5.py", "--quick", "--out", str(tmp_path))
-    for figure in ("5_3", "5_4", "5_5", "5_6", "5_7", "5_8"):
-        assert (tmp_path / f"fig_{figure}.png").exists()
-    record = json.loads((tmp_path / "chapter5_5.8.json").read_text())
-    labels = {r["label"] for r in record["runs"]}
-    assert labels == {
-        "active",
-        "random arbitration",
-        "imitation only",
-        "imitation, same demonstrations",
-        "intrinsic only",
-    }
-    assert 0.0 <= record["share_intrinsic"] <= 1.0
-    assert [p["runs"] for p in record["platforms"]] == [len(record["runs"])]
-    for run in record["runs"]:
-        assert np.all(np.isfinite(run["costs"])) and np.all(np.array(run["costs"]) >= 0)
-    # --resume reuses every finished run of the figure's file.
-    before = json.loads((tmp_path / "chapter5_5.6.json").read_text())["runs"]
-    output = run_script(
-        "reproduce_chapter5.py", "--quick", "--figures", "5.6", "--resume", "--out", str(tmp_path)
-    ).stdout
-    assert f"{len(before)} finished runs" in output
-    assert json.loads((tmp_path / "chapter5_5.6.json").read_text())["runs"] == before
-    output = run_script("bench_arbitration.py", "--quick", "--out", str(tmp_path)).stdout
-    assert "active imitation" in output and "arbitration" in output
 
 
 def test_policy_diagnostic_quick(tmp_path: Path) -> None:

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter3
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
-from tests._scripts import run_script
 
 
 @pytest.fixture(scope="module")
@@ -56,15 +52,6 @@ def test_fmp_agent_wipes_through_the_runner_quick() -> None:
     assert min(result["ink_erased"]) >= 0.9
 
 
-@pytest.mark.parametrize(
-    "script", ["reproduce_table_3_1.py", "reproduce_fig_3_3.py", "reproduce_limit_cycles.py"]
-)
-def test_scripts_quick(script: str, tmp_path: Path) -> None:
-    run_script(script, "--quick", "--out", str(tmp_path))
-    assert any(p.suffix == ".json" for p in tmp_path.iterdir())
-    assert any(p.suffix == ".md" for p in tmp_path.iterdir())
-
-
 # ---------------------------------------------------------------- full scale
 
 
@@ -88,9 +75,3 @@ def test_generation_spread_full_scale() -> None:
     result = chapter3.generation_spread(wiping)
     assert result["sample"]["cycle_to_cycle_spread"] > result["mean"]["cycle_to_cycle_spread"]
     assert result["sample"]["across_runs_spread"] > result["mean"]["across_runs_spread"]
-
-
-def test_quick_robot_script(tmp_path: Path) -> None:
-    run_script("reproduce_wiping_robot.py", "--quick", "--out", str(tmp_path))
-    assert (tmp_path / "wiping_robot.md").exists()
-    assert np.all(np.isfinite(np.load(tmp_path / "wiping_robot_history_mean.npz")["eval_costs"]))

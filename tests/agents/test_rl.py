@@ -325,44 +325,22 @@ def test_rollouts_to_match_and_reference() -> None:
     assert len(ax.lines) == 2
 
 
-def test_compare_rl_quick_and_resume(tmp_path: Path) -> None:
-    """The one-command comparison end to end on pouring 1D, then resumed to a larger budget."""
+def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -> None:
+    """SAC on quick 1D pouring for 3 rollouts, then resumed to 6 from its checkpoint."""
+    from lfd_agents.experiments.databases import ensure_database, load_database
 
-    def script(*args: str) -> dict:
-        run_script(
-            "compare_rl.py",
-            "--task",
-            "pouring1d",
-            "--quick",
-            "--no-progress",
-            "--out",
-            str(tmp_path),
-            "--jobs",
-            "1",
-            *args,
-        )
-        return json.loads((tmp_path / "compare_rl_pouring1d.json").read_text())
-
-    first = script("--budget", "3")
-    assert set(first["rollouts_to_match"]) == set(rc.RL_METHODS)
-    assert (tmp_path / "compare_rl_pouring1d.png").stat().st_size > 5_000
-    for method in rc.RL_METHODS:
-        history = History.load(tmp_path / "histories" / f"{method}_seed0")
-        np.testing.assert_array_equal(history.eval_n_executions, [0, 3])
-    for label in ("BayesianProMP-active", "BayesianProMP-random"):
-        history = History.load(tmp_path / "histories" / f"{label}_seed0")
-        np.testing.assert_array_equal(history.eval_n_demonstrations, [2, 3])
-        assert history.eval_costs.shape == (2, first["n_test"])
-    before = History.load(tmp_path / "checkpoints" / "SAC_seed0" / "history")
-    second = script("--budget", "6", "--resume")
-    after = History.load(tmp_path / "histories" / "SAC_seed0")
+    entry = ensure_database("pouring1d", quick=True, folder=tmp_path / "databases")
+    task = rc.comparison_task(
+        "pouring1d", database=load_database(entry["path"], entry["digest"]), quick=True
+    )
+    common = {"budget": 3, "eval_every": 3, "n_demonstrations": 3, "n_envs": 1, "quick": True}
+    checkpoint = tmp_path / "checkpoints" / "SAC_seed0"
+    first = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **common)
+    np.testing.assert_array_equal(first.eval_n_executions, [0, 3])
+    after = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **{**common, "budget": 6})
     np.testing.assert_array_equal(after.eval_n_executions, [0, 3, 6])
     # The first evaluations are the checkpoint's, not recomputed.
-    np.testing.assert_array_equal(after.eval_costs[:2], before.eval_costs)
-    assert second["budget_rollouts"] == 6
-    run_script("summarise_rl.py", "--out", str(tmp_path))
-    table = (tmp_path / "summary.md").read_text()
-    assert sum(line.startswith("| pouring1d") for line in table.splitlines()) == 3
+    np.testing.assert_array_equal(after.eval_costs[:2], first.eval_costs)
 
 
 def test_bench_rl_quick(tmp_path: Path) -> None:

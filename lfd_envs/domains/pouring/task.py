@@ -405,6 +405,16 @@ class PouringTask(Task):
         self._command = begin + np.clip(target - begin, -limit, limit)
         return self.segment_reference(physics, begin, self._command, t0, t1)
 
+    def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The action whose target is ``value`` (the tilt, or the 6-D pose of the 3D task)."""
+        target = np.asarray(value, dtype=np.float64)
+        if self.config.six_dof:
+            offset = target - self._base_pose
+            action = np.concatenate([offset[:3] / 0.15, offset[3:] / MAX_TILT])
+        else:
+            action = 2.0 * target / MAX_TILT - 1.0
+        return np.clip(action, -1.0, 1.0)
+
     # ----------------------------------------------------------------- counting
     def ball_positions(self, physics: Physics) -> NDArray[np.float64]:
         """World positions of the balls in play, shape (n_balls, 3)."""

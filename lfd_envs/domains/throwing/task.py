@@ -250,6 +250,11 @@ class ThrowingTask(Task):
         self._command = begin + np.clip(target - begin, -limit, limit)
         return self.segment_reference(physics, begin, self._command, t0, t1)
 
+    def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The normalised joint target of ``value`` (7 joint angles, rad)."""
+        centre, half = JOINT_LIMITS.mean(axis=1), np.diff(JOINT_LIMITS, axis=1)[:, 0] / 2
+        return np.clip((np.asarray(value, dtype=np.float64) - centre) / half, -1.0, 1.0)
+
     def after_period(self, physics: Physics) -> None:
         """Release at the release time; watch for the landing and for rest (every 1/240 s).
 

@@ -184,7 +184,7 @@ class WipingTask(Task):
         self.press_force = float(press_force)
         self.quat = straight_down_quat()
         self._gains = ImpedanceGains(stiffness=STIFFNESS)
-        # The impedance's configuration-dependent terms refreshed every 5 steps (100 Hz):
+        # The impedance law (in C) refreshed every 10 steps (20 ms, 50 Hz):
         # scripts/bench_impedance_refresh.py measures what that costs in fidelity.
         self._settings = ControllerSettings(impedance=self._gains, dynamics_period=10)
         self._press_offset = self.press_force / STIFFNESS[2]
@@ -369,6 +369,10 @@ class WipingTask(Task):
             Trajectory.trusted(np.array([t0, t1]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS),
             interpolation="linear",
         )
+
+    def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The command step toward the tcp position ``value`` (at most 2 cm per axis)."""
+        return np.clip((np.asarray(value, dtype=np.float64) - self._command) / MAX_STEP, -1.0, 1.0)
 
     def movement_reference(self, physics: Physics, movement: Trajectory) -> Reference:
         """Track the movement's tcp positions, pressed down by ``press_force``, tool down."""

@@ -1,6 +1,7 @@
 """Speed of the environments against MuJoCo's raw step rate and against panda-gym.
 
-    python scripts/bench_envs.py [--seconds 2] [--rounds 3] [--quick] [--out FILE]
+    lfd bench [--seconds 2] [--rounds 3] [--quick] [--out FILE]
+    python -m lfd_envs.benchmark ...            (the same)
 
 Everything is measured in one run, in interleaved blocks: every subject runs for
 ``--seconds`` per round and the rounds cycle through the subjects, so that the load of a
@@ -19,15 +20,17 @@ shared machine falls on all of them alike. Printed and written:
   largest difference between the two sets of costs;
 * the real-time factor of a 7-s ``lfd/PandaPouring1D-v0`` episode with a full pitcher.
 
-The script uses only the public API (``gym.make``, ``lfd_envs.execute``,
-``evaluate_movements``, the throwing oracle's movement builders), so that the same file
-measures an older commit of the package (``PYTHONPATH=<checkout> python
-scripts/bench_envs.py``).
+The module uses only the public API (``gym.make``, ``lfd_envs.execute``,
+``evaluate_movements``, the throwing oracle's movement builders) and the standard
+library's ``json``, so that the same file measures an older commit of the package
+(``PYTHONPATH=<checkout> python <this file>``, run from outside the repository).
 """
 
 from __future__ import annotations
 
+import argparse
 import inspect
+import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -36,7 +39,6 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from _common import script_parser, write_json
 
 import lfd_envs
 from lfd_envs import execute
@@ -61,7 +63,8 @@ def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
         dt, substeps = PANDA_GYM_DT, 20
     else:
         env = gym.make(env_id)
-        dt, substeps = float(env.unwrapped.task.control_dt), int(env.unwrapped.n_substeps)
+        base: Any = env.unwrapped
+        dt, substeps = float(base.task.control_dt), int(base.n_substeps)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     # Drawn before the clock starts, for every env alike: the env's rate, not Box.sample's.
@@ -82,7 +85,7 @@ def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
 def raw_block(env_id: str) -> Block:
     """A block runner of ``mj_step`` with zero controls on the env's model, from its reset."""
     env = gym.make(env_id)
-    base = env.unwrapped
+    base: Any = env.unwrapped
     env.reset(seed=0)
     model = base.model
     data = mujoco.MjData(model)
@@ -116,7 +119,7 @@ def interleaved(blocks: dict[str, Block], seconds: float, rounds: int) -> dict[s
 def throwing_evaluation(quick: bool) -> dict[str, Any]:
     """Wall time of the 25-goal evaluation, sequential and threaded where available."""
     env = gym.make("lfd/PandaThrowing-v0")
-    base = env.unwrapped
+    base: Any = env.unwrapped
     oracle = base.oracle
     space = base.context_space
     side = 3 if quick else 5
@@ -167,10 +170,21 @@ def pouring_episode() -> dict[str, float]:
     return {"simulated_s": simulated, "wall_s": wall, "real_time_factor": simulated / wall}
 
 
+def _plain(value: Any) -> Any:
+    """JSON for numpy scalars (``json.dumps`` default)."""
+    return value.item() if hasattr(value, "item") else str(value)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(
-        __doc__, out="results/bench_envs.json", quick="1 round of 1 s, a 3 x 3 grid", jobs=None
+    """Run the benchmark with command-line ``argv``; print the table, write the JSON."""
+    parser = argparse.ArgumentParser(
+        prog="lfd bench",
+        description=(__doc__ or "").strip().splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
+    parser.add_argument("--out", default="lfd-output/bench_envs.json", help="output file")
+    parser.add_argument("--quick", action="store_true", help="1 round of 1 s, a 3 x 3 grid")
+    parser.add_argument("--seed", type=int, default=0, help="reset seed")
     parser.add_argument("--seconds", type=float, default=2.0, help="wall time per block")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds")
     args = parser.parse_args(argv)
@@ -209,7 +223,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     results["throwing_evaluation"] = throwing_evaluation(args.quick)
     results["pouring_v0_full_pitcher"] = pouring_episode()
     results["versions"] = {"numpy": np.__version__, "mujoco": mujoco.__version__}
-    write_json(Path(args.out), results)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2, default=_plain))
+    print(f"wrote {out}")
 
     header = ("env", "steps/s", "RTF", "raw/s", "env/raw", "RTF/reach")
     print(f"{header[0]:26s} " + " ".join(f"{h:>9s}" for h in header[1:]))

@@ -1,0 +1,141 @@
+"""The main job in one call: the oracle demonstrates, an active learner asks, a result appears.
+
+:func:`demo` (``lfd demo``) runs chapter 5's active imitation on ``lfd/PandaThrowing-v0``:
+two random demonstrations of the scripted oracle, then the learner asks for the goals it
+is least sure about (the epistemic uncertainty of its Bayesian GMM), the oracle
+demonstrates each, and after every request the learned movement is executed at the 5 x 5
+test goals (the thesis's task cost: the mean distance of the resting can to its goal).
+It writes the learning curve, a picture of the learned throws and the run's history, and
+returns what it measured.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+import lfd_envs  # noqa: E402, F401 (registers the envs)
+from lfd_agents.arbitration import ActiveImitationAgent  # noqa: E402
+from lfd_agents.experiments.chapter5 import throwing_agent_kwargs  # noqa: E402
+from lfd_agents.plotting import save_figure  # noqa: E402
+from lfd_agents.runner import run  # noqa: E402
+from lfd_envs import execute  # noqa: E402
+from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals  # noqa: E402
+from lfd_envs.environment import unwrap  # noqa: E402
+
+ENV_ID = "lfd/PandaThrowing-v0"
+
+
+def demo(
+    out: str | Path = "lfd-output/demo",
+    *,
+    n_requests: int = 5,
+    seed: int = 0,
+    quick: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Active imitation of throwing from the oracle: ``2 + n_requests`` demonstrations.
+
+    Parameters
+    ----------
+    out : path, default "lfd-output/demo"
+        Where ``learning_curve.png``, ``learned_throws.png`` and ``history.{npz,json}``
+        are written.
+    n_requests : int, default 5
+        Demonstrations the learner requests after the two random ones.
+    seed : int, default 0
+        Seeds the initial goals, the oracle, the learner and the resets.
+    quick : bool, default False
+        A 3 x 3 test grid and 15 TPE evaluations per request (for tests); its figures
+        say "quick".
+    progress : bool, default True
+        Show the progress bar (requests, ETA, latest test cost).
+
+    Returns
+    -------
+    dict
+        ``costs`` (mean test cost after 2, 3, ... demonstrations), ``requested`` (the
+        goals the learner asked for), ``paths`` (files written), ``wall_s``.
+    """
+    if int(n_requests) != n_requests or n_requests < 1:
+        raise ValueError(f"n_requests must be a positive integer, found {n_requests!r}")
+    start = time.perf_counter()
+    folder = Path(out)
+    env = gym.make(ENV_ID)
+    oracle = unwrap(env).oracle
+    assert oracle is not None
+    test = evaluation_goals(3 if quick else 5)
+    agent = ActiveImitationAgent(
+        **throwing_agent_kwargs(), n_evaluations=15 if quick else 100, random_state=seed
+    )
+    history = run(
+        agent, env, oracle, int(n_requests), initial=2, test_contexts=test, seed=seed,
+        progress=progress,
+    )  # fmt: skip
+    history.save(folder / "history")
+    demonstrations = history.eval_n_demonstrations
+    costs = history.mean_eval_costs
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(demonstrations, costs, marker="o")
+    ax.set_xlabel("demonstrations (2 random, then requested)")
+    ax.set_ylabel(f"mean distance of the can to the goal (m), {len(test)} test goals")
+    ax.set_title("active imitation of throwing: learning curve")
+    ax.set_ylim(bottom=0)
+    paths = [save_figure(fig, folder / "learning_curve.png", quick=quick)]
+    paths.append(_plot_throws(env, agent, test, folder / "learned_throws.png", quick, seed))
+    env.close()
+    requested = history.result_contexts[2:]
+    return {
+        "n_demonstrations": demonstrations.tolist(),
+        "costs": costs.tolist(),
+        "requested": requested.tolist(),
+        "paths": [str(p) for p in [*paths, folder / "history.json"]],
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def _plot_throws(
+    env: gym.Env[Any, Any],
+    agent: ActiveImitationAgent,
+    goals: np.ndarray,
+    path: Path,
+    quick: bool,
+    seed: int,
+) -> Path:
+    """The can's path (top and side views) for the learned movement at some test goals."""
+    fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.2))
+    low = (float(GOAL_LOW[0]), float(GOAL_LOW[1]))
+    size = GOAL_HIGH - GOAL_LOW
+    top.add_patch(Rectangle(low, float(size[0]), float(size[1]), color="0.9", zorder=0))
+    shown = goals[np.linspace(0, len(goals) - 1, min(5, len(goals))).astype(int)]
+    for k, goal in enumerate(shown):
+        rollout = execute(env, agent.predict(goal), context=goal, seed=seed + k)
+        can = rollout.trajectory
+        colour = f"C{k}"
+        top.plot(can["can_x"], can["can_y"], color=colour)
+        top.scatter(*goal, marker="x", s=80, color=colour)
+        # Along the goal's direction, signed: the wind-up swings the can behind the base.
+        direction = np.asarray(goal) / np.linalg.norm(goal)
+        along = can["can_x"] * direction[0] + can["can_y"] * direction[1]
+        side.plot(along, can["can_z"], color=colour)
+        side.scatter(np.linalg.norm(goal), 0.0, marker="x", s=80, color=colour)
+    top.scatter([0.0], [0.0], marker="^", color="k", label="robot base")
+    top.set_aspect("equal")
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)")
+    top.set_title("learned throws from above (x: goals)")
+    top.legend(loc="upper left", fontsize=8)
+    side.set_xlabel("position along the goal's direction from the base (m)")
+    side.set_ylabel("height (m)")
+    side.set_title("the same throws from the side")
+    return save_figure(fig, path, quick=quick)

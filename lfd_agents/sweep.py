@@ -1,0 +1,418 @@
+"""One experiment runner: independent (label, seed) runs, checkpointed, resumable, parallel.
+
+An :class:`Experiment` is a named set of runs. Each run (:class:`RunSpec`) is a call
+``function(**kwargs) -> dict`` of a module-level function with JSON-able arguments,
+identified by a stable ``key`` (``<label>-seed<seed>``); an experiment whose later runs
+depend on earlier results (chapter 5's random arbitration takes its probability from
+the active one) lists them in later *stages*. :func:`run_experiment` runs them
+
+* on a **backend**: ``"joblib"`` (processes on this machine, the default) or ``"ray"``
+  (each run a Ray task on a local or remote cluster: ``address="auto"`` or
+  ``"HOST:PORT"``; ``pip install "lfd-panda[ray]"``), collecting results as they finish;
+* with a **checkpoint** per run: each finished run is written atomically to
+  ``<out>/<experiment>/runs/<key>.json`` as soon as it ends, so an interrupted
+  experiment loses only the runs in flight;
+* with **resume**: ``resume=True`` reuses the finished runs when the experiment's
+  settings and the run's arguments are identical (compared by digest), and refuses
+  with a ``ValueError`` naming what differs otherwise; more seeds extend an experiment;
+* with a **progress bar** (runs done / total, ETA, the latest run's cost);
+
+then summarises every run (the summary always sees runs read back from their JSON,
+so a resumed experiment summarises exactly like a fresh one) into
+``<out>/<experiment>/summary.json`` and draws the experiment's figures there.
+``publish`` copies the summary and the figures (never the raw runs) into a folder
+such as ``docs/results/<experiment>``.
+
+Runs repeat bit for bit only on one MuJoCo build and processor: every run record
+carries its :func:`~lfd_envs.physics.simulation_platform`, and the summary lists the
+platforms its runs were made on.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from joblib import Parallel, delayed
+from tqdm.auto import tqdm
+
+from lfd_envs.physics import simulation_platform
+from lfd_envs.storage import to_jsonable, write_json
+
+#: Backends of :func:`run_experiment`.
+BACKENDS = ("joblib", "ray")
+_KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+
+
+def run_key(label: str, seed: int) -> str:
+    """The stable key of the run of ``label`` with ``seed``: ``<label>-seed<seed>``.
+
+    Characters other than letters, digits and ``_.+-`` in ``label`` become ``_``.
+    """
+    return f"{re.sub(r'[^A-Za-z0-9_.+-]', '_', label)}-seed{int(seed)}"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One independent run: ``function(**kwargs)``.
+
+    Attributes
+    ----------
+    label : str
+        The method (or condition) the run belongs to.
+    seed : int
+    function : callable
+        A module-level function (so that worker processes and Ray can import it)
+        returning a dict; a float ``"cost"`` entry, when present, is shown by the
+        progress bar.
+    kwargs : mapping
+        JSON-able arguments (numbers, strings, lists, numpy arrays): they are stored with
+        the run and their digest decides whether a finished run can be reused.
+    """
+
+    label: str
+    seed: int
+    function: Callable[..., dict[str, Any]]
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def key(self) -> str:
+        """:func:`run_key` of the label and seed."""
+        return run_key(self.label, self.seed)
+
+    @property
+    def target(self) -> str:
+        """``module:qualname`` of the function."""
+        return f"{self.function.__module__}:{self.function.__qualname__}"
+
+    def description(self) -> dict[str, Any]:
+        """The JSON-able identity of the run: its function and arguments."""
+        return {"function": self.target, "kwargs": to_jsonable(dict(self.kwargs))}
+
+
+#: ``stage(finished) -> runs``: the runs of one stage, given the results of the earlier
+#: stages by key.
+Stage = Callable[[Mapping[str, dict[str, Any]]], Sequence[RunSpec]]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A named set of independent runs, their summary and their figures.
+
+    Attributes
+    ----------
+    name : str
+        Folder name of the experiment (``<out>/<name>``).
+    settings : mapping
+        JSON-able settings every run shares (quick or full, budgets, test set, the
+        database's checksum, ...); a resumed experiment must have identical settings.
+        The number of seeds is not a setting: more seeds extend an experiment.
+    stages : sequence of callables
+        ``stage(finished) -> list of RunSpec``, in order; most experiments have one.
+    summarise : callable
+        ``summarise(runs) -> dict``: ``runs`` are the run records (``label``, ``seed``,
+        ``key``, ``result``, ...) in stage order, read back from JSON.
+    plot : callable, optional
+        ``plot(runs, summary, folder, quick) -> list of paths`` of the figures drawn.
+    quick : bool
+        A small variant: its figures say so (:func:`lfd_agents.plotting.save_figure`)
+        and it cannot be published.
+    """
+
+    name: str
+    settings: Mapping[str, Any]
+    stages: Sequence[Stage]
+    summarise: Callable[[list[dict[str, Any]]], dict[str, Any]]
+    plot: Callable[[list[dict[str, Any]], dict[str, Any], Path, bool], list[Path]] | None = None
+    quick: bool = False
+
+    @property
+    def folder_name(self) -> str:
+        """``<name>``, or ``<name>-quick`` for the quick variant (never mixed with the full)."""
+        return f"{self.name}-quick" if self.quick else self.name
+
+    def __post_init__(self) -> None:
+        if not _KEY.match(self.name):
+            raise ValueError(f"experiment name must match {_KEY.pattern}, found {self.name!r}")
+        if not self.stages:
+            raise ValueError(f"experiment {self.name!r} has no stages")
+
+
+@dataclass
+class ExperimentResult:
+    """What :func:`run_experiment` returns.
+
+    Attributes
+    ----------
+    runs : list of dict
+        Every run record, in stage order.
+    summary : dict
+        The experiment's summary (also in ``folder / "summary.json"``).
+    folder : pathlib.Path
+    figures : list of pathlib.Path
+    reused : int
+        Runs taken from earlier calls.
+    wall_s : float
+        Wall time of this call.
+    """
+
+    runs: list[dict[str, Any]]
+    summary: dict[str, Any]
+    folder: Path
+    figures: list[Path]
+    reused: int
+    wall_s: float
+
+
+def digest(value: Any) -> str:
+    """SHA-256 (first 16 hex digits) of the canonical JSON of ``value``."""
+    text = json.dumps(to_jsonable(value), sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted names of the entries in which two JSON values differ."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = []
+        for key in sorted(set(old) | set(new)):
+            name = f"{prefix}.{key}" if prefix else str(key)
+            if key not in old or key not in new:
+                out.append(name)
+            else:
+                out += _differences(old[key], new[key], name)
+        return out
+    return [] if old == new else [prefix or "(value)"]
+
+
+def _execute(spec: RunSpec) -> dict[str, Any]:
+    """Run one spec and wrap its result in a run record (JSON-able)."""
+    start = time.perf_counter()
+    result = spec.function(**spec.kwargs)
+    if not isinstance(result, Mapping):
+        kind = type(result).__name__
+        raise TypeError(f"run {spec.key}: {spec.target} returned {kind}, not a dict")
+    return to_jsonable(
+        {
+            "key": spec.key,
+            "label": spec.label,
+            "seed": int(spec.seed),
+            "digest": digest(spec.description()),
+            "run": spec.description(),
+            "result": result,
+            "wall_s": time.perf_counter() - start,
+            "platform": simulation_platform(),
+        }
+    )
+
+
+def _joblib_results(specs: Sequence[RunSpec], n_jobs: int) -> Iterator[dict[str, Any]]:
+    yield from Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
+        delayed(_execute)(spec) for spec in specs
+    )
+
+
+def _ray_results(
+    specs: Sequence[RunSpec], n_jobs: int, address: str | None
+) -> Iterator[dict[str, Any]]:
+    try:
+        import ray  # optional: pip install "lfd-panda[ray]"
+    except ImportError as error:
+        raise RuntimeError(
+            'backend="ray" needs Ray: pip install "lfd-panda[ray]" (or pip install ray)'
+        ) from error
+    started = not ray.is_initialized()
+    if started:
+        if address is None:
+            ray.init(num_cpus=n_jobs, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(_execute)
+        pending = [remote.remote(spec) for spec in specs]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _results(
+    specs: Sequence[RunSpec], backend: str, n_jobs: int, address: str | None
+) -> Iterator[dict[str, Any]]:
+    if backend == "ray":
+        return _ray_results(specs, n_jobs, address)
+    return _joblib_results(specs, n_jobs)
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise RuntimeError(f"cannot read {path}: {error}; remove it to run again") from error
+
+
+def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
+    header_path = folder / "experiment.json"
+    header = {"name": experiment.name, "quick": experiment.quick, "settings": experiment.settings}
+    header = to_jsonable(header)
+    runs = sorted((folder / "runs").glob("*.json"))
+    if header_path.exists():
+        old = _read_json(header_path)
+        if old.get("digest") != digest(header):
+            changed = _differences(old.get("header", {}), header)
+            raise ValueError(
+                f"{folder} holds experiment {old.get('header', {}).get('name')!r} with other "
+                f"settings (differing: {', '.join(changed) or 'the digest'}): choose another "
+                "out folder or remove it"
+            )
+        if runs and not resume:
+            raise ValueError(
+                f"{folder} already holds {len(runs)} finished runs of this experiment: pass "
+                "resume=True (--resume) to reuse them, or choose another out folder"
+            )
+    elif runs:
+        raise ValueError(f"{folder} has runs but no experiment.json: remove it or choose another")
+    write_json(header_path, {"digest": digest(header), "header": header})
+
+
+def run_experiment(
+    experiment: Experiment,
+    out: str | Path,
+    *,
+    backend: str = "joblib",
+    n_jobs: int = 1,
+    address: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    publish: str | Path | None = None,
+) -> ExperimentResult:
+    """Run every run of ``experiment`` not finished yet, then summarise and plot.
+
+    Parameters
+    ----------
+    experiment : Experiment
+    out : path
+        Parent folder; the experiment writes ``<out>/<experiment.folder_name>/``:
+        ``experiment.json`` (settings), ``runs/<key>.json`` (one per run),
+        ``summary.json`` and the figures.
+    backend : {"joblib", "ray"}, default "joblib"
+    n_jobs : int, default 1
+        Worker processes (joblib) or CPUs of a local Ray instance.
+    address : str, optional
+        Ray only: the cluster to join (``"auto"`` or ``"HOST:PORT"``); a local instance
+        with ``n_jobs`` CPUs by default.
+    resume : bool, default False
+        Reuse the finished runs in the folder (settings and run arguments must match).
+        Without it an existing folder with finished runs is refused.
+    progress : bool, default True
+        Show a tqdm progress bar (runs done / total, ETA, latest cost).
+    publish : path, optional
+        Copy ``summary.json`` and the figures there (refused for a quick experiment).
+
+    Returns
+    -------
+    ExperimentResult
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, found {backend!r}")
+    if int(n_jobs) != n_jobs or n_jobs < 1:
+        raise ValueError(f"n_jobs must be a positive integer, found {n_jobs!r}")
+    if address is not None and backend != "ray":
+        raise ValueError(f"address applies to backend='ray' only, found backend={backend!r}")
+    if publish is not None and experiment.quick:
+        raise ValueError("a quick experiment cannot be published: run the full one")
+    start = time.perf_counter()
+    folder = Path(out) / experiment.folder_name
+    _check_settings(folder, experiment, resume)
+    finished: dict[str, dict[str, Any]] = {}
+    order: list[str] = []
+    reused = 0
+    bar = tqdm(total=0, desc=experiment.name, unit="run", disable=not progress, dynamic_ncols=True)
+    try:
+        for stage in experiment.stages:
+            specs = list(stage({k: finished[k]["result"] for k in order}))
+            keys = [spec.key for spec in specs]
+            duplicates = sorted({k for k in keys if keys.count(k) > 1} | (set(keys) & set(order)))
+            if duplicates:
+                raise ValueError(f"experiment {experiment.name!r} repeats run keys {duplicates}")
+            todo = []
+            for spec in specs:
+                path = folder / "runs" / f"{spec.key}.json"
+                if path.exists():
+                    record = _read_json(path)
+                    if record.get("digest") != digest(spec.description()):
+                        changed = _differences(record.get("run", {}), spec.description())
+                        raise ValueError(
+                            f"finished run {spec.key} in {path.parent} was made with other "
+                            f"arguments (differing: {', '.join(changed) or 'the digest'}): "
+                            "remove it to run it again, or choose another out folder"
+                        )
+                    finished[spec.key] = record
+                    reused += 1
+                else:
+                    todo.append(spec)
+            order += keys
+            bar.total += len(specs)
+            bar.update(len(specs) - len(todo))
+            for record in _results(todo, backend, int(n_jobs), address):
+                write_json(folder / "runs" / f"{record['key']}.json", record)
+                finished[record["key"]] = record
+                cost = record["result"].get("cost")
+                if isinstance(cost, (int, float)):
+                    bar.set_postfix_str(f"{record['key']}: cost {cost:.4g}", refresh=False)
+                bar.update(1)
+    finally:
+        bar.close()
+    runs = [finished[key] for key in order]
+    summary = dict(experiment.summarise(runs))
+    summary["experiment"] = {
+        "name": experiment.name,
+        "quick": experiment.quick,
+        "settings": to_jsonable(experiment.settings),
+        "runs": len(runs),
+        "seeds": sorted({r["seed"] for r in runs}),
+        "run_wall_s": float(sum(r["wall_s"] for r in runs)),
+        "call_wall_s": time.perf_counter() - start,
+        "backend": backend,
+        "n_jobs": int(n_jobs),
+        "reused_runs": reused,
+        "platforms": platforms(runs),
+    }
+    write_json(folder / "summary.json", summary)
+    figures = experiment.plot(runs, summary, folder, experiment.quick) if experiment.plot else []
+    if publish is not None:
+        target = Path(publish)
+        target.mkdir(parents=True, exist_ok=True)
+        for path in [folder / "summary.json", *figures]:
+            shutil.copyfile(path, target / path.name)
+    return ExperimentResult(runs, summary, folder, figures, reused, time.perf_counter() - start)
+
+
+def platforms(runs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Each distinct ``platform`` of ``runs`` with its number of runs.
+
+    Runs repeat bit for bit only on one MuJoCo build and processor
+    (:func:`lfd_envs.physics.simulation_platform`), so an experiment completed by
+    ``resume`` on another machine says so here.
+    """
+    counts: dict[str, int] = {}
+    for run in runs:
+        key = json.dumps(run.get("platform", "unrecorded"), sort_keys=True)
+        counts[key] = counts.get(key, 0) + 1
+    return [{"platform": json.loads(key), "runs": n} for key, n in counts.items()]
+
+
+def load_runs(folder: str | Path) -> list[dict[str, Any]]:
+    """The run records of an experiment folder, in key order."""
+    paths = sorted((Path(folder) / "runs").glob("*.json"))
+    if not paths:
+        raise FileNotFoundError(f"no runs in {Path(folder) / 'runs'}")
+    return [_read_json(path) for path in paths]

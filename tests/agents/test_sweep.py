@@ -1,0 +1,166 @@
+"""The experiment runner: checkpoints, resume and its refusals, stages, backends."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from lfd_agents.sweep import Experiment, RunSpec, digest, load_runs, run_experiment, run_key
+
+CALLS: list[tuple[str, int]] = []
+
+
+def square(*, label: str, seed: int, scale: float = 1.0) -> dict[str, Any]:
+    """A run: deterministic in its arguments, with a numpy array in its result."""
+    CALLS.append((label, seed))
+    rng = np.random.default_rng(seed)
+    return {"values": rng.normal(size=3) * scale, "cost": float(seed * scale)}
+
+
+def fails(*, label: str, seed: int) -> dict[str, Any]:
+    if seed == 2:
+        raise RuntimeError("run 2 breaks")
+    return square(label=label, seed=seed)
+
+
+def experiment(
+    seeds: range = range(3), scale: float = 1.0, function: Any = square, quick: bool = False
+) -> Experiment:
+    def stage(finished: dict[str, Any]) -> list[RunSpec]:
+        return [
+            RunSpec(
+                label,
+                s,
+                function,
+                {"label": label, "seed": s, **({"scale": scale} if function is square else {})},
+            )
+            for s in seeds
+            for label in ("a", "b")
+        ]
+
+    def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+        return {"total": float(sum(np.sum(r["result"]["values"]) for r in runs))}
+
+    return Experiment("toy", {"scale": scale}, [stage], summarise, quick=quick)
+
+
+def test_every_run_is_checkpointed_and_the_summary_sees_json(tmp_path: Path) -> None:
+    CALLS.clear()
+    result = run_experiment(experiment(), tmp_path, progress=False)
+    assert sorted(CALLS) == [(label, s) for label in "ab" for s in range(3)]
+    files = sorted(p.name for p in (tmp_path / "toy" / "runs").iterdir())
+    assert files == sorted(f"{run_key(label, s)}.json" for label in "ab" for s in range(3))
+    record = json.loads((tmp_path / "toy" / "runs" / "a-seed1.json").read_text())
+    np.testing.assert_allclose(record["result"]["values"], np.random.default_rng(1).normal(size=3))
+    assert record["run"]["kwargs"] == {"label": "a", "seed": 1, "scale": 1.0}
+    assert record["digest"] == digest(record["run"])
+    summary = json.loads((tmp_path / "toy" / "summary.json").read_text())
+    assert summary["total"] == pytest.approx(result.summary["total"])
+    assert summary["experiment"]["runs"] == 6 and summary["experiment"]["seeds"] == [0, 1, 2]
+    assert summary["experiment"]["reused_runs"] == 0
+    assert [run["key"] for run in result.runs] == [
+        run_key(r["label"], r["seed"]) for r in result.runs
+    ]
+
+
+def test_resume_reuses_finished_runs_and_more_seeds_run_only_the_new_ones(tmp_path: Path) -> None:
+    first = run_experiment(experiment(range(2)), tmp_path, progress=False)
+    CALLS.clear()
+    with pytest.raises(ValueError, match="already holds 4 finished runs"):
+        run_experiment(experiment(range(2)), tmp_path, progress=False)
+    again = run_experiment(experiment(range(2)), tmp_path, resume=True, progress=False)
+    assert CALLS == [] and again.reused == 4
+    assert again.summary["total"] == pytest.approx(first.summary["total"])
+    more = run_experiment(experiment(range(3)), tmp_path, resume=True, progress=False)
+    assert sorted(CALLS) == [("a", 2), ("b", 2)] and more.reused == 4
+
+
+def test_resume_refuses_other_settings_and_changed_runs(tmp_path: Path) -> None:
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    with pytest.raises(ValueError, match=r"other settings \(differing: settings.scale\)"):
+        run_experiment(experiment(range(1), scale=2.0), tmp_path, resume=True, progress=False)
+    # A run file whose arguments differ from the run asked for now is refused by name.
+    path = tmp_path / "toy" / "runs" / "a-seed0.json"
+    record = json.loads(path.read_text())
+    record["run"]["kwargs"]["scale"] = 3.0
+    record["digest"] = digest(record["run"])
+    path.write_text(json.dumps(record))
+    with pytest.raises(ValueError, match=r"a-seed0 .* other arguments \(differing: kwargs.scale\)"):
+        run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+
+
+def test_a_failing_run_leaves_the_finished_ones_for_resume(tmp_path: Path) -> None:
+    with pytest.raises(RuntimeError, match="run 2 breaks"):
+        run_experiment(experiment(function=fails), tmp_path, progress=False)
+    finished = {run["key"] for run in load_runs(tmp_path / "toy")}
+    assert finished == {"a-seed0", "b-seed0", "a-seed1", "b-seed1"}
+    assert not list((tmp_path / "toy" / "runs").glob(".*tmp"))  # atomic writes only
+
+
+def test_later_stages_see_the_results_of_earlier_ones(tmp_path: Path) -> None:
+    def second(finished: dict[str, Any]) -> list[RunSpec]:
+        total = sum(finished[run_key("first", s)]["cost"] for s in range(2))
+        return [RunSpec("second", 0, square, {"label": "second", "seed": 0, "scale": total + 1})]
+
+    first = [
+        lambda finished: [
+            RunSpec("first", s, square, {"label": "first", "seed": s}) for s in range(2)
+        ]
+    ]
+    staged = Experiment("staged", {}, [*first, second], lambda runs: {"n": len(runs)})
+    result = run_experiment(staged, tmp_path, progress=False)
+    assert [r["key"] for r in result.runs] == ["first-seed0", "first-seed1", "second-seed0"]
+    assert result.runs[-1]["run"]["kwargs"]["scale"] == 2.0  # 0 + 1 from the first stage, + 1
+
+
+def test_joblib_processes_give_the_same_runs_as_one_process(tmp_path: Path) -> None:
+    one = run_experiment(experiment(), tmp_path / "one", progress=False)
+    two = run_experiment(experiment(), tmp_path / "two", n_jobs=2, progress=False)
+    assert [r["result"] for r in one.runs] == [r["result"] for r in two.runs]
+
+
+def test_quick_experiments_get_their_own_folder_and_cannot_be_published(tmp_path: Path) -> None:
+    run_experiment(experiment(range(1), quick=True), tmp_path, progress=False)
+    assert (tmp_path / "toy-quick" / "summary.json").exists()
+    run_experiment(experiment(range(1)), tmp_path, progress=False)  # the full one: no clash
+    with pytest.raises(ValueError, match="cannot be published"):
+        run_experiment(experiment(quick=True), tmp_path / "p", publish=tmp_path / "docs")
+
+
+def test_published_files_are_the_summary_and_figures_only(tmp_path: Path) -> None:
+    def plot(runs: list, summary: dict, folder: Path, quick: bool) -> list[Path]:
+        path = folder / "figure.png"
+        path.write_bytes(b"png")
+        return [path]
+
+    plotted = Experiment("toy", {}, experiment().stages, lambda runs: {}, plot)
+    run_experiment(plotted, tmp_path / "out", publish=tmp_path / "docs", progress=False)
+    assert sorted(p.name for p in (tmp_path / "docs").iterdir()) == ["figure.png", "summary.json"]
+
+
+def test_argument_errors_name_the_argument(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="backend must be one of"):
+        run_experiment(experiment(), tmp_path, backend="dask")
+    with pytest.raises(ValueError, match="n_jobs must be a positive integer"):
+        run_experiment(experiment(), tmp_path, n_jobs=0)
+    with pytest.raises(ValueError, match="address applies to backend='ray' only"):
+        run_experiment(experiment(), tmp_path, address="auto")
+    with pytest.raises(ValueError, match="experiment name must match"):
+        Experiment("bad name", {}, experiment().stages, lambda runs: {})
+    with pytest.raises(ValueError, match="repeats run keys"):
+        twice = [lambda finished: [RunSpec("a", 0, square, {"label": "a", "seed": 0})] * 2]
+        run_experiment(Experiment("twice", {}, twice, lambda runs: {}), tmp_path, progress=False)
+
+
+def test_ray_backend_gives_the_same_runs_as_joblib(tmp_path: Path) -> None:
+    """A local 2-CPU Ray instance; each run one Ray task, collected as they finish."""
+    joblib_runs = run_experiment(experiment(), tmp_path / "joblib", progress=False)
+    ray_runs = run_experiment(
+        experiment(), tmp_path / "ray", backend="ray", n_jobs=2, progress=False
+    )
+    assert [r["result"] for r in ray_runs.runs] == [r["result"] for r in joblib_runs.runs]
+    assert ray_runs.summary["experiment"]["backend"] == "ray"
