@@ -10,9 +10,30 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.exceptions import NotFittedError
 
-from lfd_envs.validation import check_matrix, check_trajectories
+from lfd_envs.validation import check_int, check_matrix, check_positive, check_trajectories
 
-__all__ = ["check_fitted", "check_positions", "check_trajectories", "seed_from"]
+__all__ = ["check_fitted", "check_params", "check_positions", "check_trajectories", "seed_from"]
+
+
+def check_params(
+    estimator: object,
+    *,
+    counts: tuple[str, ...] = (),
+    positive: tuple[str, ...] = (),
+    nonnegative: tuple[str, ...] = (),
+) -> None:
+    """Check an estimator's numeric parameters at ``fit`` (scikit-learn's convention).
+
+    ``counts`` must be integers >= 1, ``positive`` finite numbers > 0, ``nonnegative``
+    finite numbers >= 0; the error names the estimator and the parameter.
+    """
+    owner = type(estimator).__name__
+    for name in counts:
+        check_int(getattr(estimator, name), name=name, owner=owner, minimum=1)
+    for name in positive:
+        check_positive(getattr(estimator, name), name=name, owner=owner)
+    for name in nonnegative:
+        check_positive(getattr(estimator, name), name=name, owner=owner, allow_zero=True)
 
 
 def check_fitted(estimator: object, attribute: str) -> None:

@@ -423,12 +423,12 @@ class ActiveProMPAgent(BaseAgent):
         n_samples = self.n_samples if self.n_samples is not None else int(stamps.size)
         return columns, np.linspace(0.0, duration, n_samples)
 
+    @property
+    def context_box(self) -> ContextBox:
+        """The context box (demonstrations outside it are refused)."""
+        return self.box
+
     def _check_result(self, result: Result) -> None:
-        if result.context.shape != self.context_low.shape:
-            raise ValueError(
-                f"a result has context shape {result.context.shape}, expected "
-                f"{self.context_low.shape}"
-            )
         if result.modality is not Modality.DEMONSTRATION:
             return
         columns, _ = self._representation(result)
@@ -509,17 +509,16 @@ class ActiveProMPAgent(BaseAgent):
         return pool
 
     # ------------------------------------------------------------- predict
-    def predict(self, context: ArrayLike) -> Trajectory:
-        """The strategy's model's movement at ``context`` (clipped to the movement bounds)."""
+    def predict(self, context: ArrayLike, *, extrapolate: bool = False) -> Trajectory:
+        """The strategy's model's movement at ``context`` (clipped to the movement bounds).
+
+        ``context`` must lie in the context box unless ``extrapolate=True``.
+        """
         if not self.fitted:
             raise RuntimeError(
                 "ActiveProMPAgent needs at least 2 demonstrations before it can predict"
             )
-        c = np.atleast_1d(np.asarray(context, dtype=np.float64))
-        if c.shape != self.context_low.shape or not np.all(np.isfinite(c)):
-            raise ValueError(
-                f"context must be {self.context_low.size} finite values, found {context!r}"
-            )
+        c = self._predict_context(context, extrapolate=extrapolate)
         values = self.strategy_.predict(c)
         if self.movement_low is not None or self.movement_high is not None:
             values = np.clip(values, self.movement_low, self.movement_high)

@@ -141,6 +141,11 @@ class SkillAgent(BaseAgent):
         """The robot's columns (those a movement is made of)."""
         return self.columns[: self.n_robot_dims]
 
+    @property
+    def context_box(self) -> ContextBox:
+        """The goal space G (demonstrations outside it are refused)."""
+        return self.goal_box
+
     def _check_result(self, result: Result) -> None:
         if not result.trajectory.has(self.columns):
             raise ValueError(
@@ -267,14 +272,13 @@ class SkillAgent(BaseAgent):
             values = np.clip(values, self.robot_low, self.robot_high)
         return Trajectory(self.time, values, self.robot_columns)
 
-    def predict(self, context: ArrayLike) -> Trajectory:
-        """The MAP robot movement that brings the object to the goal ``context``."""
+    def predict(self, context: ArrayLike, *, extrapolate: bool = False) -> Trajectory:
+        """The MAP robot movement that brings the object to the goal ``context``.
+
+        The goal must lie in the goal space G unless ``extrapolate=True``.
+        """
         model = self._require_model()
-        goal = np.atleast_1d(np.asarray(context, dtype=np.float64))
-        if goal.shape != self.goal_low.shape or not np.all(np.isfinite(goal)):
-            raise ValueError(
-                f"context must be {self.goal_low.size} finite values, found {context!r}"
-            )
+        goal = self._predict_context(context, extrapolate=extrapolate)
         return self._movement(model.trajectory(model.robot_weights_for_goal(goal)))
 
 

@@ -52,7 +52,7 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
-from lfd_agents._validation import check_fitted, check_trajectories, seed_from
+from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
 from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
 from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.student_t import ConditionalTMixture, TMixture
@@ -160,6 +160,12 @@ class BayesianProMP(BaseEstimator):
     # ----------------------------------------------------------------- fit
     def fit(self, C: ArrayLike, Y: ArrayLike) -> BayesianProMP:
         """Learn from contexts ``C`` (n, D^c) and trajectories ``Y`` (n, T, D)."""
+        check_params(
+            self,
+            counts=("n_basis", "max_components"),
+            positive=("context_prior_std", "weight_prior_std"),
+            nonnegative=("ridge", "min_component_mass"),
+        )
         data = check_trajectories(Y, owner="BayesianProMP", min_demos=2)
         c_array = as_float_array(C, name="C", owner="BayesianProMP")
         contexts = check_matrix(

@@ -33,7 +33,13 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator
 from sklearn.mixture import GaussianMixture
 
-from lfd_agents._validation import check_fitted, check_positions, check_trajectories, seed_from
+from lfd_agents._validation import (
+    check_fitted,
+    check_params,
+    check_positions,
+    check_trajectories,
+    seed_from,
+)
 from lfd_agents.basis import fourier_weights, real_fourier_basis
 
 Mode = Literal["mean", "sample"]
@@ -130,6 +136,12 @@ class FourierMP(BaseEstimator):
     # ------------------------------------------------------------------ fit
     def fit(self, Y: ArrayLike) -> FourierMP:
         """Learn the weight distribution of demonstrations ``Y`` of shape (n_demos, T, D)."""
+        check_params(
+            self,
+            counts=("n_components", "max_iter", "remap_samples"),
+            positive=("lam", "tracking_rate"),
+            nonnegative=("reg_covar",),
+        )
         if not 0 < self.tracking_rate <= 1:
             raise ValueError(f"tracking_rate must be in (0, 1], found {self.tracking_rate}")
         if not self.lam > 0:
@@ -143,7 +155,8 @@ class FourierMP(BaseEstimator):
         data = data / self.scale_
         if not 1 <= self.remap_samples < T:
             raise ValueError(
-                f"remap_samples must be in [1, T - 1] = [1, {T - 1}], found {self.remap_samples}"
+                f"FourierMP.fit: Y has T = {T} samples per trajectory, so remap_samples must be "
+                f"in [1, T - 1] = [1, {T - 1}], found {self.remap_samples}"
             )
         self.n_samples_ = T
         self.n_dims_ = D

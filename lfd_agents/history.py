@@ -1,9 +1,10 @@
 """What a run produced: every result received and every evaluation, saved and loaded.
 
 A :class:`History` is saved as two files written atomically (temporary file, fsync,
-rename): ``<stem>.npz`` with the arrays and ``<stem>.json`` with the metadata, the
-outcome infos and the SHA-256 of the npz, so that a pair that does not belong
-together is detected on load.
+rename): ``<stem>.npz`` with the arrays and ``<stem>.json`` with the metadata and the
+outcome infos. One SHA-256, stored in the JSON, covers both: the JSON's own content
+(without the digest) and the npz's arrays. Any edit, deletion, truncation or a pair
+that does not belong together is a ``ValueError`` naming the file on load.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +25,18 @@ from lfd_agents.protocol import Modality, Result
 from lfd_envs.records import Trajectory
 from lfd_envs.storage import atomic_write, to_jsonable
 
-FORMAT_VERSION = 1
+#: Version 2: one digest over JSON and npz (version 1 covered the npz only).
+FORMAT_VERSION = 2
+_KEYS = ("format_version", "digest", "metadata", "results")
+_ARRAYS = (
+    "test_contexts",
+    "eval_n_results",
+    "eval_n_demonstrations",
+    "eval_n_executions",
+    "eval_costs",
+    "result_contexts",
+    "result_costs",
+)
 
 
 @dataclass(frozen=True)
@@ -169,13 +182,12 @@ class History:
         npz_path = stem.with_name(stem.name + ".npz")
         json_path = stem.with_name(stem.name + ".json")
         atomic_write(npz_path, lambda handle: np.savez_compressed(handle, **arrays))
-        digest = _sha256(npz_path)
         payload = {
             "format_version": FORMAT_VERSION,
-            "npz_sha256": digest,
             "metadata": to_jsonable(self.metadata),
             "results": records,
         }
+        payload["digest"] = _digest(payload, arrays)
         text = json.dumps(payload, indent=1, allow_nan=True).encode()
         atomic_write(json_path, lambda handle: handle.write(text))
         return npz_path, json_path
@@ -187,57 +199,104 @@ class History:
         Raises
         ------
         ValueError
-            If the files are of another format version or do not belong together.
+            Naming the file, if either file is missing, truncated or not of this format,
+            lacks an entry, or was changed after :meth:`save` (the digest over both
+            differs), or if the two do not belong together.
         """
         stem = Path(path)
         if stem.suffix in (".npz", ".json"):
             stem = stem.with_suffix("")
         npz_path = stem.with_name(stem.name + ".npz")
         json_path = stem.with_name(stem.name + ".json")
-        payload = json.loads(json_path.read_text())
-        if payload.get("format_version") != FORMAT_VERSION:
+        payload = _read_payload(json_path)
+        arrays = _read_arrays(npz_path, len(payload["results"]))
+        if (
+            _digest({k: v for k, v in payload.items() if k != "digest"}, arrays)
+            != payload["digest"]
+        ):
             raise ValueError(
-                f"{json_path} has format version {payload.get('format_version')}, "
-                f"expected {FORMAT_VERSION}"
+                f"{json_path} and {npz_path} do not match their digest: one of them was "
+                "edited, or they do not belong together; re-run to write them again"
             )
-        if _sha256(npz_path) != payload["npz_sha256"]:
-            raise ValueError(
-                f"{npz_path} does not match {json_path} (SHA-256 differs): the pair is inconsistent"
+        return cls._from_files(payload, arrays)
+
+    @classmethod
+    def _from_files(cls, payload: dict[str, Any], arrays: dict[str, NDArray[Any]]) -> History:
+        """Build the history from checked file contents."""
+        results = []
+        for k, entry in enumerate(payload["results"]):
+            trajectory = Trajectory(
+                arrays[f"trajectory_{k}_time"],
+                arrays[f"trajectory_{k}_values"],
+                tuple(entry["columns"]),
             )
-        with np.load(npz_path, allow_pickle=False) as arrays:
-            results = []
-            for k, entry in enumerate(payload["results"]):
-                trajectory = Trajectory(
-                    arrays[f"trajectory_{k}_time"],
-                    arrays[f"trajectory_{k}_values"],
-                    tuple(entry["columns"]),
+            results.append(
+                ResultRecord(
+                    index=int(entry["index"]),
+                    query_number=entry["query_number"],
+                    modality=Modality(entry["modality"]),
+                    context=np.array(arrays["result_contexts"][k]),
+                    task_cost=float(arrays["result_costs"][k]),
+                    trajectory=trajectory,
+                    info=entry["info"],
+                    query_info=entry["query_info"],
                 )
-                results.append(
-                    ResultRecord(
-                        index=int(entry["index"]),
-                        query_number=entry["query_number"],
-                        modality=Modality(entry["modality"]),
-                        context=np.array(arrays["result_contexts"][k]),
-                        task_cost=float(arrays["result_costs"][k]),
-                        trajectory=trajectory,
-                        info=entry["info"],
-                        query_info=entry["query_info"],
-                    )
-                )
-            return cls(
-                results=results,
-                test_contexts=np.array(arrays["test_contexts"]),
-                eval_n_results=np.array(arrays["eval_n_results"]),
-                eval_n_demonstrations=np.array(arrays["eval_n_demonstrations"]),
-                eval_n_executions=np.array(arrays["eval_n_executions"]),
-                eval_costs=np.array(arrays["eval_costs"]),
-                metadata=payload["metadata"],
             )
+        return cls(
+            results=results,
+            test_contexts=np.array(arrays["test_contexts"]),
+            eval_n_results=np.array(arrays["eval_n_results"]),
+            eval_n_demonstrations=np.array(arrays["eval_n_demonstrations"]),
+            eval_n_executions=np.array(arrays["eval_n_executions"]),
+            eval_costs=np.array(arrays["eval_costs"]),
+            metadata=payload["metadata"],
+        )
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
+def _digest(payload: Mapping[str, Any], arrays: Mapping[str, NDArray[Any]]) -> str:
+    """SHA-256 of the JSON payload (canonical, without its digest) and of every array."""
+    digest = hashlib.sha256(json.dumps(payload, sort_keys=True, allow_nan=True).encode())
+    for key in sorted(arrays):
+        array = np.ascontiguousarray(arrays[key])
+        digest.update(f"{key}:{array.dtype.str}:{array.shape}".encode())
+        digest.update(array.tobytes())
     return digest.hexdigest()
+
+
+def _read_payload(path: Path) -> dict[str, Any]:
+    """The JSON half of a history, with its keys checked."""
+    try:
+        payload = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{path} is missing: a history is a .json and a .npz") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{path} is not a readable history (truncated?): {error}") from None
+    if not isinstance(payload, dict):
+        raise ValueError(f"{path} is not a history: it holds {type(payload).__name__}")
+    if payload.get("format_version") != FORMAT_VERSION:
+        raise ValueError(
+            f"{path} has format version {payload.get('format_version')}, expected "
+            f"{FORMAT_VERSION}: re-run to write it with this version"
+        )
+    missing = [key for key in _KEYS if key not in payload]
+    if missing or not isinstance(payload["results"], list):
+        raise ValueError(f"{path} lacks the entries {missing or ['results']}: it is corrupt")
+    return payload
+
+
+def _read_arrays(path: Path, n_results: int) -> dict[str, NDArray[Any]]:
+    """The npz half of a history, with its arrays checked."""
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {key: np.array(archive[key]) for key in archive.files}
+    except FileNotFoundError:
+        raise ValueError(f"{path} is missing: a history is a .json and a .npz") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        raise ValueError(f"{path} is not a readable history (truncated?): {error}") from None
+    expected = [*_ARRAYS]
+    for k in range(n_results):
+        expected += [f"trajectory_{k}_time", f"trajectory_{k}_values"]
+    missing = [key for key in expected if key not in arrays]
+    if missing:
+        raise ValueError(f"{path} lacks the arrays {missing[:4]}: it is corrupt or another's")
+    return arrays

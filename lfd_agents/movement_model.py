@@ -34,7 +34,7 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
-from lfd_agents._validation import check_fitted, check_trajectories, seed_from
+from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
 from lfd_agents.basis import rbf_basis, ridge_weights
 from lfd_agents.bayesian_promp import t_mixture_from_bgmm
 from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
@@ -98,6 +98,12 @@ class RobotObjectProMP(BaseEstimator):
     # ----------------------------------------------------------------- fit
     def fit(self, Y: ArrayLike) -> RobotObjectProMP:
         """Learn from trajectories ``Y`` of shape (n, T, D) (robot dimensions first)."""
+        check_params(
+            self,
+            counts=("n_basis", "max_components"),
+            positive=("weight_prior_std", "mean_precision_prior"),
+            nonnegative=("ridge", "goal_noise", "min_component_mass"),
+        )
         data = check_trajectories(Y, owner="RobotObjectProMP", min_demos=2)
         n, T, D = data.shape
         if not 0 < self.n_robot_dims < D:

@@ -28,7 +28,13 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator
 from sklearn.mixture import GaussianMixture
 
-from lfd_agents._validation import check_fitted, check_positions, check_trajectories, seed_from
+from lfd_agents._validation import (
+    check_fitted,
+    check_params,
+    check_positions,
+    check_trajectories,
+    seed_from,
+)
 from lfd_agents.basis import (
     multi_frequency_von_mises_basis,
     rbf_basis,
@@ -155,6 +161,11 @@ class ProMP(BaseEstimator):
 
     def fit(self, Y: ArrayLike) -> ProMP:
         """Learn the weight distribution of demonstrations ``Y`` of shape (n_demos, T, D)."""
+        check_params(
+            self,
+            counts=("n_basis", "n_components", "max_iter"),
+            nonnegative=("ridge", "reg_covar", "observation_noise"),
+        )
         data = check_trajectories(Y, owner="ProMP", min_demos=max(self.n_components, 2))
         _, T, D = data.shape
         spread = float(np.std(data))

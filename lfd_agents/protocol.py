@@ -9,13 +9,20 @@ nobody asked for (the initial ones) enter through :meth:`Agent.add_results`.
 
 Rules, enforced by :class:`BaseAgent`: one tell per ask, in any order; telling an
 unknown or an already-told query is an error; a result carries the query it
-answers, or None when nobody asked for it.
+answers (the same modality, context and trajectory; an execution's commanded
+movement is the query's; a result at another context, such as a database's nearest
+demonstration, names the context it answers in ``info["requested_context"]``), or
+None when nobody asked for it; its task cost is finite; a demonstration lies in the
+agent's context box, and ``predict`` outside the box needs ``extrapolate=True``. Every
+violation is a ``ValueError`` naming the query (or the unasked result's position).
 """
 
 from __future__ import annotations
 
 import abc
 import enum
+import math
+import numbers
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -24,8 +31,9 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Rollout, Trajectory
-from lfd_envs.validation import as_float_array, check_vector
+from lfd_envs.validation import MAX_MAGNITUDE, as_float_array, check_vector
 
 
 class Modality(enum.Enum):
@@ -96,6 +104,9 @@ class Result:
         The task's cost of the outcome.
     info : Mapping[str, Any]
         Outcome terms, success, diagnostics, failure reason.
+    commanded : Trajectory or None
+        The movement that was executed (an execution's must be its query's trajectory);
+        None when unknown (a result built by hand, which is then trusted).
     """
 
     query: Query | None
@@ -103,10 +114,18 @@ class Result:
     trajectory: Trajectory
     task_cost: float
     info: Mapping[str, Any] = field(default_factory=dict)
+    commanded: Trajectory | None = None
 
     def __post_init__(self) -> None:
+        if self.query is not None and not isinstance(self.query, Query):
+            raise TypeError(f"Result: query must be a Query or None, found {self.query!r:.60}")
+        if not isinstance(self.trajectory, Trajectory):
+            kind = type(self.trajectory).__name__
+            raise TypeError(f"Result: trajectory must be a Trajectory, found {kind}")
         context = _readonly_vector(self.context, "context")
         object.__setattr__(self, "context", context)
+        if isinstance(self.task_cost, bool) or not isinstance(self.task_cost, numbers.Real):
+            raise TypeError(f"Result: task_cost must be a number, found {self.task_cost!r:.60}")
         object.__setattr__(self, "task_cost", float(self.task_cost))
         object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
 
@@ -118,19 +137,48 @@ class Result:
     @classmethod
     def from_rollout(cls, rollout: Rollout, query: Query | None = None) -> Result:
         """Wrap an env :class:`~lfd_envs.records.Rollout` (from an oracle or ``execute``)."""
-        return cls(query, rollout.context, rollout.trajectory, rollout.task_cost, rollout.info)
+        return cls(
+            query,
+            rollout.context,
+            rollout.trajectory,
+            rollout.task_cost,
+            rollout.info,
+            rollout.commanded,
+        )
 
 
-def _same_query(asked: Query, told: Query) -> bool:
-    """Whether ``told`` is ``asked`` or a copy of it (e.g. sent through another process)."""
-    if asked is told:
-        return True
-    same_context = (asked.context is None and told.context is None) or (
-        asked.context is not None
-        and told.context is not None
-        and np.array_equal(asked.context, told.context)
+def _same_array(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=0.0, atol=CONTEXT_ATOL))
+
+
+def _same_trajectory(a: Trajectory | None, b: Trajectory | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return (
+        a.columns == b.columns
+        and a.values.shape == b.values.shape
+        and bool(np.array_equal(a.time, b.time) and np.array_equal(a.values, b.values))
     )
-    return asked.number == told.number and asked.modality == told.modality and same_context
+
+
+def _query_differences(asked: Query, told: Query) -> list[str]:
+    """What differs between the query asked and the one a result carries (empty: a copy)."""
+    if asked is told:
+        return []
+    differs = []
+    if asked.modality != told.modality:
+        differs.append(f"modality {told.modality.value} instead of {asked.modality.value}")
+    if not _same_array(asked.context, told.context):
+        differs.append(f"context {told.context} instead of {asked.context}")
+    if not _same_trajectory(asked.trajectory, told.trajectory):
+        differs.append("another trajectory")
+    return differs
+
+
+#: Largest difference (context units) between a query's context and its result's.
+CONTEXT_ATOL = 1e-9
 
 
 @runtime_checkable
@@ -204,10 +252,13 @@ class BaseAgent(abc.ABC):
             raise ValueError(f"Cannot tell query {query.number}: it was already told.")
         if query.number not in self._pending:
             raise ValueError(f"Cannot tell query {query.number}: it was never asked.")
-        if not _same_query(self._pending[query.number], query):
+        differs = _query_differences(self._pending[query.number], query)
+        if differs:
             raise ValueError(
-                f"Cannot tell query {query.number}: it is not the query this agent asked."
+                f"Cannot tell query {query.number}: it is not the query this agent asked "
+                f"({'; '.join(differs)})."
             )
+        self._check_told(result, f"Cannot tell query {query.number}")
         self._check_result(result)
         del self._pending[query.number]
         self._told.add(query.number)
@@ -217,7 +268,7 @@ class BaseAgent(abc.ABC):
     def add_results(self, results: Iterable[Result]) -> None:
         """Add results nobody asked for (their ``query`` must be None) and learn from them."""
         batch = list(results)
-        for result in batch:
+        for k, result in enumerate(batch):
             if not isinstance(result, Result):
                 raise TypeError(f"add_results expects Results, found {type(result).__name__}")
             if result.query is not None:
@@ -225,6 +276,7 @@ class BaseAgent(abc.ABC):
                     f"Cannot add the result of query {result.query.number}: "
                     "use tell() for asked queries."
                 )
+            self._check_told(result, f"Cannot add result {k} (no query)")
             self._check_result(result)
         if batch:
             self.results_.extend(batch)
@@ -245,6 +297,91 @@ class BaseAgent(abc.ABC):
         """Number of the agent's own executions received."""
         return sum(r.modality is Modality.EXECUTION for r in self.results_)
 
+    @property
+    def context_box(self) -> ContextBox | None:
+        """The contexts this agent learns over (None: any context of the right size).
+
+        Demonstrations outside it are refused and :meth:`predict` outside it needs
+        ``extrapolate=True``.
+        """
+        return None
+
+    def _check_told(self, result: Result, subject: str) -> None:
+        """What every agent checks of a result: its cost, its context, its query."""
+        if not math.isfinite(result.task_cost):
+            raise ValueError(
+                f"{subject}: task_cost is {result.task_cost}; a result's task cost must be "
+                "finite (an unstable simulation reports the task's worst cost)"
+            )
+        query = result.query
+        if query is not None and query.context is not None:
+            # A database oracle answers with its nearest recorded demonstration, at that
+            # demonstration's context, and says which context it was asked for.
+            requested = result.info.get("requested_context", result.context)
+            try:
+                asked = np.asarray(requested, dtype=np.float64)
+            except (TypeError, ValueError):
+                asked = result.context
+            if not _same_array(asked, query.context):
+                raise ValueError(
+                    f"{subject}: the result's context {asked.tolist()} is not the "
+                    f"query's {query.context.tolist()}"
+                )
+        if query is not None and query.modality is Modality.EXECUTION:
+            if result.commanded is not None and not _same_trajectory(
+                result.commanded, query.trajectory
+            ):
+                raise ValueError(
+                    f"{subject}: the result's commanded trajectory is not the query's "
+                    "trajectory (the execution ran another movement)"
+                )
+        box = self.context_box
+        if box is None:
+            return
+        if result.context.shape != (box.dims,):
+            raise ValueError(
+                f"{subject}: context has shape {result.context.shape}, expected ({box.dims},)"
+            )
+        if (
+            result.modality is Modality.DEMONSTRATION
+            and not box.contains(result.context[None], tolerance=CONTEXT_ATOL)[0]
+        ):
+            raise ValueError(
+                f"{subject}: the demonstration's {box.name} {result.context.tolist()} lies "
+                f"outside the context box [{box.low.tolist()}, {box.high.tolist()}]"
+            )
+
+    def _predict_context(
+        self, context: ArrayLike, *, extrapolate: bool = False, size: int | None = None
+    ) -> NDArray[np.float64]:
+        """``context`` of :meth:`predict` as a vector: shape, finite, inside the box.
+
+        Outside :attr:`context_box` it raises unless ``extrapolate`` (then the model is
+        evaluated where it saw no data). Without a box, ``size`` is the expected length.
+        """
+        owner = f"{type(self).__name__}.predict"
+        box = self.context_box
+        if box is None:
+            array = np.atleast_1d(as_float_array(context, name="context", owner=owner))
+            array = check_vector(array, size, name="context", owner=owner)
+            if np.abs(array).max(initial=0.0) > MAX_MAGNITUDE:
+                raise ValueError(
+                    f"{owner}: context {array.tolist()} is beyond any workspace "
+                    f"(|context| must stay below {MAX_MAGNITUDE:.0e})"
+                )
+            return array
+        try:
+            array = box.validate(context, inside=False)
+        except ValueError as error:
+            raise ValueError(f"{owner}: {error}") from None
+        if not extrapolate and not box.contains(array[None])[0]:
+            raise ValueError(
+                f"{owner}: {box.name} {array.tolist()} lies outside the context box "
+                f"[{box.low.tolist()}, {box.high.tolist()}]; pass extrapolate=True to "
+                "predict there anyway"
+            )
+        return array
+
     # ---------------------------------------------------------- to implement
     def _check_result(self, result: Result) -> None:  # noqa: B027 (an optional hook)
         """Raise ValueError if this agent cannot learn from ``result`` (before it is stored)."""
@@ -260,5 +397,9 @@ class BaseAgent(abc.ABC):
         """Update the model with new results (``self.results_`` already holds them)."""
 
     @abc.abstractmethod
-    def predict(self, context: ArrayLike) -> Trajectory:
-        """The movement to execute at ``context``; must not change the agent."""
+    def predict(self, context: ArrayLike, *, extrapolate: bool = False) -> Trajectory:
+        """The movement to execute at ``context``; must not change the agent.
+
+        Implementations validate ``context`` with :meth:`_predict_context` (outside the
+        context box only with ``extrapolate=True``).
+        """

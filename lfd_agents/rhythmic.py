@@ -88,10 +88,14 @@ class RhythmicAgent(BaseAgent):
             estimator.set_params(random_state=int(self.rng_.integers(2**31 - 1)))
         self.model_ = estimator.fit(self.windows_)
 
-    def predict(self, context: ArrayLike) -> Trajectory:
-        """A movement of ``n_steps`` samples starting at the tcp position ``context``."""
+    def predict(self, context: ArrayLike, *, extrapolate: bool = False) -> Trajectory:
+        """A movement of ``n_steps`` samples starting at the tcp position ``context``.
+
+        The agent has no context box (any start of ``len(columns)`` finite values is
+        valid), so ``extrapolate`` changes nothing.
+        """
         check_fitted(self, "model_")
-        start = np.asarray(context, dtype=np.float64)
+        start = self._predict_context(context, size=len(self.columns))
         positions = self._generate(start)
         time = self.dt_ * np.arange(positions.shape[0], dtype=np.float64)
         return Trajectory(time, positions, self.columns)

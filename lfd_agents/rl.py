@@ -123,7 +123,9 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     basis : array-like of shape (T, n_basis), optional
         Another basis (e.g. ``rbf_basis(T, 30)``, chapter 5's); overrides ``n_basis``.
     movement_low, movement_high : array-like of shape (len(columns),), optional
-        Bounds the movement is clipped to before execution (e.g. joint limits).
+        Bounds the movement is clipped to before execution; by default the task's
+        declared movement bounds (``task.movement_spec``) when ``columns`` are the task's
+        movement columns, so that no action commands a target the task refuses.
 
     Attributes
     ----------
@@ -170,8 +172,10 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             )
         if np.any(~(self.scale > 0)):
             raise ValueError("scale must be > 0")
-        self.movement_low = movement_low
-        self.movement_high = movement_high
+        spec = unwrap(env).task.movement_spec
+        default = spec.columns == self.columns
+        self.movement_low = spec.low if movement_low is None and default else movement_low
+        self.movement_high = spec.high if movement_high is None and default else movement_high
         space = unwrap(env).context_space
         self.context_box = ContextBox.from_space(space, "EpisodicEnv")
         self.context_low, self.context_high = self.context_box.low, self.context_box.high

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 import os
 from collections.abc import Iterable
 from typing import Any
@@ -18,6 +19,7 @@ from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute
 from lfd_envs.oracle import Oracle
 from lfd_envs.storage import to_jsonable
+from lfd_envs.validation import check_int
 
 
 def _env_name(env: gym.Env[Any, Any]) -> str:
@@ -101,23 +103,32 @@ def run(
     -------
     History
     """
-    if int(budget) != budget or budget < 0:
-        raise ValueError(f"budget must be a non-negative integer, found {budget!r}")
+    budget = check_int(budget, name="budget", owner="run", minimum=0)
     box = _box(env)
     name = _env_name(env)
     rng = np.random.default_rng(seed)
     oracle_rng, reset_rng, context_rng = rng.spawn(3)
-    if isinstance(initial, (int, np.integer)):
-        if initial < 0:
-            raise ValueError(f"initial must be >= 0, found {initial}")
-        initial_contexts = box.sample(context_rng, int(initial))
+    if isinstance(initial, numbers.Real) and not isinstance(initial, bool):
+        n_initial = check_int(initial, name="initial", owner="run", minimum=0)
+        initial_contexts = box.sample(context_rng, n_initial)
+    elif initial is None or isinstance(initial, (str, bool)):
+        raise TypeError(
+            f"run: initial must be a number of demonstrations or their contexts, found {initial!r}"
+        )
     else:
         initial_contexts = box.validate_many(initial, name="initial")
-    test = None if test_contexts is None else box.validate_many(test_contexts, name="test_contexts")
-    total = len(initial_contexts) + int(budget)
-    checkpoints = (
-        set(range(len(initial_contexts), total + 1)) if evaluate_at is None else set(evaluate_at)
+    test = (
+        None
+        if test_contexts is None
+        else box.validate_many(test_contexts, name="test_contexts", min_rows=1)
     )
+    total = len(initial_contexts) + int(budget)
+    if evaluate_at is None:
+        checkpoints = set(range(len(initial_contexts), total + 1))
+    elif isinstance(evaluate_at, Iterable) and not isinstance(evaluate_at, (str, bytes)):
+        checkpoints = {check_int(c, name="evaluate_at", owner="run") for c in evaluate_at}
+    else:
+        raise TypeError(f"run: evaluate_at must be an iterable of counts, found {evaluate_at!r}")
     bad = sorted(c for c in checkpoints if not 0 <= c <= total)
     if bad:
         raise ValueError(f"evaluate_at contains {bad}, outside [0, {total}] for this budget")

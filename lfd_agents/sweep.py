@@ -11,7 +11,14 @@ the active one) lists them in later *stages*. :func:`run_experiment` runs them
   ``"HOST:PORT"``; ``pip install "lfd-panda[ray]"``), collecting results as they finish;
 * with a **checkpoint** per run: each finished run is written atomically to
   ``<out>/<experiment>/runs/<key>.json`` as soon as it ends, so an interrupted
-  experiment loses only the runs in flight;
+  experiment loses only the runs in flight; nothing is ever deleted: a call with fewer
+  seeds summarises those and leaves the other runs in place. Every run file carries a
+  digest of its whole record (``record_digest``): an edited, truncated or incomplete
+  file is a ``ValueError`` naming it, never a run silently reused;
+* with **workers that stop with their parent**: a joblib worker exits within a second
+  once the process that started the experiment is gone (killed, or interrupted), so a
+  killed sweep leaves no process behind (a Ray cluster keeps its own workers: ``ray
+  stop`` ends a local one);
 * with **resume**: ``resume=True`` reuses the finished runs when the experiment's
   settings and the run's arguments are identical (compared by digest), and refuses
   with a ``ValueError`` naming what differs otherwise; more seeds extend an experiment;
@@ -32,8 +39,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -191,14 +200,42 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     return [] if old == new else [prefix or "(value)"]
 
 
-def _execute(spec: RunSpec) -> dict[str, Any]:
-    """Run one spec and wrap its result in a run record (JSON-able)."""
+_WATCHED_PARENT: int | None = None
+
+
+def _watch_parent(parent: int | None) -> None:
+    """In a worker process started by ``parent``: exit once ``parent`` is gone.
+
+    A worker whose parent was killed is re-parented (its ``getppid`` changes); a thread
+    polling every 0.5 s then ends the process. Nothing happens in the parent itself or
+    in a process that ``parent`` did not start (a Ray worker).
+    """
+    global _WATCHED_PARENT
+    if parent is None or _WATCHED_PARENT == parent or os.getppid() != parent:
+        return
+    _WATCHED_PARENT = parent
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="lfd-parent-watchdog", daemon=True).start()
+
+
+def _execute(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
+    """Run one spec and wrap its result in a run record (JSON-able).
+
+    ``parent``: the pid of the process that started the experiment (see
+    :func:`_watch_parent`).
+    """
+    _watch_parent(parent)
     start = time.perf_counter()
     result = spec.function(**spec.kwargs)
     if not isinstance(result, Mapping):
         kind = type(result).__name__
         raise TypeError(f"run {spec.key}: {spec.target} returned {kind}, not a dict")
-    return to_jsonable(
+    record = to_jsonable(
         {
             "key": spec.key,
             "label": spec.label,
@@ -210,11 +247,45 @@ def _execute(spec: RunSpec) -> dict[str, Any]:
             "platform": simulation_platform(),
         }
     )
+    record["record_digest"] = digest(record)
+    return record
+
+
+#: Entries of every run record.
+RECORD_KEYS = ("key", "label", "seed", "digest", "run", "result", "wall_s", "platform")
+
+
+def read_run(path: str | Path) -> dict[str, Any]:
+    """A run record written by :func:`run_experiment`, checked whole.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, if it is truncated or not JSON, lacks an entry, or its content
+        differs from what was written (its ``record_digest``).
+    """
+    path = Path(path)
+    record = _read_json(path)
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} is not a run record: remove it to run the run again")
+    missing = [key for key in (*RECORD_KEYS, "record_digest") if key not in record]
+    if missing:
+        raise ValueError(
+            f"{path} lacks the entries {missing}: it is corrupt; remove it to run the run again"
+        )
+    content = {key: value for key, value in record.items() if key != "record_digest"}
+    if digest(content) != record["record_digest"]:
+        raise ValueError(
+            f"{path} was changed after it was written (its record digest differs): remove "
+            "it to run the run again"
+        )
+    return record
 
 
 def _joblib_results(specs: Sequence[RunSpec], n_jobs: int) -> Iterator[dict[str, Any]]:
+    parent = os.getpid() if n_jobs > 1 else None
     yield from Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-        delayed(_execute)(spec) for spec in specs
+        delayed(_execute)(spec, parent) for spec in specs
     )
 
 
@@ -255,8 +326,10 @@ def _results(
 def _read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise RuntimeError(f"cannot read {path}: {error}; remove it to run again") from error
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(
+            f"cannot read {path} (truncated or not JSON: {error}); remove it to run again"
+        ) from None
 
 
 def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
@@ -347,7 +420,7 @@ def run_experiment(
             for spec in specs:
                 path = folder / "runs" / f"{spec.key}.json"
                 if path.exists():
-                    record = _read_json(path)
+                    record = read_run(path)
                     if record.get("digest") != digest(spec.description()):
                         changed = _differences(record.get("run", {}), spec.description())
                         raise ValueError(
@@ -415,4 +488,4 @@ def load_runs(folder: str | Path) -> list[dict[str, Any]]:
     paths = sorted((Path(folder) / "runs").glob("*.json"))
     if not paths:
         raise FileNotFoundError(f"no runs in {Path(folder) / 'runs'}")
-    return [_read_json(path) for path in paths]
+    return [read_run(path) for path in paths]

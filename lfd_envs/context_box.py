@@ -89,8 +89,12 @@ class ContextBox:
         return f" for {self.owner}" if self.owner else ""
 
     # -------------------------------------------------------------- checks
-    def validate(self, context: ArrayLike, *, tolerance: float = 0.0) -> NDArray[np.float64]:
+    def validate(
+        self, context: ArrayLike, *, tolerance: float = 0.0, inside: bool = True
+    ) -> NDArray[np.float64]:
         """One context as a float64 copy of shape (d,); a scalar is accepted when d = 1.
+
+        ``inside=False`` checks the shape and finiteness only (a context to extrapolate to).
 
         Raises
         ------
@@ -106,7 +110,9 @@ class ContextBox:
             )
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{self.name} must be finite, found {array}{self._for()}")
-        if np.any(array < self.low - tolerance) or np.any(array > self.high + tolerance):
+        if inside and (
+            np.any(array < self.low - tolerance) or np.any(array > self.high + tolerance)
+        ):
             raise ValueError(
                 f"{self.name} {array.tolist()} is outside the valid range {self._range()}"
                 f"{self._for()}"

@@ -28,6 +28,7 @@ from lfd_envs.records import Trajectory
 from lfd_envs.rendering import RENDER_MODES, SceneRenderer
 from lfd_envs.robot import make_panda_spec
 from lfd_envs.task import Task
+from lfd_envs.validation import as_float_array, check_positive
 
 #: Slack (s) when comparing simulated time with the episode duration.
 TIME_EPS = 1e-9
@@ -146,7 +147,8 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             ``np_random``. ``{"episode_duration": s}`` changes this episode's time
             limit (s), e.g. for a teacher's long demonstration; the registered
             ``max_episode_steps`` of ``gym.make`` still applies to ``step``. Tasks
-            may read further options.
+            read further options named in ``task.reset_options`` (wiping: ``"ink"``);
+            any other key is a ``ValueError`` listing the valid ones.
 
         Returns
         -------
@@ -154,7 +156,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             ``info["context"]`` echoes the context.
         """
         super().reset(seed=seed)
-        options = dict(options or {})
+        options = _checked_options(options, self.task, self.env_name)
         if options.get("context") is not None:
             context = validate_context(options["context"], self.context_space, self.env_name)
         else:
@@ -162,11 +164,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             context = self.np_random.uniform(space.low, space.high).astype(np.float64)
         self.context = context
         duration = options.get("episode_duration", self.task.episode_duration)
-        if not (np.isfinite(duration) and duration > 0):
-            raise ValueError(
-                f"episode_duration must be a positive number of seconds, found {duration!r}"
-            )
-        self.episode_duration = float(duration)
+        self.episode_duration = check_positive(
+            duration, name="episode_duration (s)", owner=self.env_name
+        )
         mujoco.mj_resetData(self.model, self.data)
         release_impedance(self.model)
         self.task.initialize_episode(self.physics, context, self.np_random, _task_options(options))
@@ -198,7 +198,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         :func:`~lfd_envs.execute` can return it, so that a step-based policy (e.g. an
         RL agent) runs through the same execution and evaluation path as movements.
         """
-        action_array = np.asarray(action, dtype=np.float64)
+        action_array = as_float_array(action, name="action", owner=self.env_name)
         if action_array.shape != self.action_space.shape:
             raise ValueError(
                 f"Action dimension mismatch. Expected {self.action_space.shape}, "
@@ -389,6 +389,21 @@ def unwrap(env: gym.Env[Any, Any]) -> LfdEnv:
     if not isinstance(base, LfdEnv):
         raise TypeError(f"expected an lfd_envs environment, found {type(base).__name__}")
     return base
+
+
+def _checked_options(options: Any, task: Task, owner: str) -> dict[str, Any]:
+    """``options`` as a dict whose keys are ``context``, ``episode_duration`` or the task's."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise TypeError(f"{owner}: reset options must be a mapping, found {options!r:.60}")
+    valid = ("context", "episode_duration", *task.reset_options)
+    unknown = sorted(str(key) for key in options if key not in valid)
+    if unknown:
+        raise ValueError(
+            f"{owner}: unknown reset options {unknown}; the valid options are {list(valid)}"
+        )
+    return dict(options)
 
 
 def _task_options(options: Mapping[str, Any]) -> dict[str, Any]:

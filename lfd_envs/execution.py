@@ -62,6 +62,14 @@ def execute(
         ``commanded``, the movement itself.
     """
     base = unwrap(env)
+    if not isinstance(trajectory, Trajectory) and not callable(trajectory):
+        raise TypeError(
+            f"execute: trajectory must be a Trajectory (the movement, in the columns "
+            f"{base.task.movement_columns}) or a callable policy(env) -> Reference, found "
+            f"{type(trajectory).__name__}; wrap an array as Trajectory(time, values, columns)"
+        )
+    if options is not None and not isinstance(options, dict):
+        raise TypeError(f"execute: options must be a dict of reset options, found {options!r:.60}")
     reset_options = dict(options or {})
     if context is not None:
         reset_options["context"] = context

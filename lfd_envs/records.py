@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.validation import as_float_array
+
 #: Arm joint angles (rad).
 JOINT_COLUMNS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
 #: Tool-centre-point world position (m).
@@ -57,8 +59,12 @@ class Trajectory:
     columns: tuple[str, ...]
 
     def __post_init__(self) -> None:
-        time = np.asarray(self.time, dtype=np.float64)
-        values = np.asarray(self.values, dtype=np.float64)
+        time = as_float_array(self.time, name="time", owner="Trajectory")
+        values = as_float_array(self.values, name="values", owner="Trajectory")
+        if isinstance(self.columns, (str, bytes)) or not isinstance(self.columns, Iterable):
+            raise TypeError(
+                f"Trajectory: columns must be a sequence of names, found {self.columns!r:.60}"
+            )
         columns = tuple(str(c) for c in self.columns)
         if time.ndim != 1 or time.size == 0:
             raise ValueError(f"time must be a non-empty 1-D array, found shape {time.shape}")

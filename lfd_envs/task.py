@@ -26,7 +26,7 @@ from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, S
 from lfd_envs.control.tracking import ControllerSettings
 from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
-from lfd_envs.robot.panda import PandaHandles
+from lfd_envs.robot.panda import JOINT_LIMITS, TCP_WORKSPACE, PandaHandles
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,6 +151,9 @@ class Task(abc.ABC):
     physics_type : type of Physics
         The named queries the env builds on its model (a domain's :class:`Physics`
         subclass, e.g. with the positions of the task's objects).
+    reset_options : tuple of str
+        The ``reset`` options the task reads besides ``"context"`` and
+        ``"episode_duration"`` (e.g. wiping's ``"ink"``); the env rejects any other.
     """
 
     name: str = "task"
@@ -161,6 +164,7 @@ class Task(abc.ABC):
     worst_cost: float = 1.0
     default_camera: str = "front"
     physics_type: type[Physics] = Physics
+    reset_options: tuple[str, ...] = ()
 
     # ---------------------------------------------------------------- spaces
     @property
@@ -187,9 +191,13 @@ class Task(abc.ABC):
     def movement_spec(self) -> MovementSpec:
         """What the movement of :func:`~lfd_envs.execute` is made of (columns, range, time).
 
-        The default: the controller's space (tcp positions or joint angles), unbounded.
+        The default: the controller's space, bounded by what the arm can reach: tcp
+        positions inside :data:`~lfd_envs.robot.panda.TCP_WORKSPACE` (base at the origin),
+        or joint angles inside the joint limits (1 mrad of spline overshoot accepted).
         """
-        return MovementSpec(TCP_POSITION_COLUMNS if self.controller == "task" else JOINT_COLUMNS)
+        if self.controller == "task":
+            return MovementSpec(TCP_POSITION_COLUMNS, TCP_WORKSPACE[:, 0], TCP_WORKSPACE[:, 1])
+        return MovementSpec(JOINT_COLUMNS, JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1], tolerance=1e-3)
 
     @property
     def movement_columns(self) -> tuple[str, ...]:
@@ -214,7 +222,8 @@ class Task(abc.ABC):
     ) -> None:
         """Place robot and objects for ``context``; the state is then at rest at time 0.
 
-        ``options`` are the ``reset`` options other than ``"context"``.
+        ``options`` are the ``reset`` options other than ``"context"`` and
+        ``"episode_duration"``: only keys of :attr:`reset_options` (the env checks them).
         """
 
     # ------------------------------------------------------------------ loop

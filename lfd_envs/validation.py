@@ -36,12 +36,16 @@ def as_float_array(value: Any, *, name: str, owner: str | None = None) -> NDArra
             f"found {type(value).__name__} {value!r:.60}"
         )
     try:
-        return np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
+        converted = None if np.iscomplexobj(raw) else raw.astype(np.float64, copy=False)
     except (TypeError, ValueError) as error:
         raise TypeError(
             f"{where(name, owner)} must be a rectangular array of numbers, found "
             f"{type(value).__name__} that numpy cannot convert ({error})"
         ) from None
+    if converted is None:
+        raise TypeError(f"{where(name, owner)} must be real numbers, found complex values")
+    return converted
 
 
 def check_finite(
@@ -146,14 +150,23 @@ def check_int(
     return integer
 
 
-def check_positive(value: Any, *, name: str, owner: str | None = None) -> float:
-    """``value`` as a finite float > 0."""
+def check_positive(
+    value: Any, *, name: str, owner: str | None = None, allow_zero: bool = False
+) -> float:
+    """``value`` as a finite float > 0 (>= 0 with ``allow_zero``)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{where(name, owner)} must be a number, found {value!r}")
     number = float(value)
-    if not (np.isfinite(number) and number > 0):
-        raise ValueError(f"{where(name, owner)} must be a finite number > 0, found {value!r}")
+    valid = number >= 0 if allow_zero else number > 0
+    if not (np.isfinite(number) and valid):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{where(name, owner)} must be a finite number {bound}, found {value!r}")
     return number
+
+
+#: Largest magnitude accepted in demonstrations: products of two values (covariances,
+#: least squares) must stay finite, and sqrt(max float) is 1.3e154.
+MAX_MAGNITUDE = 1e150
 
 
 def check_trajectories(Y: ArrayLike, *, owner: str, min_demos: int = 1) -> NDArray[np.float64]:
@@ -166,15 +179,22 @@ def check_trajectories(Y: ArrayLike, *, owner: str, min_demos: int = 1) -> NDArr
         array = array[:, :, None]
     if array.ndim != 3:
         raise ValueError(f"{owner}.fit expects Y of shape (n_demos, T, D), found {array.shape}")
-    if array.shape[1] < 2:
+    if array.shape[1] < 2 or array.shape[2] < 1:
         raise ValueError(
-            f"{owner}.fit needs trajectories of at least 2 samples, found T = {array.shape[1]}"
+            f"{owner}.fit: Y of shape {array.shape} must hold trajectories of at least 2 "
+            f"samples (T = {array.shape[1]}) of at least one dimension (D = {array.shape[2]})"
         )
     if array.shape[0] < min_demos:
         raise ValueError(
-            f"{owner} needs at least {min_demos} demonstrations, found {array.shape[0]}; "
+            f"{owner} needs at least {min_demos} demonstrations, found {array.shape[0]} in Y; "
             "record more or lower n_components"
         )
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{owner}.fit: Y contains NaN or inf")
+    largest = float(np.abs(array).max()) if array.size else 0.0
+    if largest > MAX_MAGNITUDE:
+        raise ValueError(
+            f"{owner}.fit: Y holds values up to {largest:.3g}; |Y| must stay below "
+            f"{MAX_MAGNITUDE:.0e} (squares of the values must be finite)"
+        )
     return array

@@ -149,8 +149,6 @@ def pouring_setup(
         candidates, database = None, None
         test = box.sample(np.random.default_rng(TEST_SEED_3D), n_test or 25)
         entropy_contexts = box.sample(np.random.default_rng(ENTROPY_SEED_3D), 200)
-    # The 3D pose's declared range is a sanity box: predictions are not clipped to it.
-    bounded = dims in (1, 2)
     return PouringSetup(
         dims,
         env_id,
@@ -161,8 +159,8 @@ def pouring_setup(
         test,
         entropy_contexts,
         spec.columns,
-        np.array(spec.low) if bounded and spec.low is not None else None,
-        np.array(spec.high) if bounded and spec.high is not None else None,
+        None if spec.low is None else np.array(spec.low),
+        None if spec.high is None else np.array(spec.high),
         np.array(spec.time),
         n_evaluations,
     )

@@ -66,6 +66,11 @@ IMPEDANCE_TENDONS = tuple(
     + [f"impedance_damping{i}" for i in range(6)]
     + ["impedance_nullspace"]
 )
+#: A box (m, relative to the robot base) around every tcp position the arm can reach:
+#: the shoulder (joint 2) is 0.333 m above the base and the tcp at most about 1.05 m
+#: from it (0.855 m of arm reach, 0.107 m of flange, the hand and its tool), rounded
+#: up to 1.1 m. A movement target outside it is a mistake, not a hard reach.
+TCP_WORKSPACE: NDArray[np.float64] = np.array([[-1.1, 1.1], [-1.1, 1.1], [-0.77, 1.43]])
 BASE_BODY = "link0"
 HAND_BODY = "hand"
 FLANGE_SITE = "flange"

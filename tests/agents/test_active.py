@@ -144,7 +144,7 @@ def test_agent_validation() -> None:
         agent.tell(Result(first, first.context, Trajectory(TIME, np.zeros((100, 1)), ("x",)), 0))
     assert agent.results_ == [] and agent.pending == (first,)  # nothing was stored
     agent.add_results([demo(np.array([0.2])), demo(np.array([0.9]))])
-    with pytest.raises(ValueError, match="context must be 1 finite values"):
+    with pytest.raises(ValueError, match=r"context has shape \(2,\), expected \(1,\)"):
         agent.predict([0.5, 0.5])
     stranger = agent_for("active", dims=1, seed=1)
     stranger.ask()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter4
+from lfd_agents.sweep import digest
 from tests._scripts import ROOT, run_script
 
 
@@ -27,8 +28,13 @@ def test_diagnose_pouring_quick(tmp_path: Path) -> None:
     ]  # fmt: skip
     folder = tmp_path / "pouring-3d"
     (folder / "runs").mkdir(parents=True)
-    for k, run in enumerate(runs):
-        (folder / "runs" / f"{k}.json").write_text(json.dumps({"result": run}))
+    for k, run in enumerate(runs):  # run records as the experiment runner writes them
+        record = {
+            "key": f"{run['method']}-seed0", "label": run["method"], "seed": 0, "digest": "",
+            "run": {}, "result": run, "wall_s": 0.0, "platform": {},
+        }  # fmt: skip
+        record["record_digest"] = digest(record)
+        (folder / "runs" / f"{k}.json").write_text(json.dumps(record))
     summary = {"test_contexts": setup.test_contexts.tolist()}
     (folder / "summary.json").write_text(json.dumps(summary))
     output = run_script(

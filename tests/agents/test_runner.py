@@ -110,15 +110,52 @@ def test_history_round_trips_and_detects_a_mismatched_pair(history_and_env, tmp_
     other = History(metadata={"other": True})
     other.save(tmp_path / "other")
     (tmp_path / "other.npz").replace(npz)
-    with pytest.raises(ValueError, match="SHA-256 differs"):
+    with pytest.raises(ValueError, match=r"run\.npz (lacks the arrays|and)|do not match"):
         History.load(tmp_path / "run.json")
+
+
+def _edit_json(path, edit) -> None:
+    payload = json.loads(path.read_text())
+    edit(payload)
+    path.write_text(json.dumps(payload))
+
+
+CORRUPTIONS = {
+    "deleted result": lambda js, npz: _edit_json(js, lambda p: p["results"].pop(0)),
+    "edited metadata": lambda js, npz: _edit_json(js, lambda p: p["metadata"].update(seed=6)),
+    "edited modality": lambda js, npz: _edit_json(
+        js, lambda p: p["results"][2].update(modality="demonstration")
+    ),
+    "edited info": lambda js, npz: _edit_json(js, lambda p: p["results"][0]["info"].clear()),
+    "truncated json": lambda js, npz: js.write_text(js.read_text()[:100]),
+    "missing digest": lambda js, npz: _edit_json(js, lambda p: p.pop("digest")),
+    "missing results": lambda js, npz: _edit_json(js, lambda p: p.pop("results")),
+    "truncated npz": lambda js, npz: npz.write_bytes(npz.read_bytes()[:200]),
+    "missing npz": lambda js, npz: npz.unlink(),
+    "not a history": lambda js, npz: js.write_text("[1, 2]"),
+}
+
+
+@pytest.mark.parametrize("corruption", sorted(CORRUPTIONS))
+def test_every_corruption_of_a_history_is_named(history_and_env, tmp_path, corruption) -> None:
+    """One digest covers the JSON and the npz: any change is a ValueError naming a file."""
+    history, *_ = history_and_env
+    npz, js = history.save(tmp_path / "run")
+    assert history.results[2].modality is Modality.EXECUTION  # what "edited modality" flips
+    CORRUPTIONS[corruption](js, npz)
+    with pytest.raises(ValueError, match=r"run\.(json|npz)"):
+        History.load(tmp_path / "run")
 
 
 def test_run_validates_its_arguments() -> None:
     env = make_reach_env()
     agent = NearestDemoAgent(env.context_space.low, env.context_space.high)
-    with pytest.raises(ValueError, match="budget must be a non-negative integer"):
+    with pytest.raises(ValueError, match="run: budget must be >= 0, found -1"):
         run(agent, env, env.oracle, budget=-1)
+    with pytest.raises(TypeError, match="run: budget must be an integer, found None"):
+        run(agent, env, env.oracle, budget=None)
+    with pytest.raises(TypeError, match="run: initial must be a number of demonstrations"):
+        run(agent, env, env.oracle, budget=1, initial="2")
     with pytest.raises(ValueError, match=r"initial has shape \(2,\), expected \(n, 3\)"):
         run(agent, env, env.oracle, budget=1, initial=np.zeros(2))
     with pytest.raises(ValueError, match="outside the valid range"):

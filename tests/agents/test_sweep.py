@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -88,6 +94,8 @@ def test_resume_refuses_other_settings_and_changed_runs(tmp_path: Path) -> None:
     record = json.loads(path.read_text())
     record["run"]["kwargs"]["scale"] = 3.0
     record["digest"] = digest(record["run"])
+    del record["record_digest"]
+    record["record_digest"] = digest(record)  # as if the run had been made that way
     path.write_text(json.dumps(record))
     with pytest.raises(ValueError, match=r"a-seed0 .* other arguments \(differing: kwargs.scale\)"):
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
@@ -164,3 +172,119 @@ def test_ray_backend_gives_the_same_runs_as_joblib(tmp_path: Path) -> None:
     )
     assert [r["result"] for r in ray_runs.runs] == [r["result"] for r in joblib_runs.runs]
     assert ray_runs.summary["experiment"]["backend"] == "ray"
+
+
+# ------------------------------------------------------------- reliability
+def slow_square(*, label: str, seed: int, pids: str) -> dict[str, Any]:
+    """A run that takes 0.4 s and leaves its process id in ``pids`` (for the kill test)."""
+    Path(pids, str(os.getpid())).touch()
+    time.sleep(0.4)
+    return square(label=label, seed=seed)
+
+
+def slow_experiment(pids: Path, seeds: range = range(4)) -> Experiment:
+    def stage(finished: dict[str, Any]) -> list[RunSpec]:
+        return [
+            RunSpec(label, s, slow_square, {"label": label, "seed": s, "pids": str(pids)})
+            for s in seeds
+            for label in ("a", "b")
+        ]
+
+    def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+        return {"values": [r["result"]["values"] for r in runs]}
+
+    return Experiment("slow", {}, [stage], summarise)
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie waiting for its new parent to reap it does not)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="reads process states from /proc")
+def test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker(tmp_path: Path) -> None:
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    script = (
+        "import sys; sys.path.insert(0, sys.argv[1]);"
+        "from pathlib import Path;"
+        "from tests.agents.test_sweep import slow_experiment;"
+        "from lfd_agents.sweep import run_experiment;"
+        "run_experiment(slow_experiment(Path(sys.argv[2])), sys.argv[3], n_jobs=2, progress=False)"
+    )
+    root = Path(__file__).resolve().parents[2]
+    process = subprocess.Popen(
+        [sys.executable, "-c", script, str(root), str(pids), str(tmp_path / "killed")]
+    )
+    runs = tmp_path / "killed" / "slow" / "runs"
+    deadline = time.monotonic() + 120
+    while len(list(runs.glob("*.json"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert process.poll() is None, "the experiment ended before it could be killed"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    finished = {p.name: p.read_bytes() for p in runs.glob("*.json")}
+    assert 2 <= len(finished) < 8
+    workers = [int(p.name) for p in pids.iterdir() if int(p.name) != process.pid]
+    assert workers, "the runs ran in worker processes"
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _alive(pid)], "workers outlived their parent"
+
+    resumed = run_experiment(
+        slow_experiment(pids), tmp_path / "killed", resume=True, progress=False
+    )
+    assert resumed.reused == len(finished)
+    for name, content in finished.items():  # the finished runs were kept as they were
+        assert (runs / name).read_bytes() == content
+    fresh = run_experiment(slow_experiment(pids), tmp_path / "fresh", progress=False)
+    drop = {"experiment"}
+    assert {k: v for k, v in resumed.summary.items() if k not in drop} == {
+        k: v for k, v in fresh.summary.items() if k not in drop
+    }
+    assert [r["result"] for r in resumed.runs] == [r["result"] for r in fresh.runs]
+
+
+def test_fewer_or_more_seeds_keep_every_finished_run(tmp_path: Path) -> None:
+    run_experiment(experiment(range(3)), tmp_path, progress=False)
+    runs = tmp_path / "toy" / "runs"
+    before = {p.name: p.read_bytes() for p in runs.glob("*.json")}
+    fewer = run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    assert fewer.summary["experiment"]["seeds"] == [0] and fewer.reused == 2
+    assert {p.name: p.read_bytes() for p in runs.glob("*.json")} == before
+    CALLS.clear()
+    more = run_experiment(experiment(range(4)), tmp_path, resume=True, progress=False)
+    assert sorted(CALLS) == [("a", 3), ("b", 3)] and more.reused == 6
+    assert len(list(runs.glob("*.json"))) == 8
+
+
+@pytest.mark.parametrize(
+    "corruption",
+    ["edited result", "deleted entry", "truncated", "no record digest", "not a record"],
+)
+def test_a_corrupt_run_file_is_named_never_reused(tmp_path: Path, corruption: str) -> None:
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    path = tmp_path / "toy" / "runs" / "a-seed0.json"
+    record = json.loads(path.read_text())
+    if corruption == "edited result":
+        record["result"]["cost"] = 123.0
+        path.write_text(json.dumps(record))
+    elif corruption == "deleted entry":
+        del record["platform"]
+        path.write_text(json.dumps(record))
+    elif corruption == "truncated":
+        path.write_text(path.read_text()[:50])
+    elif corruption == "no record digest":
+        del record["record_digest"]
+        path.write_text(json.dumps(record))
+    else:
+        path.write_text("[1, 2]")
+    with pytest.raises(ValueError, match=re.escape(str(path))):
+        run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    with pytest.raises(ValueError, match=re.escape(str(path))):
+        load_runs(tmp_path / "toy")

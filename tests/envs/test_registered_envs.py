@@ -6,6 +6,7 @@ is registered by the test suite so that the generic machinery is always exercise
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import warnings
@@ -15,6 +16,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env, env_render_passive_checker
 
+from lfd_envs import execute
+from lfd_envs.control.reference import hold
+from lfd_envs.records import Trajectory
 from lfd_envs.rendering import display_available
 from tests.conftest import GENERIC_ENV_IDS
 
@@ -153,3 +157,48 @@ def test_make_with_module_prefix_needs_no_prior_import() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert int(out.stdout.strip()) == len(GENERIC_ENV_IDS) - 1
+
+
+# ------------------------------------------------------------- reliability
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_unknown_reset_options_are_rejected_with_the_valid_keys(env_id: str) -> None:
+    env = gym.make(env_id)
+    valid = ["context", "episode_duration", *env.unwrapped.task.reset_options]
+    with pytest.raises(ValueError, match=re.escape(f"['contxt']; the valid options are {valid}")):
+        env.reset(options={"contxt": env.unwrapped.context_space.sample()})
+    for duration in ("5", None):
+        with pytest.raises(TypeError, match="episode_duration"):
+            env.reset(options={"episode_duration": duration})
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_non_finite_control_is_flagged_unstable_and_truncates(env_id: str) -> None:
+    """A closed-loop reference with NaN targets: MuJoCo's bad-state warnings, not a NaN cost."""
+    env = gym.make(env_id)
+    base = env.unwrapped
+
+    def nan_policy(b):
+        if b.task.controller == "joint":
+            return hold("joint", b.physics.arm_qpos() + np.nan, gripper=0.0)
+        return hold("task", b.physics.tcp_pos() + np.nan, quat=b.physics.tcp_quat(), gripper=0.0)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rollout = execute(env, nan_policy, seed=0)
+    assert rollout.info["sim_unstable"] and rollout.info["unstable_reason"]
+    assert rollout.task_cost == base.task.worst_cost and np.isfinite(rollout.task_cost)
+    assert rollout.info["n_steps"] <= 1  # truncated at the first bad period
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_movements_beyond_the_declared_bounds_name_the_column(env_id: str) -> None:
+    env = gym.make(env_id)
+    spec = env.unwrapped.task.movement_spec
+    assert spec.low is not None and spec.high is not None, "every task bounds its movement"
+    values = np.tile((spec.low + spec.high) / 2, (4, 1))
+    values[2, -1] = spec.high[-1] + 1e6
+    movement = Trajectory(np.linspace(0.0, 1.0, 4), values, spec.columns)
+    with pytest.raises(ValueError, match=rf"{spec.columns[-1]} of the movement leaves its range"):
+        execute(env, movement, seed=0)
+    with pytest.raises(TypeError, match="trajectory must be a Trajectory"):
+        execute(env, values, seed=0)

@@ -159,6 +159,11 @@ def settled_ball_positions(physics: PouringPhysics, n_balls: int) -> NDArray[np.
     return local
 
 
+#: Farthest the pitcher's pouring edge gets from the tcp (m): the pitcher's diagonal
+#: plus the grasp offset, rounded up.
+POSE_REACH = 0.3
+
+
 class PouringTask(Task):
     """Pour balls from a held pitcher into a mug (see :mod:`lfd_envs.domains.pouring`).
 
@@ -264,14 +269,20 @@ class PouringTask(Task):
         """The tilt in [0, 2.8] rad (1D, 2D) or the 6-D pitcher pose (3D), 100 samples over 6 s.
 
         The tilt is accepted 0.2 rad beyond its range (a spline through the samples may
-        overshoot); the 6-D pose has no declared range.
+        overshoot). The 6-D pose is bounded by what the arm can hold: the pivot (the
+        pouring edge, at most :data:`POSE_REACH` m from the tcp) inside the tcp workspace
+        widened by that distance, the Euler angles within +-4 pi (two turns: continuous
+        angles of a turning pitcher, and a learner's mixture of them, may pass +-2 pi;
+        angles are not wrapped, since a learner interpolates them).
         """
         time = np.linspace(0.0, MOVEMENT_DURATION, DEMONSTRATION_SAMPLES)
         if not self.config.six_dof:
             return MovementSpec(
                 (TILT_COLUMN,), np.zeros(1), np.full(1, MAX_TILT), time, TILT_TOLERANCE
             )
-        return MovementSpec(POSE_COLUMNS, time=time)
+        low = np.concatenate([panda.TCP_WORKSPACE[:, 0] - POSE_REACH, np.full(3, -4 * np.pi)])
+        high = np.concatenate([panda.TCP_WORKSPACE[:, 1] + POSE_REACH, np.full(3, 4 * np.pi)])
+        return MovementSpec(POSE_COLUMNS, low, high, time)
 
     # ------------------------------------------------------------------- scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
@@ -331,8 +342,6 @@ class PouringTask(Task):
         options: Mapping[str, Any],
     ) -> None:
         """Grasp (3D), place the hand at the start pose, fill the pitcher, park the rest."""
-        if options:
-            raise ValueError(f"unknown reset options {sorted(options)} for {self.name}")
         pouring = cast(PouringPhysics, physics)
         model = pouring.model
         self._counted = None

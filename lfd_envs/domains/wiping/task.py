@@ -26,6 +26,7 @@ from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
 from lfd_envs.robot.panda import PandaHandles
 from lfd_envs.task import Task
+from lfd_envs.validation import as_float_array
 
 BOARD_CENTER = np.array([0.5, 0.0])  # (m) world x, y of the board centre
 BOARD_HALF_SIZE = np.array([0.17, 0.28, 0.01])  # (m) half extents of the board
@@ -174,6 +175,7 @@ class WipingTask(Task):
     controller = "task"
     worst_cost = 1.0
     default_camera = "board_view"
+    reset_options = ("ink",)
 
     def __init__(self, *, episode_duration: float = 20.0, press_force: float = PRESS_FORCE) -> None:
         if not episode_duration > 0:
@@ -308,23 +310,18 @@ class WipingTask(Task):
         options: Mapping[str, Any],
     ) -> None:
         """Put the tcp at the context (IK, tool down) and lay out the ink."""
-        unknown = set(options) - {"ink"}
-        if unknown:
-            raise ValueError(
-                f"unknown reset options {sorted(unknown)} for {self.name}; known: ['ink']"
-            )
         self._eraser = physics.model.geom(ERASER_GEOM).id
         self._eraser_body = physics.model.body(ERASER_GEOM).id
         self._board = physics.model.geom(BOARD_GEOM).id
         self._ink_geoms = physics.model.geom("ink_0_0").id + np.arange(INK_SHAPE[0] * INK_SHAPE[1])
         self._model = physics.model
         if options.get("ink") is not None:
-            ink = np.asarray(options["ink"])
-            if ink.shape != INK_SHAPE:
+            cells = as_float_array(options["ink"], name="ink", owner=self.name)
+            if cells.shape != INK_SHAPE:
                 raise ValueError(
-                    f"ink has shape {ink.shape}, expected {INK_SHAPE} (cells along x, y)"
+                    f"ink has shape {cells.shape}, expected {INK_SHAPE} (cells along x, y)"
                 )
-            ink = ink.astype(bool)
+            ink = cells.astype(bool)
             if not ink.any():
                 raise ValueError("ink must mark at least one cell")
         else:
