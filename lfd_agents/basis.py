@@ -24,6 +24,7 @@ that rebuilds the conjugate half). :func:`fourier_weights` computes ``v`` with a
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -128,27 +129,69 @@ def fourier_weights(y: ArrayLike) -> NDArray[np.float64]:
 
 
 # ---------------------------------------------------------------- ProMP bases
+#: Where :func:`rbf_basis` puts its centres by default (see there).
+RbfMargin = Literal["widths", "literal"]
+RBF_MARGINS: tuple[str, ...] = ("widths", "literal")
+
+
 def rbf_basis(
-    T: int, n_basis: int, *, width: float | None = None, centres: ArrayLike | None = None
+    T: int,
+    n_basis: int,
+    *,
+    width: float | None = None,
+    centres: ArrayLike | None = None,
+    margin: RbfMargin = "widths",
+    times: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Normalised Gaussian RBFs ``Phi_m(t) = phi_m(t) / sum_n phi_n(t)``, shape (T, n_basis).
 
-    ``phi_m(t) = exp(-(t - c_m)^2 / (2 h))`` with, by default (thesis chapter 5, footnote
-    III), ``h = ((T - 1) / N)^2`` and the centres evenly spaced between ``-2h`` and
-    ``T + 2h``, time in samples. (The footnote's margin of ``2h`` is in samples
-    squared; we follow it as written, which puts many centres outside the window.)
+    ``phi_m(t) = exp(-(t - c_m)^2 / (2 h))``, time in samples, with by default (thesis
+    chapter 5, footnote III) ``h = ((T - 1) / N)^2``: the width ``sigma = sqrt(h)`` is the
+    spacing of N centres over the window.
+
+    Centres, unless given: evenly spaced over the window widened by a margin of two
+    widths on each side, from ``-2 sqrt(h)`` to ``T - 1 + 2 sqrt(h)`` (``margin="widths"``,
+    the default). The footnote writes the margin as ``2h``; read literally
+    (``margin="literal"``: centres from ``-2h`` to ``T + 2h``) it is in samples squared,
+    452 for T = 639 and N = 30, so only 8 of the 30 centres fall inside the window, 84
+    samples apart for a width of 21, and the basis cannot reconstruct a throw (a 1.3-m
+    throw misses by 0.35 m, measured). The thesis asks that the basis reconstruct the
+    demonstrations, and a margin of two widths is what does: we read ``h`` in the
+    margin as the width ``sqrt(h)``.
+
+    Parameters
+    ----------
+    T : int
+        Samples of the window.
+    n_basis : int
+        Number of RBFs N.
+    width : float, optional
+        ``h`` (samples squared); ``((T - 1) / N)^2`` by default.
+    centres : array-like of shape (n_basis,), optional
+        Explicit centres (samples); then ``margin`` is not used.
+    margin : {"widths", "literal"}, default "widths"
+        The default centres' margin: two widths, or the footnote's literal ``2h``.
+    times : array-like of shape (n,), optional
+        Evaluate at these sample times instead of ``0 .. T-1`` (shape (n, n_basis)).
     """
     T = _check_length(T)
     if n_basis < 1:
         raise ValueError(f"n_basis must be >= 1, found {n_basis}")
+    if margin not in RBF_MARGINS:
+        raise ValueError(f"margin must be one of {RBF_MARGINS}, found {margin!r}")
     h = ((T - 1) / n_basis) ** 2 if width is None else float(width)
     if not h > 0:
         raise ValueError(f"width must be > 0, found {h}")
-    c = np.linspace(-2 * h, T + 2 * h, n_basis) if centres is None else np.asarray(centres, float)
+    if centres is not None:
+        c = np.asarray(centres, float)
+    elif margin == "widths":
+        c = np.linspace(-2 * np.sqrt(h), T - 1 + 2 * np.sqrt(h), n_basis)
+    else:
+        c = np.linspace(-2 * h, T + 2 * h, n_basis)
     if c.shape != (n_basis,):
         raise ValueError(f"centres has shape {c.shape}, expected ({n_basis},)")
-    t = np.arange(T)[:, None]
-    # Subtract the row maximum before exponentiating: the far-away centres underflow.
+    t = (np.arange(T) if times is None else np.asarray(times, dtype=np.float64))[:, None]
+    # Subtract the row maximum before exponentiating: far-away centres underflow.
     logits = -((t - c) ** 2) / (2 * h)
     phi = np.exp(logits - logits.max(axis=1, keepdims=True))
     return phi / phi.sum(axis=1, keepdims=True)

@@ -54,6 +54,10 @@ class RobotObjectProMP(BaseEstimator):
         Object dimensions (counted within the object's) that a goal fixes at the last
         sample: the can's final x and y.
     n_basis : int, default 30
+        RBFs per dimension (:func:`~lfd_agents.basis.rbf_basis`, the footnote's width).
+    rbf_margin : {"widths", "literal"}, default "widths"
+        Centres' margin beyond the window: two widths (reconstructs the demonstrations),
+        or the footnote's ``2h`` read literally (see :func:`~lfd_agents.basis.rbf_basis`).
     max_components : int, default 5
     weight_prior_std : float, default 0.1
     mean_precision_prior : float, default 1e-4
@@ -74,6 +78,7 @@ class RobotObjectProMP(BaseEstimator):
         n_robot_dims: int = 7,
         goal_dims: Sequence[int] = (0, 1),
         n_basis: int = 30,
+        rbf_margin: str = "widths",
         max_components: int = 5,
         weight_prior_std: float = 0.1,
         mean_precision_prior: float = 1e-4,
@@ -86,6 +91,7 @@ class RobotObjectProMP(BaseEstimator):
         self.n_robot_dims = n_robot_dims
         self.goal_dims = goal_dims
         self.n_basis = n_basis
+        self.rbf_margin = rbf_margin
         self.max_components = max_components
         self.weight_prior_std = weight_prior_std
         self.mean_precision_prior = mean_precision_prior
@@ -112,7 +118,7 @@ class RobotObjectProMP(BaseEstimator):
                 f"found {self.n_robot_dims}"
             )
         self.n_samples_, self.n_dims_ = T, D
-        self.basis_ = rbf_basis(T, self.n_basis)
+        self.basis_ = rbf_basis(T, self.n_basis, margin=self.rbf_margin)  # type: ignore[arg-type]
         return self.fit_weights(ridge_weights(self.basis_, data, self.ridge))
 
     def fit_weights(self, W: ArrayLike) -> RobotObjectProMP:

@@ -128,13 +128,7 @@ class ProMP(BaseEstimator):
 
     def _basis(self, T: int, times: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         if self.basis == "rbf":
-            if times is None:
-                return rbf_basis(T, self.n_basis, width=self.width)
-            h = ((T - 1) / self.n_basis) ** 2 if self.width is None else float(self.width)
-            centres = np.linspace(-2 * h, T + 2 * h, self.n_basis)
-            logits = -((times[:, None] - centres) ** 2) / (2 * h)
-            phi = np.exp(logits - logits.max(axis=1, keepdims=True))
-            return phi / phi.sum(axis=1, keepdims=True)
+            return rbf_basis(T, self.n_basis, width=self.width, times=times)
         width = 1.0 if self.width is None else float(self.width)
         if self.basis == "von_mises":
             return von_mises_basis(

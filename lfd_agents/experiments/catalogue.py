@@ -526,6 +526,7 @@ def throwing_run(
     label: str,
     test_goals: list[list[float]] | None,
     agent_kwargs: dict[str, Any],
+    fine_grid: int | None = None,
 ) -> dict:
     """One run of chapter 5 (:func:`chapter5.run_agent`)."""
     result = chapter5.run_agent(
@@ -537,6 +538,7 @@ def throwing_run(
         eval_at=eval_at,
         label=label,
         test_goals=None if test_goals is None else np.asarray(test_goals, dtype=np.float64),
+        fine_grid=fine_grid,
         **agent_kwargs,
     )
     result["cost"] = float(result["costs"][-1])
@@ -560,6 +562,7 @@ def _chapter5_common(quick: bool, out: Path, n_jobs: int) -> tuple[dict[str, str
         "budget": 3 if quick else 20,
         "eval_at": [0, 3] if quick else list(chapter5.EVAL_AT),
         "test_goals": evaluation_goals(3).tolist() if quick else None,
+        "fine_grid": 4 if quick else 10,
         "agent_kwargs": {"n_evaluations": 15 if quick else 100},
     }
     return database, common
@@ -632,7 +635,7 @@ def _fig_5(figure: str) -> Builder:
                         _throwing_spec(
                             random_only, "imitation", s, f"{n} random demos", n_initial=n
                         )
-                        for n in (10, 10 + n_more)
+                        for n in sorted({10, 20, 10 + n_more})
                         for s in seeds
                     ),
                     *(

@@ -25,7 +25,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import mannwhitneyu
+from scipy.stats import mannwhitneyu, wilcoxon
 
 from lfd_agents.arbitration import (
     ActiveImitationAgent,
@@ -34,7 +34,7 @@ from lfd_agents.arbitration import (
     SkillAgent,
 )
 from lfd_agents.protocol import Result
-from lfd_agents.runner import run
+from lfd_agents.runner import evaluate, run
 from lfd_envs.domains.throwing import (
     GOAL_HIGH,
     GOAL_LOW,
@@ -118,11 +118,14 @@ def run_agent(
     eval_at: Sequence[int] = EVAL_AT,
     label: str | None = None,
     test_goals: NDArray[np.float64] | None = None,
+    fine_grid: int | None = None,
     **agent_kwargs: Any,
 ) -> dict[str, Any]:
     """One run: ``n_initial`` random database demonstrations, then ``budget`` requests.
 
-    ``eval_at`` counts the requests (iterations) after the initial data.
+    ``eval_at`` counts the requests (iterations) after the initial data. ``fine_grid``
+    (e.g. 10): the final agent is also evaluated on a ``fine_grid`` x ``fine_grid`` grid
+    of G, beside the thesis's 5 x 5 (``fine_grid_costs``, ``fine_grid_cost``).
 
     Returns
     -------
@@ -148,6 +151,11 @@ def run_agent(
         test_contexts=evaluation_goals() if test_goals is None else test_goals,
         seed=seed,
     )
+    fine: dict[str, Any] = {}
+    if fine_grid is not None:
+        costs = evaluate(agent, env, evaluation_goals(int(fine_grid)))
+        fine = {"fine_grid": int(fine_grid), "fine_grid_costs": costs}
+        fine["fine_grid_cost"] = float(np.mean(costs))
     env.close()
     modalities = [r.modality.value for r in history.results[n_initial:]]
     order = sorted(set(eval_at))
@@ -163,6 +171,7 @@ def run_agent(
         "modalities": modalities,
         "n_demonstrations": [int(requested[k]) for k in eval_at],
         "scores": [dict(q.info) for q in (r.query for r in agent.results_) if q is not None],
+        **fine,
         "wall_s": time.perf_counter() - start,
         "platform": simulation_platform(),
     }
@@ -267,6 +276,7 @@ def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         costs = np.array([r["costs"] for r in chosen])
         out[label] = {
             "eval_at": chosen[0]["eval_at"],
+            "seeds": [int(r["seed"]) for r in chosen],
             "seed_costs": costs,
             "median": np.median(costs, axis=0),
             "q25": np.percentile(costs, 25, axis=0),
@@ -274,6 +284,11 @@ def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "mean_demonstrations": np.mean([r["n_demonstrations"] for r in chosen], axis=0),
             "wall_s": float(np.sum([r["wall_s"] for r in chosen])),
         }
+        if all("fine_grid_cost" in r for r in chosen):
+            fine = np.array([r["fine_grid_cost"] for r in chosen])
+            out[label]["fine_grid"] = int(chosen[0]["fine_grid"])
+            out[label]["fine_grid_seed_costs"] = fine
+            out[label]["fine_grid_median"] = float(np.median(fine))
     return out
 
 
@@ -286,20 +301,35 @@ def compare(
     *,
     alternative: str = "less",
 ) -> dict[str, Any]:
-    """One-sided Mann-Whitney test of ``better@at < worse@at_worse`` on per-seed costs.
+    """One-sided tests of ``better@at < worse@at_worse`` on per-seed costs.
 
-    ``alternative="greater"`` tests the opposite direction (used for "not
-    significantly worse": the claim holds when that test is *not* significant).
+    The thesis's Mann-Whitney U test (independent samples), and a paired Wilcoxon
+    signed-rank test over the seeds both share: the methods of a figure start from each
+    seed's same initial demonstrations, so the pairs are matched. ``alternative=
+    "greater"`` tests the opposite direction (used for "not significantly worse": the
+    claim holds when that test is *not* significant). ``significant`` is the
+    Mann-Whitney's at 0.05, as in the thesis.
     """
-    a = summary[better]["seed_costs"][:, summary[better]["eval_at"].index(at)]
-    b = summary[worse]["seed_costs"][:, summary[worse]["eval_at"].index(at_worse)]
-    test = mannwhitneyu(a, b, alternative=alternative)
+    a_all = summary[better]["seed_costs"][:, summary[better]["eval_at"].index(at)]
+    b_all = summary[worse]["seed_costs"][:, summary[worse]["eval_at"].index(at_worse)]
+    test = mannwhitneyu(a_all, b_all, alternative=alternative)
+    seeds_a = summary[better].get("seeds", list(range(len(a_all))))
+    seeds_b = summary[worse].get("seeds", list(range(len(b_all))))
+    common = sorted(set(seeds_a) & set(seeds_b))
+    a = np.array([a_all[seeds_a.index(k)] for k in common])
+    b = np.array([b_all[seeds_b.index(k)] for k in common])
+    if len(common) and np.any(a != b):
+        p_paired = float(wilcoxon(a, b, alternative=alternative).pvalue)
+    else:  # no pairs, or every difference zero: no evidence either way
+        p_paired = 1.0
     symbol = "<" if alternative == "less" else ">"
     return {
         "claim": f"{better}@{at} {symbol} {worse}@{at_worse}",
-        "median_a": float(np.median(a)),
-        "median_b": float(np.median(b)),
+        "median_a": float(np.median(a_all)),
+        "median_b": float(np.median(b_all)),
         "p_value": float(test.pvalue),
+        "p_wilcoxon": p_paired,
+        "n_pairs": len(common),
         "significant": bool(test.pvalue < 0.05),
     }
 
@@ -315,6 +345,8 @@ def claims(figure: str, summary: dict[str, dict[str, Any]]) -> list[dict[str, An
         return [
             c(summary, "active IM from 10", 20, "10 random demos", 0),
             c(summary, "30 random demos", 0, "active IM from 10", 20),
+            # The world separates learners (issue 18's acceptance): more data is better.
+            c(summary, "30 random demos", 0, "10 random demos", 0),
         ]
     if figure == "5.6":
         out = []

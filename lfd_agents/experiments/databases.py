@@ -46,11 +46,20 @@ def quick_pouring_contexts(dims: int) -> NDArray[np.float64]:
     return contexts[keep]
 
 
+#: Version of each kind's database: bumped when what a database holds changes, so that a
+#: database cached by an older version is never reused (its file name differs).
+#: Throwing v2: the final-position rule (the can at T when it rests there) and the
+#: landing and resting positions.
+VERSIONS = {"pouring1d": 1, "pouring2d": 1, "throwing": 2}
+
+
 def database_path(kind: str, quick: bool, folder: str | Path) -> Path:
-    """Where the database of ``kind`` is cached in ``folder``."""
+    """Where the database of ``kind`` is cached in ``folder`` (versioned file name)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, found {kind!r}")
-    return Path(folder) / f"{kind}{'_quick' if quick else ''}.npz"
+    version = VERSIONS[kind]
+    suffix = f"-v{version}" if version > 1 else ""
+    return Path(folder) / f"{kind}{suffix}{'_quick' if quick else ''}.npz"
 
 
 def ensure_database(

@@ -19,6 +19,7 @@ from lfd_agents.experiments.chapter5 import policy_task_cost
 from lfd_agents.movement_model import RobotObjectProMP
 from lfd_agents.protocol import Modality
 from lfd_agents.student_t import TMixture
+from lfd_envs.domains.throwing.task import final_position
 from lfd_envs.records import Trajectory
 from tests._scripts import run_script
 
@@ -216,3 +217,42 @@ def test_policy_task_cost_executes_every_goal() -> None:
     mean, costs = policy_task_cost(env, oracle.place_movement, goals)
     assert costs.shape == (2,) and mean == pytest.approx(costs.mean())
     assert np.all(costs < 0.01)
+
+
+def test_chapter_5_basis_reconstructs_every_database_throw(tmp_path: Path) -> None:
+    """Issue 18's property on the quick database (10 placements, 10 throws).
+
+    The ridge weights of each demonstration's joints, executed open loop at its goal:
+    the can ends within 1.5 cm of the demonstration's on average; at worst the task cost
+    is 1 cm above that of the demonstration's own recorded joints replayed the same way
+    (the recorded joints trail the oracle's commands: the replay is the floor of any
+    representation of the recorded data); the joint velocities at release differ by less
+    than 0.03 rad/s. (``scripts/throwing_reconstruction.py`` without ``--quick`` checks
+    the full 460-entry database; the literal margin fails all three.)
+    """
+    run_script(
+        "throwing_reconstruction.py", "--quick", "--margins", "widths", "--out", str(tmp_path)
+    )
+    record = json.loads((tmp_path / "throwing_reconstruction.json").read_text())
+    result = record["reconstruction"]["widths"]
+    assert result["unstable"] == 0
+    assert result["landing_error"]["mean"] < 0.015
+    assert result["cost_excess_vs_replay"]["max"] < 0.01
+    assert result["release_velocity_error"]["max"] < 0.03
+    stops = record["stops"]
+    assert stops["n"] == 20 and 0 <= stops["scored_at_T"] <= 20
+
+
+def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
+    at_T = np.array([[1.0, 0.0, 0.03], [1.0, 0.0, 0.03], [np.nan, np.nan, np.nan]])
+    rest = np.array([[1.005, 0.0, 0.033], [1.2, 0.0, 0.033], [0.9, 0.1, 0.033]])
+    np.testing.assert_array_equal(final_position(at_T, rest), np.array([at_T[0], rest[1], rest[2]]))
+    env = gym.make("lfd/PandaThrowing-v0")
+    demonstration = env.unwrapped.oracle.demonstrate([1.1, 0.1], np.random.default_rng(0))
+    info = demonstration.info
+    rule = {"at T": info["position_at_T"], "resting": info["resting_position"]}
+    assert info["final_position"] == rule[info["final_rule"]]
+    assert demonstration.task_cost == pytest.approx(
+        np.hypot(*(np.asarray(info["final_position"][:2]) - [1.1, 0.1]))
+    )
+    assert np.isfinite(info["landing_position"]).all()

@@ -42,14 +42,41 @@ def test_dft_matrices_match_equations_3_2_to_3_8() -> None:
     assert np.linalg.cond(basis.real_fourier_basis(T)) == pytest.approx(np.sqrt(2), rel=1e-9)
 
 
-def test_rbf_basis_follows_chapter_5_footnote() -> None:
+@pytest.mark.parametrize("margin", ["widths", "literal"])
+def test_rbf_basis_follows_chapter_5_footnote(margin: str) -> None:
     T, N = 120, 20
-    phi = basis.rbf_basis(T, N)
+    phi = basis.rbf_basis(T, N, margin=margin)
     np.testing.assert_allclose(phi.sum(axis=1), 1.0)
     h = ((T - 1) / N) ** 2
-    centres = np.linspace(-2 * h, T + 2 * h, N)
+    if margin == "widths":  # the default: two widths sqrt(h) beyond each end
+        centres = np.linspace(-2 * np.sqrt(h), T - 1 + 2 * np.sqrt(h), N)
+    else:  # the footnote as written: 2h, in samples squared
+        centres = np.linspace(-2 * h, T + 2 * h, N)
     raw = np.exp(-((np.arange(T)[:, None] - centres) ** 2) / (2 * h))
     np.testing.assert_allclose(phi, raw / raw.sum(axis=1, keepdims=True), rtol=1e-9)
+    later = basis.rbf_basis(T, N, margin=margin, times=np.arange(T) + 0.5)
+    assert later.shape == (T, N)
+
+
+def test_the_default_rbf_basis_reconstructs_smooth_trajectories() -> None:
+    """Chapter 5's basis (T = 639, N = 30): rank and reconstruction, default vs literal.
+
+    A smooth throw-like signal (a quintic ramp and a swing) is fitted by ridge regression;
+    the default basis has full rank 30 and reconstructs it to 1e-3 of its range, while
+    the literal reading's centres leave 22 of 30 outside the window.
+    """
+    T, N = 639, 30
+    t = np.linspace(0.0, 1.0, T)
+    signal = 10 * t**3 - 15 * t**4 + 6 * t**5 + 0.3 * np.sin(3 * np.pi * t)
+    errors, ranks = {}, {}
+    for margin in ("widths", "literal"):
+        phi = basis.rbf_basis(T, N, margin=margin)
+        w = basis.ridge_weights(phi, signal[None, :, None], 1e-6)
+        errors[margin] = np.abs(phi @ w[0] - signal).max()
+        s = np.linalg.svd(phi, compute_uv=False)
+        ranks[margin] = int(np.sum(s > 1e-6 * s[0]))
+    assert ranks["widths"] == N and ranks["literal"] < N / 2
+    assert errors["widths"] < 1e-3 * np.ptp(signal) < errors["literal"]
 
 
 def test_von_mises_bases_equation_3_22_and_periodicity() -> None:
@@ -77,3 +104,5 @@ def test_basis_errors() -> None:
         basis.dft_matrix(1)
     with pytest.raises(ValueError, match="width must be > 0"):
         basis.rbf_basis(10, 3, width=0.0)
+    with pytest.raises(ValueError, match="margin must be one of"):
+        basis.rbf_basis(10, 3, margin="2h")

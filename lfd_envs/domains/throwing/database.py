@@ -5,7 +5,9 @@ uniformly in the reachable part of G (closer than
 :data:`~lfd_envs.domains.throwing.task.PLACE_RADIUS` to the base) and in the rest of G, each
 demonstrated by the oracle. Every entry keeps the recorded trajectory at the 639
 movement samples, 10 columns (the 7 joint angles and the can's position, as in the
-thesis), the final (resting) can position, the oracle's mode and the task cost.
+thesis), the scored final can position (at sample T when the can rests there, else
+where it comes to rest), where it landed and where it rested, the oracle's mode and the
+task cost.
 Goal ``k`` of each kind comes from ``default_rng([seed, kind, k])`` and the oracle is
 deterministic, so a database does not depend on how it was split between processes.
 """
@@ -71,11 +73,15 @@ class ThrowingDatabase:
     trajectories : ndarray of shape (n, 639, 10)
         Recorded joint angles and can positions.
     final_positions : ndarray of shape (n, 3)
-        Where the can came to rest.
+        The scored can position (the task's ``final_position``: at sample T if the can
+        rests there, else where it rests).
     thrown : ndarray of bool, shape (n,)
         Whether the oracle threw (else it placed).
     task_costs : ndarray of shape (n,)
-        Distance (m) of the resting can from the goal.
+        Distance (m) of the final position from the goal.
+    landing_positions, resting_positions : ndarray of shape (n, 3)
+        Where the can first touched the floor, and where it came to rest (NaN when
+        not recorded).
     metadata : Mapping[str, Any]
     """
 
@@ -86,10 +92,16 @@ class ThrowingDatabase:
     final_positions: NDArray[np.float64]
     thrown: NDArray[np.bool_]
     task_costs: NDArray[np.float64]
+    landing_positions: NDArray[np.float64] | None = None
+    resting_positions: NDArray[np.float64] | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        for name in ("goals", "time", "trajectories", "final_positions", "task_costs"):
+        for name in ("landing_positions", "resting_positions"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full((len(self.goals), 3), np.nan))
+        names = ("goals", "time", "trajectories", "final_positions", "task_costs")
+        for name in (*names, "landing_positions", "resting_positions"):
             array = np.array(getattr(self, name), dtype=np.float64)
             array.setflags(write=False)
             object.__setattr__(self, name, array)
@@ -133,6 +145,8 @@ class ThrowingDatabase:
             "final_positions": np.asarray(self.final_positions),
             "thrown": np.asarray(self.thrown),
             "task_costs": np.asarray(self.task_costs),
+            "landing_positions": np.asarray(self.landing_positions),
+            "resting_positions": np.asarray(self.resting_positions),
         }
         metadata = {**self.metadata, "kind": "throwing", "columns": list(self.columns)}
         return save_arrays(path, arrays, metadata)
@@ -150,6 +164,8 @@ class ThrowingDatabase:
             arrays["final_positions"],
             arrays["thrown"],
             arrays["task_costs"],
+            arrays.get("landing_positions"),
+            arrays.get("resting_positions"),
             metadata,
         )
 
@@ -170,6 +186,8 @@ def _demonstrate(goals: NDArray[np.float64], indices: list[int]) -> list[dict[st
                 "time": trajectory.time[:N_MOVEMENT],
                 "trajectory": trajectory[list(TRAJECTORY_COLUMNS)][:N_MOVEMENT],
                 "final_position": np.asarray(demonstration.info["final_position"]),
+                "landing_position": np.asarray(demonstration.info["landing_position"]),
+                "resting_position": np.asarray(demonstration.info["resting_position"]),
                 "thrown": demonstration.info["oracle_mode"] == "throw",
                 "task_cost": demonstration.task_cost,
                 "shots": int(demonstration.info["shots"]),
@@ -206,6 +224,8 @@ def make_throwing_database(
         final_positions=np.stack([row["final_position"] for row in rows]),
         thrown=np.array([row["thrown"] for row in rows]),
         task_costs=np.array([row["task_cost"] for row in rows]),
+        landing_positions=np.stack([row["landing_position"] for row in rows]),
+        resting_positions=np.stack([row["resting_position"] for row in rows]),
         metadata={
             "seed": seed,
             "n": len(rows),

@@ -57,7 +57,15 @@ GOAL_HIGH = np.array([1.30, 0.35])
 PLACE_RADIUS = 0.70
 REST_SPEED = 0.02  # (m/s) the can rests below this speed ...
 REST_ANGULAR_SPEED = 0.3  # (rad/s) ... and this angular speed ...
-REST_DURATION = 0.1  # (s) ... held this long
+REST_DURATION = 0.1  # (s) ... held this long ...
+#: ... in a stable pose: the can's centre this close (m) to the height of an upright can
+#: (its half height) or of one on its side (its radius). A can balanced on its rim
+#: (centre 0.069 m high) can creep slower than the speeds above and fall seconds later.
+POSE_TOLERANCE = 0.003
+#: The can at sample T (the model's via-point) is the final position when it lies this
+#: close to where the can comes to rest (m); else the can rolled on and the resting
+#: position is scored.
+AT_T_MATCH = 0.01
 FLIGHT_THRESHOLD = 0.08  # (s) of free fall after release beyond which a movement threw
 CAN_COLUMNS: tuple[str, ...] = ("can_x", "can_y", "can_z")
 #: Start posture (rad): the arm in the x-z plane, the can held in front, 0.75 m high.
@@ -91,6 +99,8 @@ class ThrowingTask(Task):
         self.released = False
         self.release_time = float("nan")
         self.landing_time = float("nan")
+        self.landing_position = np.full(3, np.nan)
+        self.position_at_T = np.full(3, np.nan)
         self._rest_since = float("nan")  # (s) since when the released can rests
         self._previous_distance = 0.0
 
@@ -263,8 +273,10 @@ class ThrowingTask(Task):
         within a period of the first floor contact.
         """
         data = physics.data
-        can_body, _, vadr, weld = self._can
+        can_body, qadr, vadr, weld = self._can
         t = physics.time
+        if t >= MOVEMENT_DURATION - 1e-9 and np.isnan(self.position_at_T[0]):
+            self.position_at_T = data.qpos[qadr : qadr + 3].copy()
         if not self.released:
             if t >= RELEASE_TIME - 1e-9:
                 data.eq_active[weld] = 0
@@ -274,8 +286,11 @@ class ThrowingTask(Task):
             return
         if np.isnan(self.landing_time) and self._touches_floor(physics):
             self.landing_time = t
+            self.landing_position = data.qpos[qadr : qadr + 3].copy()
         velocity = data.qvel[vadr : vadr + 6][None]
-        self._rest_since = float(rest_since_after(np.array([self._rest_since]), t, velocity)[0])
+        height = data.qpos[qadr + 2 : qadr + 3]
+        since = rest_since_after(np.array([self._rest_since]), t, velocity, height)
+        self._rest_since = float(since[0])
 
     # -------------------------------------------------------------- rollouts
     def open_loop_episode(
@@ -328,6 +343,21 @@ class ThrowingTask(Task):
         x, y = physics.data.xpos[self._can[0], :2]
         return float(np.hypot(x - self.goal[0], y - self.goal[1]))
 
+    def final_position(self, physics: Physics) -> NDArray[np.float64]:
+        """The scored can position (m): at sample T if it rests there, else where it rests.
+
+        Thesis 5.3: the goal is the object's position at the movement's last sample T,
+        ``tau^{obj, t=T}``, the via-point the model conditions on. A can that is still
+        rolling at T ends elsewhere; then (more than :data:`AT_T_MATCH` from the
+        resting position) the resting position is what the throw achieved.
+        """
+        return final_position(self.position_at_T, self._can_state_position(physics))
+
+    def _can_state_position(self, physics: Physics) -> NDArray[np.float64]:
+        """The can's position in the simulation state (its free joint), as rollouts see it."""
+        qadr = self._can[1]
+        return physics.data.qpos[qadr : qadr + 3].copy()
+
     def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
         vadr = self._can[2]
         return np.concatenate(
@@ -348,19 +378,27 @@ class ThrowingTask(Task):
         self._previous_distance = distance
         return {"progress": progress}
 
-    def task_cost(self, physics: Physics) -> float:  # noqa: D102
-        return self.floor_distance(physics)
+    def task_cost(self, physics: Physics) -> float:
+        """Distance on the floor (m) between the goal and :meth:`final_position`."""
+        return float(np.hypot(*(self.final_position(physics)[:2] - self.goal)))
 
-    def outcome(self, physics: Physics) -> dict[str, Any]:  # noqa: D102
+    def outcome(self, physics: Physics) -> dict[str, Any]:
+        """Where the can landed, was at T, rests, and which of them was scored."""
         flight = self.landing_time - self.release_time
+        resting = self._can_state_position(physics)
+        final = self.final_position(physics)
         return {
-            "final_position": self.can_position(physics).tolist(),
+            "final_position": final.tolist(),
+            "final_rule": "at T" if np.array_equal(final, self.position_at_T) else "resting",
+            "landing_position": self.landing_position.tolist(),
+            "position_at_T": self.position_at_T.tolist(),
+            "resting_position": resting.tolist(),
             "goal": self.goal.tolist(),
             "mode": "thrown" if not flight <= FLIGHT_THRESHOLD else "placed",
             "landing_time": self.landing_time,
             "flight_time": flight,
             "can_at_rest": self.at_rest(physics),
-            "is_success": bool(self.floor_distance(physics) < 0.05),
+            "is_success": bool(self.task_cost(physics) < 0.05),
         }
 
     record_columns = (*Task.record_columns, *CAN_COLUMNS)
@@ -385,27 +423,29 @@ class _ThrowingMonitor:
         self._duration = task.episode_duration
         self._released = np.zeros(n, dtype=bool)
         self._rest_since = np.full(n, np.nan)
+        self._at_T = np.full((n, 3), np.nan)
         self._costs = np.full(n, np.nan)
 
     def update(self, rows: NDArray[np.intp], states: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Release, then watch for rest; score the episodes that ended (see Task)."""
         time = states[:, 0]
+        position = states[:, self._qpos : self._qpos + 3]
+        crossing = (time >= MOVEMENT_DURATION - 1e-9) & np.isnan(self._at_T[rows, 0])
+        self._at_T[rows[crossing]] = position[crossing]
         released = self._released[rows]
         newly = ~released & (time >= RELEASE_TIME - 1e-9)
         # As after_period: the period of the release watches nothing else.
         watching = released
         velocity = states[:, self._qvel : self._qvel + 6]
-        since = rest_since_after(self._rest_since[rows], time, velocity)
+        since = rest_since_after(self._rest_since[rows], time, velocity, position[:, 2])
         self._rest_since[rows] = np.where(watching, since, self._rest_since[rows])
         self._released[rows] = released | newly
         ended = (time >= MOVEMENT_DURATION - 1e-9) & rested(
             self._released[rows], self._rest_since[rows], time
         )
         ended |= time >= self._duration - 1e-9
-        goals = self._goals[rows]
-        distance = np.hypot(
-            states[:, self._qpos] - goals[:, 0], states[:, self._qpos + 1] - goals[:, 1]
-        )
+        final = final_position(self._at_T[rows], position)
+        distance = np.hypot(*(final[..., :2] - self._goals[rows]).T)
         self._costs[rows] = np.where(ended, distance, self._costs[rows])
         return ended
 
@@ -414,21 +454,37 @@ class _ThrowingMonitor:
         return self._costs.copy()
 
 
+def final_position(at_T: NDArray[np.float64], resting: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The scored position(s): ``at_T`` where within :data:`AT_T_MATCH` of ``resting``.
+
+    ``at_T`` and ``resting`` are (3,) or (n, 3); an unrecorded ``at_T`` (NaN) scores the
+    resting position.
+    """
+    gap = np.linalg.norm(at_T - resting, axis=-1)
+    close = np.nan_to_num(gap, nan=np.inf) < AT_T_MATCH
+    return np.where(close[..., None], at_T, resting)
+
+
 def rest_since_after(
     rest_since: NDArray[np.float64],
     time: float | NDArray[np.float64],
     velocity: NDArray[np.float64],
+    height: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Since when each can rests (NaN: it moves), updated with its velocity at ``time``.
+    """Since when each can rests (NaN: it moves), updated with its state at ``time``.
 
-    ``velocity`` (n, 6) is the can's linear and angular velocity; it rests below
-    :data:`REST_SPEED` and :data:`REST_ANGULAR_SPEED`. Shared by the episode's
+    ``velocity`` (n, 6) is the can's linear and angular velocity, ``height`` (n,) its
+    centre's height; it rests below :data:`REST_SPEED` and :data:`REST_ANGULAR_SPEED`
+    in a stable pose (:data:`POSE_TOLERANCE`). Shared by the episode's
     :meth:`ThrowingTask.after_period` and the threaded evaluation, so that both decide
     alike.
     """
     speed = np.sqrt(np.sum(velocity[:, :3] ** 2, axis=1))
     angular = np.sqrt(np.sum(velocity[:, 3:] ** 2, axis=1))
-    resting = (speed < REST_SPEED) & (angular < REST_ANGULAR_SPEED)
+    stable = (
+        np.minimum(np.abs(height - CAN_HALF_HEIGHT), np.abs(height - CAN_RADIUS)) < POSE_TOLERANCE
+    )
+    resting = (speed < REST_SPEED) & (angular < REST_ANGULAR_SPEED) & stable
     return np.where(resting, np.where(np.isnan(rest_since), time, rest_since), np.nan)
 
 
