@@ -6,10 +6,13 @@
 * :mod:`~lfd_envs.domains.pouring.task`: :class:`PouringTask` (episode, observation,
   reward, task cost);
 * :mod:`~lfd_envs.domains.pouring.oracle`: :class:`PouringOracle`, the scripted teacher;
-* :mod:`~lfd_envs.domains.pouring.database`: the thesis's demonstration databases.
+* :mod:`~lfd_envs.domains.pouring.database`: the thesis's demonstration databases;
+* :mod:`~lfd_envs.domains.pouring.liquid`, :mod:`~lfd_envs.domains.pouring.liquid_task`,
+  :mod:`~lfd_envs.domains.pouring.liquid_oracle`: the liquid worlds (v1): a
+  reduced-order liquid instead of the balls, its task and its teacher.
 
-The factories below are the entry points of ``lfd/PandaPouring{1,2,3}D-v0``; their
-docstrings are the environments' documentation.
+The factories below are the entry points of ``lfd/PandaPouring{1,2,3}D-v0`` and ``-v1``;
+their docstrings are the environments' documentation.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from lfd_envs.domains.pouring.database import (
     database_contexts,
     make_pouring_database,
 )
+from lfd_envs.domains.pouring.liquid_oracle import LiquidPouringOracle
+from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
 from lfd_envs.domains.pouring.oracle import (
     PouringOracle,
     TeleoperationVariability,
@@ -118,6 +123,73 @@ also ``"pour_view"``).
 
 ## Version History
 * v0: initial version (rigid balls).
+* v1 (``lfd/PandaPouring{dims}D-v1``): the same world with a liquid, whose outcome is a
+  smooth, deterministic function of the movement; v0 stays as the thesis-faithful
+  granular world.
+"""
+
+_LIQUID_DOC = """``lfd/PandaPouring{dims}D-v1``: pour a desired volume of liquid from a pitcher.
+
+## Description
+The v0 world (``lfd/PandaPouring{dims}D-v0``: the Panda, the pitcher with its spout notch
+held rigidly in its hand, the mug on its stand) with a liquid instead of the balls: a
+reduced-order model (``lfd_envs.domains.pouring.liquid``) advanced at every physics step
+from the pitcher's measured pose and velocity: the free surface a horizontal plane (the
+pitcher box cut by a plane), the outflow over the notch by the weir law, the stream a
+ballistic jet from the lip that lands in the mug or beside it, the mug overflowing at
+its brim. Units: 1 unit = 1/60 of the mug's brim volume, so 50 units = a full mug and
+100 = a full pitcher, as v0's balls. The outcome is a smooth, deterministic function of
+the movement (v0's rigid balls are chaotic). The movement (``lfd_envs.execute``) is
+{movement}; 6 s, then the last pose is held for 1 s. Renders show the liquid in the
+pitcher and in the mug (levels that follow the volumes) and the stream.
+
+## Context
+| index | meaning | unit | range |
+|---|---|---|---|
+{contexts}
+
+## Action Space
+``Box(-1, 1, ({n_action},), float32)``, one action per 0.04 s, as v0:
+
+| index | meaning | unit | range |
+|---|---|---|---|
+{actions}
+
+## Observation Space
+``Box(({n_obs},), float32)``:
+
+| index | meaning | unit | range |
+|---|---|---|---|
+| 0-2 | pouring-edge position (world) | m | [-1.5, 1.5] |
+| 3-5 | pitcher roll, pitch, yaw (extrinsic x-y-z, upright = 0) | rad | [-pi, pi] |
+| 6-8 | pouring-edge velocity (world) | m/s | [-5, 5] |
+| 9-15 | joint angles joint1 ... joint7 | rad | joint limits |
+| 16 | liquid in the mug / 50 | 1 | [0, 2] |
+| 17 | liquid left in the pitcher / 100 | 1 | [0, 1] |
+| 18 | liquid spilled / 100 | 1 | [0, 1] |
+| 19 | target / 50 | 1 | [0, 1] |
+| {context_rows} | the context (see Context) | 1 | the context box |
+
+## Rewards
+``progress``: the decrease of ``|in mug - target| / 50`` during the step.
+
+## Starting State
+As v0, with ``100 c_0`` units in the pitcher and none in the mug.
+
+## Episode End
+Never terminated; truncated after 7 s (175 steps). Task cost: ``|in mug - target|`` in
+units (continuous). ``info`` at the end: ``liquid_in_mug``, ``liquid_spilled``,
+``liquid_left``, ``liquid_initial``, ``target``, ``shortfall`` (``max(0, target -
+initial)``, the part of the cost no movement can avoid), ``is_success`` (within 1 unit).
+
+## Arguments
+``gym.make("lfd/PandaPouring{dims}D-v1", tau=0.0, render_mode=None, width=480,
+height=480, camera=None)``: ``tau`` a first-order lag (s) of the outflow (the liquid's
+inertia); the renderer's mode, image size and camera.
+``reset(options={{"context": c}})`` sets the context.
+
+## Version History
+* v1: the liquid world (v0: rigid balls).
 """
 
 
@@ -134,6 +206,49 @@ def _document(dims: int) -> str:
         n_obs=n_obs,
         context_rows=rows,
     )
+
+
+def _liquid_document(dims: int) -> str:
+    six_dof = dims == 3
+    rows = "20" if dims == 1 else f"20-{19 + dims}"
+    contexts = (
+        _CONTEXTS[dims]
+        .replace("``round(100 c)`` balls", "``100 c`` units")
+        .replace("``round(50 c)`` balls", "``50 c`` units")
+    )
+    return _LIQUID_DOC.format(
+        dims=dims,
+        movement=_MOVEMENTS[six_dof],
+        contexts=contexts.replace("a full mug, 50 balls", "a full mug, 50 units"),
+        n_action=6 if six_dof else 1,
+        actions=_ACTIONS[six_dof],
+        n_obs=20 + dims,
+        context_rows=rows,
+    )
+
+
+def make_liquid_pouring(context_dims: int, *, tau: float = 0.0, **env_kwargs: Any) -> LfdEnv:
+    """A liquid pouring env (v1) with ``context_dims`` context dimensions (see below)."""
+    return LfdEnv(
+        LiquidPouringTask(context_dims, tau=tau), oracle=LiquidPouringOracle, **env_kwargs
+    )
+
+
+def make_liquid_pouring_1d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_liquid_pouring(1, **kwargs)
+
+
+def make_liquid_pouring_2d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_liquid_pouring(2, **kwargs)
+
+
+def make_liquid_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
+    return make_liquid_pouring(3, **kwargs)
+
+
+make_liquid_pouring_1d.__doc__ = _liquid_document(1)
+make_liquid_pouring_2d.__doc__ = _liquid_document(2)
+make_liquid_pouring_3d.__doc__ = _liquid_document(3)
 
 
 def make_pouring(
@@ -163,6 +278,8 @@ make_pouring_3d.__doc__ = _document(3)
 __all__ = [
     "DEMONSTRATION_SAMPLES",
     "BallSettings",
+    "LiquidPouringOracle",
+    "LiquidPouringTask",
     "PouringDatabase",
     "PouringOracle",
     "PouringPhysics",
@@ -170,6 +287,10 @@ __all__ = [
     "TeleoperationVariability",
     "database_contexts",
     "demonstration_movement",
+    "make_liquid_pouring",
+    "make_liquid_pouring_1d",
+    "make_liquid_pouring_2d",
+    "make_liquid_pouring_3d",
     "make_pouring",
     "make_pouring_1d",
     "make_pouring_2d",

@@ -46,9 +46,11 @@ class PouringPhysics(Physics):
         super().__init__(model, data)
         self.pitcher_body = model.body("pitcher").id
         self.pivot_site = model.site("pivot").id
-        self.ball_geoms = np.array([model.geom(f"ball{i}").id for i in range(MAX_BALLS)])
-        self.ball_bodies = np.array([model.body(f"ball{i}").id for i in range(MAX_BALLS)])
-        self.ball_joints = np.array([model.body_jntadr[b] for b in self.ball_bodies])
+        # The liquid worlds have no balls: every ball query is then empty.
+        slots = MAX_BALLS if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "ball0") >= 0 else 0
+        self.ball_geoms = np.array([model.geom(f"ball{i}").id for i in range(slots)], dtype=int)
+        self.ball_bodies = np.array([model.body(f"ball{i}").id for i in range(slots)], dtype=int)
+        self.ball_joints = np.array([model.body_jntadr[b] for b in self.ball_bodies], dtype=int)
         self.lid_geoms = [model.geom(f"pitcher_lid{k}").id for k in range(3)]
         self.funnel_geoms = [model.geom(f"pitcher_funnel{k}").id for k in range(4)]
 

@@ -24,6 +24,7 @@ the spout, z up; the pouring edge ("pivot") is the outer top edge of the spout w
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -143,8 +144,14 @@ def hand_from_pitcher(
     return hand_origin + hand_rotation @ tcp_in_hand, hand_rotation
 
 
-def build_scene(spec: mujoco.MjSpec, robot: PandaHandles, settings: BallSettings) -> None:
-    """Add the stand, the mug, the pitcher (a part of the hand) and the balls; solver settings."""
+def build_scene(
+    spec: mujoco.MjSpec, robot: PandaHandles, settings: BallSettings, *, balls: bool = True
+) -> None:
+    """Add the stand, the mug, the pitcher (a part of the hand) and the balls; solver settings.
+
+    ``balls=False`` (the liquid worlds) builds no balls but the liquid's visuals instead:
+    the liquid in the pitcher and in the mug, and the stream (:func:`add_liquid_visuals`).
+    """
     options = settings
     spec.option.solver = getattr(mujoco.mjtSolver, f"mjSOL_{options.solver.upper()}")
     spec.option.iterations = options.iterations
@@ -234,7 +241,9 @@ def build_scene(spec: mujoco.MjSpec, robot: PandaHandles, settings: BallSettings
             rgba=[0.0, 0.0, 0.0, 0.0],
         )
     pitcher.add_site(name="pivot", pos=list(PIVOT_IN_PITCHER), size=[0.004, 0, 0])
-    for i in range(MAX_BALLS):
+    if not balls:
+        add_liquid_visuals(spec, pitcher, mug)
+    for i in range(MAX_BALLS if balls else 0):
         ball = spec.worldbody.add_body(name=f"ball{i}", pos=list(parking_position(i)))
         if options.ball_joints == "free":
             ball.add_freejoint()
@@ -255,6 +264,29 @@ def build_scene(spec: mujoco.MjSpec, robot: PandaHandles, settings: BallSettings
     spec.worldbody.add_camera(
         name="pour_view", pos=[1.0, -0.45, 0.55], xyaxes=[0.42, 0.91, 0.0, -0.3, 0.14, 0.94]
     )
+
+
+#: Names of the liquid's visual geoms (no collisions): the liquid in the pitcher (a box in
+#: the pitcher frame), in the mug (a cylinder) and the stream (a capsule in the world).
+LIQUID_GEOMS = ("liquid_pitcher", "liquid_mug", "liquid_stream")
+LIQUID_RGBA = [0.25, 0.55, 0.95, 0.75]
+
+
+def add_liquid_visuals(spec: mujoco.MjSpec, pitcher: Any, mug: Any) -> None:
+    """The liquid's three visual geoms; their sizes and poses follow the liquid's state."""
+    visual = {"contype": 0, "conaffinity": 0, "group": 1, "rgba": LIQUID_RGBA, "mass": 0.0}
+    pitcher.add_geom(
+        name=LIQUID_GEOMS[0], type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[PITCHER_HALF_WIDTH, PITCHER_HALF_WIDTH, 1e-4], pos=[0.0, 0.0, 1e-4], **visual,
+    )  # fmt: skip
+    mug.add_geom(
+        name=LIQUID_GEOMS[1], type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[MUG_RADIUS, 1e-4, 0.0], pos=[0.0, 0.0, MUG_BOTTOM + 1e-4], **visual,
+    )  # fmt: skip
+    spec.worldbody.add_geom(
+        name=LIQUID_GEOMS[2], type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        size=[0.004, 1e-4, 0.0], pos=[0.0, 0.0, -1.0], **visual,
+    )  # fmt: skip
 
 
 def pitcher_in_hand(grasp: float) -> NDArray[np.float64]:

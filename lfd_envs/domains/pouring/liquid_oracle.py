@@ -1,0 +1,230 @@
+"""The pouring teacher of the liquid worlds (``lfd/PandaPouring{1,2,3}D-v1``).
+
+A closed-loop pourer like v0's (:mod:`lfd_envs.domains.pouring.oracle`), whose stop rule
+comes from the liquid model instead of fits of measured ball counts. At every control
+period it
+
+1. (3D only) carries the pitcher from the start pose to the pouring pose (1.5 s,
+   minimum jerk), as v0;
+2. tilts at 2 rad/s to 0.15 rad before the tilt at which the liquid reaches the lip for
+   this fill (:func:`~lfd_envs.domains.pouring.liquid.flow_start_tilt`, closed form),
+   then at 0.5 rad/s while the outflow is below the desired flow (1.5 units/s per unit
+   still to pour, between 3 and 25 units/s), holding the tilt otherwise;
+3. tilts back (2.5 rad/s) to 0.3 rad below the flow-start tilt as soon as the units in
+   the mug plus those that would still leave *if it tilted back now* reach the target.
+   What still drains is computable: a copy of the liquid is stepped (4 ms) along that
+   tilt-back from the pitcher's measured pose, the stream landing in the mug or not,
+   plus what flows during the coming control period, before the tilt back begins;
+4. stops pouring at 5.7 s in any case; when the pitcher holds too little for the target
+   (an infeasible context), it pours everything it can.
+
+1D demonstrations carry v0's teleoperation variability
+(:class:`~lfd_envs.domains.pouring.oracle.TeleoperationVariability`): a speed factor in
+[0.8, 1.2] and a 0.01 rad tremor between 3 and 6 Hz; the lead jitter of v0 (stopping a
+ball early, then topping up) is not used, since the model's stop rule needs no top-up.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from typing import Any, cast
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from lfd_envs.control.reference import Reference, minimum_jerk
+from lfd_envs.domains.pouring.liquid import PouringLiquid, flow_start_tilt
+from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
+from lfd_envs.domains.pouring.oracle import TeleoperationVariability
+from lfd_envs.domains.pouring.physics import PouringPhysics
+from lfd_envs.domains.pouring.scene import (
+    MAX_TILT,
+    PIVOT_IN_PITCHER,
+    PIVOT_START,
+    measured_tilt,
+)
+from lfd_envs.environment import LfdEnv, unwrap
+from lfd_envs.execution import execute
+from lfd_envs.records import Demonstration, Trajectory
+from lfd_envs.rotations import rotation_y
+
+
+def drain_after_tilt_back(
+    liquid: PouringLiquid,
+    rotation: NDArray[np.float64],
+    origin: NDArray[np.float64],
+    tilt: float,
+    stop: float,
+    rate: float,
+    *,
+    dt: float = 0.004,
+    settle: float = 0.3,
+) -> float:
+    """Units that would still enter the mug if the pitcher tilted back now.
+
+    A copy of ``liquid`` is stepped from the pitcher's pose (``rotation`` world <- pitcher,
+    ``origin`` its frame origin) turned back about the pouring edge, world y, at ``rate``
+    rad/s from ``tilt`` to ``stop``, then held for ``settle`` s.
+    """
+    ghost = copy.deepcopy(liquid)
+    start = ghost.in_mug
+    pivot = origin + rotation @ PIVOT_IN_PITCHER
+    angle, elapsed = tilt, 0.0
+    while angle > stop or elapsed < settle:
+        turn = rotation_y(tilt - angle)  # Ry(-angle) R_up = Ry(tilt - angle) Ry(-tilt) R_up
+        pose = turn @ rotation
+        ghost.step(dt, pose, pivot - pose @ PIVOT_IN_PITCHER)
+        if angle > stop:
+            angle = max(angle - rate * dt, stop)
+        else:
+            elapsed += dt
+        if not ghost.stream_on and angle <= stop:
+            break
+    return ghost.in_mug - start
+
+
+class _LiquidPourer:
+    """The closed-loop policy of one demonstration (see the module docstring)."""
+
+    FAST_RATE = 2.0  # (rad/s) until just before the flow starts
+    SLOW_RATE = 0.5  # (rad/s) while the flow is below the desired flow
+    FLOW_GAIN = 1.5  # (1/s) desired flow per unit still to pour
+    MIN_FLOW, MAX_FLOW = 3.0, 25.0  # (units/s)
+    BACK_RATE = 2.5  # (rad/s) when tilting back (about joint 7's limit)
+    BACK_MARGIN = 0.3  # (rad) below the flow-start tilt: nothing leaves there
+    APPROACH_MARGIN = 0.15  # (rad) before the flow-start tilt, where tilting slows
+    DEADLINE = 5.7  # (s) no pouring after this
+    APPROACH = 1.5  # (s) 3D: move to the pouring pose
+
+    def __init__(
+        self, task: LiquidPouringTask, speed: float, tremor: NDArray[np.float64] | None
+    ) -> None:
+        self.task = task
+        self.speed = speed
+        self.tremor = tremor
+        self.tilt = 0.0
+        self.flow_tilt = flow_start_tilt(task.liquid.initial / 100.0)
+        self.phase = "approach" if task.config.six_dof else "tilt"
+        self.last_values = task.start_movement()
+        self.step = 0
+        self.commands: list[tuple[float, NDArray[np.float64]]] = []
+
+    def values(self, tilt: float) -> NDArray[np.float64]:
+        if not self.task.config.six_dof:
+            return np.array([tilt])
+        return np.array([*PIVOT_START, 0.0, -tilt, 0.0])
+
+    def __call__(self, env: LfdEnv) -> Reference:
+        task, liquid = self.task, self.task.liquid
+        dt = task.control_dt
+        t0 = env.physics.time
+        t1 = t0 + dt
+        if self.phase == "approach":
+            fraction = min(t1 / self.APPROACH, 1.0)
+            values = minimum_jerk(task.start_movement(), self.values(0.0), np.array([fraction]))
+            if fraction >= 1.0:
+                self.phase = "tilt"
+            return self._segment(env, values[0], t0, t1)
+        target = task.target
+        stop = max(self.flow_tilt - self.BACK_MARGIN, 0.0)
+        feasible = target <= liquid.initial
+        if t0 >= self.DEADLINE and self.phase in ("tilt", "pour"):
+            self.phase = "back"
+        if self.phase in ("tilt", "pour"):
+            if self.phase == "tilt":
+                close = self.tilt >= self.flow_tilt - self.APPROACH_MARGIN
+                self.tilt += (self.SLOW_RATE if close else self.FAST_RATE) * self.speed * dt
+                if liquid.stream_on:
+                    self.phase = "pour"
+            else:
+                remaining = max(target - liquid.in_mug, 0.0)
+                desired = float(np.clip(self.FLOW_GAIN * remaining, self.MIN_FLOW, self.MAX_FLOW))
+                if liquid.flow_rate < desired * self.speed:
+                    self.tilt += self.SLOW_RATE * self.speed * dt
+            if feasible and liquid.stream_on:
+                origin, rotation = cast(PouringPhysics, env.physics).pitcher_frame()
+                measured = measured_tilt(rotation)
+                extra = drain_after_tilt_back(liquid, rotation, origin, measured, stop,
+                                              self.BACK_RATE)  # fmt: skip
+                # The tilt back starts at the end of the coming period: what flows
+                # meanwhile (at the current rate) is poured too.
+                if liquid.in_mug + liquid.flow_rate * liquid.capture * dt + extra >= target:
+                    self.phase = "back"
+        elif self.phase == "back":
+            self.tilt = max(self.tilt - self.BACK_RATE * dt, stop)
+            if self.tilt <= stop + 1e-9:
+                self.phase = "hold"
+        self.tilt = float(np.clip(self.tilt, 0.0, MAX_TILT))
+        command = self.tilt
+        if self.tremor is not None:
+            command += float(self.tremor[min(self.step, len(self.tremor) - 1)])
+        self.step += 1
+        return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
+
+    def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
+        reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
+        if not self.commands:
+            self.commands.append((t0, np.array(self.last_values, dtype=np.float64)))
+        self.commands.append((t1, np.array(values, dtype=np.float64)))
+        self.last_values = values
+        return reference
+
+    def commanded(self, columns: tuple[str, ...]) -> Trajectory:
+        """The command stream: movement values at every control time stamp."""
+        times = np.array([t for t, _ in self.commands])
+        return Trajectory(times, np.array([v for _, v in self.commands]), columns)
+
+
+class LiquidPouringOracle:
+    """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v1``.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The liquid pouring environment the demonstrations are executed in.
+    variability : TeleoperationVariability, optional
+        Human-like variability (speed and tremor); by default on for 1D, off for 2D, 3D.
+    """
+
+    def __init__(
+        self, env: gym.Env[Any, Any], *, variability: TeleoperationVariability | None = None
+    ) -> None:
+        self.env = env
+        base = unwrap(env)
+        if not isinstance(base.task, LiquidPouringTask):
+            raise TypeError("LiquidPouringOracle needs a liquid pouring environment (v1)")
+        if variability is None and base.task.config.context_dims == 1:
+            variability = TeleoperationVariability()
+        self.variability = variability
+
+    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
+        """A recorded pour at ``context``; ``info`` adds the oracle's ``speed``."""
+        base = unwrap(self.env)
+        task = cast(LiquidPouringTask, base.task)
+        speed, tremor = 1.0, None
+        if self.variability is not None:
+            var = self.variability
+            speed = float(rng.uniform(*var.speed_range))
+            n = int(round(base.episode_duration / task.control_dt)) + 2
+            time = task.control_dt * np.arange(n)
+            frequencies = rng.uniform(*var.tremor_band, 6)
+            phases = rng.uniform(0.0, 2 * np.pi, 6)
+            tremor = (
+                var.tremor
+                / np.sqrt(3.0)
+                * np.sin(2 * np.pi * np.outer(time, frequencies) + phases).sum(axis=1)
+            )
+        box: dict[str, _LiquidPourer] = {}
+
+        def policy(env: LfdEnv) -> Reference:
+            if "pourer" not in box:
+                box["pourer"] = _LiquidPourer(task, speed, tremor)
+            return box["pourer"](env)
+
+        rollout = execute(base, policy, context=context)
+        rollout = dataclasses.replace(
+            rollout, commanded=box["pourer"].commanded(task.movement_columns)
+        )
+        return dataclasses.replace(rollout, info={**rollout.info, "oracle_speed": speed})

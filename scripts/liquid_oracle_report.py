@@ -1,0 +1,128 @@
+"""The liquid pouring teacher (v1): its cost, and the open-loop replay of what it recorded.
+
+    python scripts/liquid_oracle_report.py [--quick] [--jobs 2] [--out lfd-output]
+
+For each of ``lfd/PandaPouring{1,2,3}D-v1``, the oracle demonstrates at a set of contexts
+(1D: 20 fills from 0.05 to 1; 2D: an 8 x 8 grid; 3D: 30 seeded uniform contexts;
+``--quick``: 6, 3 x 3 and 5, 20 demonstrations), then its recorded movement,
+resampled to the thesis's 100 samples (``demonstration_movement``), is executed open
+loop. Reported per world: the
+oracle's cost on the feasible contexts (``target <= 100 c_0``; the others report their
+excess over the unavoidable shortfall), the share within 0.5 unit, and the replay's
+difference from the demonstration's cost (median, max over the feasible contexts; the
+infeasible ones pour everything, tilting the pitcher to 2.8 rad, and are given apart).
+Then 1e-6 rad perturbations of
+the replayed movements: the largest change of cost. Writes
+``<out>/liquid_oracle.json``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from _common import output_dir, script_parser, write_json
+from joblib import Parallel, delayed
+
+from lfd_envs import execute
+from lfd_envs.context_box import ContextBox
+from lfd_envs.domains.pouring import demonstration_movement
+from lfd_envs.records import Trajectory
+
+PERTURBATION = 1e-6  # (rad, or m for the 3D pivot)
+
+
+def contexts(dims: int, quick: bool) -> np.ndarray:
+    """The contexts a world's oracle is measured at."""
+    space = gym.make(f"lfd/PandaPouring{dims}D-v1").unwrapped.context_space
+    box = ContextBox.from_space(space)
+    if dims == 1:
+        return np.linspace(box.low[0], box.high[0], 6 if quick else 20)[:, None]
+    if dims == 2:
+        return box.grid(3 if quick else 8)
+    return box.sample(np.random.default_rng(3), 5 if quick else 30)
+
+
+def _measure(dims: int, chunk: np.ndarray, seed: int) -> list[dict[str, Any]]:
+    env = gym.make(f"lfd/PandaPouring{dims}D-v1")
+    base = env.unwrapped
+    columns = base.task.movement_columns
+    rows = []
+    for k, context in enumerate(chunk):
+        demo = base.oracle.demonstrate(context, np.random.default_rng(seed + k))
+        movement = demonstration_movement(demo.trajectory, columns)
+        replay = execute(env, movement, context=context, seed=0)
+        rng = np.random.default_rng(seed + 1000 + k)
+        nudged = Trajectory(
+            movement.time,
+            movement.values + PERTURBATION * rng.standard_normal(movement.values.shape),
+            columns,
+        )
+        perturbed = execute(env, nudged, context=context, seed=0)
+        rows.append(
+            {
+                "context": context.tolist(),
+                "cost": demo.task_cost,
+                "shortfall": demo.info["shortfall"],
+                "replay_cost": replay.task_cost,
+                "perturbed_cost": perturbed.task_cost,
+                "unstable": bool(demo.info["sim_unstable"] or replay.info["sim_unstable"]),
+            }
+        )
+    env.close()
+    return rows
+
+
+def measure(dims: int, quick: bool, jobs: int) -> dict[str, Any]:
+    chosen = contexts(dims, quick)
+    chunks = np.array_split(np.arange(len(chosen)), max(jobs, 1))
+    parts = Parallel(n_jobs=jobs)(
+        delayed(_measure)(dims, chosen[c], 100 * int(c[0])) for c in chunks if len(c)
+    )
+    rows = [row for part in parts for row in part]
+    cost = np.array([r["cost"] for r in rows])
+    shortfall = np.array([r["shortfall"] for r in rows])
+    feasible = shortfall == 0
+    replay = np.abs(np.array([r["replay_cost"] for r in rows]) - cost)
+    perturbed = np.abs(
+        np.array([r["perturbed_cost"] for r in rows]) - [r["replay_cost"] for r in rows]
+    )
+    return {
+        "n": len(rows),
+        "feasible": int(feasible.sum()),
+        "within_half_unit": float(np.mean(cost[feasible] <= 0.5)) if feasible.any() else None,
+        "cost_feasible_median": float(np.median(cost[feasible])) if feasible.any() else None,
+        "cost_feasible_max": float(np.max(cost[feasible])) if feasible.any() else None,
+        "infeasible_excess_max": float(np.max(cost[~feasible] - shortfall[~feasible]))
+        if (~feasible).any()
+        else None,
+        "replay_difference_median": float(np.median(replay[feasible])),
+        "replay_difference_max": float(np.max(replay[feasible])),
+        "replay_difference_max_all": float(np.max(replay)),
+        "perturbation_change_max": float(np.max(perturbed)),
+        "unstable": int(sum(r["unstable"] for r in rows)),
+        "rows": rows,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="lfd-output", seed=None, jobs=2)
+    args = parser.parse_args(argv)
+    results = {f"{d}d": measure(d, args.quick, args.jobs) for d in (1, 2, 3)}
+    for name, r in results.items():
+        print(
+            f"{name}: {r['feasible']}/{r['n']} feasible, "
+            f"{100 * (r['within_half_unit'] or 0):.0f} % "
+            f"within 0.5 unit (median {r['cost_feasible_median']:.3f}, max "
+            f"{r['cost_feasible_max']:.3f}); replay - demonstration median "
+            f"{r['replay_difference_median']:.3f}, max {r['replay_difference_max']:.3f} units; "
+            f"1e-6 perturbation changes the cost by at most {r['perturbation_change_max']:.2e}"
+        )
+    payload = {"quick": args.quick, "worlds": results}
+    write_json(output_dir(args.out) / "liquid_oracle.json", payload)
+    return payload
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,660 @@
+"""Tests of liquid.py: independent references (polygon clipping + exact quadrature,
+Monte Carlo, the classical vertex formula, numerical integration of the weir law,
+a rigorous drain bound) and scripted pours."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from lfd_envs.domains.pouring import liquid as lq
+from lfd_envs.domains.pouring.liquid import (
+    A_HALF,
+    BOX_VOLUME,
+    CD,
+    D_NOTCH,
+    H_IN,
+    H_MUG,
+    T_WALL,
+    UNIT_M3,
+    W_NOTCH,
+    G,
+    PouringLiquid,
+    box_plane_offset,
+    box_plane_volume,
+    box_plane_volume_np,
+    flow_start_tilt,
+    free_surface_height,
+    notch_geometry,
+    tilt_rotation,
+    weir_discharge,
+)
+
+PITCHER_L = (2 * A_HALF, 2 * A_HALF, H_IN)
+PITCHER_LO = (-A_HALF, -A_HALF, 0.0)
+
+# ============================================================ independent references
+
+
+def clip_area(n1: float, n2: float, t: float, L1: float, L2: float) -> float:
+    """Area of {(x, y) in [0,L1]x[0,L2] : n1 x + n2 y <= t}: Sutherland-Hodgman + shoelace."""
+    poly = [(0.0, 0.0), (L1, 0.0), (L1, L2), (0.0, L2)]
+    out = []
+    for i in range(4):
+        P, Q = poly[i], poly[(i + 1) % 4]
+        fp, fq = n1 * P[0] + n2 * P[1] - t, n1 * Q[0] + n2 * Q[1] - t
+        if fp <= 0:
+            out.append(P)
+        if (fp < 0 < fq) or (fq < 0 < fp):
+            lam = fp / (fp - fq)
+            out.append((P[0] + lam * (Q[0] - P[0]), P[1] + lam * (Q[1] - P[1])))
+    if len(out) < 3:
+        return 0.0
+    return 0.5 * abs(
+        sum(
+            out[i][0] * out[(i + 1) % len(out)][1] - out[(i + 1) % len(out)][0] * out[i][1]
+            for i in range(len(out))
+        )
+    )
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
+
+
+def slice_volume(n, s, L) -> float:
+    """Exact reference: integrate the clipped-polygon area over z.
+
+    A(z) = clip_area(n0, n1, s - n2 z) is a quadratic between the z where s - n2 z crosses
+    a rectangle-corner value, so 3-point Gauss-Legendre per piece is exact."""
+    n0, n1, n2 = n
+    L1, L2, L3 = L
+    if n2 == 0.0:
+        return L3 * clip_area(n0, n1, s, L1, L2)
+    corners = [0.0, n0 * L1, n1 * L2, n0 * L1 + n1 * L2]
+    zs = sorted({0.0, L3, *[min(max((s - c) / n2, 0.0), L3) for c in corners]})
+    total = 0.0
+    for z0, z1 in zip(zs[:-1], zs[1:], strict=False):
+        if z1 <= z0:
+            continue
+        m, h = 0.5 * (z0 + z1), 0.5 * (z1 - z0)
+        total += h * sum(
+            w * clip_area(n0, n1, s - n2 * (m + h * x), L1, L2)
+            for x, w in zip(_GL_X, _GL_W, strict=False)
+        )
+    return total
+
+
+def vertex_formula(n, s, L) -> float:
+    """Classical inclusion-exclusion over the 8 vertices (needs all |n_i| well away from 0)."""
+    tot = 0.0
+    for i in (0, 1):
+        for j in (0, 1):
+            for k in (0, 1):
+                v = n[0] * i * L[0] + n[1] * j * L[1] + n[2] * k * L[2]
+                tot += (-1) ** (i + j + k) * max(s - v, 0.0) ** 3
+    return tot / (6 * n[0] * n[1] * n[2])
+
+
+def random_normals(rng, k):
+    """Random unit normals incl. axis-aligned, one/two-zero and near-axis-aligned ones."""
+    out = []
+    for i in range(k):
+        n = rng.normal(size=3)
+        kind = i % 6
+        if kind == 1:
+            n[rng.integers(3)] = 0.0
+        elif kind == 2:
+            n[rng.integers(3)] = rng.choice([1e-300, -1e-18, 1e-12, -1e-7])
+        elif kind == 3:
+            j = rng.integers(3)
+            n[:] = 0.0
+            n[j] = rng.choice([-1.0, 1.0])
+        elif kind == 4:
+            j = rng.integers(3)
+            n *= 1e-9
+            n[j] = 1.0
+        out.append(n / np.linalg.norm(n))
+    return out
+
+
+def s_range(n, L):
+    lo = sum(min(n[i] * L[i], 0.0) for i in range(3))
+    hi = sum(max(n[i] * L[i], 0.0) for i in range(3))
+    return lo, hi
+
+
+# ============================================================== box cut by a plane
+L_TEST = (1.0, 2.0, 0.5)
+
+
+def test_axis_aligned_exact():
+    L = L_TEST
+    for ax in range(3):
+        for sign in (1.0, -1.0):
+            n = [0.0, -0.0, 0.0]
+            n[ax] = sign
+            for frac in (-0.1, 0.0, 0.123, 0.5, 0.999, 1.0, 1.3):
+                s = sign * frac * L[ax]  # sign < 0:  -x <= -frac L  <=>  x >= frac L
+                kept = min(max(frac, 0.0), 1.0)
+                if sign < 0:
+                    kept = 1.0 - kept
+                exact = kept * L[0] * L[1] * L[2]
+                assert box_plane_volume(n, s, L) == pytest.approx(exact, abs=1e-15)
+
+
+def test_one_zero_component_equals_polygon_area_times_length():
+    rng = np.random.default_rng(1)
+    L = L_TEST
+    for _ in range(200):
+        n = rng.normal(size=3)
+        k = rng.integers(3)
+        n[k] = 0.0
+        lo, hi = s_range(n, L)
+        s = rng.uniform(lo - 0.1, hi + 0.1)
+        idx = [i for i in range(3) if i != k]
+        ref = L[k] * clip_area(n[idx[0]], n[idx[1]], s, L[idx[0]], L[idx[1]])
+        assert box_plane_volume(n, s, L) == pytest.approx(ref, abs=1e-14)
+
+
+def test_against_exact_slice_integration():
+    rng = np.random.default_rng(2)
+    L = L_TEST
+    vol = L[0] * L[1] * L[2]
+    worst = 0.0
+    for n in random_normals(rng, 600):
+        lo, hi = s_range(n, L)
+        for s in rng.uniform(lo - 0.05, hi + 0.05, size=3):
+            err = abs(box_plane_volume(n, s, L) - slice_volume(n, s, L))
+            worst = max(worst, err)
+    assert worst <= 1e-13 * vol
+
+
+def test_against_monte_carlo():
+    rng = np.random.default_rng(3)
+    L = L_TEST
+    vol = L[0] * L[1] * L[2]
+    N = 200_000
+    pts = rng.random((N, 3)) * L
+    for n in random_normals(rng, 60):
+        lo, hi = s_range(n, L)
+        s = rng.uniform(lo, hi)
+        p_hat = float(np.mean(pts @ n <= s))
+        v = box_plane_volume(n, s, L) / vol
+        sigma = math.sqrt(max(v * (1 - v), 1e-12) / N)
+        assert abs(p_hat - v) <= 5 * sigma + 1e-9
+
+
+def test_vertex_formula_where_well_conditioned():
+    rng = np.random.default_rng(4)
+    L = L_TEST
+    for _ in range(300):
+        n = rng.normal(size=3)
+        if np.min(np.abs(n)) < 0.2:
+            continue
+        lo, hi = s_range(n, L)
+        s = rng.uniform(lo, hi)
+        assert box_plane_volume(n, s, L) == pytest.approx(vertex_formula(n, s, L), abs=1e-12)
+
+
+def test_numpy_reference_matches_scalar():
+    rng = np.random.default_rng(5)
+    L = L_TEST
+    ns = np.array(random_normals(rng, 3000))
+    lo = np.minimum(ns * L, 0).sum(1)
+    hi = np.maximum(ns * L, 0).sum(1)
+    s = rng.uniform(lo - 0.1, hi + 0.1)
+    vec = box_plane_volume_np(ns, s, L)
+    scal = np.array([box_plane_volume(n, si, L) for n, si in zip(ns, s, strict=False)])
+    assert np.max(np.abs(vec - scal)) <= 1e-15
+    # the centred pitcher box too
+    vec = box_plane_volume_np(ns, s * 0.1, PITCHER_L, PITCHER_LO)
+    scal = np.array(
+        [box_plane_volume(n, si * 0.1, PITCHER_L, PITCHER_LO) for n, si in zip(ns, s, strict=False)]
+    )
+    assert np.max(np.abs(vec - scal)) <= 1e-18
+
+
+@pytest.mark.parametrize("eps", [1e-300, 1e-30, 1e-17, 1e-12, 1e-6])
+def test_tiny_component_sandwich(eps):
+    """Exactness for tiny components without perturbation: adding eps to n_k moves n.x by at
+    most eps L_k on the box, so V(n, s - eps L_k) <= V(n + eps e_k, s) <= V(n, s + eps L_k)."""
+    rng = np.random.default_rng(6)
+    L = L_TEST
+    for _ in range(300):
+        n = rng.normal(size=3)
+        k = rng.integers(3)
+        n[k] = 0.0
+        lo, hi = s_range(n, L)
+        s = rng.uniform(lo, hi)
+        m = n.copy()
+        m[k] = eps
+        v = box_plane_volume(m, s, L)
+        assert box_plane_volume(n, s - eps * L[k], L) - 1e-15 <= v
+        assert v <= box_plane_volume(n, s + eps * L[k], L) + 1e-15
+
+
+comp = st.one_of(
+    st.floats(-1.0, 1.0, allow_nan=False),
+    st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e-17, -1e-12, 1e-8, 1.0, -1.0]),
+)
+normals = st.tuples(comp, comp, comp).filter(lambda n: max(abs(v) for v in n) > 1e-3)
+lengths = st.tuples(*[st.floats(0.01, 10.0)] * 3)
+unit = st.floats(-0.2, 1.2)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(normals, lengths, unit)
+def test_prop_complement_symmetry(n, L, u):
+    lo, hi = s_range(n, L)
+    s = lo + u * (hi - lo)
+    vol = L[0] * L[1] * L[2]
+    tot = box_plane_volume(n, s, L) + box_plane_volume([-v for v in n], -s, L)
+    assert tot == pytest.approx(vol, rel=1e-12, abs=0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(normals, lengths, unit, unit)
+def test_prop_monotone_in_s(n, L, u1, u2):
+    lo, hi = s_range(n, L)
+    s1, s2 = sorted((lo + u1 * (hi - lo), lo + u2 * (hi - lo)))
+    vol = L[0] * L[1] * L[2]
+    v1, v2 = box_plane_volume(n, s1, L), box_plane_volume(n, s2, L)
+    assert 0.0 <= v1 <= v2 + 1e-14 * vol and v2 <= vol * (1 + 1e-15)
+
+
+@settings(max_examples=400, deadline=None)
+@given(normals, lengths, st.floats(0.0, 1.0))
+def test_prop_inverse_round_trip(n, L, frac):
+    vol = L[0] * L[1] * L[2]
+    V = frac * vol
+    s = box_plane_offset(n, V, L)
+    assert box_plane_volume(n, s, L) == pytest.approx(V, abs=1e-12 * vol)
+    lo, hi = s_range(n, L)
+    assert lo - 1e-12 * (hi - lo) <= s <= hi + 1e-12 * (hi - lo)
+
+
+@settings(max_examples=200, deadline=None)
+@given(normals, lengths, unit, st.floats(0.1, 10.0), st.permutations([0, 1, 2]))
+def test_prop_scale_and_permutation_invariance(n, L, u, k, perm):
+    lo, hi = s_range(n, L)
+    s = lo + u * (hi - lo)
+    v = box_plane_volume(n, s, L)
+    vol = L[0] * L[1] * L[2]
+    assert box_plane_volume([k * x for x in n], k * s, L) == pytest.approx(v, abs=1e-12 * vol)
+    assert box_plane_volume([n[i] for i in perm], s, [L[i] for i in perm]) == pytest.approx(
+        v, abs=1e-12 * vol
+    )
+
+
+def test_free_surface_height_holds_the_volume():
+    """World z_s from an arbitrary pose: the exact slice reference in the pitcher frame
+    (box shifted to the origin) recovers the volume."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        w, x, y, z = q
+        R = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        p = rng.normal(size=3)
+        V = rng.uniform(0, BOX_VOLUME)
+        zs = free_surface_height(V, R, p)
+        n = R[2]
+        s_shift = zs - p[2] - n @ np.array(PITCHER_LO)
+        assert slice_volume(tuple(n), s_shift, PITCHER_L) == pytest.approx(V, abs=1e-15)
+
+
+# ======================================================================= weir law
+def test_weir_pure_tilt_is_the_spec_formula():
+    for th in np.linspace(0.05, math.pi - 0.05, 25):
+        R = tilt_rotation(th, yaw=0.7)
+        z1, M, r, bmax = notch_geometry(R, np.zeros(3))
+        assert r == pytest.approx(0.0, abs=1e-17)
+        assert M == pytest.approx(D_NOTCH * math.sin(th), rel=1e-12)
+        assert bmax == pytest.approx(W_NOTCH, rel=1e-12)
+        for h in np.linspace(1e-5, 0.12, 40):
+            q, _ = weir_discharge(h, M, r, bmax)
+            spec = (
+                CD
+                * (2 / 3)
+                * W_NOTCH
+                * math.sqrt(2 * G)
+                * (h**1.5 - max(h - D_NOTCH * math.sin(th), 0.0) ** 1.5)
+            )
+            assert q == pytest.approx(spec, rel=1e-12)
+    assert weir_discharge(0.0, 0.04, 0.0, W_NOTCH) == (0.0, 0.0)
+    assert weir_discharge(-0.01, 0.04, 0.0, W_NOTCH) == (0.0, 0.0)
+
+
+def weir_numeric(R, h1, n_beta=4000):
+    """Q = Cd sqrt(2g) |n_h| w d int_0^1 int_0^1 sqrt((z_s - z(alpha, beta))_+) dalpha dbeta,
+    inner integral analytic, outer midpoint rule (independent of the ramp-sum formula)."""
+    r = np.asarray(R).ravel()
+    uz, vz = W_NOTCH * r[6], -D_NOTCH * r[7]
+    zmin = min(uz, 0) + min(vz, 0)
+    nh = math.hypot(r[6], r[7])
+    assert vz > 0  # spout edge (beta = 0) lowest; only beta < h1 / vz is wetted
+    bmax = min(1.0, h1 / vz)
+    beta = bmax * (np.arange(n_beta) + 0.5) / n_beta
+    c = h1 + zmin - beta * vz  # sqrt(c - uz alpha)
+    if abs(uz) < 1e-300:
+        inner = np.sqrt(np.clip(c, 0, None))
+    else:
+        F = lambda x: (2 / 3) * np.clip(x, 0, None) ** 1.5  # noqa: E731
+        inner = (F(c) - F(c - uz)) / uz
+    return CD * math.sqrt(2 * G) * nh * W_NOTCH * D_NOTCH * bmax * float(np.mean(inner))
+
+
+@pytest.mark.parametrize("th,roll", [(1.0, 0.3), (1.3, -0.6), (1.9, 0.9), (0.8, 1.2), (1.2, 1e-5)])
+def test_weir_rolled_matches_numerical_integration(th, roll):
+    R = tilt_rotation(th, roll=roll)
+    z1, M, r, bmax = notch_geometry(R, np.zeros(3))
+    for h in (0.3 * r, r, 0.5 * (r + M), M, M + r, 1.5 * (M + r), 0.002):
+        if h <= 0:
+            continue
+        q, _ = weir_discharge(h, M, r, bmax)
+        assert q == pytest.approx(weir_numeric(R, h), rel=2e-5)
+
+
+def test_weir_continuous_in_roll_and_across_the_series_switch():
+    th = 1.2
+    z1, M, r0, b0 = notch_geometry(tilt_rotation(th), np.zeros(3))
+    h = 0.02
+    q0, v0 = weir_discharge(h, M, r0, b0)
+    for roll in (1e-12, 1e-9, 1e-6):
+        _, M1, r1, b1 = notch_geometry(tilt_rotation(th, roll=roll), np.zeros(3))
+        q1, v1 = weir_discharge(h, M1, r1, b1)
+        assert abs(q1 - q0) <= 10 * roll * q0 + 1e-18
+        assert abs(v1 - v0) <= 10 * roll * v0 + 1e-15
+    # D_r G around r = 1e-3 x (series <-> direct): smooth to ~1e-12 relative
+    x = 0.01
+    rs = x * 1e-3 * (1 + np.linspace(-1e-6, 1e-6, 11))
+    vals = np.array([lq._dg25(x, r) for r in rs])
+    d = np.diff(vals)  # the true slope is ~ -G''/2; a branch jump would show in d
+    assert np.max(np.abs(d - np.median(d))) <= 1e-12 * vals[0]
+
+
+def test_yaw_and_translation_do_not_change_the_flow():
+    R0 = tilt_rotation(1.3, roll=0.2)
+    g0 = notch_geometry(R0, np.zeros(3))
+    zs0 = free_surface_height(4e-4, R0, np.zeros(3))
+    for yaw in (0.5, 2.0, -3.0):
+        R = tilt_rotation(1.3, yaw=yaw, roll=0.2)
+        p = np.array([0.3, -0.2, 0.7])
+        g1 = notch_geometry(R, p)
+        zs1 = free_surface_height(4e-4, R, p)
+        assert zs1 - g1[0] == pytest.approx(zs0 - g0[0], abs=1e-14)
+        assert g1[1:] == pytest.approx(g0[1:], rel=1e-12)
+
+
+# ============================================================= scripted test scene
+MUG_FLOOR = 0.3
+PIVOT = np.array([0.05, 0.0, MUG_FLOOR + H_MUG + 0.03])  # 1 cm outside the rim, 3 cm above
+PIVOT_IN_PITCHER = np.array([0.0, A_HALF + T_WALL, H_IN])
+
+
+def pose(theta, theta_dot, pivot=PIVOT):
+    """Pitcher turning about its pouring edge fixed at ``pivot``; spout toward the mug (-x)."""
+    R = tilt_rotation(theta)
+    p = pivot - R @ PIVOT_IN_PITCHER
+    w = np.array([0.0, -theta_dot, 0.0])  # d/dt of R_upright Rx(-theta)
+    return R, p, np.cross(w, p - pivot), w
+
+
+def profile(t, delta=0.0):
+    """0 -> 2.0 rad over 3 s, hold 2 s, back to 0 in 1 s, rest; (theta, theta_dot)."""
+    if t < 3.0:
+        th, thd = 2.0 * t / 3.0, 2.0 / 3.0
+    elif t < 5.0:
+        th, thd = 2.0, 0.0
+    elif t < 6.0:
+        th, thd = 2.0 * (6.0 - t), -2.0
+    else:
+        th, thd = 0.0, 0.0
+    return th + delta, thd
+
+
+def run_pour(fill, dt=0.002, T=7.0, delta=0.0, pivot=PIVOT, tau=0.0, record=False):
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
+    liq.reset(100.0 * fill)
+    hist = []
+    for k in range(int(round(T / dt))):
+        th, thd = profile(k * dt, delta)
+        liq.step(dt, *pose(th, thd, pivot))
+        if record:
+            hist.append((liq.left, liq.in_mug, liq.spilled, liq.flow_rate, liq.capture))
+    return liq, hist
+
+
+def test_tilt_rotation_matches_project_convention():
+    for th in (0.0, 0.7, 2.1):
+        c, s = math.cos(-th), math.sin(-th)
+        ry = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+        upright = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        assert np.allclose(tilt_rotation(th), ry @ upright, atol=1e-15)
+    # the spout goes down and toward -x
+    assert tilt_rotation(0.5)[:, 1] @ np.array([0, 0, 1.0]) < 0
+
+
+def test_angular_velocity_of_the_scripted_pose():
+    th, thd, h = 1.1, 0.7, 1e-6
+    R0, p0, v, w = pose(th, thd)
+    R1, p1, _, _ = pose(th + thd * h, thd)
+    Wm = (R1 - R0) / h @ R0.T  # skew(omega)
+    assert np.allclose([Wm[2, 1], Wm[0, 2], Wm[1, 0]], w, atol=1e-5)
+    assert np.allclose((p1 - p0) / h, v, atol=1e-5)
+
+
+@pytest.mark.parametrize("fill", [0.05, 0.5, 0.75, 1.0])
+def test_conservation_every_step(fill):
+    liq, hist = run_pour(fill, record=True)
+    init = 100.0 * fill
+    for left, mug, sp, _, _ in hist:
+        assert abs(left + mug + sp - init) <= 1e-9
+        assert left >= 0.0 and 0.0 <= mug <= 60.0 and sp >= 0.0
+
+
+def test_conservation_and_lip_in_random_3d_motion():
+    rng = np.random.default_rng(8)
+    for trial in range(3):
+        liq = PouringLiquid((0.02, -0.01), 0.25, tau=0.03 * trial)
+        liq.reset(float(rng.uniform(5, 100)))
+        A = rng.uniform(-1, 1, size=(6, 3))
+        dt = 0.003
+        prev = None
+        for k in range(2000):
+            t = k * dt
+            f = np.sin(np.array([0.7, 1.3, 2.1]) * t + A[0])
+            th = 1.2 + 0.9 * f[0]
+            R = tilt_rotation(th, yaw=0.6 * f[1], roll=0.5 * f[2])
+            p = np.array([0.1, 0.0, 0.5]) + 0.1 * np.sin(A[1] * t + A[2])
+            v = np.zeros(3) if prev is None else (p - prev) / dt
+            prev = p
+            liq.step(dt, R, p, v, np.zeros(3))
+            assert abs(liq.left + liq.in_mug + liq.spilled - liq.initial) <= 1e-9
+            z1 = notch_geometry(R, p)[0]
+            if liq.left > 0 and liq.stream_on:
+                # whatever left this step, the surface is not below the lip plane
+                assert free_surface_height(liq.left * UNIT_M3, R, p) >= z1 - 1e-12
+
+
+def test_the_mug_receives_the_pour():
+    liq, _ = run_pour(0.5)
+    assert liq.in_mug >= 45.0  # 50 poured; only the low-head dribble at start/end misses
+    assert liq.left == pytest.approx(0.0, abs=1e-9)
+
+
+def test_full_mug_overflows():
+    liq, _ = run_pour(1.0)
+    assert liq.in_mug == 60.0
+    assert liq.spilled == pytest.approx(100.0 - 60.0 - liq.left, abs=1e-9)
+    assert liq.spilled > 35.0
+    # a pre-filled mug
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    liq.reset(30.0, mug_units=55.0)
+    for k in range(3500):
+        liq.step(0.002, *pose(*profile(k * 0.002)))
+    assert liq.in_mug == 60.0 and liq.spilled >= 25.0 - 1e-9
+    assert liq.left + liq.in_mug + liq.spilled == pytest.approx(85.0, abs=1e-9)
+
+
+def test_pitcher_far_from_the_mug_spills_everything():
+    liq, _ = run_pour(0.6, pivot=PIVOT + np.array([0.0, 0.3, 0.0]))
+    assert liq.in_mug == 0.0
+    assert liq.spilled == pytest.approx(60.0 - liq.left, abs=1e-9)
+    assert liq.spilled > 59.0
+
+
+def test_smooth_in_the_tilt_profile():
+    base, _ = run_pour(0.5)
+    for delta in (1e-6, -1e-6):
+        pert, _ = run_pour(0.5, delta=delta)
+        assert abs(pert.in_mug - base.in_mug) <= 1e-3
+    # also with lag and a fuller pitcher
+    base, _ = run_pour(0.55, tau=0.05, dt=0.004)
+    pert, _ = run_pour(0.55, tau=0.05, dt=0.004, delta=1e-6)
+    assert base.in_mug < 60.0  # not hidden by the brim cap
+    assert abs(pert.in_mug - base.in_mug) <= 1e-3
+
+
+def test_bitwise_determinism():
+    a, ha = run_pour(0.8, record=True)
+    b, hb = run_pour(0.8, record=True)
+    assert ha == hb
+    assert (a.left, a.in_mug, a.spilled) == (b.left, b.in_mug, b.spilled)
+
+
+def test_jet_lands_on_the_brim_plane():
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    liq.reset(80.0)
+    R, p, v, w = pose(1.3, 0.5)
+    assert liq.step(0.002, R, p, v, w) > 0
+    o, u, t = liq.jet_origin, liq.jet_velocity, liq.landing_time
+    assert o[2] + u[2] * t - 0.5 * G * t * t == pytest.approx(liq.brim_z, abs=1e-12)
+    assert liq.landing_point[:2] == pytest.approx((o[0] + u[0] * t, o[1] + u[1] * t), abs=1e-15)
+    # origin = pouring edge (lateral centre), horizontal launch toward the mug (-x)
+    assert np.allclose(o, PIVOT, atol=1e-15)
+    assert u[0] < 0 and abs(u[1]) < 1e-15
+    pts = liq.stream_points(8)
+    assert pts.shape == (8, 3) and pts[-1, 2] == pytest.approx(liq.brim_z, abs=1e-12)
+    # the drawn lip is the notch's lowest point, the surface above it
+    assert liq.lip_point[2] == pytest.approx(notch_geometry(R, p)[0], abs=1e-15)
+    assert liq.free_surface_z > liq.lip_point[2]
+
+
+# ================================================================ drain to the lip
+K_WEIR = CD * (2 / 3) * W_NOTCH * math.sqrt(2 * G)
+A_MAX = 2 * A_HALF * math.hypot(2 * A_HALF, H_IN)  # largest horizontal section of the box
+
+
+@pytest.mark.parametrize("tau,dt", [(0.0, 0.004), (0.1, 0.004), (0.0, 0.05), (0.2, 0.02)])
+def test_held_tilt_drains_to_the_lip_plane_and_stops(tau, dt):
+    """Bound: while h <= d_eff, Q = k h^{3/2} and each step lowers h by >= Q dt / A_max;
+    by convexity of h^{-1/2} that gives h(T) <= (2 A_max / (k (T - t1)))^2 (tau = 0)."""
+    th = 1.2
+    R, p, _, _ = pose(th, 0.0)
+    z_lip, M, _, _ = notch_geometry(R, p)
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
+    liq.reset(80.0)
+    T = 30.0
+    n = int(round(T / dt))
+    t1 = None
+    heads = []
+    for k in range(n):
+        liq.step(dt, R, p)
+        h = free_surface_height(liq.left * UNIT_M3, R, p) - z_lip
+        heads.append(h)
+        assert h >= -1e-12  # never below the lip plane
+        if t1 is None and h <= M:
+            t1 = (k + 1) * dt
+    heads = np.array(heads)
+    assert np.all(np.diff(heads) <= 1e-12)  # the head only falls
+    h_end = heads[-1]
+    if tau == 0.0:
+        assert h_end <= (2 * A_MAX / (K_WEIR * (T - t1))) ** 2
+    assert h_end <= 1e-3
+    # it stops at the lip plane: volume below the lip plane is never drawn
+    v_lip = box_plane_volume(R[2], z_lip - p[2], PITCHER_L, PITCHER_LO) / UNIT_M3
+    assert liq.left >= v_lip - 1e-9
+    left = liq.left
+    for _ in range(int(5.0 / dt)):
+        liq.step(dt, R, p)
+    assert left - liq.left <= A_MAX * max(h_end, 0.0) / UNIT_M3 + 1e-12
+    # tilting back a little: no flow at all
+    R2, p2, _, _ = pose(th - 0.05, 0.0)
+    for _ in range(20):
+        liq.step(dt, R2, p2)
+    assert liq.flow_rate == 0.0 and not liq.stream_on  # lag included: nothing above the lip
+
+
+def test_held_tilt_past_90_degrees_empties_in_finite_time():
+    R, p, _, _ = pose(2.0, 0.0)
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    liq.reset(40.0)
+    for _ in range(2500):
+        liq.step(0.004, R, p)
+        assert liq.left >= 0.0
+    assert liq.left == 0.0
+
+
+def test_flow_start_tilt():
+    fills = np.linspace(0.05, 1.0, 40)
+    th = np.array([flow_start_tilt(f) for f in fills])
+    assert np.all(np.diff(th) < 0)  # fuller pitcher: smaller tilt
+    for f, t in zip(fills, th, strict=False):
+        R = tilt_rotation(t)
+        z_lip = notch_geometry(R, np.zeros(3))[0]
+        # the general box-plane volume agrees with the closed form
+        v = box_plane_volume(R[2], z_lip, PITCHER_L, PITCHER_LO)
+        assert v == pytest.approx(100 * f * UNIT_M3, rel=1e-12)
+        # and the simulation: no flow just below, flow just above
+        for dth, flows in ((-1e-4, False), (1e-3, True)):
+            Rk, pk, _, _ = pose(t + dth, 0.0)
+            liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+            liq.reset(100 * f)
+            assert (liq.step(0.002, Rk, pk) > 0) == flows
+    assert flow_start_tilt(1.0) == pytest.approx(
+        math.atan((BOX_VOLUME - 100 * UNIT_M3) / (4 * A_HALF**3))
+    )
+
+
+def test_flow_starts_earlier_when_fuller_in_the_scripted_pour():
+    starts = []
+    for fill in (0.2, 0.5, 0.9):
+        liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+        liq.reset(100 * fill)
+        for k in range(2000):
+            th, thd = profile(k * 0.002)
+            if liq.step(0.002, *pose(th, thd)) > 0:
+                starts.append(th)
+                break
+    assert starts[0] > starts[1] > starts[2]
+
+
+def test_lag_delays_but_conserves():
+    fast, hf = run_pour(0.5, record=True)
+    slow, hs = run_pour(0.5, tau=0.2, record=True)
+    kf = next(i for i, h in enumerate(hf) if h[3] > 10.0)
+    ks = next(i for i, h in enumerate(hs) if h[3] > 10.0)
+    assert ks > kf
+    assert slow.left + slow.in_mug + slow.spilled == pytest.approx(50.0, abs=1e-9)
+
+
+def test_units_helpers_and_reset_checks():
+    assert lq.volume_units(lq.units_volume(37.5)) == pytest.approx(37.5, rel=1e-15)
+    assert lq.units_volume(60.0) == pytest.approx(lq.V_BRIM, rel=1e-15)
+    assert BOX_VOLUME / UNIT_M3 == pytest.approx(168.45, abs=0.01)
+    liq = PouringLiquid()
+    with pytest.raises(ValueError):
+        liq.reset(200.0)
+    with pytest.raises(ValueError):
+        flow_start_tilt(2.0)

@@ -1,0 +1,84 @@
+"""The liquid pouring worlds (``lfd/PandaPouring{1,2,3}D-v1``) and their teacher.
+
+The liquid model itself is tested in ``test_liquid.py``; these tests check it inside the
+environments: determinism, conservation at every physics step, a stream that misses the
+mug, and the teacher's accuracy and smoothness (``scripts/liquid_oracle_report.py``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lfd_envs import execute
+from lfd_envs.records import Trajectory
+from tests._scripts import run_script
+
+TIME = np.linspace(0.0, 6.0, 100)
+TILT = np.interp(TIME, [0.0, 1.5, 3.5, 4.5, 6.0], [0.0, 1.9, 2.2, 1.0, 0.5])
+
+
+def test_a_movement_repeats_bit_for_bit() -> None:
+    env = gym.make("lfd/PandaPouring2D-v1")
+    movement = Trajectory(TIME, TILT, ("tilt",))
+    first = execute(env, movement, context=[0.8, 0.5], seed=0)
+    second = execute(env, movement, context=[0.8, 0.5], seed=3)
+    np.testing.assert_array_equal(first.trajectory.values, second.trajectory.values)
+    assert first.task_cost == second.task_cost and first.info == second.info
+    assert first.info["liquid_in_mug"] > 10  # the movement pours
+
+
+def test_the_liquid_is_conserved_at_every_physics_step() -> None:
+    env = gym.make("lfd/PandaPouring1D-v1")
+    liquid = env.unwrapped.task.liquid
+    step, gaps = liquid.step, []
+
+    def checked(*args, **kwargs):
+        poured = step(*args, **kwargs)
+        gaps.append(abs(liquid.left + liquid.in_mug + liquid.spilled - liquid.initial))
+        return poured
+
+    liquid.step = checked
+    rollout = execute(env, Trajectory(TIME, TILT, ("tilt",)), context=[1.0], seed=0)
+    assert len(gaps) == round(7.0 / env.unwrapped.task.physics_dt)  # every physics step
+    assert max(gaps) <= 1e-9
+    assert rollout.info["liquid_in_mug"] > 10
+
+
+def test_a_pitcher_held_away_from_the_mug_spills_everything() -> None:
+    env = gym.make("lfd/PandaPouring3D-v1")
+    task = env.unwrapped.task
+    env.reset(options={"context": [0.8, 0.5, 0.5]})
+    start = task.start_movement()
+    away = start + np.array([0.25, 0.0, 0.0, 0.0, 0.0, 0.0])  # 25 cm beyond the mug
+    poured = away + np.array([0.0, 0.0, 0.0, 0.0, -2.4, 0.0])
+    values = np.array([start, away, poured, poured])
+    movement = Trajectory(np.array([0.0, 1.5, 3.5, 6.0]), values, task.movement_columns)
+    rollout = execute(env, movement, context=[0.8, 0.5, 0.5], seed=0)
+    info = rollout.info
+    assert info["liquid_in_mug"] == 0.0
+    assert info["liquid_spilled"] > 0.9 * (info["liquid_initial"] - info["liquid_left"]) > 20
+    assert rollout.task_cost == pytest.approx(50 * 0.5)
+
+
+def test_the_teacher_pours_within_half_a_unit_and_its_replay_is_smooth(tmp_path: Path) -> None:
+    """The quick report: 20 demonstrations over the three worlds (6 + 9 + 5 contexts).
+
+    On the feasible contexts every pour ends within 0.5 unit of its target; the open-loop
+    replay of the recorded movement (100 samples) costs within 0.5 unit of the
+    demonstration (median) and 1.5 (max); 1e-6 perturbations of the replayed movements
+    change their costs by at most 1e-3 unit. The full report checks 114 contexts.
+    """
+    run_script("liquid_oracle_report.py", "--quick", "--out", str(tmp_path))
+    worlds = json.loads((tmp_path / "liquid_oracle.json").read_text())["worlds"]
+    assert sum(world["n"] for world in worlds.values()) == 20
+    for world in worlds.values():
+        assert world["unstable"] == 0 and world["feasible"] >= 2
+        assert world["within_half_unit"] == 1.0
+        assert world["replay_difference_median"] <= 0.5
+        assert world["replay_difference_max"] <= 1.5
+        assert world["perturbation_change_max"] <= 1e-3
