@@ -503,6 +503,16 @@ def make_panda_spec(
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
+    # A sky: a light gradient instead of black above the horizon (visual only).
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.62, 0.72, 0.86],
+        rgb2=[0.95, 0.96, 0.98],
+        width=256,
+        height=256,
+    )
     spec.worldbody.add_light(
         name="top", pos=[0.5, 0.0, 2.5], dir=[0.0, 0.0, -1.0], diffuse=[0.7, 0.7, 0.7]
     )

@@ -46,6 +46,9 @@ def test_gymnasium_env_checker_passes_without_warnings(env_id: str) -> None:
     headless = not display_available()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        # Gymnasium's own notice that a newer version (v1) of a v0 id exists: the pouring
+        # v0 worlds are kept on purpose (the thesis's granular pour).
+        warnings.filterwarnings("ignore", message=".*is out of date.*", category=DeprecationWarning)
         check_env(env.unwrapped, skip_render_check=headless)
         if headless:
             for mode in ("rgb_array", "depth_array"):
@@ -202,3 +205,25 @@ def test_movements_beyond_the_declared_bounds_name_the_column(env_id: str) -> No
         execute(env, movement, seed=0)
     with pytest.raises(TypeError, match="trajectory must be a Trajectory"):
         execute(env, values, seed=0)
+
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_an_episode_depends_only_on_its_own_reset(env_id: str) -> None:
+    """The same reset after another episode gives a bit-identical episode."""
+    space = gym.make(env_id).unwrapped.context_space
+    first, other = space.low + 0.3 * (space.high - space.low), space.high
+
+    def episode(env: gym.Env, context: np.ndarray) -> list[np.ndarray]:
+        observation, _ = env.reset(seed=1, options={"context": context})
+        env.action_space.seed(0)
+        out = [observation]
+        for _ in range(6):
+            out.append(env.step(env.action_space.sample())[0])
+        return out
+
+    fresh = episode(gym.make(env_id), first)
+    env = gym.make(env_id)
+    episode(env, other)
+    again = episode(env, first)
+    for a, b in zip(fresh, again, strict=True):
+        np.testing.assert_array_equal(a, b)

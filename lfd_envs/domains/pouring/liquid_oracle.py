@@ -14,7 +14,9 @@ period it
    the mug plus those that would still leave *if it tilted back now* reach the target.
    What still drains is computable: a copy of the liquid is stepped (4 ms) along that
    tilt-back from the pitcher's measured pose, the stream landing in the mug or not,
-   plus what flows during the coming control period, before the tilt back begins;
+   plus what flows during the coming control period, before the tilt back begins (the
+   arm's lag behind the commanded tilt-back is one measured constant,
+   :attr:`_LiquidPourer.PREDICTED_BACK_RATE`);
 4. stops pouring at 5.7 s in any case; when the pitcher holds too little for the target
    (an infeasible context), it pours everything it can.
 
@@ -93,6 +95,11 @@ class _LiquidPourer:
     FLOW_GAIN = 1.5  # (1/s) desired flow per unit still to pour
     MIN_FLOW, MAX_FLOW = 3.0, 25.0  # (units/s)
     BACK_RATE = 2.5  # (rad/s) when tilting back (about joint 7's limit)
+    #: (rad/s) the tilt-back rate the stop rule predicts the drain with. The arm follows
+    #: the commanded 2.5 rad/s with the impedance controller's lag; predicting with 2.5
+    #: left the pours 0.24 unit over their targets on average (36 demonstrations, 1D and
+    #: 2D, max 0.68), with 1.0 rad/s 0.00 on average, all within 0.49 (measured).
+    PREDICTED_BACK_RATE = 1.0
     BACK_MARGIN = 0.3  # (rad) below the flow-start tilt: nothing leaves there
     APPROACH_MARGIN = 0.15  # (rad) before the flow-start tilt, where tilting slows
     DEADLINE = 5.7  # (s) no pouring after this
@@ -147,7 +154,7 @@ class _LiquidPourer:
                 origin, rotation = cast(PouringPhysics, env.physics).pitcher_frame()
                 measured = measured_tilt(rotation)
                 extra = drain_after_tilt_back(liquid, rotation, origin, measured, stop,
-                                              self.BACK_RATE)  # fmt: skip
+                                              self.PREDICTED_BACK_RATE)  # fmt: skip
                 # The tilt back starts at the end of the coming period: what flows
                 # meanwhile (at the current rate) is poured too.
                 if liquid.in_mug + liquid.flow_rate * liquid.capture * dt + extra >= target:

@@ -181,6 +181,7 @@ class PouringTask(Task):
     episode_duration = MOVEMENT_DURATION + SETTLE_DURATION
     controller = "task"
     worst_cost = float(MUG_FULL)
+    default_camera = "pour_view"  # the mug in front of the pitcher (the robot's "front" hid it)
 
     def __init__(self, context_dims: int = 1, *, ball_settings: BallSettings | None = None) -> None:
         if context_dims not in CONFIGS:
@@ -209,8 +210,8 @@ class PouringTask(Task):
         self._base_pose = np.zeros(6)
         self._previous_error = 0.0
         self._context_values = np.zeros(self.config.context_dims)
-        self._start_q: NDArray[np.float64] | None = None
-        self._settle_cache: dict[int, NDArray[np.float64]] = {}
+        self._start_q: dict[float, NDArray[np.float64]] = {}
+        self._settle_cache: dict[tuple[int, float], NDArray[np.float64]] = {}
         self._counted: tuple[float, dict[str, int]] | None = None
 
     # --------------------------------------------------------- episode state
@@ -358,6 +359,8 @@ class PouringTask(Task):
         model.geom_contype[pouring.ball_geoms] = np.where(active, BALL_CONTYPE, 0)
         model.geom_conaffinity[pouring.ball_geoms] = np.where(active, BALL_CONAFFINITY, 0)
         model.body_gravcomp[pouring.ball_bodies] = np.where(active, 0.0, 1.0)
+        # Parked balls are invisible (they wait behind the robot, out of every contact).
+        model.geom_rgba[pouring.ball_geoms, 3] = np.where(active, 1.0, 0.0)
         pouring.forward()
         local = self._settled_balls(pouring, self._n_balls)
         origin, rotation = pouring.pitcher_frame()
@@ -371,21 +374,34 @@ class PouringTask(Task):
         self._base_pose = self.start_movement()
 
     def _settled_balls(self, physics: PouringPhysics, n_balls: int) -> NDArray[np.float64]:
-        """:func:`settled_ball_positions`, cached per ball count."""
-        cached = self._settle_cache.get(n_balls)
+        """:func:`settled_ball_positions`, cached per ball count and grasp height.
+
+        The settling is simulated in the episode's own scene (the pitcher where this
+        grasp puts it), so a cache keyed by the ball count alone made an episode depend on
+        the grasp of the first episode with that count (3D); keyed by both, an episode
+        depends on its own reset only.
+        """
+        key = (n_balls, self._grasp)
+        cached = self._settle_cache.get(key)
         if cached is None:
-            cached = self._settle_cache[n_balls] = settled_ball_positions(physics, n_balls)
+            cached = self._settle_cache[key] = settled_ball_positions(physics, n_balls)
         return cached
 
     def _start_configuration(self, model: mujoco.MjModel) -> NDArray[np.float64]:
-        """Joint angles of the start pose (IK, computed once per task)."""
-        if self._start_q is None:
+        """Joint angles of the start pose (IK), computed once per grasp height.
+
+        The IK runs on the episode's model (the pitcher where the grasp puts it): cached
+        once per task, the start depended in its last bits on the first episode's grasp,
+        which the chaotic balls amplify (3D: 18 or 16 balls for one pour, measured).
+        """
+        cached = self._start_q.get(self._grasp)
+        if cached is None:
             tcp, hand_rotation = self.start_hand_pose()
             solution = solve_ik(model, tcp, mat_to_quat(hand_rotation), q_init=_POUR_POSTURE)
             if not solution.success:
                 raise RuntimeError(f"no IK solution for the pouring start pose {tcp.tolist()}")
-            self._start_q = solution.qpos
-        return self._start_q.copy()
+            cached = self._start_q[self._grasp] = solution.qpos
+        return cached.copy()
 
     # -------------------------------------------------------------------- loop
     def controller_settings(self) -> ControllerSettings:  # noqa: D102

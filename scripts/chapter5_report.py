@@ -1,0 +1,66 @@
+"""Tables of the chapter-5 figures from their experiment summaries (``lfd run fig-5.x``).
+
+    python scripts/chapter5_report.py [--results lfd-output] [--out lfd-output]
+
+For each of Figs. 5.4, 5.5, 5.6 and 5.8 found under ``--results``: per method the median
+task cost (m) on the 5 x 5 goals at each evaluation point (iterations 0, 5, 10, 15, 20)
+and on the 10 x 10 grid after the last one, and every claim with its one-sided
+Mann-Whitney and paired Wilcoxon p-values. Writes ``<out>/chapter5_report.md``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from _common import output_dir, script_parser
+
+from lfd_agents.plotting import markdown_table, write_markdown
+
+FIGURES = ("5.4", "5.5", "5.6", "5.8")
+
+
+def tables(summary: dict[str, Any]) -> str:
+    """The cost and claim tables of one figure's summary."""
+    rows = []
+    for label, entry in summary["summary"].items():
+        costs = dict(zip(entry["eval_at"], entry["median"], strict=True))
+        cells = [f"{costs[k]:.3f}" if k in costs else "" for k in (0, 5, 10, 15, 20)]
+        fine = entry.get("fine_grid_median")
+        rows.append(
+            [label, len(entry.get("seeds", [])), *cells, "" if fine is None else f"{fine:.3f}"]
+        )
+    header = ["method", "seeds", "@0", "@5", "@10", "@15", "@20", "10 x 10 @last"]
+    text = markdown_table(header, rows)
+    claims = [
+        [c["claim"], f"{c['median_a']:.3f}", f"{c['median_b']:.3f}", f"{c['p_value']:.2g}",
+         f"{c['p_wilcoxon']:.2g}", "yes" if c["significant"] else "no"]
+        for c in summary.get("claims", [])
+    ]  # fmt: skip
+    if claims:
+        header = ["claim", "median a", "median b", "p Mann-Whitney", "p Wilcoxon", "holds (MW)"]
+        text += "\n" + markdown_table(header, claims)
+    return text
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = script_parser(__doc__, out="lfd-output", quick=None, jobs=None, seed=None)
+    parser.add_argument("--results", default="lfd-output", help="folder of the experiments")
+    args = parser.parse_args(argv)
+    parts, found = [], {}
+    for figure in FIGURES:
+        path = Path(args.results) / f"fig-{figure}" / "summary.json"
+        if not path.exists():
+            continue
+        summary = json.loads(path.read_text())
+        found[figure] = str(path)
+        parts.append(f"### Fig. {figure}\n\n" + tables(summary))
+    text = "\n".join(parts)
+    write_markdown(output_dir(args.out) / "chapter5_report.md", text, quick=False)
+    print(text)
+    return {"figures": found}
+
+
+if __name__ == "__main__":
+    main()
