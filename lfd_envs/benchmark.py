@@ -155,9 +155,9 @@ def throwing_evaluation(quick: bool) -> dict[str, Any]:
     return out
 
 
-def pouring_episode() -> dict[str, float]:
-    """Real-time factor of a 7-s pour (a tilt ramp) with a full pitcher on v0."""
-    env = gym.make("lfd/PandaPouring1D-v0")
+def pouring_episode(version: int = 0) -> dict[str, float]:
+    """Real-time factor of a 7-s pour (a tilt ramp) with a full pitcher on v0 or v1."""
+    env = gym.make(f"lfd/PandaPouring1D-v{version}")
     time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
     tilt = np.interp(time_axis, [0.0, 5.0, 6.0], [0.0, 2.4, 2.4])[:, None]
     movement = Trajectory(time_axis, tilt, ("tilt",))
@@ -222,6 +222,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         }
     results["throwing_evaluation"] = throwing_evaluation(args.quick)
     results["pouring_v0_full_pitcher"] = pouring_episode()
+    if "lfd/PandaPouring1D-v1" in gym.registry:  # the liquid world (not in older checkouts)
+        results["pouring_v1_full_pitcher"] = pouring_episode(1)
     results["versions"] = {"numpy": np.__version__, "mujoco": mujoco.__version__}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -251,6 +253,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(line)
     pour = results["pouring_v0_full_pitcher"]
     print(f"pouring v0, full pitcher, 7-s episode: real-time factor {pour['real_time_factor']:.2f}")
+    if "pouring_v1_full_pitcher" in results:
+        pour = results["pouring_v1_full_pitcher"]
+        print(
+            f"pouring v1 (liquid), full pitcher, 7-s episode: real-time factor "
+            f"{pour['real_time_factor']:.2f}"
+        )
     return results
 
 

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from lfd_envs.control.reference import Reference, minimum_jerk
 from lfd_envs.domains.pouring.liquid import PouringLiquid, flow_start_tilt
 from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
-from lfd_envs.domains.pouring.oracle import TeleoperationVariability
+from lfd_envs.domains.pouring.oracle import CommandStream, TeleoperationVariability
 from lfd_envs.domains.pouring.physics import PouringPhysics
 from lfd_envs.domains.pouring.scene import (
     MAX_TILT,
@@ -49,7 +49,7 @@ from lfd_envs.domains.pouring.scene import (
 )
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.execution import execute
-from lfd_envs.records import Demonstration, Trajectory
+from lfd_envs.records import Demonstration
 from lfd_envs.rotations import rotation_y
 
 
@@ -87,8 +87,10 @@ def drain_after_tilt_back(
     return ghost.in_mug - start
 
 
-class _LiquidPourer:
+class _LiquidPourer(CommandStream):
     """The closed-loop policy of one demonstration (see the module docstring)."""
+
+    task: LiquidPouringTask
 
     FAST_RATE = 2.0  # (rad/s) until just before the flow starts
     SLOW_RATE = 0.5  # (rad/s) while the flow is below the desired flow
@@ -170,19 +172,6 @@ class _LiquidPourer:
         self.step += 1
         return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
 
-    def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
-        reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
-        if not self.commands:
-            self.commands.append((t0, np.array(self.last_values, dtype=np.float64)))
-        self.commands.append((t1, np.array(values, dtype=np.float64)))
-        self.last_values = values
-        return reference
-
-    def commanded(self, columns: tuple[str, ...]) -> Trajectory:
-        """The command stream: movement values at every control time stamp."""
-        times = np.array([t for t, _ in self.commands])
-        return Trajectory(times, np.array([v for _, v in self.commands]), columns)
-
 
 class LiquidPouringOracle:
     """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v1``.
@@ -215,14 +204,7 @@ class LiquidPouringOracle:
             var = self.variability
             speed = float(rng.uniform(*var.speed_range))
             n = int(round(base.episode_duration / task.control_dt)) + 2
-            time = task.control_dt * np.arange(n)
-            frequencies = rng.uniform(*var.tremor_band, 6)
-            phases = rng.uniform(0.0, 2 * np.pi, 6)
-            tremor = (
-                var.tremor
-                / np.sqrt(3.0)
-                * np.sin(2 * np.pi * np.outer(time, frequencies) + phases).sum(axis=1)
-            )
+            tremor = var.tremor_series(rng, task.control_dt * np.arange(n))
         box: dict[str, _LiquidPourer] = {}
 
         def policy(env: LfdEnv) -> Reference:

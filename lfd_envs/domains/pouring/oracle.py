@@ -65,8 +65,47 @@ class TeleoperationVariability:
     tremor: float = 0.01  # (rad) RMS
     tremor_band: tuple[float, float] = (3.0, 6.0)  # (Hz)
 
+    def tremor_series(self, rng: np.random.Generator, time: ArrayLike) -> NDArray[np.float64]:
+        """A tremor at ``time`` (s), :attr:`tremor` RMS.
 
-class _Pourer:
+        Six unit sinusoids of random frequencies in the band and random phases, scaled
+        by ``tremor / sqrt(3)`` (their mean square is 3).
+        """
+        frequencies = rng.uniform(*self.tremor_band, 6)
+        phases = rng.uniform(0.0, 2 * np.pi, 6)
+        waves = np.sin(
+            2 * np.pi * np.outer(np.asarray(time, dtype=np.float64), frequencies) + phases
+        )
+        return np.asarray(self.tremor / np.sqrt(3.0) * waves.sum(axis=1))
+
+
+class CommandStream:
+    """What a closed-loop teacher commanded, one control period's segment at a time.
+
+    Subclasses set ``task``, ``last_values`` (the movement values at the start) and an
+    empty ``commands`` list, and call :meth:`_segment` once per period;
+    :meth:`commanded` is then the command stream.
+    """
+
+    task: PouringTask
+    last_values: NDArray[np.float64]
+    commands: list[tuple[float, NDArray[np.float64]]]
+
+    def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
+        reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
+        if not self.commands:
+            self.commands.append((t0, np.array(self.last_values, dtype=np.float64)))
+        self.commands.append((t1, np.array(values, dtype=np.float64)))
+        self.last_values = values
+        return reference
+
+    def commanded(self, columns: tuple[str, ...]) -> Trajectory:
+        """The command stream so far: movement values at every control time stamp."""
+        times = np.array([t for t, _ in self.commands])
+        return Trajectory(times, np.array([v for _, v in self.commands]), columns)
+
+
+class _Pourer(CommandStream):
     """The closed-loop policy of one demonstration (see the module docstring)."""
 
     FAST_RATE = 2.0  # (rad/s) until the first ball leaves
@@ -215,19 +254,6 @@ class _Pourer:
         self.step += 1
         return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
 
-    def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
-        reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
-        if not self.commands:
-            self.commands.append((t0, np.array(self.last_values, dtype=np.float64)))
-        self.commands.append((t1, np.array(values, dtype=np.float64)))
-        self.last_values = values
-        return reference
-
-    def commanded(self, columns: tuple[str, ...]) -> Trajectory:
-        """The command stream so far: movement values at every control time stamp."""
-        times = np.array([t for t, _ in self.commands])
-        return Trajectory(times, np.array([v for _, v in self.commands]), columns)
-
 
 class PouringOracle:
     """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v0``.
@@ -271,15 +297,7 @@ class PouringOracle:
             # Teleoperators stop a little early rather than overfill, then top up.
             lead = self.lead + int(rng.integers(0, var.lead_jitter + 1))
             n = int(round(base.episode_duration / task.control_dt)) + 2
-            time = task.control_dt * np.arange(n)
-            frequencies = rng.uniform(*var.tremor_band, 6)
-            phases = rng.uniform(0.0, 2 * np.pi, 6)
-            # Six unit sinusoids have a mean square of 3.
-            tremor = (
-                var.tremor
-                / np.sqrt(3.0)
-                * np.sin(2 * np.pi * np.outer(time, frequencies) + phases).sum(axis=1)
-            )
+            tremor = var.tremor_series(rng, task.control_dt * np.arange(n))
         pourer_box: dict[str, _Pourer] = {}
 
         def policy(env: LfdEnv) -> Reference:
