@@ -1,6 +1,6 @@
 """Whether chapter 3's and chapter 4's RBF bases reconstruct their data, for both margins.
 
-    python scripts/basis_reconstruction.py [--out lfd-output] [--jobs 2]
+    python scripts/basis_reconstruction.py [--quick] [--out lfd-output] [--jobs 2]
 
 * Chapter 3, Fig. 3.3: the 20-RBF ProMP of the point-to-point toy (20 demonstrations of
   100 samples), ridge weights rebuilt: RMSE and largest error, relative to the
@@ -8,7 +8,8 @@
   ``margin="widths"`` (the default) and ``margin="literal"``.
 * Chapter 4: the 20 evenly spread RBFs of :class:`lfd_agents.BayesianProMP` (centres
   on ``0 .. T-1``, not affected by the margin) on the quick 1D and 2D pouring databases'
-  tilt movements, and, for comparison, the same number of RBFs with either margin.
+  tilt movements (``--quick``: 1D only), and, for comparison, the same number of RBFs
+  with either margin.
 
 Writes ``<out>/basis_reconstruction.json``.
 """
@@ -39,7 +40,7 @@ def errors(phi: np.ndarray, data: np.ndarray) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="lfd-output", quick=None, seed=None, jobs=2)
+    parser = script_parser(__doc__, out="lfd-output", seed=None, jobs=2)
     args = parser.parse_args(argv)
     toy = toy_demonstrations(20, 100, random_state=0)
     results: dict[str, Any] = {
@@ -48,7 +49,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             for margin in ("widths", "literal")
         }
     }
-    for dims in (1, 2):
+    for dims in (1,) if args.quick else (1, 2):
         file = ensure_database(
             f"pouring{dims}d", quick=True, folder=Path(args.out) / "databases", n_jobs=args.jobs
         )

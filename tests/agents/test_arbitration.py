@@ -256,3 +256,34 @@ def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
         np.hypot(*(np.asarray(info["final_position"][:2]) - [1.1, 0.1]))
     )
     assert np.isfinite(info["landing_position"]).all()
+
+
+def test_chapter5_report_tables_from_a_summary(tmp_path: Path) -> None:
+    folder = tmp_path / "fig-5.5"
+    folder.mkdir()
+    summary = {
+        "summary": {
+            "10 random demos": {"eval_at": [0], "median": [0.13], "seeds": [0, 1]},
+            "active IM from 10": {
+                "eval_at": [0, 5, 10, 15, 20],
+                "median": [0.13, 0.11, 0.1, 0.1, 0.1],
+                "seeds": [0, 1],
+                "fine_grid_median": 0.09,
+            },
+        },
+        "claims": [
+            {
+                "claim": "a < b",
+                "median_a": 0.1,
+                "median_b": 0.13,
+                "p_value": 0.01,
+                "p_wilcoxon": 0.02,
+                "significant": True,
+            }
+        ],  # fmt: skip
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+    out = run_script("chapter5_report.py", "--results", str(tmp_path), "--out", str(tmp_path))
+    assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out.stdout
+    assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out.stdout
+    assert (tmp_path / "chapter5_report.md").exists()

@@ -75,3 +75,13 @@ def test_the_reported_cases_get_clear_messages() -> None:
     for call, error, message in expected:
         with pytest.raises(error, match=message):
             call()
+
+
+def test_fuzz_report_script(tmp_path) -> None:
+    import json
+
+    from tests._scripts import run_script
+
+    run_script("fuzz_report.py", "--examples", "3", "--out", str(tmp_path))
+    summary = json.loads((tmp_path / "fuzz" / "summary.json").read_text())
+    assert summary["total"]["tried"] == 3 * len(AREAS) and summary["total"]["other"] == 0
