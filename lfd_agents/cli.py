@@ -44,7 +44,7 @@ PUBLISHED = Path("docs") / "results"
 def _demo(args: argparse.Namespace) -> dict[str, Any]:
     out = Path(args.out) / "demo"
     print(
-        "Active imitation on lfd/PandaThrowing-v0: the scripted oracle demonstrates 2 random "
+        "Active imitation on lfd/PandaThrowing-v1: the scripted oracle demonstrates 2 random "
         f"goals, then the learner requests {args.requests} goals where it is least sure; after "
         "each request its movements are executed at the test goals.",
         flush=True,
@@ -205,7 +205,7 @@ def parser() -> argparse.ArgumentParser:
     export = commands.add_parser(
         "export-minari", help="oracle demonstrations as a Minari dataset", formatter_class=defaults
     )
-    export.add_argument("--task", required=True, help="env id, e.g. lfd/PandaThrowing-v0")
+    export.add_argument("--task", required=True, help="env id, e.g. lfd/PandaThrowing-v1")
     export.add_argument("--episodes", type=int, default=10)
     export.add_argument("--dataset-id", default=None, help="default lfd/<EnvName>/oracle-v<N>")
     export.add_argument("--seed", type=int, default=0)

@@ -118,7 +118,7 @@ def interleaved(blocks: dict[str, Block], seconds: float, rounds: int) -> dict[s
 
 def throwing_evaluation(quick: bool) -> dict[str, Any]:
     """Wall time of the 25-goal evaluation, sequential and threaded where available."""
-    env = gym.make("lfd/PandaThrowing-v0")
+    env = gym.make("lfd/PandaThrowing-v1")
     base: Any = env.unwrapped
     oracle = base.oracle
     space = base.context_space

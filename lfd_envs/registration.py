@@ -30,7 +30,7 @@ ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
     ("PandaPouring2D-v1", "lfd_envs.domains.pouring:make_liquid_pouring_2d", {}, 175),
     ("PandaPouring3D-v1", "lfd_envs.domains.pouring:make_liquid_pouring_3d", {}, 175),
     # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
-    ("PandaThrowing-v0", "lfd_envs.domains.throwing:make_throwing", {}, 1200),
+    ("PandaThrowing-v1", "lfd_envs.domains.throwing:make_throwing", {}, 1200),
 )
 
 

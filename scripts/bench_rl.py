@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ids = list(lfd_envs.registered_ids())
     seconds, repeats = (0.5, 1) if args.quick else (args.seconds, args.repeats)
     if args.quick:
-        ids = ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v0"]
+        ids = ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v1"]
     results = {env_id: bench(env_id, seconds, repeats) for env_id in ids}
     payload = {"seconds": seconds, "repeats": repeats, "target_overhead": 0.30, "envs": results}
     write_json(Path(args.out), payload, quiet=True)

@@ -59,7 +59,7 @@ def reconstructions(trajectories: np.ndarray, margin: str) -> np.ndarray:
 
 def _execute(time: np.ndarray, movements: np.ndarray, goals: np.ndarray) -> list[dict]:
     """Worker: execute each movement at its goal; final position and cost."""
-    env = gym.make("lfd/PandaThrowing-v0")
+    env = gym.make("lfd/PandaThrowing-v1")
     out = []
     for movement, goal in zip(movements, goals, strict=True):
         rollout = execute(env, Trajectory(time, movement, JOINT_COLUMNS), context=goal, seed=0)

@@ -465,7 +465,7 @@ def throwing_database_run(*, database: dict[str, str]) -> dict:
             "share_at_most_10cm": float(np.mean(costs <= 0.10)),
         }
 
-    env = gym.make("lfd/PandaThrowing-v0")
+    env = gym.make("lfd/PandaThrowing-v1")
     rollout = {}
     for label, index in (("throw", int(np.argmax(db.thrown))), ("place", 0)):
         movement = Trajectory(db.time, db.trajectories[index, :, :7], JOINT_COLUMNS)

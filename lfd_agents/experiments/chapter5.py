@@ -1,4 +1,4 @@
-"""The experiments of thesis chapter 5 on ``lfd/PandaThrowing-v0`` (the catalogue runs them).
+"""The experiments of thesis chapter 5 on ``lfd/PandaThrowing-v1`` (the catalogue runs them).
 
 Every run starts from demonstrations drawn at random from the throwing database
 (:func:`initial_goals`: the same for every method of a seed), answers demonstration
@@ -49,11 +49,11 @@ from lfd_envs.physics import simulation_platform
 from lfd_envs.records import Trajectory
 
 EVAL_AT = (0, 5, 10, 15, 20)
-ENV_ID = "lfd/PandaThrowing-v0"
+ENV_ID = "lfd/PandaThrowing-v1"
 
 
 def throwing_agent_kwargs() -> dict[str, Any]:
-    """The :class:`SkillAgent` settings of the thesis on ``lfd/PandaThrowing-v0``.
+    """The :class:`SkillAgent` settings of the thesis on ``lfd/PandaThrowing-v1``.
 
     The goal space G, the 10 trajectory columns (7 joints, then the can), the task's
     movement time (639 samples at 240 Hz) and the joint limits the movements are clipped to.

@@ -1,6 +1,6 @@
 """The main job in one call: the oracle demonstrates, an active learner asks, a result appears.
 
-:func:`demo` (``lfd demo``) runs chapter 5's active imitation on ``lfd/PandaThrowing-v0``:
+:func:`demo` (``lfd demo``) runs chapter 5's active imitation on ``lfd/PandaThrowing-v1``:
 two random demonstrations of the scripted oracle, then the learner asks for the goals it
 is least sure about (the epistemic uncertainty of its Bayesian GMM), the oracle
 demonstrates each, and after every request the learned movement is executed at the 5 x 5
@@ -33,7 +33,7 @@ from lfd_envs import execute  # noqa: E402
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals  # noqa: E402
 from lfd_envs.environment import unwrap  # noqa: E402
 
-ENV_ID = "lfd/PandaThrowing-v0"
+ENV_ID = "lfd/PandaThrowing-v1"
 
 
 def demo(

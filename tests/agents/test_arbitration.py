@@ -211,7 +211,7 @@ def test_policy_diagnostic_quick(tmp_path: Path) -> None:
 
 
 def test_policy_task_cost_executes_every_goal() -> None:
-    env = gym.make("lfd/PandaThrowing-v0")
+    env = gym.make("lfd/PandaThrowing-v1")
     goals = np.array([[0.4, 0.0], [0.6, 0.1]])
     oracle = env.unwrapped.oracle
     mean, costs = policy_task_cost(env, oracle.place_movement, goals)
@@ -247,7 +247,7 @@ def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
     at_T = np.array([[1.0, 0.0, 0.03], [1.0, 0.0, 0.03], [np.nan, np.nan, np.nan]])
     rest = np.array([[1.005, 0.0, 0.033], [1.2, 0.0, 0.033], [0.9, 0.1, 0.033]])
     np.testing.assert_array_equal(final_position(at_T, rest), np.array([at_T[0], rest[1], rest[2]]))
-    env = gym.make("lfd/PandaThrowing-v0")
+    env = gym.make("lfd/PandaThrowing-v1")
     demonstration = env.unwrapped.oracle.demonstrate([1.1, 0.1], np.random.default_rng(0))
     info = demonstration.info
     rule = {"at T": info["position_at_T"], "resting": info["resting_position"]}

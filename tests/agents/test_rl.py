@@ -32,7 +32,7 @@ ENV_IDS = (
     "lfd/PandaPouring1D-v0",
     "lfd/PandaPouring2D-v0",
     "lfd/PandaPouring3D-v0",
-    "lfd/PandaThrowing-v0",
+    "lfd/PandaThrowing-v1",
 )
 
 SMALL = {
@@ -93,7 +93,7 @@ def test_step_policy_executes_what_the_training_env_sees() -> None:
 
 
 def test_rescale_observation_matches_the_wrapper() -> None:
-    env = rl.make_step_env("lfd/PandaThrowing-v0")
+    env = rl.make_step_env("lfd/PandaThrowing-v1")
     observation, _ = env.reset(seed=0)
     base = unwrap(env)
     np.testing.assert_array_equal(
@@ -113,7 +113,7 @@ def _episodic(env_id: str, n: int = 3, seed: int = 0, **kwargs: object) -> rl.Ep
     base = unwrap(gym.make(env_id))
     columns = base.task.movement_columns
     time = np.linspace(0.0, 6.0, 50)
-    if env_id == "lfd/PandaThrowing-v0":
+    if env_id == "lfd/PandaThrowing-v1":
         level: np.ndarray = np.tile(START_QPOS, (time.size, 1))
     elif env_id == "lfd/PandaPouring3D-v0":
         demonstration = base.oracle.demonstrate([0.5, 0.5, 0.5], np.random.default_rng(seed))
@@ -155,7 +155,7 @@ def test_episodic_zero_action_is_the_demonstrations_mean() -> None:
     demos = np.einsum("tb,ndb->ntd", basis, w.reshape(5, 7, 10))
     columns = tuple(f"joint{i}" for i in range(1, 8))
     env = rl.EpisodicEnv.from_demonstrations(
-        gym.make("lfd/PandaThrowing-v0"), demos, columns, time, basis=basis
+        gym.make("lfd/PandaThrowing-v1"), demos, columns, time, basis=basis
     )
     np.testing.assert_allclose(env.mean, w.mean(axis=0), atol=1e-4)
     np.testing.assert_allclose(env.movement(np.zeros(70)).values, demos.mean(axis=0), atol=1e-4)
@@ -213,7 +213,7 @@ def test_episodic_validation() -> None:
         episodic.weights(np.full(20, np.nan))
 
 
-@pytest.mark.parametrize("env_id", ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v0"])
+@pytest.mark.parametrize("env_id", ["lfd/PandaPouring1D-v0", "lfd/PandaThrowing-v1"])
 def test_episodic_env_passes_the_checkers(env_id: str) -> None:
     from gymnasium.utils.env_checker import check_env
 

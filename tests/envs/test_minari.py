@@ -19,19 +19,19 @@ pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
 
 def test_exported_throws_follow_the_oracles_trajectories(tmp_path: Path) -> None:
-    dataset = export_minari("lfd/PandaThrowing-v0", n_episodes=2, path=tmp_path, seed=3)
-    assert dataset.spec.dataset_id == default_dataset_id("lfd/PandaThrowing-v0")
+    dataset = export_minari("lfd/PandaThrowing-v1", n_episodes=2, path=tmp_path, seed=3)
+    assert dataset.spec.dataset_id == default_dataset_id("lfd/PandaThrowing-v1")
     os.environ["MINARI_DATASETS_PATH"] = str(tmp_path)
     try:
         loaded = minari.load_dataset("lfd/PandaThrowing/oracle-v0")
         env = loaded.recover_environment()  # from the stored spec, offline
     finally:
         del os.environ["MINARI_DATASETS_PATH"]
-    assert env.spec is not None and env.spec.id == "lfd/PandaThrowing-v0"
+    assert env.spec is not None and env.spec.id == "lfd/PandaThrowing-v1"
     assert loaded.total_episodes == 2
     assert loaded.observation_space == env.observation_space
     # The same demonstrations, made again from the same seeds, against the episodes.
-    base = unwrap(gym.make("lfd/PandaThrowing-v0"))
+    base = unwrap(gym.make("lfd/PandaThrowing-v1"))
     rng = np.random.default_rng([3, 12])
     contexts = ContextBox.from_space(base.context_space, base.env_name).sample(rng, 2)
     for context, episode in zip(contexts, loaded.iterate_episodes(), strict=True):

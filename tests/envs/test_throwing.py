@@ -1,4 +1,4 @@
-"""lfd/PandaThrowing-v0: the can, its release, the oracle, the database and its replay."""
+"""lfd/PandaThrowing-v1: the can, its release, the oracle, the database and its replay."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ from lfd_envs.robot.panda import TORQUE_LIMITS
 
 @pytest.fixture(scope="module")
 def env():
-    environment = gym.make("lfd/PandaThrowing-v0")
+    environment = gym.make("lfd/PandaThrowing-v1")
     yield environment
     environment.close()
 

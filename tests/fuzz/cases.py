@@ -593,7 +593,7 @@ def estimator_fit(draw: Draw) -> Case:
 
 def runner_run(draw: Draw) -> Case:
     """``run`` with bad budgets, initial data, evaluation counts or test contexts."""
-    env_id = "lfd/PandaThrowing-v0"
+    env_id = "lfd/PandaThrowing-v1"
     target = env(env_id)
     oracle = target.unwrapped.oracle
     agent = _skill_agent(ActiveImitationAgent)

@@ -50,7 +50,7 @@ def test_the_reported_cases_get_clear_messages() -> None:
     from lfd_envs import execute
     from tests.fuzz.cases import _good_trajectories, _skill_agent, env
 
-    throwing = env("lfd/PandaThrowing-v0")
+    throwing = env("lfd/PandaThrowing-v1")
     base = throwing.unwrapped
     Y = _good_trajectories()
     expected = [

@@ -31,7 +31,7 @@ from lfd_envs.environment import LfdEnv
 
 
 def make_throwing(**env_kwargs: Any) -> LfdEnv:
-    """``lfd/PandaThrowing-v0``: bring a held can to a goal on the floor by placing or throwing.
+    """``lfd/PandaThrowing-v1``: bring a held can to a goal on the floor by placing or throwing.
 
     ## Description
     The Panda stands on the floor holding a drinks can (radius 3.3 cm, half-height 6.1 cm,
@@ -83,19 +83,26 @@ def make_throwing(**env_kwargs: Any) -> LfdEnv:
 
     ## Episode End
     Terminated once the movement is over and the released can has rested for 0.1 s (speed
-    below 0.02 m/s and angular speed below 0.3 rad/s); truncated at 5 s (1200 steps). Task
-    cost: the distance (m) on the floor between the can's centre and the goal. ``info`` at
-    the end: ``final_position`` (x, y, z), ``goal``, ``mode`` ("placed" or "thrown": free
+    below 0.02 m/s and angular speed below 0.3 rad/s, upright or on its side within 3 mm of
+    its height); truncated at 5 s (1200 steps). Task cost: the distance (m) on the floor
+    between the goal and the can's final position: the can at the movement's last sample
+    T (2.658 s, the thesis's ``tau^{obj, t=T}``) when it lies within 1 cm of where it comes
+    to rest, else the resting position. ``info`` at the end: ``final_position`` (x, y, z),
+    ``final_rule`` ("at T" or "resting"), ``landing_position``, ``position_at_T``,
+    ``resting_position``, ``goal``, ``mode`` ("placed" or "thrown": free
     fall of more than 0.08 s after release), ``landing_time`` (s from the episode start to
     the can's first floor contact after release, NaN if none), ``flight_time``,
     ``can_at_rest``, ``is_success`` (cost below 0.05 m).
 
     ## Arguments
-    ``gym.make("lfd/PandaThrowing-v0", render_mode=None, width=480, height=480,
+    ``gym.make("lfd/PandaThrowing-v1", render_mode=None, width=480, height=480,
     camera=None)``: the renderer's mode, image size and camera (``"side"`` by default).
 
     ## Version History
-    * v0: initial version.
+    * v1: the final position is the can at T when it rests there; a can rests only in a
+      stable pose (in v0 a can balanced on its rim could "rest" and fall seconds later).
+    * v0 (removed): scored where the can rested by speed alone; its results are not
+      comparable with v1's.
     """
     return LfdEnv(ThrowingTask(), oracle=ThrowingOracle, **env_kwargs)
 

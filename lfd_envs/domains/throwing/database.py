@@ -60,7 +60,7 @@ def throwing_goals(
 
 @dataclass(frozen=True)
 class ThrowingDatabase:
-    """Demonstrations of ``lfd/PandaThrowing-v0``.
+    """Demonstrations of ``lfd/PandaThrowing-v1``.
 
     Attributes
     ----------
@@ -172,10 +172,10 @@ class ThrowingDatabase:
 
 def _demonstrate(goals: NDArray[np.float64], indices: list[int]) -> list[dict[str, Any]]:
     """Worker: the oracle's demonstrations at ``goals[indices]`` (a fresh env per process)."""
-    env = gym.make("lfd_envs:lfd/PandaThrowing-v0")
+    env = gym.make("lfd_envs:lfd/PandaThrowing-v1")
     oracle = unwrap(env).oracle
     if oracle is None:
-        raise RuntimeError("PandaThrowing-v0 was registered without an oracle")
+        raise RuntimeError("PandaThrowing-v1 was registered without an oracle")
     rows = []
     for index in indices:
         demonstration = oracle.demonstrate(goals[index], np.random.default_rng(index))

@@ -79,7 +79,7 @@ class ThrowingTask(Task):
 
     The environment's documentation (spaces, rewards, episode end) is that of
     :func:`lfd_envs.domains.throwing.make_throwing`, the entry point of
-    ``lfd/PandaThrowing-v0``.
+    ``lfd/PandaThrowing-v1``.
     """
 
     name = "PandaThrowing"
