@@ -1,6 +1,7 @@
 """The liquid pouring teacher (v1): its cost, and the open-loop replay of what it recorded.
 
     python scripts/liquid_oracle_report.py [--quick] [--jobs 2] [--out lfd-output]
+    python scripts/liquid_oracle_report.py --predicted-back-rate 2.5   # the teacher's calibration
 
 For each of ``lfd/PandaPouring{1,2,3}D-v1``, the oracle demonstrates at a set of contexts
 (1D: 20 fills from 0.05 to 1; 2D: an 8 x 8 grid; 3D: 30 seeded uniform contexts;
@@ -12,8 +13,10 @@ excess over the unavoidable shortfall), the share within 0.5 unit, and the repla
 difference from the demonstration's cost (median, max over the feasible contexts; the
 infeasible ones pour everything, tilting the pitcher to 2.8 rad, and are given apart).
 Then 1e-6 rad perturbations of
-the replayed movements: the largest change of cost. Writes
-``<out>/liquid_oracle.json``.
+the replayed movements: the largest change of cost. ``signed_error_mean`` (in the mug minus
+the target, feasible contexts) shows the teacher's bias; ``--predicted-back-rate`` sets
+the tilt-back rate its stop rule predicts the drain with (its calibration constant,
+``_LiquidPourer.PREDICTED_BACK_RATE``). Writes ``<out>/liquid_oracle.json``.
 """
 
 from __future__ import annotations
@@ -44,7 +47,13 @@ def contexts(dims: int, quick: bool) -> np.ndarray:
     return box.sample(np.random.default_rng(3), 5 if quick else 30)
 
 
-def _measure(dims: int, chunk: np.ndarray, seed: int) -> list[dict[str, Any]]:
+def _measure(
+    dims: int, chunk: np.ndarray, seed: int, back_rate: float | None
+) -> list[dict[str, Any]]:
+    if back_rate is not None:
+        from lfd_envs.domains.pouring import liquid_oracle
+
+        liquid_oracle._LiquidPourer.PREDICTED_BACK_RATE = back_rate
     env = gym.make(f"lfd/PandaPouring{dims}D-v1")
     base = env.unwrapped
     columns = base.task.movement_columns
@@ -64,6 +73,7 @@ def _measure(dims: int, chunk: np.ndarray, seed: int) -> list[dict[str, Any]]:
             {
                 "context": context.tolist(),
                 "cost": demo.task_cost,
+                "signed_error": demo.info["liquid_in_mug"] - demo.info["target"],
                 "shortfall": demo.info["shortfall"],
                 "replay_cost": replay.task_cost,
                 "perturbed_cost": perturbed.task_cost,
@@ -74,11 +84,11 @@ def _measure(dims: int, chunk: np.ndarray, seed: int) -> list[dict[str, Any]]:
     return rows
 
 
-def measure(dims: int, quick: bool, jobs: int) -> dict[str, Any]:
+def measure(dims: int, quick: bool, jobs: int, back_rate: float | None = None) -> dict[str, Any]:
     chosen = contexts(dims, quick)
     chunks = np.array_split(np.arange(len(chosen)), max(jobs, 1))
     parts = Parallel(n_jobs=jobs)(
-        delayed(_measure)(dims, chosen[c], 100 * int(c[0])) for c in chunks if len(c)
+        delayed(_measure)(dims, chosen[c], 100 * int(c[0]), back_rate) for c in chunks if len(c)
     )
     rows = [row for part in parts for row in part]
     cost = np.array([r["cost"] for r in rows])
@@ -93,6 +103,11 @@ def measure(dims: int, quick: bool, jobs: int) -> dict[str, Any]:
         "feasible": int(feasible.sum()),
         "within_half_unit": float(np.mean(cost[feasible] <= 0.5)) if feasible.any() else None,
         "cost_feasible_median": float(np.median(cost[feasible])) if feasible.any() else None,
+        "signed_error_mean": float(
+            np.mean([r["signed_error"] for r, f in zip(rows, feasible, strict=True) if f])
+        )
+        if feasible.any()
+        else None,
         "cost_feasible_max": float(np.max(cost[feasible])) if feasible.any() else None,
         "infeasible_excess_max": float(np.max(cost[~feasible] - shortfall[~feasible]))
         if (~feasible).any()
@@ -108,18 +123,23 @@ def measure(dims: int, quick: bool, jobs: int) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(__doc__, out="lfd-output", seed=None, jobs=2)
+    parser.add_argument(
+        "--predicted-back-rate", type=float, default=None, help="the stop rule's tilt-back rate"
+    )
     args = parser.parse_args(argv)
-    results = {f"{d}d": measure(d, args.quick, args.jobs) for d in (1, 2, 3)}
+    rate = args.predicted_back_rate
+    results = {f"{d}d": measure(d, args.quick, args.jobs, rate) for d in (1, 2, 3)}
     for name, r in results.items():
         print(
             f"{name}: {r['feasible']}/{r['n']} feasible, "
             f"{100 * (r['within_half_unit'] or 0):.0f} % "
             f"within 0.5 unit (median {r['cost_feasible_median']:.3f}, max "
-            f"{r['cost_feasible_max']:.3f}); replay - demonstration median "
+            f"{r['cost_feasible_max']:.3f}, bias {r['signed_error_mean']:+.3f}); "
+            "replay - demonstration median "
             f"{r['replay_difference_median']:.3f}, max {r['replay_difference_max']:.3f} units; "
             f"1e-6 perturbation changes the cost by at most {r['perturbation_change_max']:.2e}"
         )
-    payload = {"quick": args.quick, "worlds": results}
+    payload = {"quick": args.quick, "predicted_back_rate": rate, "worlds": results}
     write_json(output_dir(args.out) / "liquid_oracle.json", payload)
     return payload
 

@@ -99,8 +99,9 @@ class _LiquidPourer(CommandStream):
     BACK_RATE = 2.5  # (rad/s) when tilting back (about joint 7's limit)
     #: (rad/s) the tilt-back rate the stop rule predicts the drain with. The arm follows
     #: the commanded 2.5 rad/s with the impedance controller's lag; predicting with 2.5
-    #: left the pours 0.24 unit over their targets on average (36 demonstrations, 1D and
-    #: 2D, max 0.68), with 1.0 rad/s 0.00 on average, all within 0.49 (measured).
+    #: left the pours +0.19 unit over their targets on average (1D, 2D and 3D; 1D: 90 %
+    #: within 0.5 unit), with 1.0 rad/s -0.01 to +0.05, all within 0.5 unit
+    #: (``scripts/liquid_oracle_report.py --predicted-back-rate 2.5``, and without).
     PREDICTED_BACK_RATE = 1.0
     BACK_MARGIN = 0.3  # (rad) below the flow-start tilt: nothing leaves there
     APPROACH_MARGIN = 0.15  # (rad) before the flow-start tilt, where tilting slows

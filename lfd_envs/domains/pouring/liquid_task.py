@@ -118,7 +118,10 @@ class LiquidPouringTask(PouringTask):
         pouring = cast(PouringPhysics, physics)
         model, data = pouring.model, pouring.data
         body = pouring.pitcher_body
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, self._velocity, 0)
+        # XBODY: the velocity of the body frame's origin (mjOBJ_BODY would be its centre of
+        # mass), world orientation; (angular, linear).
+        frame = mujoco.mjtObj.mjOBJ_XBODY
+        mujoco.mj_objectVelocity(model, data, frame, body, self._velocity, 0)
         self.liquid.step(
             model.opt.timestep,
             data.xmat[body],
