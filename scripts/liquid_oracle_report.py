@@ -116,6 +116,9 @@ def measure(dims: int, quick: bool, jobs: int, back_rate: float | None = None) -
         "replay_difference_max": float(np.max(replay[feasible])),
         "replay_difference_max_all": float(np.max(replay)),
         "perturbation_change_max": float(np.max(perturbed)),
+        "perturbation_change_max_feasible": float(np.max(perturbed[feasible]))
+        if feasible.any()
+        else None,
         "unstable": int(sum(r["unstable"] for r in rows)),
         "rows": rows,
     }
@@ -137,7 +140,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"{r['cost_feasible_max']:.3f}, bias {r['signed_error_mean']:+.3f}); "
             "replay - demonstration median "
             f"{r['replay_difference_median']:.3f}, max {r['replay_difference_max']:.3f} units; "
-            f"1e-6 perturbation changes the cost by at most {r['perturbation_change_max']:.2e}"
+            "1e-6 perturbation changes the cost by at most "
+            f"{r['perturbation_change_max_feasible']:.2e} (feasible), "
+            f"{r['perturbation_change_max']:.2e} (all)"
         )
     payload = {"quick": args.quick, "predicted_back_rate": rate, "worlds": results}
     write_json(output_dir(args.out) / "liquid_oracle.json", payload)

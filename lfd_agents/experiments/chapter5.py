@@ -345,7 +345,7 @@ def claims(figure: str, summary: dict[str, dict[str, Any]]) -> list[dict[str, An
         return [
             c(summary, "active IM from 10", 20, "10 random demos", 0),
             c(summary, "30 random demos", 0, "active IM from 10", 20),
-            # The world separates learners (issue 18's acceptance): more data is better.
+            # The world separates learners: more random data must be better.
             c(summary, "30 random demos", 0, "10 random demos", 0),
         ]
     if figure == "5.6":

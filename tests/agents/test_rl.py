@@ -158,7 +158,10 @@ def test_episodic_zero_action_is_the_demonstrations_mean() -> None:
         gym.make("lfd/PandaThrowing-v1"), demos, columns, time, basis=basis
     )
     np.testing.assert_allclose(env.mean, w.mean(axis=0), atol=1e-4)
-    np.testing.assert_allclose(env.movement(np.zeros(70)).values, demos.mean(axis=0), atol=1e-4)
+    # Movements are clipped to the task's declared bounds (the joint limits) by default.
+    limits = env.env.unwrapped.task.movement_spec
+    expected = np.clip(demos.mean(axis=0), limits.low, limits.high)
+    np.testing.assert_allclose(env.movement(np.zeros(70)).values, expected, atol=1e-4)
 
 
 def _tiny_throwing_database() -> object:

@@ -23,7 +23,7 @@ def test_exported_throws_follow_the_oracles_trajectories(tmp_path: Path) -> None
     assert dataset.spec.dataset_id == default_dataset_id("lfd/PandaThrowing-v1")
     os.environ["MINARI_DATASETS_PATH"] = str(tmp_path)
     try:
-        loaded = minari.load_dataset("lfd/PandaThrowing/oracle-v0")
+        loaded = minari.load_dataset("lfd/PandaThrowing/oracle-v1")
         env = loaded.recover_environment()  # from the stored spec, offline
     finally:
         del os.environ["MINARI_DATASETS_PATH"]

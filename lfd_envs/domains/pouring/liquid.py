@@ -63,6 +63,7 @@ References (cited at each constant)
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -788,8 +789,6 @@ def _benchmark(dt: float = 0.002, duration: float = 7.0, repeats: int = 7) -> di
 
     Numpy poses and velocities, as from MuJoCo.
     """
-    import time
-
     pivot = np.array([0.05, 0.0, 0.3 + H_MUG + 0.03])
     pivot_in_pitcher = np.array([0.0, A_HALF + T_WALL, H_IN])
     poses = []
