@@ -37,10 +37,14 @@ from hypothesis import strategies as st
 import lfd_envs
 from lfd_agents import ActiveProMPAgent, BayesianProMP, FourierMP, ProMP, Result, run
 from lfd_agents.active import EpistemicEntropy
-from lfd_agents.arbitration import ActiveImitationAgent, IntrinsicallyMotivatedAgent
+from lfd_agents.arbitration import (
+    ActiveImitationAgent,
+    ArbitrationAgent,
+    IntrinsicallyMotivatedAgent,
+)
 from lfd_agents.movement_model import RobotObjectProMP
 from lfd_agents.protocol import BaseAgent, Modality, Query
-from lfd_agents.rhythmic import ProMPAgent
+from lfd_agents.rhythmic import FMPAgent, ProMPAgent
 from lfd_envs import execute
 from lfd_envs.records import Trajectory
 
@@ -236,8 +240,15 @@ def _agent_makers() -> dict[str, tuple[Callable[[], BaseAgent], Callable[..., Re
         agent.add_results([rhythmic_demonstration(np.array([0.45, 0.0, 0.1]))])
         return agent
 
+    def fmp() -> BaseAgent:
+        agent = FMPAgent(FourierMP(n_components=2), random_state=0)
+        agent.add_results([rhythmic_demonstration(np.array([0.45, 0.0, 0.1]))])
+        return agent
+
     return {
         "ActiveProMPAgent": (active, tilt_demonstration, 1),
+        "ArbitrationAgent": (skill(ArbitrationAgent), skill_demonstration, 2),
+        "FMPAgent": (fmp, lambda c, q=None: rhythmic_demonstration(c), 3),
         "ActiveImitationAgent": (skill(ActiveImitationAgent), skill_demonstration, 2),
         "IntrinsicallyMotivatedAgent": (
             skill(IntrinsicallyMotivatedAgent),
@@ -261,8 +272,10 @@ def _good_context(name: str) -> np.ndarray:
     return {
         "ActiveProMPAgent": np.array([0.3]),
         "ActiveImitationAgent": np.array([1.0, 0.2]),
+        "ArbitrationAgent": np.array([1.0, 0.2]),
         "IntrinsicallyMotivatedAgent": np.array([1.0, 0.2]),
         "ProMPAgent": np.array([0.45, 0.0, 0.1]),
+        "FMPAgent": np.array([0.45, 0.0, 0.1]),
     }[name]
 
 
@@ -420,7 +433,7 @@ def agent_tell(draw: Draw) -> Case:
         )
     if what == "outside-box":
         far = context + draw(st.sampled_from([10.0, -10.0, 1e6]))
-        if name == "ProMPAgent":
+        if name in ("ProMPAgent", "FMPAgent"):
             return Case(
                 "agent.add_results", name, what,
                 lambda: agent.add_results([demonstrate(far)]), ("context",),
@@ -483,8 +496,10 @@ def agent_predict(draw: Draw) -> Case:
                 EpistemicEntropy(), context_low=[0.0], context_high=[1.0]
             ),
             "ActiveImitationAgent": lambda: _skill_agent(ActiveImitationAgent),
+            "ArbitrationAgent": lambda: _skill_agent(ArbitrationAgent),
             "IntrinsicallyMotivatedAgent": lambda: _skill_agent(IntrinsicallyMotivatedAgent),
             "ProMPAgent": lambda: ProMPAgent(ProMP()),
+            "FMPAgent": lambda: FMPAgent(FourierMP()),
         }[name]()
         return Case(
             "agent.predict", name, what,
