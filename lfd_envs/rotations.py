@@ -4,14 +4,14 @@ Functions on the controllers' hot path (called at every physics step) use MuJoCo
 ``mju_*`` quaternion routines; the others use :class:`scipy.spatial.transform.Rotation`,
 so that little rotation maths of our own has to be trusted. The exception is
 :func:`slerp`, vectorised numpy because references are built at every control period
-and scipy's ``Slerp`` costs more than the physics of a period there; a test checks it
-against scipy's. Quaternions follow MuJoCo's
+and scipy's ``Slerp`` costs more than the physics of a period there, and
+:func:`matrix_to_euler`, closed form because the pouring records call it every period;
+tests check both against scipy's. Quaternions follow MuJoCo's
 (w, x, y, z) order; scipy's (x, y, z, w) is converted at the boundary.
 """
 
 from __future__ import annotations
 
-import warnings
 
 import mujoco
 import numpy as np
@@ -153,16 +153,35 @@ def euler_to_matrix(roll: float, pitch: float, yaw: float) -> NDArray[np.float64
     return np.asarray(Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix())
 
 
+#: ``cos(pitch)`` below which :func:`matrix_to_euler` treats the pitch as +-pi/2:
+#: sqrt(machine epsilon), where the error of the two branches (about ``cos(pitch)`` and
+#: ``eps / cos(pitch)``) meet.
+GIMBAL_LOCK = 1e-8
+
+
 def matrix_to_euler(matrix: ArrayLike) -> NDArray[np.float64]:
     """Inverse of :func:`euler_to_matrix`, (roll, pitch, yaw) with pitch in [-pi/2, pi/2].
 
-    At pitch = +-pi/2 (gimbal lock) roll and yaw are not separable; scipy then sets the
-    third angle to zero and the returned triple still reproduces the matrix.
+    Closed form (it is on the per-period record path, where scipy's conversion cost a
+    sixth of a pour): with ``R = Rz(yaw) Ry(pitch) Rx(roll)``, ``R[2, 0] = -sin(pitch)``,
+    ``R[2, 1] / R[2, 2] = tan(roll)``, ``R[1, 0] / R[0, 0] = tan(yaw)``. At pitch =
+    +-pi/2 (gimbal lock: ``cos(pitch) <=`` :data:`GIMBAL_LOCK`) roll and yaw are not
+    separable; yaw is set to zero, as scipy does, and roll read from the remaining block,
+    so the returned triple still reproduces the matrix (to about 1e-8 next to the lock,
+    1e-14 elsewhere). A test checks it against scipy's ``as_euler``.
     """
-    rotation = Rotation.from_matrix(np.asarray(matrix, dtype=np.float64))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # scipy's "Gimbal lock detected"
-        return np.asarray(rotation.as_euler("xyz"))
+    r = np.asarray(matrix, dtype=np.float64).reshape(3, 3)
+    sin_pitch = -r[2, 0]
+    cos_pitch = float(np.hypot(r[0, 0], r[1, 0]))
+    pitch = float(np.arctan2(sin_pitch, cos_pitch))  # the arcsine would lose digits at +-pi/2
+    if cos_pitch > GIMBAL_LOCK:
+        roll = float(np.arctan2(r[2, 1], r[2, 2]))
+        yaw = float(np.arctan2(r[1, 0], r[0, 0]))
+    else:
+        yaw = 0.0
+        sign = 1.0 if sin_pitch > 0 else -1.0
+        roll = float(np.arctan2(sign * r[0, 1], r[1, 1]))
+    return np.array([roll, pitch, yaw])
 
 
 def axis_rotation(axis: ArrayLike, angle: float) -> NDArray[np.float64]:

@@ -146,3 +146,25 @@ def test_slerp_matches_scipy_on_random_quaternions() -> None:
         world = rotations[:-1].apply(relative) / np.diff(knots)[:, None]
         segment = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, n - 2)
         np.testing.assert_allclose(angvel, world[segment], atol=1e-9)
+
+
+def test_matrix_to_euler_matches_scipy_and_round_trips_at_gimbal_lock() -> None:
+    import warnings
+
+    from scipy.spatial.transform import Rotation
+
+    from lfd_envs.rotations import euler_to_matrix, matrix_to_euler
+
+    matrices = Rotation.random(2000, random_state=0).as_matrix()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        expected = Rotation.from_matrix(matrices).as_euler("xyz")
+    ours = np.array([matrix_to_euler(m) for m in matrices])
+    wrapped = np.angle(np.exp(1j * (ours - expected)))
+    np.testing.assert_allclose(wrapped, 0.0, atol=1e-12)
+    # At and next to the lock the angles are not unique: the matrix must come back.
+    for pitch in (np.pi / 2, -np.pi / 2, np.pi / 2 - 1e-9, -np.pi / 2 + 1e-7, 1.5):
+        matrix = euler_to_matrix(0.3, pitch, -0.7)
+        angles = matrix_to_euler(matrix)
+        assert abs(angles[1]) <= np.pi / 2
+        np.testing.assert_allclose(euler_to_matrix(*angles), matrix, atol=1e-7)
