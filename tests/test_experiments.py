@@ -89,6 +89,7 @@ CHECKS = {
     "pouring-1d": _check_pouring,
     "pouring-2d": _check_pouring,
     "pouring-3d": _check_pouring,
+    **{f"liquid-{d}d": _check_pouring for d in (1, 2, 3)},
     "fig-4.10": _check_fig_4_10,
     "toys-4.3-4.4": _check_toys,
     "fig-5.8": _check_fig_5_8,

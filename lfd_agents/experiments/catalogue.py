@@ -30,6 +30,7 @@ from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_agents.history import History
 from lfd_agents.sweep import Experiment, RunSpec
 from lfd_envs import execute
+from lfd_envs.domains.pouring import pouring_env_id
 from lfd_envs.domains.throwing.database import ThrowingDatabase
 from lfd_envs.domains.throwing.task import evaluation_goals
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
@@ -236,6 +237,18 @@ def _wiping_robot(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Exper
 # ==================================================================== chapter 4
 
 
+#: The two pouring worlds: the thesis's granular one and the liquid; ``lfd run`` names
+#: their experiments ``pouring-*`` and ``liquid-*``.
+POURING_WORLDS = {0: "pouring", 1: "liquid"}
+#: Unit of the pouring costs in each world.
+POURING_UNITS = {0: "balls", 1: "units"}
+#: Test contexts of the 1D liquid experiment: every 4th database context (25 of 100).
+#: The granular world tests on all 100, its cost being a noisy count; the liquid's cost is
+#: a smooth function of the context, and 25 evenly spaced contexts keep its 20 seeds of
+#: four methods within a few CPU hours.
+LIQUID_1D_TEST = 25
+
+
 def pouring_databases_run(*, databases: dict[str, dict[str, str]]) -> dict:
     """Statistics of the 1D and 2D pouring databases and the curves of Fig. 4.6."""
     out: dict[str, Any] = {}
@@ -243,14 +256,21 @@ def pouring_databases_run(*, databases: dict[str, dict[str, str]]) -> dict:
         database = load_database(entry["path"], entry["digest"])
         costs, feasible = database.task_costs, database.feasible()
         order = np.linspace(0, len(database) - 1, min(len(database), 25)).astype(int)
+        outcomes = database.outcomes
+        granular = database.version == 0
         out[dims] = {
             "n": len(database),
+            "env_id": database.env_id,
+            "unit": POURING_UNITS[database.version],
             "mean_cost": float(costs.mean()),
             "median_cost": float(np.median(costs)),
             "n_feasible": int(feasible.sum()),
             "feasible_mean_cost": float(costs[feasible].mean()) if feasible.any() else None,
-            "mean_spilled": float(database.outcomes["balls_spilled"].mean()),
-            "max_lost": int(database.outcomes["balls_lost"].max()),
+            "feasible_max_cost": float(costs[feasible].max()) if feasible.any() else None,
+            "mean_spilled": float(
+                outcomes["balls_spilled" if granular else "liquid_spilled"].mean()
+            ),
+            "max_lost": int(outcomes["balls_lost"].max()) if granular else None,
             "time": database.time,
             "shown_contexts": database.contexts[order],
             "shown_tilts": database.movements[order, :, 0],
@@ -259,31 +279,36 @@ def pouring_databases_run(*, databases: dict[str, dict[str, str]]) -> dict:
     return out
 
 
-def _pouring_databases(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
-    folder = Path(out) / "databases"
-    databases = {
-        f"{d}d": ensure_database(f"pouring{d}d", quick=quick, folder=folder, n_jobs=n_jobs)
-        for d in (1, 2)
-    }
-    settings = {"databases": {k: v["digest"] for k, v in databases.items()}}
+def _pouring_databases(version: int) -> Builder:
+    world = POURING_WORLDS[version]
 
-    def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-        result = runs[0]["result"]
-        drop = ("time", "shown_contexts", "shown_tilts")
-        return {
-            k: {kk: vv for kk, vv in v.items() if kk not in drop}
-            for k, v in result.items()
-            if k != "cost"
+    def builder(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+        folder = Path(out) / "databases"
+        databases = {
+            f"{d}d": ensure_database(f"{world}{d}d", quick=quick, folder=folder, n_jobs=n_jobs)
+            for d in (1, 2)
         }
+        settings = {"databases": {k: v["digest"] for k, v in databases.items()}}
 
-    return Experiment(
-        "pouring-databases",
-        settings,
-        _one("databases", pouring_databases_run, databases=databases),
-        summarise,
-        figures.pouring_databases,
-        quick,
-    )
+        def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+            result = runs[0]["result"]
+            drop = ("time", "shown_contexts", "shown_tilts")
+            return {
+                k: {kk: vv for kk, vv in v.items() if kk not in drop}
+                for k, v in result.items()
+                if k != "cost"
+            }
+
+        return Experiment(
+            f"{world}-databases",
+            settings,
+            _one("databases", pouring_databases_run, databases=databases),
+            summarise,
+            figures.pouring_databases,
+            quick,
+        )
+
+    return builder
 
 
 def pouring_run(
@@ -296,37 +321,45 @@ def pouring_run(
     n_evaluations: int,
     n_requests: int,
     eval_at: list[int],
+    version: int = 0,
 ) -> dict:
     """One active-learning run of chapter 4 (:func:`chapter4.run_method`)."""
     db = None if database is None else load_database(database["path"], database["digest"])
-    setup = chapter4.pouring_setup(dims, database=db, n_test=n_test, n_evaluations=n_evaluations)
+    setup = chapter4.pouring_setup(
+        dims, database=db, n_test=n_test, n_evaluations=n_evaluations, version=version
+    )
     result = chapter4.run_method(setup, method, seed, n_requests=n_requests, eval_at=eval_at)
     result["cost"] = float(np.mean(result["costs"][-1]))
     result["test_contexts"] = setup.test_contexts
     return result
 
 
-def _pouring(dims: int) -> Builder:
+def _pouring(dims: int, version: int = 0) -> Builder:
+    world = POURING_WORLDS[version]
+
     def builder(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
         database = (
             ensure_database(
-                f"pouring{dims}d", quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs
+                f"{world}{dims}d", quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs
             )
             if dims < 3
             else None
         )
-        kwargs = {
+        n_test = LIQUID_1D_TEST if version == 1 and dims == 1 else None
+        kwargs: dict[str, Any] = {
             "dims": dims,
             "database": database,
-            "n_test": (5 if dims == 1 else 4) if quick else None,
+            "n_test": (5 if dims == 1 else 4) if quick else n_test,
             "n_evaluations": 20 if quick else 100,
             "n_requests": 4 if quick else 20,
             "eval_at": [0, 4] if quick else list(chapter4.EVAL_AT),
         }
+        if version:
+            kwargs["version"] = version  # v0's arguments (and digests) stay as they were
         settings = {
             **kwargs,
             "database": None if database is None else database["digest"],
-            "env_id": f"lfd/PandaPouring{dims}D-v0",
+            "env_id": pouring_env_id(dims, version),
         }
 
         def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
@@ -341,6 +374,8 @@ def _pouring(dims: int) -> Builder:
             claims = [] if quick else [chapter4.compare(summary, *c) for c in chapter4.CLAIMS[dims]]
             return {
                 "dims": dims,
+                "env_id": settings["env_id"],
+                "unit": POURING_UNITS[version],
                 "claims": claims,
                 "test_contexts": runs[0]["result"]["test_contexts"],
                 "summary": {
@@ -351,7 +386,7 @@ def _pouring(dims: int) -> Builder:
             }
 
         return Experiment(
-            f"pouring-{dims}d",
+            f"{world}-{dims}d",
             settings,
             [stage],
             summarise,
@@ -908,13 +943,32 @@ _TABLE: list[tuple[str, str, str, Builder, int | None, int | None]] = [
         "pouring-databases",
         "4",
         "the oracle's 1D, 2D pouring databases (Fig. 4.6)",
-        _pouring_databases,
+        _pouring_databases(0),
         None,
         None,
     ),
     ("pouring-1d", "4", "active learning, 1D-context pouring (Fig. 4.7)", _pouring(1), 20, 2),
     ("pouring-2d", "4", "active learning, 2D-context pouring (Fig. 4.8)", _pouring(2), 20, 2),
     ("pouring-3d", "4", "active learning, 3D-context pouring (Fig. 4.9)", _pouring(3), 20, 2),
+    (
+        "liquid-databases",
+        "4",
+        "the oracle's 1D, 2D databases in the liquid world (Fig. 4.6 on -v1)",
+        _pouring_databases(1),
+        None,
+        None,
+    ),
+] + [
+    (
+        f"liquid-{d}d",
+        "4",
+        f"active learning, {d}D-context pouring of the liquid (Fig. {4.6 + d / 10:.1f} on -v1)",
+        _pouring(d, version=1),
+        20,
+        2,
+    )
+    for d in (1, 2, 3)
+] + [
     ("fig-4.10", "4", "epistemic entropy over the 2D contexts (Fig. 4.10)", _fig_4_10, None, None),
     (
         "throwing-database",

@@ -1,7 +1,8 @@
 """The experiments of thesis chapter 4 as library functions (the catalogue runs them).
 
 * :func:`pouring_setup` and :func:`run_method`: one active-learning run of a method
-  (Active, Random, GP, Conkey19, Min-Lik) on ``lfd/PandaPouring{1,2,3}D-v0``:
+  (Active, Random, GP, Conkey19, Min-Lik) on ``lfd/PandaPouring{1,2,3}D-v0`` (the
+  thesis's granular world, costs in balls) or ``-v1`` (the liquid, costs in units):
   2 initial demonstrations, then requested ones; the task cost of ``predict``
   executed on a fixed test set at given numbers of requested demonstrations, and the
   mean epistemic entropy over the context space after every demonstration.
@@ -43,7 +44,7 @@ from lfd_agents.mixtures import gmm_entropy_lower_bound
 from lfd_agents.protocol import Result
 from lfd_agents.runner import run
 from lfd_envs.context_box import ContextBox
-from lfd_envs.domains.pouring import PouringDatabase
+from lfd_envs.domains.pouring import PouringDatabase, pouring_env_id
 from lfd_envs.environment import unwrap
 from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.physics import simulation_platform
@@ -65,6 +66,7 @@ class PouringSetup:
     ----------
     dims : int
     env_id : str
+        ``lfd/PandaPouring{dims}D-v0`` (granular) or ``-v1`` (liquid).
     context_low, context_high : ndarray of shape (dims,)
     candidates : ndarray of shape (n, dims) or None
         Grid of requestable contexts (the database's); None: TPE over the box.
@@ -109,6 +111,7 @@ def pouring_setup(
     database: PouringDatabase | None = None,
     n_test: int | None = None,
     n_evaluations: int = 100,
+    version: int = 0,
 ) -> PouringSetup:
     """The thesis's setup of the ``dims``-D pouring experiment.
 
@@ -116,17 +119,18 @@ def pouring_setup(
     ----------
     dims : {1, 2, 3}
     database : PouringDatabase, optional
-        Required for 1D and 2D (its contexts are the candidates, and in 1D the test set).
+        Required for 1D and 2D (its contexts are the candidates, and in 1D the test set);
+        recorded in the same world (``version``).
     n_test : int, optional
         Test contexts: 1D, every k-th database context to keep about ``n_test``
         (default all); 2D, an ``n x n`` grid with ``n = sqrt(n_test)`` (default 5 x 5);
         3D, ``n_test`` random contexts (default 25).
     n_evaluations : int, default 100
         TPE evaluations per request (3D).
+    version : {0, 1}, default 0
+        The world: 0 the granular ``lfd/PandaPouring{dims}D-v0``, 1 the liquid ``-v1``.
     """
-    if dims not in (1, 2, 3):
-        raise ValueError(f"dims must be 1, 2 or 3, found {dims}")
-    env_id = f"lfd/PandaPouring{dims}D-v0"
+    env_id = pouring_env_id(dims, version)
     base = unwrap(gym.make(env_id))
     box = ContextBox.from_space(base.context_space, env_id)
     spec = base.task.movement_spec
@@ -136,6 +140,10 @@ def pouring_setup(
     if dims in (1, 2):
         if database is None or database.dims != dims:
             raise ValueError(f"the {dims}D experiment needs the {dims}D pouring database")
+        if database.version != version:
+            raise ValueError(
+                f"the database was recorded in {database.env_id}, the setup is on {env_id}"
+            )
         candidates: NDArray[np.float64] | None = np.asarray(database.contexts)
         assert candidates is not None
         entropy_contexts = candidates

@@ -8,7 +8,9 @@ bytes) and refuse a file whose content differs, so that resumed and distributed 
 learn from the same demonstrations.
 
 * 1D pouring: 100 demonstrations at ``c = 0.05 + 0.95 k / 99`` (quick: 10 of them);
-  2D pouring: a 20 x 20 grid (quick: a 4 x 4 sub-grid); thesis 4.6.1.
+  2D pouring: a 20 x 20 grid (quick: a 4 x 4 sub-grid); thesis 4.6.1. Kinds
+  ``pouring1d``, ``pouring2d`` in the granular world (``lfd/PandaPouring{d}D-v0``),
+  ``liquid1d``, ``liquid2d`` the same contexts in the liquid one (``-v1``).
 * Throwing: 200 placing and 260 throwing demonstrations (quick: 10 and 10); thesis 5.5.1.
 """
 
@@ -34,7 +36,7 @@ from lfd_envs.domains.throwing.database import (
 from lfd_envs.storage import dataset_digest
 
 #: Kinds of database.
-KINDS = ("pouring1d", "pouring2d", "throwing")
+KINDS = ("pouring1d", "pouring2d", "liquid1d", "liquid2d", "throwing")
 
 
 def quick_pouring_contexts(dims: int) -> NDArray[np.float64]:
@@ -50,7 +52,7 @@ def quick_pouring_contexts(dims: int) -> NDArray[np.float64]:
 #: database cached by an older version is never reused (its file name differs).
 #: Throwing v2: the final-position rule (the can at T when it rests there) and the
 #: landing and resting positions.
-VERSIONS = {"pouring1d": 1, "pouring2d": 1, "throwing": 2}
+VERSIONS = {"pouring1d": 1, "pouring2d": 1, "liquid1d": 1, "liquid2d": 1, "throwing": 2}
 
 
 def database_path(kind: str, quick: bool, folder: str | Path) -> Path:
@@ -82,7 +84,12 @@ def ensure_database(
         else:
             dims = int(kind[-2])
             contexts = quick_pouring_contexts(dims) if quick else None
-            database = make_pouring_database(dims, contexts=contexts, n_jobs=n_jobs)
+            database = make_pouring_database(
+                dims,
+                version=1 if kind.startswith("liquid") else 0,
+                contexts=contexts,
+                n_jobs=n_jobs,
+            )
         database.save(path)
     return {"path": str(path), "digest": dataset_digest(path)}
 

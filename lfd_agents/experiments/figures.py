@@ -232,10 +232,11 @@ def pouring(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> l
     ax_entropy.set_xlabel("requested demonstrations")
     ax_entropy.set_ylabel("mean epistemic entropy (nats)")
     ax_cost.set_xlabel("requested demonstrations")
-    ax_cost.set_ylabel("task cost (balls), test-set mean")
+    ax_cost.set_ylabel(f"task cost ({summary.get('unit', 'balls')}), test-set mean")
     ax_cost.legend()
     seeds = len({r["seed"] for r in runs})
-    fig.suptitle(f"{dims}D-context pouring: median and quartiles over {seeds} seeds")
+    world = summary.get("env_id", f"lfd/PandaPouring{dims}D-v0")
+    fig.suptitle(f"{dims}D-context pouring on {world}: median and quartiles over {seeds} seeds")
     return [save_figure(fig, folder / f"fig_4_{6 + dims}.png", quick=quick)]
 
 

@@ -23,6 +23,7 @@ from lfd_envs.domains.pouring.database import (
     PouringDatabase,
     database_contexts,
     make_pouring_database,
+    pouring_env_id,
 )
 from lfd_envs.domains.pouring.liquid_oracle import LiquidPouringOracle
 from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
@@ -296,4 +297,5 @@ __all__ = [
     "make_pouring_2d",
     "make_pouring_3d",
     "make_pouring_database",
+    "pouring_env_id",
 ]

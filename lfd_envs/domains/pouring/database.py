@@ -8,6 +8,9 @@
 
 Each entry is the oracle's *recorded* movement resampled to 100 samples over the 6 s
 movement (:func:`lfd_envs.domains.pouring.oracle.demonstration_movement`) with its outcome.
+A database belongs to one world: ``version`` 0, the granular ``lfd/PandaPouring{d}D-v0``
+(outcomes in balls, :data:`OUTCOME_KEYS`), or 1, the liquid ``lfd/PandaPouring{d}D-v1``
+(outcomes in units, :data:`LIQUID_OUTCOME_KEYS`); it is in the metadata.
 The demonstration at index ``k`` uses the random stream ``default_rng([seed, k])``,
 so a database does not depend on how it was split between processes.
 """
@@ -32,6 +35,7 @@ from lfd_envs.domains.pouring.scene import POSE_COLUMNS, TILT_COLUMN
 from lfd_envs.environment import unwrap
 from lfd_envs.storage import load_arrays, save_arrays
 
+#: Outcomes of a demonstration in the granular world (v0): ball counts.
 OUTCOME_KEYS = (
     "balls_in_mug",
     "balls_spilled",
@@ -40,6 +44,32 @@ OUTCOME_KEYS = (
     "target",
     "balls_initial",
 )
+#: Outcomes of a demonstration in the liquid world (v1): units (1/60 of the mug's brim).
+LIQUID_OUTCOME_KEYS = (
+    "liquid_in_mug",
+    "liquid_spilled",
+    "liquid_left",
+    "liquid_initial",
+    "target",
+    "shortfall",
+)
+#: The outcome keys of each world version.
+WORLD_OUTCOMES = {0: OUTCOME_KEYS, 1: LIQUID_OUTCOME_KEYS}
+#: Default feasibility margin of each world: v0 pitchers keep a few balls stuck (in balls);
+#: v1 pitchers drain to the lip plane, and the teacher meets every target the pitcher
+#: holds (scripts/liquid_oracle_report.py), so none (units).
+FEASIBLE_MARGIN = {0: 5.0, 1: 0.0}
+
+
+def pouring_env_id(dims: int, version: int = 0) -> str:
+    """``lfd/PandaPouring{dims}D-v{version}``, after checking both."""
+    if dims not in (1, 2, 3):
+        raise ValueError(f"dims must be 1, 2 or 3, found {dims}")
+    if version not in WORLD_OUTCOMES:
+        raise ValueError(
+            f"version must be 0 (granular) or 1 (liquid), found {version!r}"
+        )
+    return f"lfd/PandaPouring{dims}D-v{version}"
 
 
 def database_contexts(dims: int) -> NDArray[np.float64]:
@@ -73,8 +103,10 @@ class PouringDatabase:
         Recorded movements resampled to ``T`` samples.
     task_costs : ndarray of shape (n,)
     outcomes : Mapping[str, ndarray of shape (n,)]
-        Ball counts (see :data:`OUTCOME_KEYS`).
+        Ball counts (v0, :data:`OUTCOME_KEYS`) or liquid units (v1,
+        :data:`LIQUID_OUTCOME_KEYS`).
     metadata : Mapping[str, Any]
+        ``version`` (the world, default 0), ``seed``, ``n``, ``samples``.
     """
 
     dims: int
@@ -83,7 +115,7 @@ class PouringDatabase:
     columns: tuple[str, ...]
     movements: NDArray[np.float64]
     task_costs: NDArray[np.float64]
-    outcomes: Mapping[str, NDArray[np.int64]]
+    outcomes: Mapping[str, NDArray[Any]]
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -100,9 +132,24 @@ class PouringDatabase:
     def __len__(self) -> int:
         return int(self.contexts.shape[0])
 
-    def feasible(self, margin: int = 5) -> NDArray[np.bool_]:
-        """Contexts whose pitcher holds at least ``margin`` balls more than the target."""
-        return np.asarray(self.outcomes["balls_initial"] >= self.outcomes["target"] + margin)
+    @property
+    def version(self) -> int:
+        """The world: 0 granular (balls), 1 liquid (units)."""
+        return int(self.metadata.get("version", 0))
+
+    @property
+    def env_id(self) -> str:
+        """The environment the demonstrations were recorded in."""
+        return pouring_env_id(self.dims, self.version)
+
+    def feasible(self, margin: float | None = None) -> NDArray[np.bool_]:
+        """Contexts whose pitcher holds at least ``margin`` more than the target.
+
+        In balls (v0, default 5) or units (v1, default 0): :data:`FEASIBLE_MARGIN`.
+        """
+        margin = FEASIBLE_MARGIN[self.version] if margin is None else float(margin)
+        initial = "balls_initial" if self.version == 0 else "liquid_initial"
+        return np.asarray(self.outcomes[initial] >= self.outcomes["target"] + margin)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the database as a compressed npz (see :mod:`lfd_envs.storage`)."""
@@ -141,14 +188,16 @@ class PouringDatabase:
 
 
 def _demonstrate(
-    dims: int, contexts: NDArray[np.float64], indices: Sequence[int], seed: int
+    dims: int, version: int, contexts: NDArray[np.float64], indices: Sequence[int], seed: int
 ) -> list[dict[str, Any]]:
     """Worker: the oracle's demonstrations at ``contexts[indices]`` (a fresh env per process)."""
-    env = gym.make(f"lfd_envs:lfd/PandaPouring{dims}D-v0")
+    env_id = pouring_env_id(dims, version)
+    env = gym.make(f"lfd_envs:{env_id}")
     base = unwrap(env)
     oracle = base.oracle
     if oracle is None:
-        raise RuntimeError(f"PandaPouring{dims}D-v0 was registered without an oracle")
+        raise RuntimeError(f"{env_id} was registered without an oracle")
+    kind = int if version == 0 else float
     out = []
     for index in indices:
         rng = np.random.default_rng([seed, int(index)])
@@ -160,7 +209,7 @@ def _demonstrate(
                 "time": np.asarray(movement.time),
                 "movement": np.asarray(movement.values),
                 "task_cost": demonstration.task_cost,
-                **{k: int(demonstration.info[k]) for k in OUTCOME_KEYS},
+                **{k: kind(demonstration.info[k]) for k in WORLD_OUTCOMES[version]},
             }
         )
     env.close()
@@ -168,7 +217,12 @@ def _demonstrate(
 
 
 def make_pouring_database(
-    dims: int, *, contexts: ArrayLike | None = None, seed: int = 0, n_jobs: int = 1
+    dims: int,
+    *,
+    version: int = 0,
+    contexts: ArrayLike | None = None,
+    seed: int = 0,
+    n_jobs: int = 1,
 ) -> PouringDatabase:
     """Record the oracle's demonstrations at ``contexts`` (the thesis's grid by default).
 
@@ -176,6 +230,8 @@ def make_pouring_database(
     ----------
     dims : {1, 2, 3}
         Which environment.
+    version : {0, 1}, default 0
+        The world: 0 granular (``lfd/PandaPouring{dims}D-v0``), 1 liquid (``-v1``).
     contexts : array-like of shape (n, dims), optional
         Required for 3D; :func:`database_contexts` otherwise.
     seed : int, default 0
@@ -183,6 +239,7 @@ def make_pouring_database(
     n_jobs : int, default 1
         Processes (joblib).
     """
+    pouring_env_id(dims, version)  # checks both
     chosen = (
         database_contexts(dims)
         if contexts is None
@@ -192,7 +249,7 @@ def make_pouring_database(
         raise ValueError(f"contexts have shape {chosen.shape}, expected (n, {dims})")
     chunks = [list(range(k, len(chosen), max(n_jobs, 1))) for k in range(max(n_jobs, 1))]
     results = Parallel(n_jobs=n_jobs)(
-        delayed(_demonstrate)(dims, chosen, chunk, seed) for chunk in chunks if chunk
+        delayed(_demonstrate)(dims, version, chosen, chunk, seed) for chunk in chunks if chunk
     )
     rows = sorted((row for part in results for row in part), key=lambda row: row["index"])
     return PouringDatabase(
@@ -202,6 +259,11 @@ def make_pouring_database(
         columns=POSE_COLUMNS if dims == 3 else (TILT_COLUMN,),
         movements=np.stack([row["movement"] for row in rows]),
         task_costs=np.array([row["task_cost"] for row in rows]),
-        outcomes={k: np.array([row[k] for row in rows]) for k in OUTCOME_KEYS},
-        metadata={"seed": seed, "n": len(rows), "samples": int(rows[0]["time"].size)},
+        outcomes={k: np.array([row[k] for row in rows]) for k in WORLD_OUTCOMES[version]},
+        metadata={
+            "version": version,
+            "seed": seed,
+            "n": len(rows),
+            "samples": int(rows[0]["time"].size),
+        },
     )
