@@ -12,7 +12,6 @@ tests check both against scipy's. Quaternions follow MuJoCo's
 
 from __future__ import annotations
 
-
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

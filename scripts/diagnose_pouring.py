@@ -1,8 +1,12 @@
 """How far the chapter-4 pouring costs can separate the strategies (a diagnostic, not a figure).
 
     python scripts/diagnose_pouring.py --dims 3 [--repeats 3] [--results lfd-output/pouring-3d]
+    python scripts/diagnose_pouring.py --dims 2 --world liquid   # on lfd/PandaPouring2D-v1
 
-Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_setup``):
+Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_setup``) in
+the granular world (``--world granular``, ``lfd/PandaPouring{d}D-v0``, costs in balls,
+``lfd run pouring-<d>d``) or the liquid one (``--world liquid``, ``-v1``, units,
+``lfd run liquid-<d>d``):
 
 * ``teacher`` (simulation): at every test context, the teacher's demonstration (the env's
   closed-loop oracle in 3D, the nearest database entry in 1D and 2D, as the experiment
@@ -18,10 +22,13 @@ Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_set
   same contexts and reset seeds), and where the requested contexts lie: the median
   distance to the nearest face of the context box, in fractions of its range, and the
   share of requests within 5 % of a face (the test contexts' own values for reference).
+  In the liquid world also the median over seeds of the mean cost above the unavoidable
+  shortfall ``max(0, target - initial)`` of each test context, and the share of test
+  costs below it (none can be: a check of the cost).
 
-Writes ``<out>/diagnose_pouring_<d>d.json``. ``--quick``: the quick databases and test
-sets of ``lfd run pouring-<d>d --quick``, one repeat, and no runs unless ``--results`` is
-given.
+Writes ``<out>/diagnose_pouring_<d>d.json`` (``diagnose_liquid_<d>d.json``).
+``--quick``: the quick databases and test sets of ``lfd run <world>-<d>d --quick``, one
+repeat, and no runs unless ``--results`` is given.
 """
 
 from __future__ import annotations
@@ -35,9 +42,11 @@ import numpy as np
 from _common import output_dir, script_parser, write_json
 
 from lfd_agents.experiments import chapter4
+from lfd_agents.experiments.catalogue import pouring_n_test
 from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_agents.runner import EVAL_SEED
 from lfd_agents.sweep import load_runs
+from lfd_envs.domains.pouring.liquid_task import context_amounts
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements
@@ -48,6 +57,14 @@ from lfd_envs.records import Trajectory
 PERTURBATION = 1e-6
 #: A requested context is "at a face" within this fraction of the context range.
 FACE_MARGIN = 0.05
+#: ``--world``: (env version, experiment and database prefix).
+WORLDS = {"granular": (0, "pouring"), "liquid": (1, "liquid")}
+
+
+def shortfalls(contexts: np.ndarray) -> np.ndarray:
+    """The liquid world's unavoidable cost ``max(0, target - initial)`` at each context."""
+    amounts = np.array([context_amounts(c) for c in contexts])
+    return np.maximum(0.0, amounts[:, 1] - amounts[:, 0])
 
 
 def face_distance(contexts: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
@@ -89,7 +106,22 @@ def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
     env.close()
     demo_costs = np.array([d.task_cost for d in demonstrations])
     spread = replays.std(axis=0)
+    out: dict[str, Any] = {}
+    if setup.env_id.endswith("-v1"):
+        floor = shortfalls(test)
+        out = {
+            "shortfall": floor,
+            "demonstration_excess_over_shortfall_median_mean": [
+                float(np.median(demo_costs - floor)),
+                float(np.mean(demo_costs - floor)),
+            ],
+            "replay_excess_over_shortfall_median_mean": [
+                float(np.median(replays[0] - floor)),
+                float(np.mean(replays[0] - floor)),
+            ],
+        }
     return {
+        **out,
         "demonstration_costs": demo_costs,
         "replay_costs": replays,
         "demonstration_median_mean": [float(np.median(demo_costs)), float(demo_costs.mean())],
@@ -121,8 +153,13 @@ def check_test_set(setup: chapter4.PouringSetup, record: dict) -> None:
         )
 
 
-def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> dict:
-    """Per method: cost above the teacher's replay, and where its requests lie."""
+def methods(
+    setup: chapter4.PouringSetup,
+    record: dict,
+    floor: np.ndarray,
+    shortfall: np.ndarray | None = None,
+) -> dict:
+    """Per method: cost above the teacher's replay (and the shortfall), where it asks."""
     check_test_set(setup, record)
     low, high = setup.context_low, setup.context_high
     out: dict = {
@@ -145,33 +182,41 @@ def methods(setup: chapter4.PouringSetup, record: dict, floor: np.ndarray) -> di
             "median_face_distance": float(np.median(distance)),
             "share_at_face": float(np.mean(distance < FACE_MARGIN)),
         }
+        if shortfall is not None:
+            costs = np.array([np.asarray(r["costs"]) for r in runs])  # (seeds, n_eval, n_test)
+            above = costs - shortfall
+            out[method]["median_excess_over_shortfall"] = np.median(above.mean(axis=2), axis=0)
+            out[method]["share_below_shortfall"] = float(np.mean(above < -1e-9))
     return out
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(__doc__, out="lfd-output", jobs=1, seed=0)
     parser.add_argument("--dims", type=int, choices=(1, 2, 3), default=3)
+    parser.add_argument("--world", choices=tuple(WORLDS), default="granular")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
         "--results",
-        help="folder of `lfd run pouring-<d>d` (default <out>/pouring-<d>d; with --quick, none)",
+        help="folder of `lfd run <world>-<d>d` (default <out>/<world>-<d>d; with --quick, none)",
     )
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, found {args.repeats}")
     out = output_dir(args.out)
+    version, prefix = WORLDS[args.world]
     database = None
     if args.dims < 3:
         entry = ensure_database(
-            f"pouring{args.dims}d", quick=args.quick, folder=out / "databases", n_jobs=args.jobs
+            f"{prefix}{args.dims}d", quick=args.quick, folder=out / "databases", n_jobs=args.jobs
         )
         database = load_database(entry["path"], entry["digest"])
     setup = chapter4.pouring_setup(
         args.dims,
         database=database,
-        n_test=(5 if args.dims == 1 else 4) if args.quick else None,
+        n_test=pouring_n_test(args.dims, version, args.quick),
+        version=version,
     )
-    folder = args.results or (None if args.quick else str(out / f"pouring-{args.dims}d"))
+    folder = args.results or (None if args.quick else str(out / f"{prefix}-{args.dims}d"))
     results = Path(folder or ".")
     record = load_record(results) if folder and (results / "summary.json").exists() else None
     if record is not None:
@@ -180,7 +225,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         except ValueError as error:
             parser.error(f"{results}: {error}")
     repeats = 1 if args.quick else args.repeats
-    payload: dict = {"dims": args.dims, "quick": args.quick, "repeats": repeats}
+    payload: dict = {
+        "dims": args.dims,
+        "world": args.world,
+        "env_id": setup.env_id,
+        "quick": args.quick,
+        "repeats": repeats,
+    }
     payload["teacher"] = teacher(setup, repeats, args.seed)
     t = payload["teacher"]
 
@@ -193,18 +244,27 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"replay std over {repeats + 1} perturbed copies "
         f"{pair(t['replay_std_over_perturbations_median_mean'])}"
     )
+    if "shortfall" in t:
+        print(
+            f"{args.dims}D teacher above the unavoidable shortfall: demonstration "
+            f"{pair(t['demonstration_excess_over_shortfall_median_mean'])}; replay "
+            f"{pair(t['replay_excess_over_shortfall_median_mean'])}"
+        )
     if record is not None:
-        payload["methods"] = methods(setup, record, t["replay_costs"][0])
+        payload["methods"] = methods(setup, record, t["replay_costs"][0], t.get("shortfall"))
         for name, row in payload["methods"].items():
             excess = row.get("median_excess_over_teacher")
             text = "" if excess is None else f"excess over teacher {np.round(excess, 2)}; "
+            above = row.get("median_excess_over_shortfall")
+            if above is not None:
+                text += f"excess over shortfall {np.round(above, 2)}; "
             print(
                 f"{args.dims}D {name:<13} {text}requests: median face distance "
                 f"{row['median_face_distance']:.3f}, share at a face {row['share_at_face']:.2f}"
             )
     else:
         print(f"no result file ({results if folder else 'none with --quick'}): no per-method part")
-    write_json(out / f"diagnose_pouring_{args.dims}d.json", payload)
+    write_json(out / f"diagnose_{prefix}_{args.dims}d.json", payload)
     return payload
 
 

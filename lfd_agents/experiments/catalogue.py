@@ -27,6 +27,7 @@ import lfd_envs  # noqa: F401 (registers the envs)
 from lfd_agents.experiments import chapter3, chapter4, chapter5, figures
 from lfd_agents.experiments import rl_comparison as rc
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.experiments.statistics import compare
 from lfd_agents.history import History
 from lfd_agents.sweep import Experiment, RunSpec
 from lfd_envs import execute
@@ -249,6 +250,13 @@ POURING_UNITS = {0: "balls", 1: "units"}
 LIQUID_1D_TEST = 25
 
 
+def pouring_n_test(dims: int, version: int, quick: bool) -> int | None:
+    """``n_test`` of :func:`chapter4.pouring_setup` in the experiments (None: its default)."""
+    if quick:
+        return 5 if dims == 1 else 4
+    return LIQUID_1D_TEST if version == 1 and dims == 1 else None
+
+
 def pouring_databases_run(*, databases: dict[str, dict[str, str]]) -> dict:
     """Statistics of the 1D and 2D pouring databases and the curves of Fig. 4.6."""
     out: dict[str, Any] = {}
@@ -345,11 +353,10 @@ def _pouring(dims: int, version: int = 0) -> Builder:
             if dims < 3
             else None
         )
-        n_test = LIQUID_1D_TEST if version == 1 and dims == 1 else None
         kwargs: dict[str, Any] = {
             "dims": dims,
             "database": database,
-            "n_test": (5 if dims == 1 else 4) if quick else n_test,
+            "n_test": pouring_n_test(dims, version, quick),
             "n_evaluations": 20 if quick else 100,
             "n_requests": 4 if quick else 20,
             "eval_at": [0, 4] if quick else list(chapter4.EVAL_AT),
@@ -371,7 +378,7 @@ def _pouring(dims: int, version: int = 0) -> Builder:
 
         def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
             summary = chapter4.summarise(_results(runs))
-            claims = [] if quick else [chapter4.compare(summary, *c) for c in chapter4.CLAIMS[dims]]
+            claims = [] if quick else [compare(summary, *c) for c in chapter4.CLAIMS[dims]]
             return {
                 "dims": dims,
                 "env_id": settings["env_id"],
@@ -905,95 +912,128 @@ def _rl(task: str) -> Builder:
 
 
 #: (name, chapter, description, builder, seeds, quick seeds) of every experiment.
-_TABLE: list[tuple[str, str, str, Builder, int | None, int | None]] = [
-    ("table-3.1", "3", "8-shape heat-map KL, FMP vs ProMP-VM-Mult (Table 3.1)", _table_3_1, 5, 2),
-    (
-        "fig-3.3",
-        "3",
-        "non-aligned toys, symmetrised FMP vs RBF ProMP (Fig. 3.3)",
-        _fig_3_3,
-        None,
-        None,
-    ),
-    (
-        "limit-cycles",
-        "3",
-        "limit cycles, long generations (Figs. 3.5-3.7, 3.10, 3.11)",
-        _limit_cycles,
-        None,
-        None,
-    ),
-    (
-        "wiping-robot",
-        "3",
-        "FMP wiping on the robot from five starts (3.5.4)",
-        _wiping_robot,
-        None,
-        None,
-    ),
-    (
-        "toys-4.3-4.4",
-        "4",
-        "aleatoric vs epistemic uncertainty on toys (Figs. 4.3, 4.4)",
-        _toys,
-        None,
-        None,
-    ),
-    (
-        "pouring-databases",
-        "4",
-        "the oracle's 1D, 2D pouring databases (Fig. 4.6)",
-        _pouring_databases(0),
-        None,
-        None,
-    ),
-    ("pouring-1d", "4", "active learning, 1D-context pouring (Fig. 4.7)", _pouring(1), 20, 2),
-    ("pouring-2d", "4", "active learning, 2D-context pouring (Fig. 4.8)", _pouring(2), 20, 2),
-    ("pouring-3d", "4", "active learning, 3D-context pouring (Fig. 4.9)", _pouring(3), 20, 2),
-    (
-        "liquid-databases",
-        "4",
-        "the oracle's 1D, 2D databases in the liquid world (Fig. 4.6 on -v1)",
-        _pouring_databases(1),
-        None,
-        None,
-    ),
-] + [
-    (
-        f"liquid-{d}d",
-        "4",
-        f"active learning, {d}D-context pouring of the liquid (Fig. {4.6 + d / 10:.1f} on -v1)",
-        _pouring(d, version=1),
-        20,
-        2,
-    )
-    for d in (1, 2, 3)
-] + [
-    ("fig-4.10", "4", "epistemic entropy over the 2D contexts (Fig. 4.10)", _fig_4_10, None, None),
-    (
-        "throwing-database",
-        "5",
-        "the throwing oracle's database (Figs. 5.1, 5.2)",
-        _throwing_database,
-        None,
-        None,
-    ),
-    ("fig-5.3", "5", "goal selection of active imitation (Fig. 5.3)", _fig_5("5.3"), None, None),
-    ("fig-5.4", "5", "active imitation vs Random and Min-Lik (Fig. 5.4)", _fig_5("5.4"), 20, 2),
-    (
-        "fig-5.5",
-        "5",
-        "intrinsic motivation vs random demonstrations (Fig. 5.5)",
-        _fig_5("5.5"),
-        20,
-        2,
-    ),
-    ("fig-5.6", "5", "active vs random intrinsic motivation (Fig. 5.6)", _fig_5("5.6"), 20, 2),
-    ("fig-5.8", "5", "arbitration, imitation vs intrinsic (Figs. 5.7, 5.8)", _fig_5("5.8"), 20, 2),
-] + [
-    (f"rl-{t}", "RL", f"RL baselines vs learning from demonstration, {t}", _rl(t), 3, 1)
-    for t in rc.TASKS
-]
+_TABLE: list[tuple[str, str, str, Builder, int | None, int | None]] = (
+    [
+        (
+            "table-3.1",
+            "3",
+            "8-shape heat-map KL, FMP vs ProMP-VM-Mult (Table 3.1)",
+            _table_3_1,
+            5,
+            2,
+        ),
+        (
+            "fig-3.3",
+            "3",
+            "non-aligned toys, symmetrised FMP vs RBF ProMP (Fig. 3.3)",
+            _fig_3_3,
+            None,
+            None,
+        ),
+        (
+            "limit-cycles",
+            "3",
+            "limit cycles, long generations (Figs. 3.5-3.7, 3.10, 3.11)",
+            _limit_cycles,
+            None,
+            None,
+        ),
+        (
+            "wiping-robot",
+            "3",
+            "FMP wiping on the robot from five starts (3.5.4)",
+            _wiping_robot,
+            None,
+            None,
+        ),
+        (
+            "toys-4.3-4.4",
+            "4",
+            "aleatoric vs epistemic uncertainty on toys (Figs. 4.3, 4.4)",
+            _toys,
+            None,
+            None,
+        ),
+        (
+            "pouring-databases",
+            "4",
+            "the oracle's 1D, 2D pouring databases (Fig. 4.6)",
+            _pouring_databases(0),
+            None,
+            None,
+        ),
+        ("pouring-1d", "4", "active learning, 1D-context pouring (Fig. 4.7)", _pouring(1), 20, 2),
+        ("pouring-2d", "4", "active learning, 2D-context pouring (Fig. 4.8)", _pouring(2), 20, 2),
+        ("pouring-3d", "4", "active learning, 3D-context pouring (Fig. 4.9)", _pouring(3), 20, 2),
+        (
+            "liquid-databases",
+            "4",
+            "the oracle's 1D, 2D databases in the liquid world (Fig. 4.6 on -v1)",
+            _pouring_databases(1),
+            None,
+            None,
+        ),
+    ]
+    + [
+        (
+            f"liquid-{d}d",
+            "4",
+            f"active learning, {d}D-context pouring of the liquid (Fig. {4.6 + d / 10:.1f} on -v1)",
+            _pouring(d, version=1),
+            20,
+            2,
+        )
+        for d in (1, 2, 3)
+    ]
+    + [
+        (
+            "fig-4.10",
+            "4",
+            "epistemic entropy over the 2D contexts (Fig. 4.10)",
+            _fig_4_10,
+            None,
+            None,
+        ),
+        (
+            "throwing-database",
+            "5",
+            "the throwing oracle's database (Figs. 5.1, 5.2)",
+            _throwing_database,
+            None,
+            None,
+        ),
+        (
+            "fig-5.3",
+            "5",
+            "goal selection of active imitation (Fig. 5.3)",
+            _fig_5("5.3"),
+            None,
+            None,
+        ),
+        ("fig-5.4", "5", "active imitation vs Random and Min-Lik (Fig. 5.4)", _fig_5("5.4"), 20, 2),
+        (
+            "fig-5.5",
+            "5",
+            "intrinsic motivation vs random demonstrations (Fig. 5.5)",
+            _fig_5("5.5"),
+            20,
+            2,
+        ),
+        ("fig-5.6", "5", "active vs random intrinsic motivation (Fig. 5.6)", _fig_5("5.6"), 20, 2),
+        (
+            "fig-5.8",
+            "5",
+            "arbitration, imitation vs intrinsic (Figs. 5.7, 5.8)",
+            _fig_5("5.8"),
+            20,
+            2,
+        ),
+    ]
+    + [
+        (f"rl-{t}", "RL", f"RL baselines vs learning from demonstration, {t}", _rl(t), 3, 1)
+        for t in rc.TASKS
+    ]
+)
 
 
 #: Every experiment, by name.

@@ -6,8 +6,10 @@
   2 initial demonstrations, then requested ones; the task cost of ``predict``
   executed on a fixed test set at given numbers of requested demonstrations, and the
   mean epistemic entropy over the context space after every demonstration.
-* :func:`summarise` and :func:`compare`: medians and one-sided Mann-Whitney tests (the
-  (method, seed) runs are listed in :mod:`lfd_agents.experiments.catalogue`).
+* :func:`summarise`, and :func:`lfd_agents.experiments.statistics.compare`: medians,
+  one-sided Mann-Whitney tests (the thesis's) and paired Wilcoxon signed-rank tests over
+  the seeds (each seed's methods share their initial demonstrations); the (method, seed)
+  runs are listed in :mod:`lfd_agents.experiments.catalogue`.
 * :func:`entropy_maps`: Fig. 4.10, the entropy over the 2D context space during the
   first iterations.
 * :func:`toy_dataset`, :func:`toy_uncertainties`, :func:`toy_gp`: Figs. 4.3 and 4.4;
@@ -32,7 +34,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import mannwhitneyu
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
@@ -270,7 +271,7 @@ def run_method(
 
 
 def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per method: per-seed mean test costs and entropy curves, medians and quartiles."""
+    """Per method: seeds, per-seed mean test costs and entropy curves, medians, quartiles."""
     out: dict[str, dict[str, Any]] = {}
     for method in dict.fromkeys(r["method"] for r in results):
         runs = [r for r in results if r["method"] == method]
@@ -278,6 +279,7 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         entropy = np.array([r["entropy"] for r in runs])  # (seeds, n_requests + 1)
         out[method] = {
             "eval_at": runs[0]["eval_at"],
+            "seeds": [int(r["seed"]) for r in runs],
             "seed_costs": costs,
             "median_cost": np.median(costs, axis=0),
             "q25_cost": np.percentile(costs, 25, axis=0),
@@ -289,25 +291,6 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "wall_s": float(np.sum([r["wall_s"] for r in runs])),
         }
     return out
-
-
-def compare(
-    summary: dict[str, dict[str, Any]], better: str, at: int, worse: str, at_worse: int
-) -> dict[str, Any]:
-    """One-sided Mann-Whitney test of ``better@at < worse@at_worse``.
-
-    The samples are the per-seed mean test costs.
-    """
-    a = summary[better]["seed_costs"][:, summary[better]["eval_at"].index(at)]
-    b = summary[worse]["seed_costs"][:, summary[worse]["eval_at"].index(at_worse)]
-    test = mannwhitneyu(a, b, alternative="less")
-    return {
-        "claim": f"{better}@{at} < {worse}@{at_worse}",
-        "median_better": float(np.median(a)),
-        "median_worse": float(np.median(b)),
-        "p_value": float(test.pvalue),
-        "holds": bool(test.pvalue < 0.05),
-    }
 
 
 #: The thesis's claims of Figs. 4.7-4.9: (better, at, worse, at_worse) per context dimension.

@@ -25,7 +25,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import mannwhitneyu, wilcoxon
 
 from lfd_agents.arbitration import (
     ActiveImitationAgent,
@@ -33,6 +32,7 @@ from lfd_agents.arbitration import (
     IntrinsicallyMotivatedAgent,
     SkillAgent,
 )
+from lfd_agents.experiments.statistics import compare
 from lfd_agents.protocol import Result
 from lfd_agents.runner import evaluate, run
 from lfd_envs.domains.throwing import (
@@ -290,48 +290,6 @@ def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             out[label]["fine_grid_seed_costs"] = fine
             out[label]["fine_grid_median"] = float(np.median(fine))
     return out
-
-
-def compare(
-    summary: dict[str, dict[str, Any]],
-    better: str,
-    at: int,
-    worse: str,
-    at_worse: int,
-    *,
-    alternative: str = "less",
-) -> dict[str, Any]:
-    """One-sided tests of ``better@at < worse@at_worse`` on per-seed costs.
-
-    The thesis's Mann-Whitney U test (independent samples), and a paired Wilcoxon
-    signed-rank test over the seeds both share: the methods of a figure start from each
-    seed's same initial demonstrations, so the pairs are matched. ``alternative=
-    "greater"`` tests the opposite direction (used for "not significantly worse": the
-    claim holds when that test is *not* significant). ``significant`` is the
-    Mann-Whitney's at 0.05, as in the thesis.
-    """
-    a_all = summary[better]["seed_costs"][:, summary[better]["eval_at"].index(at)]
-    b_all = summary[worse]["seed_costs"][:, summary[worse]["eval_at"].index(at_worse)]
-    test = mannwhitneyu(a_all, b_all, alternative=alternative)
-    seeds_a = summary[better].get("seeds", list(range(len(a_all))))
-    seeds_b = summary[worse].get("seeds", list(range(len(b_all))))
-    common = sorted(set(seeds_a) & set(seeds_b))
-    a = np.array([a_all[seeds_a.index(k)] for k in common])
-    b = np.array([b_all[seeds_b.index(k)] for k in common])
-    if len(common) and np.any(a != b):
-        p_paired = float(wilcoxon(a, b, alternative=alternative).pvalue)
-    else:  # no pairs, or every difference zero: no evidence either way
-        p_paired = 1.0
-    symbol = "<" if alternative == "less" else ">"
-    return {
-        "claim": f"{better}@{at} {symbol} {worse}@{at_worse}",
-        "median_a": float(np.median(a_all)),
-        "median_b": float(np.median(b_all)),
-        "p_value": float(test.pvalue),
-        "p_wilcoxon": p_paired,
-        "n_pairs": len(common),
-        "significant": bool(test.pvalue < 0.05),
-    }
 
 
 def claims(figure: str, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:

@@ -258,7 +258,7 @@ def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
     assert np.isfinite(info["landing_position"]).all()
 
 
-def test_chapter5_report_tables_from_a_summary(tmp_path: Path) -> None:
+def test_results_report_tables_from_summaries(tmp_path: Path) -> None:
     folder = tmp_path / "fig-5.5"
     folder.mkdir()
     summary = {
@@ -283,7 +283,13 @@ def test_chapter5_report_tables_from_a_summary(tmp_path: Path) -> None:
         ],  # fmt: skip
     }
     (folder / "summary.json").write_text(json.dumps(summary))
-    out = run_script("chapter5_report.py", "--results", str(tmp_path), "--out", str(tmp_path))
+    chapter4 = tmp_path / "liquid-2d"
+    chapter4.mkdir()
+    entry = {"eval_at": [0, 5, 10, 15, 20], "median_cost": [9.0, 4.0, 3.0, 2.0, 1.5]}
+    (chapter4 / "summary.json").write_text(json.dumps({"summary": {"active": entry}}))
+    out = run_script("results_report.py", "--results", str(tmp_path), "--out", str(tmp_path))
     assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out.stdout
     assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out.stdout
-    assert (tmp_path / "chapter5_report.md").exists()
+    assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |  |" in out.stdout
+    assert out.stdout.index("liquid-2d") < out.stdout.index("fig-5.5")
+    assert (tmp_path / "results_report.md").exists()

@@ -15,9 +15,11 @@ from lfd_agents.sweep import digest
 from tests._scripts import ROOT, run_script
 
 
-def test_diagnose_pouring_quick(tmp_path: Path) -> None:
+@pytest.mark.parametrize("world", ["granular", "liquid"])
+def test_diagnose_pouring_quick(tmp_path: Path, world: str) -> None:
     """The teacher's replays, and the per-method part read from a result file we control."""
-    setup = chapter4.pouring_setup(3, n_test=4)
+    version, prefix = (0, "pouring") if world == "granular" else (1, "liquid")
+    setup = chapter4.pouring_setup(3, n_test=4, version=version)
     low, high = setup.context_low, setup.context_high
     corner, centre = np.vstack([low, high]), np.tile((low + high) / 2, (2, 1))
     initial = np.tile(low, (2, 1))
@@ -26,7 +28,7 @@ def test_diagnose_pouring_quick(tmp_path: Path) -> None:
          "eval_at": [0, 2], "costs": [[10.0] * 4, [20.0] * 4]}
         for method, asked in (("corners", corner), ("centre", centre))
     ]  # fmt: skip
-    folder = tmp_path / "pouring-3d"
+    folder = tmp_path / f"{prefix}-3d"
     (folder / "runs").mkdir(parents=True)
     for k, run in enumerate(runs):  # run records as the experiment runner writes them
         record = {
@@ -38,10 +40,12 @@ def test_diagnose_pouring_quick(tmp_path: Path) -> None:
     summary = {"test_contexts": setup.test_contexts.tolist()}
     (folder / "summary.json").write_text(json.dumps(summary))
     output = run_script(
-        "diagnose_pouring.py", "--quick", "--results", str(folder), "--out", str(tmp_path)
-    ).stdout
+        "diagnose_pouring.py", "--quick", "--world", world, "--results", str(folder),
+        "--out", str(tmp_path),
+    ).stdout  # fmt: skip
     assert "3D teacher on 4 test contexts" in output
-    result = json.loads((tmp_path / "diagnose_pouring_3d.json").read_text())
+    result = json.loads((tmp_path / f"diagnose_{prefix}_3d.json").read_text())
+    assert result["env_id"] == setup.env_id
     replays = np.array(result["teacher"]["replay_costs"])
     assert replays.shape == (2, 4) and np.all(replays >= 0)
     floor = replays[0].mean()
@@ -52,12 +56,23 @@ def test_diagnose_pouring_quick(tmp_path: Path) -> None:
     assert methods["centre"]["median_face_distance"] == pytest.approx(0.5)
     excess = methods["corners"]["median_excess_over_teacher"]
     assert excess == pytest.approx([10.0 - floor, 20.0 - floor])
+    if world == "liquid":  # the unavoidable part, from the contexts' amounts
+        initial, target = 100 * setup.test_contexts[:, 0], 50 * setup.test_contexts[:, 1]
+        shortfall = np.maximum(0.0, target - initial)
+        np.testing.assert_allclose(result["teacher"]["shortfall"], shortfall)
+        above = methods["centre"]["median_excess_over_shortfall"]
+        assert above == pytest.approx([10.0 - shortfall.mean(), 20.0 - shortfall.mean()])
+        assert methods["centre"]["share_below_shortfall"] == np.mean(shortfall > 10.0) / 2 + (
+            np.mean(shortfall > 20.0) / 2
+        )
+    else:
+        assert "median_excess_over_shortfall" not in methods["corners"]
     # Runs of another test set are refused before any simulation.
     summary["test_contexts"] = summary["test_contexts"][:3]
     (folder / "summary.json").write_text(json.dumps(summary))
     refused = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "diagnose_pouring.py"), "--quick"]
-        + ["--results", str(folder), "--out", str(tmp_path)],
+        + ["--world", world, "--results", str(folder), "--out", str(tmp_path)],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -95,18 +110,34 @@ def test_bench_active_full_figure_time_is_measured_or_estimated_from_the_runs(
     assert bench["full_2d_figure_how"].startswith(how)
 
 
-def test_compare_is_a_one_sided_mann_whitney_test() -> None:
+def test_compare_is_a_one_sided_mann_whitney_and_a_paired_wilcoxon_test() -> None:
+    from scipy.stats import mannwhitneyu, wilcoxon
+
+    from lfd_agents.experiments.statistics import compare
+
     rng = np.random.default_rng(0)
     low, high = rng.normal(5, 1, (20, 2)), rng.normal(8, 1, (20, 2))
     summary = {
         "a": {"eval_at": [5, 10], "seed_costs": low},
         "b": {"eval_at": [5, 10], "seed_costs": high},
     }
-    better = chapter4.compare(summary, "a", 5, "b", 10)
-    assert better["holds"] and better["p_value"] < 1e-4
-    assert better["median_better"] == pytest.approx(np.median(low[:, 0]))
-    worse = chapter4.compare(summary, "b", 10, "a", 5)
-    assert not worse["holds"] and worse["p_value"] > 0.99
+    better = compare(summary, "a", 5, "b", 10)
+    assert better["significant"] and better["p_value"] < 1e-4
+    assert better["median_a"] == pytest.approx(np.median(low[:, 0]))
+    worse = compare(summary, "b", 10, "a", 5)
+    assert not worse["significant"] and worse["p_value"] > 0.99
+    # The pairs follow the seeds: b's rows in another order pair with a's by seed.
+    order = rng.permutation(20)
+    summary["b"] = {"eval_at": [5, 10], "seed_costs": high[order], "seeds": order.tolist()}
+    summary["a"]["seeds"] = list(range(20))
+    paired = compare(summary, "a", 5, "b", 5)
+    assert paired["n_pairs"] == 20
+    assert paired["p_wilcoxon"] == pytest.approx(
+        wilcoxon(low[:, 0], high[:, 0], alternative="less").pvalue
+    )
+    assert paired["p_value"] == pytest.approx(
+        mannwhitneyu(low[:, 0], high[:, 0], alternative="less").pvalue
+    )
 
 
 def test_setups_follow_the_thesis() -> None:

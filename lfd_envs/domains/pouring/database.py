@@ -66,9 +66,7 @@ def pouring_env_id(dims: int, version: int = 0) -> str:
     if dims not in (1, 2, 3):
         raise ValueError(f"dims must be 1, 2 or 3, found {dims}")
     if version not in WORLD_OUTCOMES:
-        raise ValueError(
-            f"version must be 0 (granular) or 1 (liquid), found {version!r}"
-        )
+        raise ValueError(f"version must be 0 (granular) or 1 (liquid), found {version!r}")
     return f"lfd/PandaPouring{dims}D-v{version}"
 
 

@@ -22,7 +22,7 @@ from typing import Any, cast
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.domains.pouring import scene
 from lfd_envs.domains.pouring.liquid import A_HALF, UNIT_M3, PouringLiquid
@@ -50,6 +50,18 @@ from lfd_envs.task import Task
 LIQUID_KEYS = ("liquid_in_mug", "liquid_left", "liquid_spilled")
 #: A pour within this many units of its target is a success.
 SUCCESS_UNITS = 1.0
+
+
+def context_amounts(context: ArrayLike) -> tuple[float, float]:
+    """The liquid in the pitcher and the target (units) of a context (1D, 2D or 3D).
+
+    ``100 c_0`` in the pitcher; the target ``50 c_1`` (2D, 3D) or a full mug (1D). The
+    unavoidable part of the cost is ``max(0, target - initial)``.
+    """
+    values = np.atleast_1d(np.asarray(context, dtype=np.float64))
+    initial = float(MAX_BALLS * values[0])
+    target = float(MUG_FULL * values[1]) if values.size >= 2 else float(MUG_FULL)
+    return initial, target
 
 
 class LiquidPouringTask(PouringTask):
@@ -94,9 +106,8 @@ class LiquidPouringTask(PouringTask):
         model = pouring.model
         self._counted = None
         self._n_balls = 0
-        self._units = float(MAX_BALLS * context[0])
+        self._units, self._liquid_target = context_amounts(context)
         dims = self.config.context_dims
-        self._liquid_target = float(MUG_FULL * context[1]) if dims >= 2 else float(MUG_FULL)
         self._target = int(round(self._liquid_target))
         self._grasp = float(context[2]) if dims >= 3 else scene.DEFAULT_GRASP
         self._context_values = np.array(context, dtype=np.float64)

@@ -1,11 +1,15 @@
-"""Tables of the chapter-5 figures from their experiment summaries (``lfd run fig-5.x``).
+"""Tables of the chapter-4 and chapter-5 figures from their experiment summaries.
 
-    python scripts/chapter5_report.py [--results lfd-output] [--out lfd-output]
+    python scripts/results_report.py [--results lfd-output] [--out lfd-output]
 
-For each of Figs. 5.4, 5.5, 5.6 and 5.8 found under ``--results``: per method the median
-task cost (m) on the 5 x 5 goals at each evaluation point (iterations 0, 5, 10, 15, 20)
-and on the 10 x 10 grid after the last one, and every claim with its one-sided
-Mann-Whitney and paired Wilcoxon p-values. Writes ``<out>/chapter5_report.md``.
+For each experiment found under ``--results`` (``lfd run <name>`` or the published
+``docs/results``): chapter 4's ``pouring-{1,2,3}d`` (granular, balls) and
+``liquid-{1,2,3}d`` (liquid, units), per method the median over seeds of the test-set mean
+cost after 0, 5, 10, 15 and 20 requested demonstrations; chapter 5's Figs. 5.4, 5.5, 5.6
+and 5.8, per method the median task cost (m) on the 5 x 5 goals at each evaluation point
+(iterations 0, 5, 10, 15, 20) and on the 10 x 10 grid after the last one. Then every
+claim with its one-sided Mann-Whitney and paired Wilcoxon p-values. Writes
+``<out>/results_report.md``.
 """
 
 from __future__ import annotations
@@ -18,14 +22,20 @@ from _common import output_dir, script_parser
 
 from lfd_agents.plotting import markdown_table, write_markdown
 
-FIGURES = ("5.4", "5.5", "5.6", "5.8")
+#: (folder, title) of the experiments reported, in this order.
+EXPERIMENTS = (
+    *((f"pouring-{d}d", f"Fig. 4.{6 + d}, granular pouring (v0, balls)") for d in (1, 2, 3)),
+    *((f"liquid-{d}d", f"Fig. 4.{6 + d} on the liquid (v1, units)") for d in (1, 2, 3)),
+    *((f"fig-{f}", f"Fig. {f}, throwing (m)") for f in ("5.4", "5.5", "5.6", "5.8")),
+)
 
 
 def tables(summary: dict[str, Any]) -> str:
     """The cost and claim tables of one figure's summary."""
     rows = []
     for label, entry in summary["summary"].items():
-        costs = dict(zip(entry["eval_at"], entry["median"], strict=True))
+        medians = entry["median"] if "median" in entry else entry["median_cost"]  # ch. 5, 4
+        costs = dict(zip(entry["eval_at"], medians, strict=True))
         cells = [f"{costs[k]:.3f}" if k in costs else "" for k in (0, 5, 10, 15, 20)]
         fine = entry.get("fine_grid_median")
         rows.append(
@@ -49,15 +59,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--results", default="lfd-output", help="folder of the experiments")
     args = parser.parse_args(argv)
     parts, found = [], {}
-    for figure in FIGURES:
-        path = Path(args.results) / f"fig-{figure}" / "summary.json"
+    for name, title in EXPERIMENTS:
+        path = Path(args.results) / name / "summary.json"
         if not path.exists():
             continue
         summary = json.loads(path.read_text())
-        found[figure] = str(path)
-        parts.append(f"### Fig. {figure}\n\n" + tables(summary))
+        found[name] = str(path)
+        parts.append(f"### {title}: `{name}`\n\n" + tables(summary))
     text = "\n".join(parts)
-    write_markdown(output_dir(args.out) / "chapter5_report.md", text, quick=False)
+    write_markdown(output_dir(args.out) / "results_report.md", text, quick=False)
     print(text)
     return {"figures": found}
 
