@@ -183,6 +183,44 @@ def matrix_to_euler(matrix: ArrayLike) -> NDArray[np.float64]:
     return np.array([roll, pitch, yaw])
 
 
+def nearest_euler(
+    angles: ArrayLike, reference: ArrayLike, *, lock_zone: float = 0.0
+) -> NDArray[np.float64]:
+    """The (roll, pitch, yaw) of the same rotation as ``angles`` nearest to ``reference``.
+
+    Extrinsic x-y-z angles have two triples per rotation, ``(r, p, y)`` and
+    ``(r + pi, pi - p, y + pi)``, each defined up to ``2 pi`` per angle; this picks, of
+    both, the one nearest ``reference`` (Euclidean, each angle shifted by the multiple of
+    ``2 pi`` nearest it). Along a recorded trajectory, feeding each sample the previous
+    result keeps the angles continuous where :func:`matrix_to_euler` (pitch in
+    [-pi/2, pi/2]) jumps by pi in roll and yaw: a pitcher tilted past pi/2.
+
+    Next to gimbal lock the matrix fixes only ``r + y`` (``sin p < 0``) or ``r - y``
+    (``sin p > 0``): a sample within a fraction of a degree of it can swing roll and yaw by
+    tenths of a radian in opposite directions. With ``lock_zone > 0``, where
+    ``|cos p| < lock_zone`` the other combination moves toward the reference's, with
+    weight ``1 - |cos p| / lock_zone``; the rotation then changes by at most
+    ``lock_zone / 4`` times the change of that combination (rad). 0 (default): exact.
+    """
+    first = np.asarray(angles, dtype=np.float64)
+    near = np.asarray(reference, dtype=np.float64)
+    best, best_distance = first, np.inf
+    for candidate in (first, first + np.array([np.pi, np.pi - 2 * first[1], np.pi])):
+        shifted = candidate + 2 * np.pi * np.round((near - candidate) / (2 * np.pi))
+        distance = float(np.sum((shifted - near) ** 2))
+        if distance < best_distance:
+            best, best_distance = shifted, distance
+    cos_pitch = abs(float(np.cos(best[1])))
+    if lock_zone > 0 and cos_pitch < lock_zone:
+        sign = -1.0 if np.sin(best[1]) < 0 else 1.0  # fixed: r - sign * y
+        fixed = best[0] - sign * best[2]
+        free = best[0] + sign * best[2]
+        wanted = near[0] + sign * near[2]
+        free += (1.0 - cos_pitch / lock_zone) * (wanted - free)
+        best = np.array([(free + fixed) / 2, best[1], sign * (free - fixed) / 2])
+    return best
+
+
 def axis_rotation(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     """Rotation matrix (3, 3) of ``angle`` (rad) about the unit vector ``axis``."""
     direction = np.asarray(axis, dtype=np.float64)

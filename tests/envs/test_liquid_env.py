@@ -84,3 +84,30 @@ def test_the_teacher_pours_within_half_a_unit_and_its_replay_is_smooth(tmp_path:
         assert world["replay_difference_median"] <= 0.5
         assert world["replay_difference_max"] <= 1.5
         assert world["perturbation_change_max_feasible"] <= 1e-3
+
+
+@pytest.mark.parametrize("version", [0, 1])
+def test_recorded_pitcher_angles_stay_continuous_past_a_quarter_turn(version: int) -> None:
+    """A low-fill 3D pour tilts past pi/2: the recorded Euler angles must not jump by pi.
+
+    Both worlds record the same pose columns; the learners of the 6-D pose read them.
+    """
+    from lfd_envs.rotations import euler_to_matrix
+
+    env = gym.make(f"lfd/PandaPouring3D-v{version}")
+    base = env.unwrapped
+    # The commanded 6-D pose of a pour to 1.9 rad (pitch -1.9) from the start pose.
+    start = base.task.start_movement()
+    pose = np.tile(start, (len(TIME), 1))
+    pose[:, 4] = -np.interp(TIME, [0.0, 3.0, 6.0], [0.0, 1.9, 1.9])
+    rollout = execute(
+        env, Trajectory(TIME, pose, base.task.movement_columns), context=[0.2, 0.3, 0.5]
+    )
+    angles = rollout.trajectory.select(("roll", "pitch", "yaw")).values
+    assert angles[:, 1].min() < -np.pi / 2 - 0.2  # it went past the quarter turn
+    assert np.abs(np.diff(angles, axis=0)).max() < 0.2  # and nothing jumped
+    np.testing.assert_allclose(angles[-1], [0.0, -1.9, 0.0], atol=0.05)  # as commanded
+    for row in angles[::20]:  # still the recorded rotation: the standard triple's matrix
+        standard = np.array(row)
+        standard[1] = np.clip(standard[1], -np.pi, np.pi)
+        assert np.allclose(euler_to_matrix(*row), euler_to_matrix(*standard), atol=1e-12)

@@ -168,3 +168,35 @@ def test_matrix_to_euler_matches_scipy_and_round_trips_at_gimbal_lock() -> None:
         angles = matrix_to_euler(matrix)
         assert abs(angles[1]) <= np.pi / 2
         np.testing.assert_allclose(euler_to_matrix(*angles), matrix, atol=1e-7)
+
+
+def test_nearest_euler_is_the_same_rotation_and_follows_a_sweep() -> None:
+    from lfd_envs.rotations import euler_to_matrix, matrix_to_euler, nearest_euler
+
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        angles = rng.uniform(-np.pi, np.pi, 3)
+        reference = rng.uniform(-3 * np.pi, 3 * np.pi, 3)
+        near = nearest_euler(angles, reference)
+        np.testing.assert_allclose(euler_to_matrix(*near), euler_to_matrix(*angles), atol=1e-12)
+        # Neither triple of the rotation, shifted by 2 pi anywhere, is nearer the reference.
+        twin = angles + np.array([np.pi, np.pi - 2 * angles[1], np.pi])
+        for candidate in (angles, twin):
+            for shift in np.ndindex(3, 3, 3):
+                moved = candidate + 2 * np.pi * (
+                    np.array(shift) - 1 + np.round((reference - candidate) / (2 * np.pi))
+                )
+                assert np.sum((near - reference) ** 2) <= np.sum((moved - reference) ** 2) + 1e-9
+    # A pitch sweep through -pi/2: the standard angles jump by pi, the nearest ones do not.
+    previous, out = np.zeros(3), []
+    for pitch in np.linspace(0.0, -2.9, 100):
+        previous = nearest_euler(matrix_to_euler(euler_to_matrix(0.1, pitch, 0.3)), previous)
+        out.append(previous)
+    np.testing.assert_allclose(np.array(out)[:, 1], np.linspace(0.0, -2.9, 100), atol=1e-9)
+    np.testing.assert_allclose(np.array(out)[:, [0, 2]], [[0.1, 0.3]] * 100, atol=1e-9)
+    # Next to the lock the split of roll and yaw follows the reference (lock_zone).
+    rotation = euler_to_matrix(0.32, -np.pi / 2 + 1e-4, -0.32)
+    exact = nearest_euler(matrix_to_euler(rotation), np.zeros(3))
+    held = nearest_euler(matrix_to_euler(rotation), np.zeros(3), lock_zone=0.01)
+    assert abs(held[0]) < 0.01 and abs(held[2]) < 0.01 and abs(exact[0]) > 0.3
+    assert np.abs(euler_to_matrix(*held) - rotation).max() < 0.0025 * 0.64

@@ -104,24 +104,16 @@ class LiquidPouringTask(PouringTask):
         """Grasp (3D), the hand at the start pose, ``100 c_0`` units in the pitcher."""
         pouring = cast(PouringPhysics, physics)
         model = pouring.model
-        self._counted = None
         self._n_balls = 0
         self._units, self._liquid_target = context_amounts(context)
-        dims = self.config.context_dims
         self._target = int(round(self._liquid_target))
-        self._grasp = float(context[2]) if dims >= 3 else scene.DEFAULT_GRASP
-        self._context_values = np.array(context, dtype=np.float64)
-        model.body_pos[pouring.pitcher_body] = scene.pitcher_in_hand(self._grasp)
-        pouring.set_arm_qpos(self._start_configuration(model))
-        pouring.set_gripper(0.0)
+        self._hold_pitcher(pouring, context)
         pouring.forward()
         self.liquid.reset(self._units)
         in_pitcher, in_mug, stream = (model.geom(name).id for name in LIQUID_GEOMS)
         self._geoms = (in_pitcher, in_mug, stream)
         self._show_liquid(pouring)
-        self._command = self.start_movement()
-        self._previous_error = float(self._liquid_target)
-        self._base_pose = self.start_movement()
+        self._start_commands(float(self._liquid_target))
 
     # ------------------------------------------------------------------ loop
     def after_substep(self, physics: Physics) -> None:
@@ -226,7 +218,7 @@ class LiquidPouringTask(PouringTask):
         pivot, rotation = self.pitcher_pose(physics)
         row[11] = measured_tilt(rotation)
         row[12:15] = pivot
-        row[15:18] = matrix_to_euler(rotation @ PITCHER_UPRIGHT.T)
+        row[15:18] = self.recorded_euler(rotation)
         liquid = self.liquid
         row[18:] = [liquid.in_mug, liquid.left, liquid.spilled]
         return row

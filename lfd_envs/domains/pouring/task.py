@@ -57,8 +57,19 @@ from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import JOINT_LIMITS, panda
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.rotations import continuous_quats, euler_to_matrix, mat_to_quat, matrix_to_euler
+from lfd_envs.rotations import (
+    continuous_quats,
+    euler_to_matrix,
+    mat_to_quat,
+    matrix_to_euler,
+    nearest_euler,
+)
 from lfd_envs.task import MovementSpec, Task
+
+#: ``|cos(pitch)|`` below which the recorded roll / yaw split follows the previous row's
+#: (:meth:`PouringTask.recorded_euler`): within 0.57 degrees of gimbal lock, where a sample
+#: swung roll and yaw by 0.32 rad in opposite directions (measured on a 1.9-rad 3D pour).
+EULER_LOCK_ZONE = 0.01
 
 #: The ball counts of :meth:`PouringTask.count`, in the order they are recorded.
 COUNT_KEYS = ("balls_in_mug", "balls_left", "balls_spilled", "balls_lost")
@@ -213,6 +224,7 @@ class PouringTask(Task):
         self._start_q: dict[float, NDArray[np.float64]] = {}
         self._settle_cache: dict[tuple[int, float], NDArray[np.float64]] = {}
         self._counted: tuple[float, dict[str, int]] | None = None
+        self._record_euler: NDArray[np.float64] | None = None
 
     # --------------------------------------------------------- episode state
     @property
@@ -345,16 +357,11 @@ class PouringTask(Task):
         """Grasp (3D), place the hand at the start pose, fill the pitcher, park the rest."""
         pouring = cast(PouringPhysics, physics)
         model = pouring.model
-        self._counted = None
         self._n_balls = int(round(MAX_BALLS * context[0]))
         self._target = (
             int(round(MUG_FULL * context[1])) if self.config.context_dims >= 2 else MUG_FULL
         )
-        self._grasp = float(context[2]) if self.config.context_dims >= 3 else DEFAULT_GRASP
-        self._context_values = np.array(context, dtype=np.float64)
-        model.body_pos[pouring.pitcher_body] = pitcher_in_hand(self._grasp)
-        pouring.set_arm_qpos(self._start_configuration(model))
-        pouring.set_gripper(0.0)
+        self._hold_pitcher(pouring, context)
         active = np.arange(MAX_BALLS) < self._n_balls
         model.geom_contype[pouring.ball_geoms] = np.where(active, BALL_CONTYPE, 0)
         model.geom_conaffinity[pouring.ball_geoms] = np.where(active, BALL_CONAFFINITY, 0)
@@ -369,9 +376,42 @@ class PouringTask(Task):
             position = origin + rotation @ local[i] if inside else parking_position(i)
             pouring.place_ball(i, position)
         pouring.forward()
+        self._start_commands(float(self._target))
+
+    def _hold_pitcher(self, physics: PouringPhysics, context: NDArray[np.float64]) -> None:
+        """The start of every episode, both worlds: the grasp (3D), the arm at its start."""
+        self._counted = None
+        self._record_euler = None
+        self._grasp = float(context[2]) if self.config.context_dims >= 3 else DEFAULT_GRASP
+        self._context_values = np.array(context, dtype=np.float64)
+        physics.model.body_pos[physics.pitcher_body] = pitcher_in_hand(self._grasp)
+        physics.set_arm_qpos(self._start_configuration(physics.model))
+        physics.set_gripper(0.0)
+
+    def _start_commands(self, error: float) -> None:
+        """The commands at the start pose, and the cost ``error`` the reward starts from."""
         self._command = self.start_movement()
-        self._previous_error = float(abs(0 - self._target))
+        self._previous_error = error
         self._base_pose = self.start_movement()
+
+    def recorded_euler(self, rotation: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The pitcher's Euler angles of a record row, continuous along the episode.
+
+        :func:`~lfd_envs.rotations.matrix_to_euler` keeps the pitch in [-pi/2, pi/2], so a
+        pitcher tilted past pi/2 (low fills) would jump by pi in roll and yaw within a
+        demonstration, and a learner of the 6-D pose would average across the jump; each
+        row is the equivalent triple nearest the previous row's
+        (:func:`~lfd_envs.rotations.nearest_euler`), the first of an episode the standard
+        one. The commanded pose (``[pivot, 0, -tilt, 0]``) is continuous too, so recorded
+        and commanded angles agree past pi/2. Within :data:`EULER_LOCK_ZONE` of gimbal
+        lock the split of roll and yaw, which the rotation hardly fixes there, follows the
+        previous row's (a rotation error below 0.0025 times the split's change).
+        """
+        angles = matrix_to_euler(rotation @ PITCHER_UPRIGHT.T)
+        if self._record_euler is not None:
+            angles = nearest_euler(angles, self._record_euler, lock_zone=EULER_LOCK_ZONE)
+        self._record_euler = angles
+        return angles
 
     def _settled_balls(self, physics: PouringPhysics, n_balls: int) -> NDArray[np.float64]:
         """:func:`settled_ball_positions`, cached per ball count and grasp height.
@@ -509,7 +549,7 @@ class PouringTask(Task):
         pivot, rotation = self.pitcher_pose(physics)
         row[11] = measured_tilt(rotation)
         row[12:15] = pivot
-        row[15:18] = matrix_to_euler(rotation @ PITCHER_UPRIGHT.T)
+        row[15:18] = self.recorded_euler(rotation)
         counts = self.count(physics)
         row[18:] = [counts[key] for key in COUNT_KEYS]
         return row
