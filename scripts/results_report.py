@@ -33,16 +33,18 @@ EXPERIMENTS = (
 def tables(summary: dict[str, Any]) -> str:
     """The cost and claim tables of one figure's summary."""
     rows = []
+    fine_grid = any("fine_grid_median" in e for e in summary["summary"].values())  # ch. 5
     for label, entry in summary["summary"].items():
         medians = entry["median"] if "median" in entry else entry["median_cost"]  # ch. 5, 4
         costs = dict(zip(entry["eval_at"], medians, strict=True))
         cells = [f"{costs[k]:.3f}" if k in costs else "" for k in (0, 5, 10, 15, 20)]
-        fine = entry.get("fine_grid_median")
-        rows.append(
-            [label, len(entry.get("seeds", [])), *cells, "" if fine is None else f"{fine:.3f}"]
-        )
-    header = ["method", "seeds", "@0", "@5", "@10", "@15", "@20", "10 x 10 @last"]
-    text = markdown_table(header, rows)
+        row = [label, len(entry.get("seeds", [])), *cells]
+        if fine_grid:
+            fine = entry.get("fine_grid_median")
+            row.append("" if fine is None else f"{fine:.3f}")
+        rows.append(row)
+    header = ["method", "seeds", "@0", "@5", "@10", "@15", "@20"]
+    text = markdown_table(header + (["10 x 10 @last"] if fine_grid else []), rows)
     claims = [
         [c["claim"], f"{c['median_a']:.3f}", f"{c['median_b']:.3f}", f"{c['p_value']:.2g}",
          f"{c['p_wilcoxon']:.2g}", "yes" if c["significant"] else "no"]

@@ -8,10 +8,16 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 import lfd_envs  # noqa: E402
 from lfd_envs import LfdEnv  # noqa: E402
 from lfd_envs.domains.reach import ReachOracle, ReachTask
+
+# No Hypothesis deadline: the machines are shared and the tests run on every core at once
+# (pytest-xdist), so a slow example is load, not a failure.
+settings.register_profile("lfd", deadline=None)
+settings.load_profile("lfd")
 
 #: The example task, registered for the tests only (the package registers none of it).
 TEST_REACH_ID = "lfd_test/PandaReach-v0"

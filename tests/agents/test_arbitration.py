@@ -290,6 +290,6 @@ def test_results_report_tables_from_summaries(tmp_path: Path) -> None:
     out = run_script("results_report.py", "--results", str(tmp_path), "--out", str(tmp_path))
     assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out.stdout
     assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out.stdout
-    assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |  |" in out.stdout
+    assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out.stdout
     assert out.stdout.index("liquid-2d") < out.stdout.index("fig-5.5")
     assert (tmp_path / "results_report.md").exists()

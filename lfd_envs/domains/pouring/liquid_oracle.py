@@ -63,17 +63,19 @@ def drain_after_tilt_back(
     *,
     dt: float = 0.004,
     settle: float = 0.3,
+    start_tilt: float | None = None,
 ) -> float:
     """Units that would still enter the mug if the pitcher tilted back now.
 
     A copy of ``liquid`` is stepped from the pitcher's pose (``rotation`` world <- pitcher,
-    ``origin`` its frame origin) turned back about the pouring edge, world y, at ``rate``
-    rad/s from ``tilt`` to ``stop``, then held for ``settle`` s.
+    ``origin`` its frame origin, at ``tilt``) turned back about the pouring edge, world y,
+    at ``rate`` rad/s from ``start_tilt`` (default ``tilt``) to ``stop``, then held for
+    ``settle`` s.
     """
     ghost = copy.deepcopy(liquid)
     start = ghost.in_mug
     pivot = origin + rotation @ PIVOT_IN_PITCHER
-    angle, elapsed = tilt, 0.0
+    angle, elapsed = (tilt if start_tilt is None else start_tilt), 0.0
     while angle > stop or elapsed < settle:
         turn = rotation_y(tilt - angle)  # Ry(-angle) R_up = Ry(tilt - angle) Ry(-tilt) R_up
         pose = turn @ rotation
@@ -119,6 +121,7 @@ class _LiquidPourer(CommandStream):
         self.phase = "approach" if task.config.six_dof else "tilt"
         self.last_values = task.start_movement()
         self.step = 0
+        self.last_tremor = 0.0
         self.commands: list[tuple[float, NDArray[np.float64]]] = []
 
     def values(self, tilt: float) -> NDArray[np.float64]:
@@ -156,8 +159,11 @@ class _LiquidPourer(CommandStream):
             if feasible and liquid.stream_on:
                 origin, rotation = cast(PouringPhysics, env.physics).pitcher_frame()
                 measured = measured_tilt(rotation)
+                # The tilt back leaves from the intended tilt: without the hand's tremor
+                # in the last command (1D; 0 otherwise).
                 extra = drain_after_tilt_back(liquid, rotation, origin, measured, stop,
-                                              self.PREDICTED_BACK_RATE)  # fmt: skip
+                                              self.PREDICTED_BACK_RATE,
+                                              start_tilt=measured - self.last_tremor)  # fmt: skip
                 # The tilt back starts at the end of the coming period: what flows
                 # meanwhile (at the current rate) is poured too.
                 if liquid.in_mug + liquid.flow_rate * liquid.capture * dt + extra >= target:
@@ -169,7 +175,8 @@ class _LiquidPourer(CommandStream):
         self.tilt = float(np.clip(self.tilt, 0.0, MAX_TILT))
         command = self.tilt
         if self.tremor is not None:
-            command += float(self.tremor[min(self.step, len(self.tremor) - 1)])
+            self.last_tremor = float(self.tremor[min(self.step, len(self.tremor) - 1)])
+            command += self.last_tremor
         self.step += 1
         return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
 
