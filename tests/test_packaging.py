@@ -50,3 +50,15 @@ def test_ruff_check_and_format_are_clean() -> None:
 @pytest.mark.skipif(shutil.which("mypy") is None, reason="mypy is installed by the dev extra")
 def test_mypy_is_clean_on_lfd_agents() -> None:
     subprocess.run(["mypy"], cwd=ROOT, check=True, capture_output=True)
+
+
+@pytest.mark.skipif(
+    shutil.which("git") is None or not (ROOT / ".git").exists(), reason="needs the git checkout"
+)
+def test_published_results_are_not_ignored_by_git() -> None:
+    """``docs/results`` is what the README cites: an ignore rule must never hide it."""
+    for path in ("docs/results/README.md", "docs/results/fig-5.4/summary.json"):
+        ignored = subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT, check=False)
+        assert ignored.returncode == 1, f"{path} is ignored by git"
+    raw = subprocess.run(["git", "check-ignore", "-q", "results/x.json"], cwd=ROOT, check=False)
+    assert raw.returncode == 0  # raw runs at the top level stay out of git
