@@ -245,8 +245,8 @@ POURING_WORLDS = {0: "pouring", 1: "liquid"}
 POURING_UNITS = {0: "balls", 1: "units"}
 #: Test contexts of the 1D liquid experiment: every 4th database context (25 of 100).
 #: The granular world tests on all 100, its cost being a noisy count; the liquid's cost is
-#: a smooth function of the context, and 25 evenly spaced contexts keep its 20 seeds of
-#: four methods within a few CPU hours.
+#: a smooth function of the context, and 25 evenly spaced contexts keep its 80 runs to
+#: about one CPU-hour (measured: 57 min of runs; most of a run is its test episodes).
 LIQUID_1D_TEST = 25
 
 
