@@ -42,7 +42,7 @@ import numpy as np
 from _common import output_dir, script_parser, write_json
 
 from lfd_agents.experiments import chapter4
-from lfd_agents.experiments.catalogue import pouring_n_test
+from lfd_agents.experiments.catalogue import POURING_WORLDS, pouring_n_test
 from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_agents.runner import EVAL_SEED
 from lfd_agents.sweep import load_runs
@@ -57,8 +57,8 @@ from lfd_envs.records import Trajectory
 PERTURBATION = 1e-6
 #: A requested context is "at a face" within this fraction of the context range.
 FACE_MARGIN = 0.05
-#: ``--world``: (env version, experiment and database prefix).
-WORLDS = {"granular": (0, "pouring"), "liquid": (1, "liquid")}
+#: ``--world``: the env version (its experiment and database prefix is the catalogue's).
+WORLDS = {"granular": 0, "liquid": 1}
 
 
 def shortfalls(contexts: np.ndarray) -> np.ndarray:
@@ -203,7 +203,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, found {args.repeats}")
     out = output_dir(args.out)
-    version, prefix = WORLDS[args.world]
+    version = WORLDS[args.world]
+    prefix = POURING_WORLDS[version]
     database = None
     if args.dims < 3:
         entry = ensure_database(
