@@ -8,8 +8,13 @@ ridge 1e-6) of every database demonstration's 7 joint trajectories are executed 
 loop at the demonstration's goal (:func:`lfd_envs.execute`), and compared with the
 demonstration:
 
+* ``touchdown_error``: floor distance (m) between where the reconstruction's can first
+  touches the floor and where the demonstration's did (``info["landing_position"]``):
+  the flight, which the movement decides, without what the can does after landing;
 * ``landing_error``: floor distance (m) between the reconstruction's final can position
-  and the demonstration's (the task's final-position rule for both);
+  and the demonstration's (the task's final-position rule for both), which adds the
+  roll after landing (far throws can either tip over and stop or roll on, so a small
+  change at touchdown can move the final position by up to the roll, 0.16 m);
 * ``cost_excess``: the reconstruction's task cost minus the oracle's (m);
 * ``cost_excess_vs_replay``: the reconstruction's task cost minus that of the
   demonstration's own recorded joint trajectory executed the same way (the *replay*,
@@ -65,6 +70,7 @@ def _execute(time: np.ndarray, movements: np.ndarray, goals: np.ndarray) -> list
         rollout = execute(env, Trajectory(time, movement, JOINT_COLUMNS), context=goal, seed=0)
         out.append(
             {"final": rollout.info["final_position"], "cost": rollout.task_cost,
+             "touchdown": rollout.info["landing_position"],
              "unstable": rollout.info["sim_unstable"]}
         )  # fmt: skip
     env.close()
@@ -77,6 +83,12 @@ def executed(time: np.ndarray, movements: np.ndarray, goals: np.ndarray, jobs: i
         delayed(_execute)(time, movements[c], goals[c]) for c in chunks if len(c)
     )
     return [row for part in parts for row in part]
+
+
+def _floor_distance(rows: list[dict], positions: np.ndarray) -> np.ndarray:
+    """Floor distance (m) from each row's touchdown to the given positions, (n,)."""
+    touchdowns = np.array([row["touchdown"] for row in rows])
+    return np.hypot(*(touchdowns - positions)[:, :2].T)
 
 
 def _stats(values: np.ndarray) -> dict[str, float]:
@@ -143,12 +155,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         replay_costs = np.array([row["cost"] for row in replays])
         finals = np.array([row["final"] for row in rows])
         landing = np.hypot(*(finals - db.final_positions)[:, :2].T)
+        touchdown = _floor_distance(rows, db.landing_positions)
         costs = np.array([row["cost"] for row in rows])
         excess = costs - db.task_costs
         velocity = np.abs(
             release_velocity(movements) - release_velocity(db.trajectories[:, :, :7])
         ).max(axis=1)
         results[margin] = {
+            "touchdown_error": _stats(touchdown),
+            "replay_touchdown_error": _stats(_floor_distance(replays, db.landing_positions)),
             "landing_error": _stats(landing),
             "cost_excess": _stats(excess),
             "cost_excess_vs_replay": _stats(costs - replay_costs),
@@ -159,7 +174,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         }
         r = results[margin]
         print(
-            f"margin={margin}: landing error mean {r['landing_error']['mean']:.4f} m, max "
+            f"margin={margin}: touchdown error mean {r['touchdown_error']['mean']:.4f} m, max "
+            f"{r['touchdown_error']['max']:.4f} (replay max "
+            f"{r['replay_touchdown_error']['max']:.4f}); final-position error mean {r['landing_error']['mean']:.4f} m, max "
             f"{r['landing_error']['max']:.4f}; cost - oracle max {r['cost_excess']['max']:.4f}"
             f" m (- replay max {r['cost_excess_vs_replay']['max']:.4f} m); release velocity "
             f"error max {r['release_velocity_error']['max']:.4f} rad/s; replay cost mean "
