@@ -176,7 +176,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         print(
             f"margin={margin}: touchdown error mean {r['touchdown_error']['mean']:.4f} m, max "
             f"{r['touchdown_error']['max']:.4f} (replay max "
-            f"{r['replay_touchdown_error']['max']:.4f}); final-position error mean {r['landing_error']['mean']:.4f} m, max "
+            f"{r['replay_touchdown_error']['max']:.4f}); final-position error mean "
+            f"{r['landing_error']['mean']:.4f} m, max "
             f"{r['landing_error']['max']:.4f}; cost - oracle max {r['cost_excess']['max']:.4f}"
             f" m (- replay max {r['cost_excess_vs_replay']['max']:.4f} m); release velocity "
             f"error max {r['release_velocity_error']['max']:.4f} rad/s; replay cost mean "
