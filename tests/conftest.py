@@ -5,6 +5,14 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# One OpenMP/BLAS thread per process (before numpy and torch load): pytest-xdist runs a
+# worker per core already, and the tests' subprocesses (experiments' --jobs workers, the
+# README's examples) inherit this. Torch's default of a thread per core in every process
+# oversubscribed the cores: SAC on quick 1D pouring beside one busy core took 100 s of
+# CPU with it and 41 s without (the RL tests were the suite's longest).
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
 
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402

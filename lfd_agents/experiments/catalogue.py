@@ -253,7 +253,7 @@ LIQUID_1D_TEST = 25
 def pouring_n_test(dims: int, version: int, quick: bool) -> int | None:
     """``n_test`` of :func:`chapter4.pouring_setup` in the experiments (None: its default)."""
     if quick:
-        return 5 if dims == 1 else 4
+        return 2  # two test pours per evaluation: the quick variants test the pipeline
     return LIQUID_1D_TEST if version == 1 and dims == 1 else None
 
 
@@ -845,9 +845,12 @@ def _rl(task: str) -> Builder:
         }
         # One env per run (DummyVecEnv): the runner parallelises across runs, and a
         # SubprocVecEnv cannot start its processes inside a joblib (loky) worker.
+        # Quick: two rollouts, evaluated after each. With 6 rollouts evaluated every 3,
+        # SAC alone took 81 s of the quick throwing run (a gradient step per env step);
+        # with 2 it takes 5 s.
         rl_settings = {
-            "budget": 6 if quick else 1000,
-            "eval_every": 3 if quick else 100,
+            "budget": 2 if quick else 1000,
+            "eval_every": 1 if quick else 100,
             "n_envs": 1,
         }
         comparison = _comparison_task(task, database, quick, None)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from lfd_agents.experiments import chapter4
+from lfd_agents.experiments.catalogue import pouring_n_test
 from lfd_agents.sweep import digest
 from tests._scripts import ROOT, run_script
 
@@ -19,13 +20,14 @@ from tests._scripts import ROOT, run_script
 def test_diagnose_pouring_quick(tmp_path: Path, world: str) -> None:
     """The teacher's replays, and the per-method part read from a result file we control."""
     version, prefix = (0, "pouring") if world == "granular" else (1, "liquid")
-    setup = chapter4.pouring_setup(3, n_test=4, version=version)
+    n_test = pouring_n_test(3, version, quick=True)  # the script's --quick test set
+    setup = chapter4.pouring_setup(3, n_test=n_test, version=version)
     low, high = setup.context_low, setup.context_high
     corner, centre = np.vstack([low, high]), np.tile((low + high) / 2, (2, 1))
     initial = np.tile(low, (2, 1))
     runs = [
         {"method": method, "seed": 0, "contexts": np.vstack([initial, asked]).tolist(),
-         "eval_at": [0, 2], "costs": [[10.0] * 4, [20.0] * 4]}
+         "eval_at": [0, 2], "costs": [[10.0] * n_test, [20.0] * n_test]}
         for method, asked in (("corners", corner), ("centre", centre))
     ]  # fmt: skip
     folder = tmp_path / f"{prefix}-3d"
@@ -43,11 +45,11 @@ def test_diagnose_pouring_quick(tmp_path: Path, world: str) -> None:
         "diagnose_pouring.py", "--quick", "--world", world, "--results", str(folder),
         "--out", str(tmp_path),
     ).stdout  # fmt: skip
-    assert "3D teacher on 4 test contexts" in output
+    assert f"3D teacher on {n_test} test contexts" in output
     result = json.loads((tmp_path / f"diagnose_{prefix}_3d.json").read_text())
     assert result["env_id"] == setup.env_id
     replays = np.array(result["teacher"]["replay_costs"])
-    assert replays.shape == (2, 4) and np.all(replays >= 0)
+    assert replays.shape == (2, n_test) and np.all(replays >= 0)
     floor = replays[0].mean()
     methods = result["methods"]
     assert methods["corners"]["share_at_face"] == 1.0
@@ -68,7 +70,7 @@ def test_diagnose_pouring_quick(tmp_path: Path, world: str) -> None:
     else:
         assert "median_excess_over_shortfall" not in methods["corners"]
     # Runs of another test set are refused before any simulation.
-    summary["test_contexts"] = summary["test_contexts"][:3]
+    summary["test_contexts"] = summary["test_contexts"][:-1]
     (folder / "summary.json").write_text(json.dumps(summary))
     refused = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "diagnose_pouring.py"), "--quick"]

@@ -329,19 +329,19 @@ def test_rollouts_to_match_and_reference() -> None:
 
 
 def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -> None:
-    """SAC on quick 1D pouring for 3 rollouts, then resumed to 6 from its checkpoint."""
+    """SAC on quick 1D pouring for 1 rollout, then resumed to 2 from its checkpoint."""
     from lfd_agents.experiments.databases import ensure_database, load_database
 
     entry = ensure_database("pouring1d", quick=True, folder=tmp_path / "databases")
     task = rc.comparison_task(
         "pouring1d", database=load_database(entry["path"], entry["digest"]), quick=True
     )
-    common = {"budget": 3, "eval_every": 3, "n_demonstrations": 3, "n_envs": 1, "quick": True}
+    common = {"budget": 1, "eval_every": 1, "n_demonstrations": 3, "n_envs": 1, "quick": True}
     checkpoint = tmp_path / "checkpoints" / "SAC_seed0"
     first = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **common)
-    np.testing.assert_array_equal(first.eval_n_executions, [0, 3])
-    after = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **{**common, "budget": 6})
-    np.testing.assert_array_equal(after.eval_n_executions, [0, 3, 6])
+    np.testing.assert_array_equal(first.eval_n_executions, [0, 1])
+    after = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **{**common, "budget": 2})
+    np.testing.assert_array_equal(after.eval_n_executions, [0, 1, 2])
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], first.eval_costs)
 
