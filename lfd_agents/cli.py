@@ -29,11 +29,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import lfd_envs  # noqa: E402
+from lfd_agents.core.history import History  # noqa: E402
+from lfd_agents.core.plotting import plot_histories, save_figure  # noqa: E402
+from lfd_agents.core.sweep import load_runs, run_experiment  # noqa: E402
 from lfd_agents.experiments.catalogue import EXPERIMENTS, build  # noqa: E402
 from lfd_agents.experiments.demo import demo  # noqa: E402
-from lfd_agents.history import History  # noqa: E402
-from lfd_agents.plotting import plot_histories, save_figure  # noqa: E402
-from lfd_agents.sweep import load_runs, run_experiment  # noqa: E402
 from lfd_envs.benchmark import main as benchmark  # noqa: E402
 from lfd_envs.minari_export import export_minari  # noqa: E402
 

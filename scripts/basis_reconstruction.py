@@ -4,7 +4,7 @@
 
 * Chapter 3, Fig. 3.3: the 20-RBF ProMP of the point-to-point toy (20 demonstrations of
   100 samples), ridge weights rebuilt: RMSE and largest error, relative to the
-  demonstrations' spread, for :func:`lfd_agents.basis.rbf_basis` with
+  demonstrations' spread, for :func:`lfd_agents.primitives.basis.rbf_basis` with
   ``margin="widths"`` (the default) and ``margin="literal"``.
 * Chapter 4: the 20 evenly spread RBFs of :class:`lfd_agents.BayesianProMP` (centres
   on ``0 .. T-1``, not affected by the margin) on the quick 1D and 2D pouring databases'
@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 from _common import output_dir, script_parser, write_json
 
-from lfd_agents.basis import evenly_spread_rbf_basis, rbf_basis, ridge_weights
 from lfd_agents.experiments.chapter3 import toy_demonstrations
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.primitives.basis import evenly_spread_rbf_basis, rbf_basis, ridge_weights
 
 
 def errors(phi: np.ndarray, data: np.ndarray) -> dict[str, float]:

@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import ActiveProMPAgent, Result  # noqa: E402
-from lfd_agents.active import make_strategy  # noqa: E402
+from lfd_agents.learners.active import make_strategy  # noqa: E402
 from lfd_envs.context_box import ContextBox  # noqa: E402
 from lfd_envs.domains.pouring.scene import POSE_COLUMNS
 from lfd_envs.records import Trajectory  # noqa: E402

@@ -20,8 +20,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from _common import output_dir, script_parser, write_json  # noqa: E402
 
-from lfd_agents.fmp import FourierMP  # noqa: E402
-from lfd_agents.promp import promp_vm_mult  # noqa: E402
+from lfd_agents.primitives.fmp import FourierMP  # noqa: E402
+from lfd_agents.primitives.promp import promp_vm_mult  # noqa: E402
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
 

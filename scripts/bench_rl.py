@@ -7,7 +7,7 @@ For every registered env, in one run and interleaved (raw, SB3 1 process, SB3 2
 processes, repeated ``--repeats`` times; medians reported):
 
 * ``raw``: ``gym.make(env_id)`` stepped with random actions, reset when done;
-* ``sb3_1proc``: the same through :func:`lfd_agents.rl.make_vec_env` with one env
+* ``sb3_1proc``: the same through :func:`lfd_agents.learners.rl.make_vec_env` with one env
   (``DummyVecEnv``: ``RescaleObservation``, SB3's ``Monitor`` and the vector-env
   bookkeeping), random actions;
 * ``sb3_subproc2``: ``SubprocVecEnv`` over 2 processes (steps of both counted);
@@ -29,7 +29,7 @@ import numpy as np
 from _common import random_step_rate, script_parser, write_json
 
 import lfd_envs
-from lfd_agents import rl
+from lfd_agents.learners import rl
 
 
 def _raw_rate(env_id: str, seconds: float, seed: int) -> float:

@@ -11,7 +11,7 @@ the granular world (``--world granular``, ``lfd/PandaPouring{d}D-v0``, costs in 
 * ``teacher`` (simulation): at every test context, the teacher's demonstration (the env's
   closed-loop oracle in 3D, the nearest database entry in 1D and 2D, as the experiment
   answers requests) and the open-loop replay of its recorded movement, executed like the
-  evaluation (``evaluate_movements`` at ``lfd_agents.runner.EVAL_SEED``), and ``--repeats``
+  evaluation (``evaluate_movements`` at ``lfd_agents.core.runner.EVAL_SEED``), and ``--repeats``
   replays of copies perturbed by N(0, 1e-6) noise. The replay cost is what a learner that
   reproduced the teacher's movement exactly would score; its spread over the perturbed
   copies is the noise of the cost of one movement (the world is deterministic but the pour
@@ -41,11 +41,11 @@ import gymnasium as gym
 import numpy as np
 from _common import output_dir, script_parser, write_json
 
+from lfd_agents.core.runner import EVAL_SEED
+from lfd_agents.core.sweep import load_runs
 from lfd_agents.experiments import chapter4
 from lfd_agents.experiments.catalogue import POURING_WORLDS, pouring_n_test
 from lfd_agents.experiments.databases import ensure_database, load_database
-from lfd_agents.runner import EVAL_SEED
-from lfd_agents.sweep import load_runs
 from lfd_envs.domains.pouring.liquid_task import context_amounts
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.environment import unwrap

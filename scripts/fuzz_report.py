@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests packag
 
 from _common import output_dir, script_parser, write_json  # noqa: E402
 
-from lfd_agents.plotting import markdown_table, write_markdown  # noqa: E402
+from lfd_agents.core.plotting import markdown_table, write_markdown  # noqa: E402
 from tests.fuzz.cases import AREAS, counts, others, run_area  # noqa: E402
 
 

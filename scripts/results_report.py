@@ -20,7 +20,7 @@ from typing import Any
 
 from _common import output_dir, script_parser
 
-from lfd_agents.plotting import markdown_table, write_markdown
+from lfd_agents.core.plotting import markdown_table, write_markdown
 
 #: (folder, title) of the experiments reported, in this order.
 EXPERIMENTS = (

@@ -2,7 +2,7 @@
 
     python scripts/throwing_reconstruction.py [--quick] [--jobs 2] [--out lfd-output]
 
-For each basis margin (``widths``, the default of :func:`lfd_agents.basis.rbf_basis`,
+For each basis margin (``widths``, the default of :func:`lfd_agents.primitives.basis.rbf_basis`,
 and ``literal``, the footnote's ``2h`` as written), the ridge ProMP weights (30 RBFs,
 ridge 1e-6) of every database demonstration's 7 joint trajectories are executed open
 loop at the demonstration's goal (:func:`lfd_envs.execute`), and compared with the
@@ -39,8 +39,8 @@ import numpy as np
 from _common import output_dir, script_parser, write_json
 from joblib import Parallel, delayed
 
-from lfd_agents.basis import RBF_MARGINS, rbf_basis, ridge_weights
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.primitives.basis import RBF_MARGINS, rbf_basis, ridge_weights
 from lfd_envs import execute
 from lfd_envs.domains.throwing.task import AT_T_MATCH, CONTROL_RATE, RELEASE_STEP
 from lfd_envs.records import JOINT_COLUMNS, Trajectory

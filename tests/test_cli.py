@@ -12,8 +12,8 @@ import pytest
 
 import lfd_envs
 from lfd_agents import cli
+from lfd_agents.core.history import History
 from lfd_agents.experiments.catalogue import EXPERIMENTS
-from lfd_agents.history import History
 
 
 def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:

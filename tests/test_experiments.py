@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from lfd_agents import cli
+from lfd_agents.core.plotting import QUICK_MARK
+from lfd_agents.core.sweep import load_runs
 from lfd_agents.experiments.catalogue import EXPERIMENTS
-from lfd_agents.plotting import QUICK_MARK
-from lfd_agents.sweep import load_runs
 from lfd_envs.physics import simulation_platform
 
 

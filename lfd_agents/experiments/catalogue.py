@@ -1,4 +1,4 @@
-"""Every experiment of the thesis as an :class:`~lfd_agents.sweep.Experiment`: ``lfd run <name>``.
+"""Every experiment of the thesis as an :class:`~lfd_agents.core.sweep.Experiment`: ``lfd run <name>``.
 
 :data:`EXPERIMENTS` maps a name to its :class:`ExperimentInfo`; :func:`build` makes the
 experiment for the chosen variant (``quick`` or full), number of seeds and output folder.
@@ -24,12 +24,12 @@ import gymnasium as gym
 import numpy as np
 
 import lfd_envs  # noqa: F401 (registers the envs)
+from lfd_agents.core.history import History
+from lfd_agents.core.sweep import Experiment, RunSpec
 from lfd_agents.experiments import chapter3, chapter4, chapter5, figures
 from lfd_agents.experiments import rl_comparison as rc
 from lfd_agents.experiments.databases import ensure_database, load_database
 from lfd_agents.experiments.statistics import compare
-from lfd_agents.history import History
-from lfd_agents.sweep import Experiment, RunSpec
 from lfd_envs import execute
 from lfd_envs.domains.pouring import pouring_env_id
 from lfd_envs.domains.throwing.database import ThrowingDatabase

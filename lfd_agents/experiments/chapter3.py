@@ -19,17 +19,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import lfd_envs  # noqa: F401
-from lfd_agents.fmp import FourierMP
-from lfd_agents.metrics import (
+from lfd_agents.core.runner import run
+from lfd_agents.learners.rhythmic import FMPAgent
+from lfd_agents.maths.metrics import (
     HeatmapGrid,
     cycle_to_cycle_spread,
     forward_and_reverse_kl,
     fundamental_period,
     limit_cycle_distance,
 )
-from lfd_agents.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
-from lfd_agents.rhythmic import FMPAgent
-from lfd_agents.runner import run
+from lfd_agents.primitives.fmp import FourierMP
+from lfd_agents.primitives.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
 from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
 from lfd_envs.domains.wiping.oracle import RhythmicOracle
 from lfd_envs.domains.wiping.task import CONTACT_HEIGHT
@@ -51,7 +51,7 @@ def table_3_1(
     For every seed: a new 8-shape dataset (``make_rhythmic_dataset("eight", seed=s)``,
     3 minutes unless ``duration`` says otherwise) unless ``datasets`` are given, both
     models fitted with ``random_state = s`` (M = 10), ``n_samples`` trajectories from
-    each, heat-maps on the demonstrations' grid (:class:`~lfd_agents.metrics.HeatmapGrid`
+    each, heat-maps on the demonstrations' grid (:class:`~lfd_agents.maths.metrics.HeatmapGrid`
     defaults: principal plane, 60 x 60 cells, 10 % margin, 1-cell smoothing).
 
     Returns
@@ -187,7 +187,7 @@ def limit_cycles(
     40 samples, f = 1, one Gaussian: :func:`~lfd_envs.signals.cut_periods`) and ProMP-VM
     with 10 Gaussians on the windows (f = periods per window). ProMPs are conditioned
     on the start (the most probable component's mean, extended periodically). The
-    distance is :func:`~lfd_agents.metrics.limit_cycle_distance` over the last period.
+    distance is :func:`~lfd_agents.maths.metrics.limit_cycle_distance` over the last period.
     """
     windows = dataset.windows
     period = fundamental_period(dataset.positions[: windows.shape[1]])
@@ -286,7 +286,7 @@ def wiping_on_robot(
 ) -> dict[str, Any]:
     """FMP learned from the oracle's wiping demonstration, executed from several starts.
 
-    Runs :func:`lfd_agents.run` with an :class:`~lfd_agents.rhythmic.FMPAgent` (one
+    Runs :func:`lfd_agents.run` with an :class:`~lfd_agents.learners.rhythmic.FMPAgent` (one
     DEMONSTRATION query: the 2-minute wiping demonstration unless ``duration`` says
     otherwise) and evaluates its 20 s movements on ``lfd/PandaWiping-v0`` at the start
     positions (each with a fresh seeded ink pattern).

@@ -39,11 +39,11 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.mixture import BayesianGaussianMixture
 
-from lfd_agents.active import ActiveProMPAgent, make_strategy
-from lfd_agents.bayesian_promp import BayesianProMP, t_mixture_from_bgmm
-from lfd_agents.mixtures import gmm_entropy_lower_bound
-from lfd_agents.protocol import Result
-from lfd_agents.runner import run
+from lfd_agents.core.protocol import Result
+from lfd_agents.core.runner import run
+from lfd_agents.learners.active import ActiveProMPAgent, make_strategy
+from lfd_agents.maths.mixtures import gmm_entropy_lower_bound
+from lfd_agents.primitives.bayesian_promp import BayesianProMP, t_mixture_from_bgmm
 from lfd_envs.context_box import ContextBox
 from lfd_envs.domains.pouring import PouringDatabase, pouring_env_id
 from lfd_envs.environment import unwrap

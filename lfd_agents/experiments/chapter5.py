@@ -26,15 +26,15 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from lfd_agents.arbitration import (
+from lfd_agents.core.protocol import Result
+from lfd_agents.core.runner import evaluate, run
+from lfd_agents.experiments.statistics import compare
+from lfd_agents.learners.arbitration import (
     ActiveImitationAgent,
     ArbitrationAgent,
     IntrinsicallyMotivatedAgent,
     SkillAgent,
 )
-from lfd_agents.experiments.statistics import compare
-from lfd_agents.protocol import Result
-from lfd_agents.runner import evaluate, run
 from lfd_envs.domains.throwing import (
     GOAL_HIGH,
     GOAL_LOW,

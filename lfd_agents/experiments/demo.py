@@ -25,10 +25,10 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 import lfd_envs  # noqa: E402, F401 (registers the envs)
-from lfd_agents.arbitration import ActiveImitationAgent  # noqa: E402
+from lfd_agents.core.plotting import save_figure  # noqa: E402
+from lfd_agents.core.runner import run  # noqa: E402
 from lfd_agents.experiments.chapter5 import throwing_agent_kwargs  # noqa: E402
-from lfd_agents.plotting import save_figure  # noqa: E402
-from lfd_agents.runner import run  # noqa: E402
+from lfd_agents.learners.arbitration import ActiveImitationAgent  # noqa: E402
 from lfd_envs import execute  # noqa: E402
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals  # noqa: E402
 from lfd_envs.environment import unwrap  # noqa: E402

@@ -1,9 +1,9 @@
 """The figures (and markdown tables) of the thesis experiments, from their run records.
 
-Every function has the signature of :attr:`lfd_agents.sweep.Experiment.plot`:
+Every function has the signature of :attr:`lfd_agents.core.sweep.Experiment.plot`:
 ``plot(runs, summary, folder, quick) -> list of paths``, reads the runs as the runner
 stored them (JSON: lists, not arrays) and saves through
-:func:`lfd_agents.plotting.save_figure`, which marks quick figures as such.
+:func:`lfd_agents.core.plotting.save_figure`, which marks quick figures as such.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse, Rectangle  # noqa: E402
 
-from lfd_agents.plotting import markdown_table, save_figure, write_markdown  # noqa: E402
+from lfd_agents.core.plotting import markdown_table, save_figure, write_markdown  # noqa: E402
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW  # noqa: E402
 
 Runs = list[dict[str, Any]]

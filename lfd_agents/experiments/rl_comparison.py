@@ -4,14 +4,14 @@
 
 * the task's learners from demonstration (through :func:`lfd_agents.run`), evaluated
   after 1 .. ``n_demonstrations`` demonstrations;
-* ``PPO`` and ``SAC`` step-based (:func:`lfd_agents.rl.make_vec_env`) and ``PPO``
-  episodic (:class:`lfd_agents.rl.EpisodicEnv`, its action scaling fitted to
+* ``PPO`` and ``SAC`` step-based (:func:`lfd_agents.learners.rl.make_vec_env`) and ``PPO``
+  episodic (:class:`lfd_agents.learners.rl.EpisodicEnv`, its action scaling fitted to
   ``n_demonstrations`` oracle demonstrations), evaluated every ``eval_every`` rollouts
   (training episodes) up to ``budget`` rollouts;
 
 all through :func:`lfd_envs.execution.evaluate_movements` with the runner's evaluation
-seed, and all stored as :class:`~lfd_agents.history.History` (``eval_n_demonstrations``,
-``eval_n_executions`` = rollouts), so that :func:`lfd_agents.plotting.plot_histories`
+seed, and all stored as :class:`~lfd_agents.core.history.History` (``eval_n_demonstrations``,
+``eval_n_executions`` = rollouts), so that :func:`lfd_agents.core.plotting.plot_histories`
 draws them together. :func:`rollouts_to_match` then gives, for each RL method, the
 number of rollouts after which its mean test cost (over seeds) first reaches the best
 learner's cost with ``n_demonstrations`` demonstrations.
@@ -43,16 +43,16 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from lfd_agents import rl
-from lfd_agents.basis import evenly_spread_rbf_basis, rbf_basis
+from lfd_agents.core.history import History
+from lfd_agents.core.protocol import Agent
+from lfd_agents.core.runner import EVAL_SEED, run
 from lfd_agents.experiments import chapter4, chapter5
 from lfd_agents.experiments.chapter3 import FixedDurationOracle, wiping_starts
 from lfd_agents.experiments.chapter5 import throwing_agent_kwargs
-from lfd_agents.history import History
-from lfd_agents.protocol import Agent
-from lfd_agents.rhythmic import FMPAgent
-from lfd_agents.rl import EpisodicEnv
-from lfd_agents.runner import EVAL_SEED, run
+from lfd_agents.learners import rl
+from lfd_agents.learners.rhythmic import FMPAgent
+from lfd_agents.learners.rl import EpisodicEnv
+from lfd_agents.primitives.basis import evenly_spread_rbf_basis, rbf_basis
 from lfd_envs.domains.throwing.task import evaluation_goals
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements
@@ -277,7 +277,7 @@ def episodic_basis(task: ComparisonTask) -> NDArray[np.float64]:
 
 
 def episodic_env(task: ComparisonTask, n_demonstrations: int, seed: int) -> Any:
-    """The task's :class:`~lfd_agents.rl.EpisodicEnv`, scaled from oracle demonstrations."""
+    """The task's :class:`~lfd_agents.learners.rl.EpisodicEnv`, scaled from oracle demonstrations."""
     return EpisodicEnv.from_demonstrations(
         gym.make(task.env_id),
         demonstrations(task, n_demonstrations, seed),
@@ -315,9 +315,9 @@ def run_rl(
 ) -> History:
     """Train ``method`` for ``budget`` rollouts, evaluating every ``eval_every`` rollouts.
 
-    Step-based methods train on :func:`~lfd_agents.rl.make_vec_env` with ``n_envs``
+    Step-based methods train on :func:`~lfd_agents.learners.rl.make_vec_env` with ``n_envs``
     processes (``SubprocVecEnv``; ``n_envs = 1`` runs in this process); the episodic one
-    on one :class:`~lfd_agents.rl.EpisodicEnv`. A rollout is one finished training
+    on one :class:`~lfd_agents.learners.rl.EpisodicEnv`. A rollout is one finished training
     episode. The history's ``eval_n_executions`` are rollouts and its
     ``eval_n_demonstrations`` the demonstrations used (the episodic scaling's).
     """

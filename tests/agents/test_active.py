@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lfd_agents import ActiveProMPAgent, Result
-from lfd_agents.active import STRATEGIES, Conkey19, GPVariance, make_strategy
+from lfd_agents.learners.active import STRATEGIES, Conkey19, GPVariance, make_strategy
 from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.records import Trajectory
 

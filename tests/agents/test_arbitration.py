@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from lfd_agents import Result
-from lfd_agents.arbitration import (
+from lfd_agents.core.protocol import Modality
+from lfd_agents.experiments.chapter5 import policy_task_cost
+from lfd_agents.learners.arbitration import (
     ActiveImitationAgent,
     ArbitrationAgent,
     IntrinsicallyMotivatedAgent,
 )
-from lfd_agents.experiments.chapter5 import policy_task_cost
-from lfd_agents.movement_model import RobotObjectProMP
-from lfd_agents.protocol import Modality
-from lfd_agents.student_t import TMixture
+from lfd_agents.maths.student_t import TMixture
+from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs.domains.throwing.task import final_position
 from lfd_envs.records import Trajectory
 from tests._scripts import run_script

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfd_agents import basis
+from lfd_agents.primitives import basis
 
 
 @settings(max_examples=40, deadline=None)

@@ -16,16 +16,16 @@ from sklearn.exceptions import NotFittedError
 from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents import BayesianProMP
-from lfd_agents.bayesian_promp import t_mixture_from_bgmm
 from lfd_agents.experiments.chapter4 import coin_entropies, toy_dataset, toy_uncertainties
-from lfd_agents.mixtures import (
+from lfd_agents.maths.mixtures import (
     ScaledGaussianMixtureEntropy,
     condition_gaussian_mixture,
     gaussian_entropy,
     gmm_entropy_lower_bound,
     gmm_log_pdf,
 )
-from lfd_agents.student_t import TMixture, student_t_log_pdf
+from lfd_agents.maths.student_t import TMixture, student_t_log_pdf
+from lfd_agents.primitives.bayesian_promp import t_mixture_from_bgmm
 
 
 def random_spd(rng: np.random.Generator, d: int, scale: float = 1.0) -> np.ndarray:

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lfd_agents.core.sweep import digest
 from lfd_agents.experiments import chapter4
 from lfd_agents.experiments.catalogue import pouring_n_test
-from lfd_agents.sweep import digest
 from tests._scripts import ROOT, run_script
 
 

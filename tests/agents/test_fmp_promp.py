@@ -7,7 +7,7 @@ import pytest
 from sklearn.exceptions import NotFittedError
 
 from lfd_agents import FourierMP, ProMP
-from lfd_agents.mixtures import condition_gaussian_mixture, gaussian_log_pdf, gmm_log_pdf
+from lfd_agents.maths.mixtures import condition_gaussian_mixture, gaussian_log_pdf, gmm_log_pdf
 
 
 def rhythmic_windows(n: int = 60, T: int = 60, seed: int = 0) -> np.ndarray:

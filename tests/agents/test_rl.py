@@ -15,13 +15,13 @@ import stable_baselines3 as sb3  # noqa: E402
 from stable_baselines3.common.env_checker import check_env as sb3_check_env  # noqa: E402
 
 import lfd_envs  # noqa: E402,F401
-from lfd_agents import rl  # noqa: E402
-from lfd_agents.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis  # noqa: E402
+from lfd_agents.core.history import History
+from lfd_agents.core.plotting import plot_histories  # noqa: E402
+from lfd_agents.core.runner import EVAL_SEED, evaluate  # noqa: E402
 from lfd_agents.experiments import rl_comparison as rc  # noqa: E402
-from lfd_agents.history import History
-from lfd_agents.movement_model import RobotObjectProMP  # noqa: E402
-from lfd_agents.plotting import plot_histories  # noqa: E402
-from lfd_agents.runner import EVAL_SEED, evaluate  # noqa: E402
+from lfd_agents.learners import rl  # noqa: E402
+from lfd_agents.primitives.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis  # noqa: E402
+from lfd_agents.primitives.movement_model import RobotObjectProMP  # noqa: E402
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lfd_agents import BaseAgent, History, Modality, run
-from lfd_agents.runner import evaluate
+from lfd_agents.core.runner import evaluate
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
 from tests.conftest import make_reach_env
 

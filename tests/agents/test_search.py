@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfd_agents.search import SearchSpace, maximise
+from lfd_agents.maths.search import SearchSpace, maximise
 from lfd_envs.context_box import ContextBox
 
 

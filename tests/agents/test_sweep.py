@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lfd_agents.sweep import Experiment, RunSpec, digest, load_runs, run_experiment, run_key
+from lfd_agents.core.sweep import Experiment, RunSpec, digest, load_runs, run_experiment, run_key
 
 CALLS: list[tuple[str, int]] = []
 
@@ -213,7 +213,7 @@ def test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker(tmp_path:
         "import sys; sys.path.insert(0, sys.argv[1]);"
         "from pathlib import Path;"
         "from tests.agents.test_sweep import slow_experiment;"
-        "from lfd_agents.sweep import run_experiment;"
+        "from lfd_agents.core.sweep import run_experiment;"
         "run_experiment(slow_experiment(Path(sys.argv[2])), sys.argv[3], n_jobs=2, progress=False)"
     )
     root = Path(__file__).resolve().parents[2]

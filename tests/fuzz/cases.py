@@ -36,15 +36,15 @@ from hypothesis import strategies as st
 
 import lfd_envs
 from lfd_agents import ActiveProMPAgent, BayesianProMP, FourierMP, ProMP, Result, run
-from lfd_agents.active import EpistemicEntropy
-from lfd_agents.arbitration import (
+from lfd_agents.core.protocol import BaseAgent, Modality, Query
+from lfd_agents.learners.active import EpistemicEntropy
+from lfd_agents.learners.arbitration import (
     ActiveImitationAgent,
     ArbitrationAgent,
     IntrinsicallyMotivatedAgent,
 )
-from lfd_agents.movement_model import RobotObjectProMP
-from lfd_agents.protocol import BaseAgent, Modality, Query
-from lfd_agents.rhythmic import FMPAgent, ProMPAgent
+from lfd_agents.learners.rhythmic import FMPAgent, ProMPAgent
+from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs import execute
 from lfd_envs.records import Trajectory
 

@@ -46,7 +46,7 @@ def test_the_reported_cases_get_clear_messages() -> None:
     import numpy as np
 
     from lfd_agents import FourierMP, run
-    from lfd_agents.arbitration import ActiveImitationAgent
+    from lfd_agents.learners.arbitration import ActiveImitationAgent
     from lfd_envs import execute
     from tests.fuzz.cases import _good_trajectories, _skill_agent, env
 

@@ -15,7 +15,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lfd_agents.history import History
+from lfd_agents.core.history import History
 from lfd_envs.storage import atomic_write
 
 #: The mark on the figures and tables of quick variants.

@@ -10,8 +10,8 @@
 * **Episodic** (black-box, as fancy_gym): :class:`EpisodicEnv` turns a task env into a
   one-step contextual problem; the observation is the context (rescaled to
   ``[-1, 1]``), one action is the weight vector of a ProMP (the normalised RBFs of
-  :mod:`lfd_agents.basis`: by default evenly spread as :class:`~lfd_agents.BayesianProMP`'s,
-  or any basis matrix such as chapter 5's; one block of ``n_basis`` weights per
+  :mod:`lfd_agents.primitives.basis`: by default evenly spread as
+  :class:`~lfd_agents.BayesianProMP`'s, or any basis matrix such as chapter 5's; one block of ``n_basis`` weights per
   movement column),
   mapped affinely as ``weights = mean + scale * action``; the whole movement is executed
   through ``execute`` and the reward is minus the task cost.
@@ -33,7 +33,7 @@ from gymnasium.wrappers import RescaleObservation
 from gymnasium.wrappers.utils import rescale_box
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
 from lfd_envs.context_box import ContextBox
 from lfd_envs.control.reference import Reference
 from lfd_envs.environment import LfdEnv, unwrap

@@ -6,7 +6,7 @@ posterior predictive over ProMP weights (Eqs. 4.4-4.8), whose scale matrix split
 into an aleatoric and an epistemic part (Eqs. 4.9-4.11).
 
 Conditioning is written once, for a *linear observation* ``y = H x`` of the mixture's
-variable ``x`` (as :func:`lfd_agents.mixtures.condition_gaussian_mixture` does for
+variable ``x`` (as :func:`lfd_agents.maths.mixtures.condition_gaussian_mixture` does for
 Gaussians): observing the context dimensions is ``H`` = a selection, a ProMP via-point
 through the basis is ``H`` = rows of ``Phi`` (thesis Section 5.3). For one component
 ``t(x | m, L, nu)`` the pair ``(H x, x)`` is jointly Student-t with the same degrees of

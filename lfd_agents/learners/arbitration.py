@@ -1,7 +1,7 @@
 """Imitation, intrinsically-motivated learning and their arbitration (thesis chapter 5).
 
 Three agents on the ask/tell protocol share one :class:`SkillAgent` base: the model
-(:class:`~lfd_agents.movement_model.RobotObjectProMP`) is refitted on every result,
+(:class:`~lfd_agents.primitives.movement_model.RobotObjectProMP`) is refitted on every result,
 demonstrations and the agent's own executions alike (both record the robot's joints and
 the object), and ``predict(goal)`` is the MAP robot movement given the goal.
 
@@ -47,9 +47,9 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import clone
 
 from lfd_agents._validation import seed_from
-from lfd_agents.movement_model import RobotObjectProMP
-from lfd_agents.protocol import BaseAgent, Modality, Result
-from lfd_agents.search import Score, SearchSpace, maximise
+from lfd_agents.core.protocol import BaseAgent, Modality, Result
+from lfd_agents.maths.search import Score, SearchSpace, maximise
+from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
 

@@ -53,9 +53,9 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
-from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
-from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
-from lfd_agents.student_t import ConditionalTMixture, TMixture
+from lfd_agents.maths.mixtures import ScaledGaussianMixtureEntropy
+from lfd_agents.maths.student_t import ConditionalTMixture, TMixture
+from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
 from lfd_envs.validation import as_float_array, check_matrix
 
 
@@ -261,7 +261,7 @@ class BayesianProMP(BaseEstimator):
 
         Vectorised over the contexts (m, D^c): the moment-matched covariances are
         ``s_k(c) S_k`` with fixed ``S_k``, so the bound is evaluated by
-        :class:`~lfd_agents.mixtures.ScaledGaussianMixtureEntropy`, built once per fit.
+        :class:`~lfd_agents.maths.mixtures.ScaledGaussianMixtureEntropy`, built once per fit.
         """
         check_fitted(self, "mixture_")
         c = check_matrix(contexts, self.n_context_, name="contexts")

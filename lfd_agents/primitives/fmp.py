@@ -9,7 +9,7 @@ Gaussian in the Fourier domain (Algorithm 4, Eqs. 3.18-3.19).
 Choices where the thesis is silent, all documented on the class:
 
 * Weights are the *independent half* of the real expansion (see
-  :mod:`lfd_agents.basis`), ``T`` values per dimension, so that the mixture's
+  :mod:`lfd_agents.primitives.basis`), ``T`` values per dimension, so that the mixture's
   covariances are well-posed; ``y = B v`` is exact. The DFT keeps the thesis's
   unnormalised convention (Eq. 3.1).
 * Positions are divided by one scale, the standard deviation of all demonstration
@@ -40,7 +40,7 @@ from lfd_agents._validation import (
     check_trajectories,
     seed_from,
 )
-from lfd_agents.basis import fourier_weights, real_fourier_basis
+from lfd_agents.primitives.basis import fourier_weights, real_fourier_basis
 
 Mode = Literal["mean", "sample"]
 

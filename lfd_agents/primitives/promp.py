@@ -3,7 +3,7 @@
 :class:`ProMP` maps each demonstration to basis-function weights by ridge regression,
 learns their distribution with one Gaussian or an ``M``-component mixture, and
 conditions it on via-points (e.g. the initial position) by Gaussian (mixture)
-conditioning (:func:`~lfd_agents.mixtures.condition_gaussian_mixture`).
+conditioning (:func:`~lfd_agents.maths.mixtures.condition_gaussian_mixture`).
 
 Configurations of the thesis (:func:`promp_vm`, :func:`promp_vm_mixture`,
 :func:`promp_vm_mult`):
@@ -13,7 +13,7 @@ Configurations of the thesis (:func:`promp_vm`, :func:`promp_vm_mixture`,
   number of periods in the window);
 * ProMP-VM-Mult: von Mises bases of ``f = 1 ... 5`` with 20 offsets each, 10 Gaussians.
 
-As in :class:`~lfd_agents.fmp.FourierMP`, positions are divided by the standard
+As in :class:`~lfd_agents.primitives.fmp.FourierMP`, positions are divided by the standard
 deviation of the demonstrations (``scale_``) so that ``ridge``, ``reg_covar`` and
 ``observation_noise`` are unit-free.
 """
@@ -35,13 +35,13 @@ from lfd_agents._validation import (
     check_trajectories,
     seed_from,
 )
-from lfd_agents.basis import (
+from lfd_agents.maths.mixtures import condition_gaussian_mixture
+from lfd_agents.primitives.basis import (
     multi_frequency_von_mises_basis,
     rbf_basis,
     ridge_weights,
     von_mises_basis,
 )
-from lfd_agents.mixtures import condition_gaussian_mixture
 
 BasisName = Literal["rbf", "von_mises", "von_mises_multi"]
 
@@ -52,7 +52,7 @@ class ProMP(BaseEstimator):
     Parameters
     ----------
     basis : {"rbf", "von_mises", "von_mises_multi"}, default "rbf"
-        Normalised Gaussian RBFs (:func:`~lfd_agents.basis.rbf_basis`), von Mises bases
+        Normalised Gaussian RBFs (:func:`~lfd_agents.primitives.basis.rbf_basis`), von Mises bases
         of one frequency (Eq. 3.22) or of several (ProMP-VM-Mult).
     n_basis : int, default 20
         Number of bases (per frequency for ``"von_mises_multi"``).
@@ -71,7 +71,7 @@ class ProMP(BaseEstimator):
     reg_covar : float, default 1e-4
         Added to the covariance diagonals (scaled units: weights of normalised bases
         are positions, so 1e-4 is a floor of 1 % of the data's standard deviation, the
-        same level as :class:`~lfd_agents.fmp.FourierMP`'s default).
+        same level as :class:`~lfd_agents.primitives.fmp.FourierMP`'s default).
     observation_noise : float, default 1e-6
         Variance of a conditioning observation (scaled units).
     max_iter : int, default 200

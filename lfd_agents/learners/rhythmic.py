@@ -2,8 +2,8 @@
 
 :class:`FMPAgent` and :class:`ProMPAgent` ask the teacher for one long
 demonstration (a DEMONSTRATION query), cut the recorded tcp positions into windows
-(thesis 3.5.1) and fit a :class:`~lfd_agents.fmp.FourierMP` or a
-:class:`~lfd_agents.promp.ProMP`. ``predict(context)`` generates a movement of
+(thesis 3.5.1) and fit a :class:`~lfd_agents.primitives.fmp.FourierMP` or a
+:class:`~lfd_agents.primitives.promp.ProMP`. ``predict(context)`` generates a movement of
 ``n_steps`` samples from the context, the initial tcp position.
 """
 
@@ -17,9 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import clone
 
 from lfd_agents._validation import check_fitted
-from lfd_agents.fmp import FourierMP
-from lfd_agents.promp import ProMP, promp_vm_mixture
-from lfd_agents.protocol import BaseAgent, Modality, Result
+from lfd_agents.core.protocol import BaseAgent, Modality, Result
+from lfd_agents.primitives.fmp import FourierMP
+from lfd_agents.primitives.promp import ProMP, promp_vm_mixture
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
 from lfd_envs.signals import WINDOW_LENGTH, WINDOW_STRIDE, cut_windows
 

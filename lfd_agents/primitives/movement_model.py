@@ -8,7 +8,7 @@ weights ``w = [w_robot, w_obj]`` are modelled by sklearn's ``BayesianGaussianMix
 with the chapter's priors (diagonal covariance prior of standard deviation 0.1, mean
 precision prior 1e-4, at most 5 components and fewer than the data points, sklearn's
 defaults otherwise), whose posterior predictive is a Student-t mixture
-(:func:`~lfd_agents.bayesian_promp.t_mixture_from_bgmm`). Two conditionals serve the
+(:func:`~lfd_agents.primitives.bayesian_promp.t_mixture_from_bgmm`). Two conditionals serve the
 two learning modalities (thesis 5.4):
 
 * ``p(w_robot | goal)``: the goal is a via-point of the object's trajectory at its last
@@ -18,8 +18,8 @@ two learning modalities (thesis 5.4):
   intrinsically-motivated learning (Algorithm 7).
 
 Both split into aleatoric and epistemic parts and have the closed-form entropy bound of
-chapter 4, evaluated through a :class:`~lfd_agents.student_t.LinearConditioner` and a
-:class:`~lfd_agents.mixtures.ScaledGaussianMixtureEntropy` built once per fit.
+chapter 4, evaluated through a :class:`~lfd_agents.maths.student_t.LinearConditioner` and a
+:class:`~lfd_agents.maths.mixtures.ScaledGaussianMixtureEntropy` built once per fit.
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
-from lfd_agents.basis import rbf_basis, ridge_weights
-from lfd_agents.bayesian_promp import t_mixture_from_bgmm
-from lfd_agents.mixtures import ScaledGaussianMixtureEntropy
-from lfd_agents.student_t import ConditionalTMixture, LinearConditioner, TMixture
+from lfd_agents.maths.mixtures import ScaledGaussianMixtureEntropy
+from lfd_agents.maths.student_t import ConditionalTMixture, LinearConditioner, TMixture
+from lfd_agents.primitives.basis import rbf_basis, ridge_weights
+from lfd_agents.primitives.bayesian_promp import t_mixture_from_bgmm
 from lfd_envs.validation import check_matrix
 
 
@@ -54,10 +54,11 @@ class RobotObjectProMP(BaseEstimator):
         Object dimensions (counted within the object's) that a goal fixes at the last
         sample: the can's final x and y.
     n_basis : int, default 30
-        RBFs per dimension (:func:`~lfd_agents.basis.rbf_basis`, the footnote's width).
+        RBFs per dimension (:func:`~lfd_agents.primitives.basis.rbf_basis`, the footnote's width).
     rbf_margin : {"widths", "literal"}, default "widths"
         Centres' margin beyond the window: two widths (reconstructs the demonstrations),
-        or the footnote's ``2h`` read literally (see :func:`~lfd_agents.basis.rbf_basis`).
+        or the footnote's ``2h`` read literally (see
+        :func:`~lfd_agents.primitives.basis.rbf_basis`).
     max_components : int, default 5
     weight_prior_std : float, default 0.1
     mean_precision_prior : float, default 1e-4
@@ -66,7 +67,7 @@ class RobotObjectProMP(BaseEstimator):
         Variance (units^2) of the goal via-point observation: a hard constraint up to
         numerical conditioning.
     min_component_mass : float, default 0.5
-        See :mod:`lfd_agents.bayesian_promp`.
+        See :mod:`lfd_agents.primitives.bayesian_promp`.
     bgmm_params : dict, optional
         Further ``BayesianGaussianMixture`` parameters.
     random_state : int, numpy Generator or None

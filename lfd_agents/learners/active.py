@@ -18,7 +18,7 @@ of context -> movement plus an acquisition score:
 * :class:`MinLikelihood`: the BayesianProMP; the score is minus the log-density of
   its context marginal.
 
-The search (:func:`lfd_agents.search.maximise`) is over a finite candidate set (the
+The search (:func:`lfd_agents.maths.search.maximise`) is over a finite candidate set (the
 database contexts in 1D and 2D, as in the thesis) or, without candidates, hyperopt's TPE
 over the context box (thesis 3D: 100 evaluations). Candidates already demonstrated are
 not proposed again (a database would answer with the same demonstration).
@@ -41,11 +41,11 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
 from lfd_agents._validation import check_fitted, seed_from
-from lfd_agents.basis import evenly_spread_rbf_basis, ridge_weights
-from lfd_agents.bayesian_promp import BayesianProMP
-from lfd_agents.mixtures import condition_gaussian_mixture, gmm_log_pdf
-from lfd_agents.protocol import BaseAgent, Modality, Result
-from lfd_agents.search import Method, SearchSpace, maximise
+from lfd_agents.core.protocol import BaseAgent, Modality, Result
+from lfd_agents.maths.mixtures import condition_gaussian_mixture, gmm_log_pdf
+from lfd_agents.maths.search import Method, SearchSpace, maximise
+from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_agents.primitives.bayesian_promp import BayesianProMP
 from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
 from lfd_envs.validation import check_int, check_positive

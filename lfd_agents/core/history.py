@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_agents.protocol import Modality, Result
+from lfd_agents.core.protocol import Modality, Result
 from lfd_envs.records import Trajectory
 from lfd_envs.storage import atomic_write, to_jsonable
 

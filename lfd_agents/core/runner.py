@@ -12,8 +12,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from tqdm.auto import tqdm
 
-from lfd_agents.history import History, ResultRecord
-from lfd_agents.protocol import Agent, BaseAgent, Modality, Query, Result
+from lfd_agents.core.history import History, ResultRecord
+from lfd_agents.core.protocol import Agent, BaseAgent, Modality, Query, Result
 from lfd_envs.context_box import ContextBox
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute

@@ -1,8 +1,8 @@
 """Basis functions of movement primitives, as pure functions (thesis chapters 2, 3 and 5).
 
 Time is the sample index ``t = 0 .. T-1``. Every function returns plain arrays; the
-estimators (:class:`~lfd_agents.fmp.FourierMP`, :class:`~lfd_agents.promp.ProMP`)
-are thin layers on top.
+estimators (:class:`~lfd_agents.primitives.fmp.FourierMP`,
+:class:`~lfd_agents.primitives.promp.ProMP`) are thin layers on top.
 
 Fourier basis (thesis 3.3-3.4)
 ------------------------------

@@ -131,7 +131,7 @@ class Experiment:
     plot : callable, optional
         ``plot(runs, summary, folder, quick) -> list of paths`` of the figures drawn.
     quick : bool
-        A small variant: its figures say so (:func:`lfd_agents.plotting.save_figure`)
+        A small variant: its figures say so (:func:`lfd_agents.core.plotting.save_figure`)
         and it cannot be published.
     """
 
