@@ -55,11 +55,11 @@ def execute(
     -------
     Rollout
         The realised context; the recorded trajectory, one row per control period
-        from time 0 (``task.record_columns``); the task cost; ``info`` with the
-        task's outcome terms, ``return`` (sum of rewards), ``sim_unstable``,
-        ``tracking_rmse`` (m or rad, over the whole episode), ``n_steps``, ``terminated``
-        and ``movement_columns`` (the task's, which a learner imitates); and
-        ``commanded``, the movement itself.
+        from time 0 (``task.record_columns``, its ``movement_columns`` the task's, which a
+        learner imitates); the task cost; ``info`` with the task's outcome terms,
+        ``return`` (sum of rewards), ``sim_unstable``, ``tracking_rmse`` (m or rad, over
+        the whole episode), ``n_steps`` and ``terminated``; and ``commanded``, the
+        movement itself.
     """
     base = unwrap(env)
     if not isinstance(trajectory, Trajectory) and not callable(trajectory):
@@ -95,7 +95,7 @@ def execute(
         rows.append(base.task.record(base.physics))
         if terminated or truncated:
             break
-    recorded = Trajectory(np.array(times), np.array(rows), columns)
+    recorded = Trajectory(np.array(times), np.array(rows), columns, base.task.movement_columns)
     outcome = {
         key: value
         for key, value in info.items()
@@ -109,7 +109,6 @@ def execute(
             else float("nan"),
             "n_steps": len(rows) - 1,
             "terminated": bool(terminated),
-            "movement_columns": list(base.task.movement_columns),
         }
     )
     task_cost = outcome.pop("task_cost")

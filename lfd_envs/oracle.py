@@ -12,12 +12,12 @@ how far it was from the request.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.records import Demonstration, Trajectory
 
 
@@ -36,28 +36,6 @@ class Oracle(Protocol):
         ...
 
 
-class DemonstrationDatabase(Protocol):
-    """What :class:`DatabaseOracle` needs (e.g. a pouring or throwing database)."""
-
-    @property
-    def contexts(self) -> NDArray[np.float64]: ...  # noqa: D102
-
-    @property
-    def time(self) -> NDArray[np.float64]: ...  # noqa: D102
-
-    @property
-    def columns(self) -> tuple[str, ...]: ...  # noqa: D102
-
-    @property
-    def movements(self) -> NDArray[np.float64]: ...  # noqa: D102
-
-    @property
-    def task_costs(self) -> NDArray[np.float64]: ...  # noqa: D102
-
-    @property
-    def outcomes(self) -> Mapping[str, NDArray[np.int64]]: ...  # noqa: D102
-
-
 class DatabaseOracle:
     """Answer ``demonstrate(context)`` with the nearest entry of ``database``.
 
@@ -65,7 +43,7 @@ class DatabaseOracle:
     ----------
     database : DemonstrationDatabase
         Contexts (n, n_context), movements (n, T, D) sampled at ``time`` with
-        ``columns``, task costs and outcome counts.
+        ``columns``, task costs and (where it has them) outcome counts.
     scale : array-like of shape (n_context,), optional
         Per-dimension scale of the nearest-neighbour distance (default 1).
     """
@@ -80,30 +58,22 @@ class DatabaseOracle:
         self.scale = np.ones(contexts.shape[1]) if scale is None else np.asarray(scale, float)
         if self.scale.shape != (contexts.shape[1],) or np.any(self.scale <= 0):
             raise ValueError(f"scale must be {contexts.shape[1]} positive values, found {scale!r}")
-        self._contexts = contexts / self.scale
 
     def nearest(self, context: ArrayLike) -> tuple[int, float]:
         """Index of the nearest database context and its (scaled) distance."""
-        c = np.atleast_1d(np.asarray(context, dtype=np.float64))
-        if c.shape != (self._contexts.shape[1],) or not np.all(np.isfinite(c)):
-            raise ValueError(
-                f"context must be {self._contexts.shape[1]} finite values, found {context!r}"
-            )
-        distances = np.linalg.norm(self._contexts - c / self.scale, axis=1)
-        index = int(np.argmin(distances))
-        return index, float(distances[index])
+        return self.database.nearest(context, scale=self.scale)
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """The nearest entry as a demonstration (``rng`` is unused: the data is fixed)."""
         index, distance = self.nearest(context)
         db = self.database
-        info: dict[str, object] = {k: int(v[index]) for k, v in db.outcomes.items()}
+        outcomes = getattr(db, "outcomes", {})
+        info: dict[str, object] = {k: int(v[index]) for k, v in outcomes.items()}
         info.update(
             {
                 "database_index": index,
                 "requested_context": np.asarray(context, dtype=np.float64).tolist(),
                 "distance": distance,
-                "movement_columns": list(db.columns),
             }
         )
         return Demonstration(

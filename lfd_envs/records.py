@@ -12,6 +12,7 @@ and consumer of trajectories agrees on them.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.validation import as_float_array
+from lfd_envs.validation import as_float_array, check_vector
 
 #: Arm joint angles (rad).
 JOINT_COLUMNS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
@@ -50,6 +51,11 @@ class Trajectory:
         One row per time stamp.
     columns : sequence of str
         Unique column names, ``len(columns) == n_columns``.
+    movement_columns : sequence of str, optional
+        The columns that make up the *movement* (what a learner imitates and
+        :func:`~lfd_envs.execute` takes), in the task's order, when the trajectory
+        records more than the movement (a rollout's robot and object states); None:
+        not declared. Every name must be a column.
 
     Both arrays are copied and made read-only.
     """
@@ -57,6 +63,7 @@ class Trajectory:
     time: NDArray[np.float64]
     values: NDArray[np.float64]
     columns: tuple[str, ...]
+    movement_columns: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         time = as_float_array(self.time, name="time", owner="Trajectory")
@@ -85,11 +92,16 @@ class Trajectory:
         object.__setattr__(self, "time", _readonly(time))
         object.__setattr__(self, "values", _readonly(values))
         object.__setattr__(self, "columns", columns)
+        object.__setattr__(self, "movement_columns", _movement(self.movement_columns, columns))
 
     # ------------------------------------------------------------------ build
     @classmethod
     def trusted(
-        cls, time: NDArray[np.float64], values: NDArray[np.float64], columns: tuple[str, ...]
+        cls,
+        time: NDArray[np.float64],
+        values: NDArray[np.float64],
+        columns: tuple[str, ...],
+        movement_columns: tuple[str, ...] | None = None,
     ) -> Trajectory:
         """A trajectory of arrays the caller guarantees valid (no checks, no copies).
 
@@ -102,6 +114,7 @@ class Trajectory:
         object.__setattr__(trajectory, "time", time)
         object.__setattr__(trajectory, "values", values)
         object.__setattr__(trajectory, "columns", columns)
+        object.__setattr__(trajectory, "movement_columns", movement_columns)
         return trajectory
 
     @classmethod
@@ -155,8 +168,12 @@ class Trajectory:
         return self.values[:, [self._index(k) for k in key]]
 
     def select(self, columns: Sequence[str]) -> Trajectory:
-        """A trajectory with only ``columns``, in that order."""
+        """A trajectory with only ``columns``, in that order (a plain one: no movement declared)."""
         return Trajectory(self.time, self[list(columns)], tuple(columns))
+
+    def movement(self) -> Trajectory:
+        """The movement: :attr:`movement_columns` (all columns when none are declared)."""
+        return self.select(self.movement_columns or self.columns)
 
     def resample(self, time: ArrayLike) -> Trajectory:
         """Linear interpolation of every column at ``time`` (clamped at the ends)."""
@@ -164,26 +181,36 @@ class Trajectory:
         values = np.column_stack(
             [np.interp(time, self.time, self.values[:, j]) for j in range(len(self.columns))]
         )
-        return Trajectory(time, values, self.columns)
+        return Trajectory(time, values, self.columns, self.movement_columns)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain arrays and names, for saving (see :meth:`from_dict`)."""
-        return {
+        out: dict[str, Any] = {
             "time": np.array(self.time),
             "values": np.array(self.values),
             "columns": list(self.columns),
         }
+        if self.movement_columns is not None:
+            out["movement_columns"] = list(self.movement_columns)
+        return out
 
     @classmethod
     def from_dict(cls, payload: Mapping[str, Any]) -> Trajectory:
         """Inverse of :meth:`to_dict`."""
-        return cls(payload["time"], payload["values"], tuple(payload["columns"]))
+        movement = payload.get("movement_columns")
+        return cls(
+            payload["time"],
+            payload["values"],
+            tuple(payload["columns"]),
+            None if movement is None else tuple(movement),
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Trajectory):
             return NotImplemented
         return (
             self.columns == other.columns
+            and self.movement_columns == other.movement_columns
             and np.array_equal(self.time, other.time)
             and np.array_equal(self.values, other.values)
         )
@@ -195,6 +222,24 @@ class Trajectory:
             return self.columns.index(name)
         except ValueError:
             raise KeyError(f"no column {name!r}; columns are {self.columns}") from None
+
+
+def _movement(movement: Iterable[str] | None, columns: tuple[str, ...]) -> tuple[str, ...] | None:
+    """``movement_columns`` checked against ``columns`` (None stays None)."""
+    if movement is None:
+        return None
+    if isinstance(movement, (str, bytes)) or not isinstance(movement, Iterable):
+        raise TypeError(
+            f"Trajectory: movement_columns must be a sequence of names, found {movement!r:.60}"
+        )
+    names = tuple(str(c) for c in movement)
+    missing = [c for c in names if c not in columns]
+    if missing or len(set(names)) != len(names) or not names:
+        raise ValueError(
+            f"movement_columns {names} must be distinct names of the columns {columns}"
+            + (f" (not columns: {missing})" if missing else "")
+        )
+    return names
 
 
 def _frozen_mapping(mapping: Mapping[str, Any] | None) -> Mapping[str, Any]:
@@ -226,11 +271,18 @@ class Rollout:
     commanded: Trajectory | None = None
 
     def __post_init__(self) -> None:
-        context = np.atleast_1d(np.asarray(self.context, dtype=np.float64))
-        if context.ndim != 1:
-            raise ValueError(f"context must be 1-D, found shape {context.shape}")
+        context = np.atleast_1d(as_float_array(self.context, name="context", owner="Rollout"))
+        context = check_vector(context, name="context", owner="Rollout")
+        for name in ("trajectory", "commanded"):
+            value = getattr(self, name)
+            if not (isinstance(value, Trajectory) or (name == "commanded" and value is None)):
+                kind = type(value).__name__
+                raise TypeError(f"Rollout: {name} must be a Trajectory, found {kind}")
+        cost = self.task_cost
+        if isinstance(cost, bool) or not isinstance(cost, numbers.Real):
+            raise TypeError(f"Rollout: task_cost must be a number, found {cost!r:.60}")
         object.__setattr__(self, "context", _readonly(context))
-        object.__setattr__(self, "task_cost", float(self.task_cost))
+        object.__setattr__(self, "task_cost", float(cost))
         object.__setattr__(self, "info", _frozen_mapping(self.info))
 
 

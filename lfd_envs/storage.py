@@ -95,8 +95,7 @@ def save_arrays(
     target = Path(path)
     if target.suffix != ".npz":
         target = target.with_name(target.name + ".npz")
-    payload = {**to_jsonable(metadata), "format_version": FORMAT_VERSION}
-    text = np.frombuffer(json.dumps(payload).encode(), dtype=np.uint8)
+    text = np.frombuffer(json.dumps(_stored_metadata(metadata)).encode(), dtype=np.uint8)
     contents: dict[str, Any] = {_METADATA_KEY: text, **dict(arrays)}
     return atomic_write(target, lambda handle: np.savez_compressed(handle, **contents))
 
@@ -108,12 +107,28 @@ def dataset_digest(path: str | os.PathLike[str]) -> str:
     a dataset rebuilt deterministically keeps its digest.
     """
     arrays, metadata = load_arrays(path)
-    digest = hashlib.sha256(json.dumps(metadata, sort_keys=True).encode())
+    return content_digest(arrays, metadata)
+
+
+def content_digest(arrays: Mapping[str, NDArray[Any]], metadata: Mapping[str, Any]) -> str:
+    """SHA-256 of arrays and metadata as :func:`save_arrays` would store them.
+
+    Equals :func:`dataset_digest` of the file :func:`save_arrays` writes from the same
+    arguments: the metadata goes through the same JSON (with the format version) and
+    every array is hashed with its dtype and shape, in key order.
+    """
+    stored = json.loads(json.dumps(_stored_metadata(metadata)))
+    digest = hashlib.sha256(json.dumps(stored, sort_keys=True).encode())
     for key in sorted(arrays):
         array = np.ascontiguousarray(arrays[key])
         digest.update(f"{key}:{array.dtype.str}:{array.shape}".encode())
         digest.update(array.tobytes())
     return digest.hexdigest()
+
+
+def _stored_metadata(metadata: Mapping[str, Any]) -> dict[str, Any]:
+    """The metadata as stored: JSON types and the format version."""
+    return {**to_jsonable(metadata), "format_version": FORMAT_VERSION}
 
 
 def load_arrays(

@@ -38,7 +38,7 @@ from lfd_agents import ActiveProMPAgent, Result  # noqa: E402
 from lfd_agents.learners.active import make_strategy  # noqa: E402
 from lfd_envs.context_box import ContextBox  # noqa: E402
 from lfd_envs.domains.pouring.scene import POSE_COLUMNS
-from lfd_envs.records import Trajectory  # noqa: E402
+from lfd_envs.records import Rollout, Trajectory
 
 TIME = np.linspace(0.0, 6.0, 100)
 
@@ -66,7 +66,7 @@ def agent_with_demonstrations(dims: int, n: int, candidates: np.ndarray | None, 
         random_state=0,
     )
     contexts = rng.uniform(0.05, 1.0, (n, dims))
-    agent.add_results([Result(None, c, synthetic(c, dims), 0.0) for c in contexts])
+    agent.add_results([Result(None, Rollout(c, synthetic(c, dims), 0.0)) for c in contexts])
     return agent
 
 

@@ -52,8 +52,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     evaluations = 20 if args.quick else 100
     oracle, rng = DatabaseOracle(database), np.random.default_rng(0)
     demonstrations = [
-        Result.from_rollout(oracle.demonstrate(g, rng))
-        for g in chapter5.initial_goals(database, 10, 0)
+        Result(None, oracle.demonstrate(g, rng)) for g in chapter5.initial_goals(database, 10, 0)
     ]
     results: dict = {"quick": args.quick, "repeats": repeats, "tpe_evaluations": evaluations}
     for label, kind in (

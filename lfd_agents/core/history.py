@@ -175,6 +175,7 @@ class History:
                     "query_number": record.query_number,
                     "modality": record.modality.value,
                     "columns": list(record.trajectory.columns),
+                    "movement_columns": to_jsonable(record.trajectory.movement_columns),
                     "info": to_jsonable(record.info),
                     "query_info": to_jsonable(record.query_info),
                 }
@@ -225,10 +226,12 @@ class History:
         """Build the history from checked file contents."""
         results = []
         for k, entry in enumerate(payload["results"]):
+            movement = entry.get("movement_columns")
             trajectory = Trajectory(
                 arrays[f"trajectory_{k}_time"],
                 arrays[f"trajectory_{k}_values"],
                 tuple(entry["columns"]),
+                None if movement is None else tuple(movement),
             )
             results.append(
                 ResultRecord(

@@ -22,7 +22,6 @@ from __future__ import annotations
 import abc
 import enum
 import math
-import numbers
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -92,59 +91,63 @@ class Query:
 class Result:
     """What happened: the answer to a query, or a demonstration nobody asked for.
 
+    A result is the :class:`~lfd_envs.records.Rollout` of a movement (a demonstration is
+    the rollout of the teacher's) with the query it answers; its fields are the
+    rollout's.
+
     Attributes
     ----------
     query : Query or None
         The query answered; None for results nobody asked for (initial demonstrations).
-    context : ndarray of shape (n_context,)
-        The realised context.
-    trajectory : Trajectory
-        The recorded states (robot and objects), named columns.
-    task_cost : float
-        The task's cost of the outcome.
-    info : Mapping[str, Any]
-        Outcome terms, success, diagnostics, failure reason.
-    commanded : Trajectory or None
-        The movement that was executed (an execution's must be its query's trajectory);
-        None when unknown (a result built by hand, which is then trusted).
+    rollout : Rollout
+        What the env (or the teacher) recorded: the realised ``context``, the recorded
+        ``trajectory`` (robot and objects, named columns, the movement's columns
+        declared), the ``task_cost``, the outcome ``info`` and the ``commanded``
+        movement (an execution's must be its query's trajectory; None when unknown).
     """
 
     query: Query | None
-    context: NDArray[np.float64]
-    trajectory: Trajectory
-    task_cost: float
-    info: Mapping[str, Any] = field(default_factory=dict)
-    commanded: Trajectory | None = None
+    rollout: Rollout
 
     def __post_init__(self) -> None:
         if self.query is not None and not isinstance(self.query, Query):
             raise TypeError(f"Result: query must be a Query or None, found {self.query!r:.60}")
-        if not isinstance(self.trajectory, Trajectory):
-            kind = type(self.trajectory).__name__
-            raise TypeError(f"Result: trajectory must be a Trajectory, found {kind}")
-        context = _readonly_vector(self.context, "context")
-        object.__setattr__(self, "context", context)
-        if isinstance(self.task_cost, bool) or not isinstance(self.task_cost, numbers.Real):
-            raise TypeError(f"Result: task_cost must be a number, found {self.task_cost!r:.60}")
-        object.__setattr__(self, "task_cost", float(self.task_cost))
-        object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
+        if not isinstance(self.rollout, Rollout):
+            kind = type(self.rollout).__name__
+            raise TypeError(
+                f"Result: rollout must be a Rollout (lfd_envs.records), found {kind}; build "
+                "one with Rollout(context, trajectory, task_cost, info, commanded)"
+            )
+
+    @property
+    def context(self) -> NDArray[np.float64]:
+        """The realised context, shape (n_context,) (read-only)."""
+        return self.rollout.context
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """The recorded states (robot and objects), named columns."""
+        return self.rollout.trajectory
+
+    @property
+    def task_cost(self) -> float:
+        """The task's cost of the outcome."""
+        return self.rollout.task_cost
+
+    @property
+    def info(self) -> Mapping[str, Any]:
+        """Outcome terms, success, diagnostics, failure reason."""
+        return self.rollout.info
+
+    @property
+    def commanded(self) -> Trajectory | None:
+        """The movement that was executed, None when unknown (then trusted)."""
+        return self.rollout.commanded
 
     @property
     def modality(self) -> Modality:
         """DEMONSTRATION for teacher data (asked for or not), else EXECUTION."""
         return Modality.DEMONSTRATION if self.query is None else self.query.modality
-
-    @classmethod
-    def from_rollout(cls, rollout: Rollout, query: Query | None = None) -> Result:
-        """Wrap an env :class:`~lfd_envs.records.Rollout` (from an oracle or ``execute``)."""
-        return cls(
-            query,
-            rollout.context,
-            rollout.trajectory,
-            rollout.task_cost,
-            rollout.info,
-            rollout.commanded,
-        )
 
 
 def _same_array(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:

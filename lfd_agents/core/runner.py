@@ -1,4 +1,11 @@
-"""The loop that connects an agent to a simulated world and its teacher."""
+"""The one loop that connects an agent to a simulated world and its teacher.
+
+:func:`run` asks, answers (the oracle for a demonstration, :func:`lfd_envs.execute`
+for an execution), tells and evaluates; a :class:`RunCallback` watches it (what the
+agent asked and knew at each query, e.g. the entropy map before each request) and may
+stop it, as stable-baselines3's callbacks do for its training loop. :func:`evaluate`
+is the evaluation of a learner on test contexts.
+"""
 
 from __future__ import annotations
 
@@ -29,6 +36,31 @@ def _env_name(env: gym.Env[Any, Any]) -> str:
 def _box(env: gym.Env[Any, Any]) -> ContextBox:
     base = unwrap(env)
     return ContextBox.from_space(base.context_space, base.env_name)
+
+
+class RunCallback:
+    """Hooks of :func:`run`; subclass and override what you need (all do nothing here).
+
+    The order in one run: :meth:`on_run_start` once, after the initial demonstrations
+    are learned (and evaluated); then per query :meth:`on_query` right after the agent
+    asked (before the query is answered: the agent's model is the one that chose it)
+    and :meth:`on_result` once the agent was told the answer, the result recorded and,
+    where due, the agent evaluated; last :meth:`on_run_end`. A callback must not change
+    the agent.
+    """
+
+    def on_run_start(self, agent: Agent, history: History) -> None:
+        """After the initial demonstrations."""
+
+    def on_query(self, agent: Agent, query: Query) -> None:
+        """After ``agent.ask()`` returned ``query``, before it is answered."""
+
+    def on_result(self, agent: Agent, result: Result, history: History) -> bool:
+        """After ``agent.tell(result)``; return False to end the run early."""
+        return True
+
+    def on_run_end(self, agent: Agent, history: History) -> None:
+        """After the last query (or the one a callback ended the run at)."""
 
 
 def evaluate(
@@ -68,6 +100,7 @@ def run(
     seed: int | None = None,
     save_to: str | os.PathLike[str] | None = None,
     progress: bool = False,
+    callback: RunCallback | None = None,
 ) -> History:
     """Run ``budget`` ask/tell rounds and evaluate the agent along the way.
 
@@ -98,6 +131,9 @@ def run(
     progress : bool, default False
         Show a tqdm progress bar (queries done, ETA, and after each evaluation the
         demonstrations received and the mean test cost).
+    callback : RunCallback, optional
+        Called after the initial data, at every query and result, and at the end (see
+        :class:`RunCallback`); its :meth:`~RunCallback.on_result` may end the run early.
 
     Returns
     -------
@@ -161,8 +197,7 @@ def run(
 
     if len(initial_contexts) > 0 or 0 in checkpoints:
         initial_results = [
-            Result.from_rollout(oracle.demonstrate(context, oracle_rng))
-            for context in initial_contexts
+            Result(None, oracle.demonstrate(context, oracle_rng)) for context in initial_contexts
         ]
         if initial_results:
             agent.add_results(initial_results)
@@ -171,6 +206,8 @@ def run(
         # The initial batch is learned at once: only the count after it can be evaluated.
         maybe_evaluate()
 
+    hooks = RunCallback() if callback is None else callback
+    hooks.on_run_start(agent, history)
     bar = tqdm(
         total=int(budget), disable=not progress, desc=f"{type(agent).__name__} on {name}",
         unit="query",
@@ -178,6 +215,7 @@ def run(
     with bar:
         for _ in range(int(budget)):
             query = agent.ask()
+            hooks.on_query(agent, query)
             result = _answer(query, env, oracle, box, oracle_rng, reset_rng)
             agent.tell(result)
             record(result)
@@ -188,6 +226,9 @@ def run(
                     demonstrations=counts[Modality.DEMONSTRATION],
                     cost=f"{history.mean_eval_costs[-1]:.4g}",
                 )
+            if not hooks.on_result(agent, result, history):
+                break
+    hooks.on_run_end(agent, history)
 
     if save_to is not None:
         history.save(save_to)
@@ -211,10 +252,10 @@ def _answer(
     else:
         context = box.sample(reset_rng)
     if query.modality is Modality.DEMONSTRATION:
-        return Result.from_rollout(oracle.demonstrate(context, oracle_rng), query)
+        return Result(query, oracle.demonstrate(context, oracle_rng))
     assert query.trajectory is not None  # enforced by Query
     seed = int(reset_rng.integers(2**31 - 1))
-    return Result.from_rollout(execute(env, query.trajectory, context=context, seed=seed), query)
+    return Result(query, execute(env, query.trajectory, context=context, seed=seed))
 
 
 def _agent_params(agent: Agent) -> dict[str, Any]:

@@ -320,7 +320,7 @@ def entropy_maps(
     agent = make_agent(setup, "active", seed)
     rng = np.random.default_rng([seed, 4])
     first = database.contexts[rng.choice(len(database), size=2, replace=False)]
-    agent.add_results([Result.from_rollout(oracle.demonstrate(c, rng)) for c in first])
+    agent.add_results([Result(None, oracle.demonstrate(c, rng)) for c in first])
     frames = []
     for _ in range(n_iterations):
         query = agent.ask()
@@ -338,7 +338,7 @@ def entropy_maps(
             }
         )
         assert query.context is not None
-        agent.tell(Result.from_rollout(oracle.demonstrate(query.context, rng), query))
+        agent.tell(Result(query, oracle.demonstrate(query.context, rng)))
     return frames
 
 

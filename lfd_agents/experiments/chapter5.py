@@ -189,7 +189,7 @@ def goal_selection(
     oracle, rng = DatabaseOracle(database), np.random.default_rng(seed)
     agent = make_agent("imitation", seed, n_evaluations=n_evaluations)
     first = initial_goals(database, 2, seed)
-    agent.add_results([Result.from_rollout(oracle.demonstrate(g, rng)) for g in first])
+    agent.add_results([Result(None, oracle.demonstrate(g, rng)) for g in first])
     frames = []
     for _ in range(n_requests):
         query = agent.ask()
@@ -210,7 +210,7 @@ def goal_selection(
             }
         )
         assert query.context is not None
-        agent.tell(Result.from_rollout(oracle.demonstrate(query.context, rng), query))
+        agent.tell(Result(query, oracle.demonstrate(query.context, rng)))
     return frames
 
 

@@ -332,8 +332,8 @@ class ActiveProMPAgent(BaseAgent):
         TPE evaluations per request (thesis 3D: 100).
     columns : sequence of str, optional
         Recorded columns that make up the movement; by default the first demonstration's
-        ``info["movement_columns"]`` (every rollout of :func:`lfd_envs.execute` names the
-        task's), else all of its columns.
+        ``trajectory.movement_columns`` (every rollout of :func:`lfd_envs.execute` declares
+        the task's), else all of its columns.
     duration : float, optional
         Movement duration (s): demonstrations are resampled on ``[0, duration]``; by
         default the span of the first demonstration's time stamps.
@@ -414,10 +414,8 @@ class ActiveProMPAgent(BaseAgent):
             return self.columns_, self.time_
         if self.columns is not None:
             columns = self.columns
-        elif "movement_columns" in result.info:
-            columns = tuple(result.info["movement_columns"])
         else:
-            columns = result.trajectory.columns
+            columns = result.trajectory.movement_columns or result.trajectory.columns
         stamps = result.trajectory.time
         duration = self.duration if self.duration is not None else float(stamps[-1] - stamps[0])
         n_samples = self.n_samples if self.n_samples is not None else int(stamps.size)

@@ -11,8 +11,8 @@
   one-step contextual problem; the observation is the context (rescaled to
   ``[-1, 1]``), one action is the weight vector of a ProMP (the normalised RBFs of
   :mod:`lfd_agents.primitives.basis`: by default evenly spread as
-  :class:`~lfd_agents.BayesianProMP`'s, or any basis matrix such as chapter 5's; one block of ``n_basis`` weights per
-  movement column),
+  :class:`~lfd_agents.BayesianProMP`'s, or any basis matrix such as chapter 5's; one block
+  of ``n_basis`` weights per movement column),
   mapped affinely as ``weights = mean + scale * action``; the whole movement is executed
   through ``execute`` and the reward is minus the task cost.
   :meth:`EpisodicEnv.from_demonstrations` sets ``mean`` and ``scale`` from the ridge

@@ -7,8 +7,9 @@ import pytest
 
 from lfd_agents import ActiveProMPAgent, Result
 from lfd_agents.learners.active import STRATEGIES, Conkey19, GPVariance, make_strategy
+from lfd_envs.domains.pouring import PouringDatabase
 from lfd_envs.oracle import DatabaseOracle
-from lfd_envs.records import Trajectory
+from lfd_envs.records import Rollout, Trajectory
 
 TIME = np.linspace(0.0, 6.0, 100)
 
@@ -22,7 +23,7 @@ def teacher(context: np.ndarray) -> Trajectory:
 
 
 def demo(context: np.ndarray, query=None) -> Result:
-    return Result(query, context, teacher(context), 0.0)
+    return Result(query, Rollout(context, teacher(context), 0.0))
 
 
 def agent_for(name: str, dims: int = 2, candidates: bool = True, seed: int = 0) -> ActiveProMPAgent:
@@ -141,7 +142,9 @@ def test_agent_validation() -> None:
     first = agent.ask()  # no data yet: a uniform candidate
     assert first.info["search"] == "uniform"
     with pytest.raises(ValueError, match="lacks the movement columns"):
-        agent.tell(Result(first, first.context, Trajectory(TIME, np.zeros((100, 1)), ("x",)), 0))
+        agent.tell(
+            Result(first, Rollout(first.context, Trajectory(TIME, np.zeros((100, 1)), ("x",)), 0))
+        )
     assert agent.results_ == [] and agent.pending == (first,)  # nothing was stored
     agent.add_results([demo(np.array([0.2])), demo(np.array([0.9]))])
     with pytest.raises(ValueError, match=r"context has shape \(2,\), expected \(1,\)"):
@@ -153,15 +156,17 @@ def test_agent_validation() -> None:
 
 
 def test_database_oracle_answers_with_the_nearest_entry() -> None:
-    class Database:
-        contexts = np.array([[0.1], [0.5], [0.9]])
-        time = TIME
-        columns = ("tilt",)
-        movements = np.stack([teacher(c).values for c in contexts])
-        task_costs = np.array([3.0, 1.0, 0.0])
-        outcomes = {"balls_in_mug": np.array([47, 49, 50])}
-
-    oracle = DatabaseOracle(Database())
+    contexts = np.array([[0.1], [0.5], [0.9]])
+    database = PouringDatabase(
+        dims=1,
+        contexts=contexts,
+        time=TIME,
+        columns=("tilt",),
+        movements=np.stack([teacher(c).values for c in contexts]),
+        task_costs=np.array([3.0, 1.0, 0.0]),
+        outcomes={"balls_in_mug": np.array([47, 49, 50])},
+    )
+    oracle = DatabaseOracle(database)
     demonstration = oracle.demonstrate([0.62], np.random.default_rng(0))
     np.testing.assert_array_equal(demonstration.context, [0.5])
     assert demonstration.info["database_index"] == 1
@@ -178,10 +183,9 @@ def test_movement_representation_is_resolved_from_the_first_demonstration() -> N
     with pytest.raises(RuntimeError, match="resolved from its first demonstration"):
         _ = agent.time
     time = np.linspace(0.0, 3.0, 40)
-    recorded = Trajectory(time, np.column_stack([time, -time]), ("tilt", "other"))
-    info = {"movement_columns": ["tilt"]}
+    recorded = Trajectory(time, np.column_stack([time, -time]), ("tilt", "other"), ("tilt",))
     agent.add_results(
-        [Result(None, [0.2], recorded, 0.0, info), Result(None, [0.8], recorded, 0.0)]
+        [Result(None, Rollout([0.2], recorded, 0.0)), Result(None, Rollout([0.8], recorded, 0.0))]
     )
     assert agent.columns_ == ("tilt",)
     np.testing.assert_array_equal(agent.time, time)

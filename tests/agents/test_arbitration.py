@@ -20,7 +20,7 @@ from lfd_agents.learners.arbitration import (
 from lfd_agents.maths.student_t import TMixture
 from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs.domains.throwing.task import final_position
-from lfd_envs.records import Trajectory
+from lfd_envs.records import Rollout, Trajectory
 from tests._scripts import run_script
 
 TIME = np.linspace(0.0, 1.0, 60)
@@ -35,7 +35,7 @@ def demonstration(goal: np.ndarray, query=None) -> Result:
     q2 = 0.5 * goal[1] * s
     obj = np.outer(s, goal)
     values = np.column_stack([q1, q2, obj])
-    return Result(query, goal, Trajectory(TIME, values, COLUMNS), 0.0)
+    return Result(query, Rollout(goal, Trajectory(TIME, values, COLUMNS), 0.0))
 
 
 def agent(cls=ActiveImitationAgent, **kwargs):
@@ -190,7 +190,9 @@ def test_agent_validation() -> None:
     assert imitation.ask().info["strategy"] == "random (no model yet)"
     with pytest.raises(RuntimeError, match="needs at least 2 results"):
         imitation.predict([1.0, 0.0])
-    bad = Result(None, np.array([1.0, 0.0]), Trajectory(TIME, np.zeros((60, 2)), ("a", "b")), 0.0)
+    bad = Result(
+        None, Rollout(np.array([1.0, 0.0]), Trajectory(TIME, np.zeros((60, 2)), ("a", "b")), 0.0)
+    )
     with pytest.raises(ValueError, match="lacks the columns"):
         imitation.add_results([bad])
     assert imitation.results_ == []

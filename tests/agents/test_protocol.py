@@ -7,7 +7,7 @@ import pytest
 
 from lfd_agents import Agent, BaseAgent, Modality, Query, Result
 from lfd_envs.context_box import ContextBox
-from lfd_envs.records import Trajectory
+from lfd_envs.records import Rollout, Trajectory
 
 TRAJ = Trajectory(np.arange(3.0), np.zeros((3, 1)), ("x",))
 
@@ -33,7 +33,7 @@ class CountingAgent(BaseAgent):
 def _result(query: Query | None) -> Result:
     """The answer to ``query`` (at its context) or an unasked result."""
     context = [0.1, 0.2] if query is None or query.context is None else query.context
-    return Result(query, context, TRAJ, 1.0, {"note": "ok"})
+    return Result(query, Rollout(context, TRAJ, 1.0, {"note": "ok"}))
 
 
 def test_queries_are_numbered_frozen_and_carry_their_info() -> None:
@@ -129,20 +129,20 @@ class BoxedAgent(CountingAgent):
 def test_a_result_must_answer_its_query() -> None:
     agent = BoxedAgent(modality=Modality.EXECUTION, random_state=0)
     query = agent.ask()
-    moved = Result(query, query.context + 0.01, TRAJ, 1.0)
+    moved = Result(query, Rollout(query.context + 0.01, TRAJ, 1.0))
     with pytest.raises(ValueError, match="Cannot tell query 0: the result's context .* is not"):
         agent.tell(moved)
     for cost in (np.nan, np.inf):
         with pytest.raises(ValueError, match=r"Cannot tell query 0: task_cost is (nan|inf)"):
-            agent.tell(Result(query, query.context, TRAJ, cost))
+            agent.tell(Result(query, Rollout(query.context, TRAJ, cost)))
     other = Trajectory(TRAJ.time, TRAJ.values + 1.0, TRAJ.columns)
     with pytest.raises(ValueError, match="commanded trajectory is not the query's"):
-        agent.tell(Result(query, query.context, TRAJ, 1.0, commanded=other))
+        agent.tell(Result(query, Rollout(query.context, TRAJ, 1.0, commanded=other)))
     copy = Query(query.number, Modality.EXECUTION, query.context, other)
     with pytest.raises(ValueError, match=r"not the query this agent asked \(another trajectory\)"):
-        agent.tell(Result(copy, query.context, TRAJ, 1.0))
+        agent.tell(Result(copy, Rollout(query.context, TRAJ, 1.0)))
     assert agent.results_ == [] and agent.pending == (query,)  # nothing was stored
-    agent.tell(Result(query, query.context, TRAJ, 1.0, commanded=TRAJ))
+    agent.tell(Result(query, Rollout(query.context, TRAJ, 1.0, commanded=TRAJ)))
     assert agent.n_executions == 1
 
 
@@ -151,18 +151,18 @@ def test_a_database_answer_names_the_context_it_was_asked_for() -> None:
     query = agent.ask()
     nearest = np.array([0.5, 0.5])
     info = {"requested_context": query.context.tolist()}
-    agent.tell(Result(query, nearest, TRAJ, 1.0, info))
+    agent.tell(Result(query, Rollout(nearest, TRAJ, 1.0, info)))
     query = agent.ask()
     with pytest.raises(ValueError, match="is not the query's"):
-        agent.tell(Result(query, nearest, TRAJ, 1.0, {"requested_context": [0.5, 0.5]}))
+        agent.tell(Result(query, Rollout(nearest, TRAJ, 1.0, {"requested_context": [0.5, 0.5]})))
 
 
 def test_demonstrations_and_predictions_outside_the_context_box() -> None:
     agent = BoxedAgent()
     with pytest.raises(ValueError, match=r"Cannot add result 1 \(no query\): .* outside the"):
-        agent.add_results([_result(None), Result(None, [1.5, 0.5], TRAJ, 0.0)])
+        agent.add_results([_result(None), Result(None, Rollout([1.5, 0.5], TRAJ, 0.0))])
     with pytest.raises(ValueError, match="context has shape"):
-        agent.add_results([Result(None, [0.5], TRAJ, 0.0)])
+        agent.add_results([Result(None, Rollout([0.5], TRAJ, 0.0))])
     assert agent.results_ == []
     with pytest.raises(ValueError, match="outside the context box .* extrapolate=True"):
         agent.predict([1.5, 0.5])
@@ -173,8 +173,8 @@ def test_demonstrations_and_predictions_outside_the_context_box() -> None:
 
 def test_results_are_checked_on_construction() -> None:
     with pytest.raises(TypeError, match="trajectory must be a Trajectory"):
-        Result(None, [0.1], np.zeros((3, 1)), 0.0)  # type: ignore[arg-type]
+        Result(None, Rollout([0.1], np.zeros((3, 1)), 0.0))  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="task_cost must be a number"):
-        Result(None, [0.1], TRAJ, "0.5")  # type: ignore[arg-type]
+        Result(None, Rollout([0.1], TRAJ, "0.5"))  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="query must be a Query"):
-        Result("q0", [0.1], TRAJ, 0.0)  # type: ignore[arg-type]
+        Result("q0", Rollout([0.1], TRAJ, 0.0))  # type: ignore[arg-type]

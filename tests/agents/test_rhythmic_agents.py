@@ -7,7 +7,7 @@ import pytest
 
 from lfd_agents import FMPAgent, FourierMP, Modality, ProMPAgent, Result
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
-from lfd_envs.records import TCP_POSITION_COLUMNS
+from lfd_envs.records import TCP_POSITION_COLUMNS, Rollout
 
 
 @pytest.fixture(scope="module")
@@ -15,10 +15,12 @@ def demonstration() -> Result:
     dataset = make_rhythmic_dataset("polishing", seed=2, duration=30.0)
     return Result(
         None,
-        dataset.metadata["start"],
-        dataset.recording,
-        dataset.metadata["task_cost"],
-        {"lead_in": 5.0},
+        Rollout(
+            dataset.metadata["start"],
+            dataset.recording,
+            dataset.metadata["task_cost"],
+            {"lead_in": 5.0},
+        ),
     )
 
 
@@ -33,7 +35,9 @@ def test_agents_ask_for_a_demonstration_learn_windows_and_predict(
     query = agent.ask()
     assert query.modality is Modality.DEMONSTRATION and query.context is None
     agent.tell(
-        Result(query, demonstration.context, demonstration.trajectory, 0.0, demonstration.info)
+        Result(
+            query, Rollout(demonstration.context, demonstration.trajectory, 0.0, demonstration.info)
+        )
     )
     # 30 s after the 5 s lead-in at 20 Hz: 601 samples -> 49 windows of 120.
     assert agent.windows_.shape == (49, 120, 3)

@@ -46,7 +46,7 @@ from lfd_agents.learners.arbitration import (
 from lfd_agents.learners.rhythmic import FMPAgent, ProMPAgent
 from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs import execute
-from lfd_envs.records import Trajectory
+from lfd_envs.records import Rollout, Trajectory
 
 Draw = Callable[[st.SearchStrategy[Any]], Any]
 
@@ -182,13 +182,13 @@ def skill_demonstration(goal: np.ndarray, query: Query | None = None) -> Result:
     """A toy throw: two 'joints' whose swing sets where the 'object' ends."""
     s = np.sin(np.pi * TIME / 2) ** 2
     values = np.column_stack([0.8 * goal[0] * s, 0.5 * goal[1] * s, np.outer(s, goal)])
-    return Result(query, goal, Trajectory(TIME, values, SKILL_COLUMNS), 0.0)
+    return Result(query, Rollout(goal, Trajectory(TIME, values, SKILL_COLUMNS), 0.0))
 
 
 def tilt_demonstration(context: np.ndarray, query: Query | None = None) -> Result:
     """A toy pour: the tilt rises to a height set by the 1-D context."""
     values = (0.5 + context[0]) * np.sin(np.pi * TIME)[:, None]
-    return Result(query, context, Trajectory(TIME, values, ("tilt",)), 0.0)
+    return Result(query, Rollout(context, Trajectory(TIME, values, ("tilt",)), 0.0))
 
 
 def rhythmic_demonstration(context: np.ndarray) -> Result:
@@ -197,7 +197,7 @@ def rhythmic_demonstration(context: np.ndarray) -> Result:
     circle = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)]) * 0.05
     values = context + circle - circle[0]
     columns = ("tcp_x", "tcp_y", "tcp_z")
-    return Result(None, context, Trajectory(t, values, columns), 0.0)
+    return Result(None, Rollout(context, Trajectory(t, values, columns), 0.0))
 
 
 def _skill_agent(cls: type[BaseAgent]) -> BaseAgent:
@@ -467,14 +467,14 @@ def agent_tell(draw: Draw) -> Case:
     if what in ("nan-cost", "inf-cost"):
         good = _answer(demonstrate, query, asked)
         cost = math.nan if what == "nan-cost" else math.inf
-        result = Result(query, good.context, good.trajectory, cost, good.info)
+        result = Result(query, Rollout(good.context, good.trajectory, cost, good.info))
         return Case("agent.tell", name, what, lambda: agent.tell(result), ("task_cost",))
     # other-trajectory: an execution result whose movement is not the one asked for
     assert query.modality is Modality.EXECUTION and query.trajectory is not None
     good = _answer(demonstrate, query, asked)
     moved = query.trajectory.values + 0.1
     other = Trajectory(query.trajectory.time, moved, query.trajectory.columns)
-    result = Result(query, good.context, good.trajectory, 0.0, commanded=other)
+    result = Result(query, Rollout(good.context, good.trajectory, 0.0, commanded=other))
     return Case("agent.tell", name, what, lambda: agent.tell(result), ("trajectory",))
 
 
@@ -482,7 +482,9 @@ def _answer(demonstrate: Callable[..., Result], query: Query, context: np.ndarra
     """What the runner would tell: a result carrying ``query`` at ``context``."""
     base = demonstrate(np.asarray(context, dtype=np.float64))
     commanded = query.trajectory if query.modality is Modality.EXECUTION else None
-    return Result(query, base.context, base.trajectory, base.task_cost, commanded=commanded)
+    return Result(
+        query, Rollout(base.context, base.trajectory, base.task_cost, commanded=commanded)
+    )
 
 
 def agent_predict(draw: Draw) -> Case:

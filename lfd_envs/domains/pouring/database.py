@@ -17,10 +17,8 @@ so a database does not depend on how it was split between processes.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -30,10 +28,10 @@ from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
+from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.domains.pouring.scene import POSE_COLUMNS, TILT_COLUMN
 from lfd_envs.environment import unwrap
-from lfd_envs.storage import load_arrays, save_arrays
 
 #: Outcomes of a demonstration in the granular world (v0): ball counts.
 OUTCOME_KEYS = (
@@ -85,8 +83,8 @@ def database_contexts(dims: int) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True)
-class PouringDatabase:
-    """Demonstrations of one pouring environment.
+class PouringDatabase(DemonstrationDatabase):
+    """Demonstrations of one pouring environment (files of kind ``"pouring-<dims>d"``).
 
     Attributes
     ----------
@@ -116,19 +114,15 @@ class PouringDatabase:
     outcomes: Mapping[str, NDArray[Any]]
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
+    file_kind = "pouring-"
+
     def __post_init__(self) -> None:
-        for name in ("contexts", "time", "movements", "task_costs"):
-            array = np.array(getattr(self, name), dtype=np.float64)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+        self._freeze(("contexts", "time", "movements", "task_costs"))
         object.__setattr__(self, "columns", tuple(self.columns))
         object.__setattr__(
             self, "outcomes", MappingProxyType({k: np.asarray(v) for k, v in self.outcomes.items()})
         )
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
-
-    def __len__(self) -> int:
-        return int(self.contexts.shape[0])
 
     @property
     def version(self) -> int:
@@ -149,8 +143,8 @@ class PouringDatabase:
         initial = "balls_initial" if self.version == 0 else "liquid_initial"
         return np.asarray(self.outcomes[initial] >= self.outcomes["target"] + margin)
 
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the database as a compressed npz (see :mod:`lfd_envs.storage`)."""
+    def to_arrays(self) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+        """The arrays and metadata of the file (kind ``"pouring-<dims>d"``)."""
         arrays = {
             "contexts": np.asarray(self.contexts),
             "time": np.asarray(self.time),
@@ -159,15 +153,14 @@ class PouringDatabase:
             **{f"outcome_{k}": np.asarray(v) for k, v in self.outcomes.items()},
         }
         metadata = {**self.metadata, "kind": f"pouring-{self.dims}d", "columns": list(self.columns)}
-        return save_arrays(path, arrays, metadata)
+        return arrays, metadata
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> PouringDatabase:
-        """Read a database written by :meth:`save`."""
-        arrays, metadata = load_arrays(path)
-        kind = str(metadata.get("kind", ""))
-        if not kind.startswith("pouring-"):
-            raise ValueError(f"{path} holds a {kind!r} dataset, expected a pouring database")
+    def from_arrays(
+        cls, arrays: dict[str, NDArray[Any]], metadata: dict[str, Any]
+    ) -> PouringDatabase:
+        """The database of :meth:`to_arrays`'s output."""
+        kind = str(metadata["kind"])
         dims = int(kind.removeprefix("pouring-").removesuffix("d"))
         outcomes = {
             k.removeprefix("outcome_"): v for k, v in arrays.items() if k.startswith("outcome_")

@@ -14,10 +14,8 @@ deterministic, so a database does not depend on how it was split between process
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -26,6 +24,7 @@ import numpy as np
 from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.throwing.task import (
     CAN_COLUMNS,
     GOAL_HIGH,
@@ -35,7 +34,6 @@ from lfd_envs.domains.throwing.task import (
 )
 from lfd_envs.environment import unwrap
 from lfd_envs.records import JOINT_COLUMNS
-from lfd_envs.storage import load_arrays, save_arrays
 
 #: Columns of a database trajectory: the 7 joint angles and the can's position.
 TRAJECTORY_COLUMNS: tuple[str, ...] = JOINT_COLUMNS + CAN_COLUMNS
@@ -59,8 +57,8 @@ def throwing_goals(
 
 
 @dataclass(frozen=True)
-class ThrowingDatabase:
-    """Demonstrations of ``lfd/PandaThrowing-v1``.
+class ThrowingDatabase(DemonstrationDatabase):
+    """Demonstrations of ``lfd/PandaThrowing-v1`` (files of kind ``"throwing"``).
 
     Attributes
     ----------
@@ -96,18 +94,15 @@ class ThrowingDatabase:
     resting_positions: NDArray[np.float64] | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
+    file_kind = "throwing"
+
     def __post_init__(self) -> None:
         for name in ("landing_positions", "resting_positions"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.full((len(self.goals), 3), np.nan))
         names = ("goals", "time", "trajectories", "final_positions", "task_costs")
-        for name in (*names, "landing_positions", "resting_positions"):
-            array = np.array(getattr(self, name), dtype=np.float64)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
-        thrown = np.array(self.thrown, dtype=bool)
-        thrown.setflags(write=False)
-        object.__setattr__(self, "thrown", thrown)
+        self._freeze((*names, "landing_positions", "resting_positions"))
+        self._freeze(("thrown",), bool)
         object.__setattr__(self, "columns", tuple(self.columns))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
         n = len(self.goals)
@@ -116,9 +111,6 @@ class ThrowingDatabase:
                 f"trajectories have shape {self.trajectories.shape}, expected "
                 f"({n}, {len(self.time)}, {len(self.columns)})"
             )
-
-    def __len__(self) -> int:
-        return int(self.goals.shape[0])
 
     # The names the DatabaseOracle protocol reads.
     @property
@@ -136,8 +128,8 @@ class ThrowingDatabase:
         """Per-entry outcome arrays: ``thrown``."""
         return MappingProxyType({"thrown": self.thrown.astype(np.int64)})
 
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the database as a compressed npz (see :mod:`lfd_envs.storage`)."""
+    def to_arrays(self) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+        """The arrays and metadata of the file (kind ``"throwing"``)."""
         arrays = {
             "goals": np.asarray(self.goals),
             "time": np.asarray(self.time),
@@ -148,13 +140,14 @@ class ThrowingDatabase:
             "landing_positions": np.asarray(self.landing_positions),
             "resting_positions": np.asarray(self.resting_positions),
         }
-        metadata = {**self.metadata, "kind": "throwing", "columns": list(self.columns)}
-        return save_arrays(path, arrays, metadata)
+        metadata = {**self.metadata, "kind": self.file_kind, "columns": list(self.columns)}
+        return arrays, metadata
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> ThrowingDatabase:
-        """Read a database written by :meth:`save`."""
-        arrays, metadata = load_arrays(path, kind="throwing")
+    def from_arrays(
+        cls, arrays: dict[str, NDArray[Any]], metadata: dict[str, Any]
+    ) -> ThrowingDatabase:
+        """The database of :meth:`to_arrays`'s output."""
         columns = tuple(metadata.pop("columns"))
         return cls(
             arrays["goals"],

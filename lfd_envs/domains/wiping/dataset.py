@@ -10,10 +10,8 @@ Everything is regenerated deterministically from the seed.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -21,17 +19,20 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.wiping.oracle import DEFAULT_DURATIONS, KINDS, LEAD_IN, RhythmicOracle
 from lfd_envs.domains.wiping.task import WipingTask
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
 from lfd_envs.signals import WINDOW_LENGTH, WINDOW_STRIDE, cut_windows
-from lfd_envs.storage import load_arrays, save_arrays
 
 
 @dataclass(frozen=True)
-class RhythmicDataset:
-    """One long rhythmic demonstration and its windows.
+class RhythmicDataset(DemonstrationDatabase):
+    """One long rhythmic demonstration and its windows (files of kind ``"rhythmic-<kind>"``).
+
+    As a :class:`~lfd_envs.database.DemonstrationDatabase` it holds one entry: the
+    demonstration's start (its context) and its recording (the movement).
 
     Attributes
     ----------
@@ -50,11 +51,36 @@ class RhythmicDataset:
     windows: NDArray[np.float64]
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
+    file_kind = "rhythmic-"
+
     def __post_init__(self) -> None:
-        windows = np.array(self.windows, dtype=np.float64)
-        windows.setflags(write=False)
-        object.__setattr__(self, "windows", windows)
+        self._freeze(("windows",))
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+
+    @property
+    def contexts(self) -> NDArray[np.float64]:  # type: ignore[override]
+        """The demonstration's start (its context), shape (1, 3)."""
+        return np.array([self.metadata["start"]], dtype=np.float64)
+
+    @property
+    def time(self) -> NDArray[np.float64]:  # type: ignore[override]
+        """Sample times of the recording (s)."""
+        return self.recording.time
+
+    @property
+    def columns(self) -> tuple[str, ...]:  # type: ignore[override]
+        """Columns of the recording."""
+        return self.recording.columns
+
+    @property
+    def movements(self) -> NDArray[np.float64]:  # type: ignore[override]
+        """The recording, shape (1, n_samples, n_columns)."""
+        return self.recording.values[None]
+
+    @property
+    def task_costs(self) -> NDArray[np.float64]:  # type: ignore[override]
+        """The demonstration's task cost (ink left), shape (1,)."""
+        return np.array([self.metadata["task_cost"]], dtype=np.float64)
 
     @property
     def positions(self) -> NDArray[np.float64]:
@@ -62,8 +88,8 @@ class RhythmicDataset:
         keep = self.recording.time >= self.metadata.get("lead_in", LEAD_IN) - 1e-9
         return np.array(self.recording[list(TCP_POSITION_COLUMNS)][keep])
 
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the dataset as a compressed npz (see :mod:`lfd_envs.storage`)."""
+    def to_arrays(self) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+        """The arrays and metadata of the file (kind ``"rhythmic-<kind>"``)."""
         arrays = {
             "recording_time": np.asarray(self.recording.time),
             "recording_values": np.asarray(self.recording.values),
@@ -74,18 +100,25 @@ class RhythmicDataset:
             "kind": f"rhythmic-{self.kind}",
             "columns": list(self.recording.columns),
         }
-        return save_arrays(path, arrays, metadata)
+        if self.recording.movement_columns is not None:
+            metadata["movement_columns"] = list(self.recording.movement_columns)
+        return arrays, metadata
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> RhythmicDataset:
-        """Read a dataset written by :meth:`save`."""
-        arrays, metadata = load_arrays(path)
-        kind = str(metadata.get("kind", ""))
-        if not kind.startswith("rhythmic-"):
-            raise ValueError(f"{path} holds a {kind!r} dataset, expected a rhythmic one")
+    def from_arrays(
+        cls, arrays: dict[str, NDArray[Any]], metadata: dict[str, Any]
+    ) -> RhythmicDataset:
+        """The dataset of :meth:`to_arrays`'s output."""
+        kind = str(metadata["kind"]).removeprefix("rhythmic-")
         columns = tuple(metadata.pop("columns"))
-        recording = Trajectory(arrays["recording_time"], arrays["recording_values"], columns)
-        return cls(kind.removeprefix("rhythmic-"), recording, arrays["windows"], metadata)
+        movement = metadata.pop("movement_columns", None)
+        recording = Trajectory(
+            arrays["recording_time"],
+            arrays["recording_values"],
+            columns,
+            None if movement is None else tuple(movement),
+        )
+        return cls(kind, recording, arrays["windows"], metadata)
 
 
 def make_rhythmic_dataset(
