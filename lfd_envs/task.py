@@ -28,6 +28,11 @@ from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
 from lfd_envs.robot.panda import JOINT_LIMITS, TCP_WORKSPACE, PandaHandles
 
+#: A context of a task: a point of its context space, shape (n_context,).
+Context = NDArray[np.float64]
+#: The ``reset`` options a task reads (keys of :attr:`Task.reset_options`).
+ResetOptions = Mapping[str, Any]
+
 
 @dataclass(frozen=True, eq=False)
 class MovementSpec:
@@ -214,11 +219,7 @@ class Task(abc.ABC):
 
     @abc.abstractmethod
     def initialize_episode(
-        self,
-        physics: Physics,
-        context: NDArray[np.float64],
-        rng: np.random.Generator,
-        options: Mapping[str, Any],
+        self, physics: Physics, context: Context, rng: np.random.Generator, options: ResetOptions
     ) -> None:
         """Place robot and objects for ``context``; the state is then at rest at time 0.
 

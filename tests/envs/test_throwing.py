@@ -61,7 +61,7 @@ def test_the_can_is_held_until_the_release_then_falls_and_rests(env) -> None:
 def test_rewards_sum_to_the_start_distance_minus_the_task_cost(env) -> None:
     env.reset(seed=0, options={"context": [1.0, 0.2]})
     base = env.unwrapped
-    start_distance = base.task.floor_distance(base.physics)
+    start_distance = base.physics.floor_distance(base.task.goal)
     total, info, done = 0.0, {}, False
     rng = np.random.default_rng(0)
     while not done:

@@ -138,7 +138,7 @@ def test_touch_history_holds_the_contact_force_of_every_physics_step(env) -> Non
 
     def record(p) -> None:
         # After a step the contacts are those of the state at time - dt.
-        per_step.append((round(p.time - p.timestep, 9), task.contact_force(p)))
+        per_step.append((round(p.time - p.timestep, 9), p.contact_force()))
 
     track(
         physics,
@@ -147,7 +147,7 @@ def test_touch_history_holds_the_contact_force_of_every_physics_step(env) -> Non
         settings=task.controller_settings(),
         on_substep=record,
     )
-    times, forces = physics.sensor_history(task._touch)
+    times, forces = physics.touch_history()
     assert times.size == task.substep_stride
     recorded = dict(per_step)
     np.testing.assert_allclose([recorded[round(float(t), 9)] for t in times], forces)

@@ -7,7 +7,6 @@ before (and independently of) the real tasks.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -18,7 +17,7 @@ from lfd_envs.control.reference import Reference, Setpoints
 from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, straight_down_quat
-from lfd_envs.task import Task
+from lfd_envs.task import Context, ResetOptions, Task
 
 TARGET_LOW = np.array([0.35, -0.25, 0.15])  # (m) world
 TARGET_HIGH = np.array([0.65, 0.25, 0.55])  # (m) world
@@ -86,11 +85,7 @@ class ReachTask(Task):
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
 
     def initialize_episode(
-        self,
-        physics: Physics,
-        context: NDArray[np.float64],
-        rng: np.random.Generator,
-        options: Mapping[str, Any],
+        self, physics: Physics, context: Context, rng: np.random.Generator, options: ResetOptions
     ) -> None:
         """Put the arm at home, the gripper closed, and remember the target."""
         self._target = np.array(context, dtype=np.float64)

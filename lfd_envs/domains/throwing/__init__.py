@@ -1,5 +1,7 @@
 """Waste throwing (thesis chapter 5, Section 5.5.1): put a can down on a floor goal, or throw it.
 
+* :mod:`~lfd_envs.domains.throwing.physics`: :class:`ThrowingPhysics`, the scene's queries
+  (the can's position, velocity and contacts; the grasp weld);
 * :mod:`~lfd_envs.domains.throwing.task`: :class:`ThrowingTask` (the can, the goal space G,
   the thesis's evaluation grid :func:`evaluation_goals`);
 * :mod:`~lfd_envs.domains.throwing.oracle`: :class:`ThrowingOracle`, which places or throws;
@@ -18,6 +20,7 @@ from lfd_envs.domains.throwing.database import (
     throwing_goals,
 )
 from lfd_envs.domains.throwing.oracle import ThrowingOracle, movement_time
+from lfd_envs.domains.throwing.physics import ThrowingPhysics
 from lfd_envs.domains.throwing.task import (
     CAN_COLUMNS,
     GOAL_HIGH,
@@ -116,6 +119,7 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "ThrowingDatabase",
     "ThrowingOracle",
+    "ThrowingPhysics",
     "ThrowingTask",
     "evaluation_goals",
     "make_throwing",

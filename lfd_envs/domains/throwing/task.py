@@ -13,13 +13,15 @@ step (the fingers open at the same time, visually); the can never collides with 
 robot, only with the floor. Contacts of the can are frictional with rolling friction
 (``condim`` 6) so that a landing can rolls a little and stops, like a dented can on
 carpet, instead of rolling away.
+
+The world is read and changed through
+:class:`~lfd_envs.domains.throwing.physics.ThrowingPhysics`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from functools import cached_property
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -30,11 +32,12 @@ from lfd_envs.context_box import ContextBox
 from lfd_envs.control.joint import ServoSchedule
 from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule
 from lfd_envs.control.tracking import ControllerSettings
+from lfd_envs.domains.throwing.physics import CAN, GOAL_SITE, GRASP, ThrowingPhysics
 from lfd_envs.physics import Physics
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
 from lfd_envs.robot import JOINT_LIMITS, VELOCITY_LIMITS, panda
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.task import MovementSpec, OpenLoopEpisode, Task
+from lfd_envs.task import Context, MovementSpec, OpenLoopEpisode, ResetOptions, Task
 
 CONTROL_RATE = 240.0  # (Hz) of the movement, as the thesis's database
 N_MOVEMENT = 639  # samples of a movement (thesis T)
@@ -83,6 +86,7 @@ class ThrowingTask(Task):
     """
 
     name = "PandaThrowing"
+    physics_type = ThrowingPhysics
     physics_dt = 1.0 / 480.0
     control_dt = 1.0 / CONTROL_RATE
     episode_duration = EPISODE_DURATION
@@ -151,10 +155,10 @@ class ThrowingTask(Task):
     # ------------------------------------------------------------------ scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
         """The can (free body, welded to the hand), the goal area and a camera."""
-        can = spec.worldbody.add_body(name="can", pos=[0.3, 0.0, 0.4])
-        can.add_freejoint(name="can")
+        can = spec.worldbody.add_body(name=CAN, pos=[0.3, 0.0, 0.4])
+        can.add_freejoint(name=CAN)
         can.add_geom(
-            name="can",
+            name=CAN,
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             size=[CAN_RADIUS, CAN_HALF_HEIGHT, 0.0],
             mass=CAN_MASS,
@@ -166,9 +170,9 @@ class ThrowingTask(Task):
         )
         spec.add_equality(
             type=mujoco.mjtEq.mjEQ_WELD,
-            name="grasp",
+            name=GRASP,
             name1=robot.hand,
-            name2="can",
+            name2=CAN,
             objtype=mujoco.mjtObj.mjOBJ_BODY,
             # anchor (3), pose of the can in the hand (pos 3, quat 4), torquescale, unused
             data=[0.0, 0.0, 0.0, 0.0, 0.0, panda.TCP_OFFSET + CAN_IN_TCP]
@@ -187,7 +191,7 @@ class ThrowingTask(Task):
             rgba=[0.6, 0.6, 0.6, 0.5],
         )
         spec.worldbody.add_site(
-            name="goal",
+            name=GOAL_SITE,
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             size=[0.03, 0.001, 0.0],
             pos=[*centre, 0.002],
@@ -197,45 +201,22 @@ class ThrowingTask(Task):
             name="side", pos=[0.7, -2.6, 1.3], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.45, 0.9]
         )
 
-    def _ids(self, model: mujoco.MjModel) -> tuple[int, int, int, int, int]:
-        can_body = model.body("can").id
-        joint = model.joint("can")
-        return (
-            can_body,
-            int(joint.qposadr[0]),
-            int(joint.dofadr[0]),
-            model.equality("grasp").id,
-            model.geom("can").id,
-        )
-
     def initialize_episode(
-        self,
-        physics: Physics,
-        context: NDArray[np.float64],
-        rng: np.random.Generator,
-        options: Mapping[str, Any],
+        self, physics: Physics, context: Context, rng: np.random.Generator, options: ResetOptions
     ) -> None:
         """Arm at the start posture holding the can (weld on, fingers closed on it)."""
-        model, data = physics.model, physics.data
+        throwing = cast(ThrowingPhysics, physics)
         self.goal = np.array(context, dtype=np.float64)
         self._reset_state()
         self._command = START_QPOS.copy()
-        can_body, qadr, vadr, weld, _ = self._ids(model)
-        model.site_pos[model.site("goal").id, :2] = self.goal
-        physics.set_arm_qpos(START_QPOS)
-        physics.set_gripper(CAN_RADIUS)
-        data.eq_active[weld] = 1
-        tcp = physics.tcp_pos()
-        axis = physics.site_xmat(physics.robot.tcp_site)[:, 2]
-        data.qpos[qadr : qadr + 3] = tcp + CAN_IN_TCP * axis
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, physics.site_xmat(physics.robot.tcp_site).ravel())
-        data.qpos[qadr + 3 : qadr + 7] = quat
-        data.qvel[vadr : vadr + 6] = 0.0
-        mujoco.mj_forward(model, data)
-        self._can = (can_body, qadr, vadr, weld)
-        self._can_geom = model.geom("can").id
-        self._previous_distance = self.floor_distance(physics)
+        throwing.show_goal(self.goal)
+        throwing.set_arm_qpos(START_QPOS)
+        throwing.set_gripper(CAN_RADIUS)
+        throwing.set_grasp(True)
+        axis = throwing.site_xmat(throwing.robot.tcp_site)[:, 2]
+        throwing.place_can(throwing.tcp_pos() + CAN_IN_TCP * axis, throwing.tcp_quat())
+        throwing.forward()
+        self._previous_distance = throwing.floor_distance(self.goal)
 
     # ------------------------------------------------------------------- loop
     def controller_settings(self) -> ControllerSettings:
@@ -272,23 +253,22 @@ class ThrowingTask(Task):
         can is let go at the same instant as at the physics rate; the landing is seen
         within a period of the first floor contact.
         """
-        data = physics.data
-        can_body, qadr, vadr, weld = self._can
-        t = physics.time
+        throwing = cast(ThrowingPhysics, physics)
+        t = throwing.time
         if t >= MOVEMENT_DURATION - 1e-9 and np.isnan(self.position_at_T[0]):
-            self.position_at_T = data.qpos[qadr : qadr + 3].copy()
+            self.position_at_T = throwing.can_state_position()
         if not self.released:
             if t >= RELEASE_TIME - 1e-9:
-                data.eq_active[weld] = 0
-                physics.command_gripper(panda.FINGER_STROKE)
+                throwing.set_grasp(False)
+                throwing.command_gripper(panda.FINGER_STROKE)
                 self.released = True
                 self.release_time = t
             return
-        if np.isnan(self.landing_time) and self._touches_floor(physics):
+        if np.isnan(self.landing_time) and throwing.can_touches_floor():
             self.landing_time = t
-            self.landing_position = data.qpos[qadr : qadr + 3].copy()
-        velocity = data.qvel[vadr : vadr + 6][None]
-        height = data.qpos[qadr + 2 : qadr + 3]
+            self.landing_position = throwing.can_state_position()
+        velocity = throwing.can_velocity()[None]
+        height = throwing.can_state_position()[2:3]
         since = rest_since_after(np.array([self._rest_since]), t, velocity, height)
         self._rest_since = float(since[0])
 
@@ -303,26 +283,22 @@ class ThrowingTask(Task):
         """
         if not isinstance(plan, ServoSchedule):
             return None
-        model, data = physics.model, physics.data
+        throwing = cast(ThrowingPhysics, physics)
+        model, data = throwing.model, throwing.data
         spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_EQ_ACTIVE)
         controls = np.empty((n_periods, model.nu + model.neq))
         controls[:, : model.nu] = data.ctrl
         controls[:, model.nu :] = data.eq_active
-        starts = physics.time + plan.period * np.arange(n_periods)
-        controls[:, physics.arm_u] = plan.ctrl[plan.indices(starts)]
+        starts = throwing.time + plan.period * np.arange(n_periods)
+        controls[:, throwing.arm_u] = plan.ctrl[plan.indices(starts)]
         released = starts >= RELEASE_TIME - 1e-9
-        controls[released, physics.robot.gripper_actuator] = panda.FINGER_STROKE
-        controls[released, model.nu + self._can[3]] = 0.0
+        controls[released, throwing.robot.gripper_actuator] = panda.FINGER_STROKE
+        controls[released, model.nu + throwing.grasp_weld] = 0.0
         return OpenLoopEpisode(controls, spec)
 
     def rollout_monitor(self, model: mujoco.MjModel, contexts: NDArray[np.float64]) -> Any:
         """Release, rest and end of every episode of a batch, as :meth:`after_period`."""
         return _ThrowingMonitor(model, contexts, self)
-
-    def _touches_floor(self, physics: Physics) -> bool:
-        contacts = physics.data.contact
-        geom = self._can_geom
-        return bool(np.any((contacts.geom1 == geom) | (contacts.geom2 == geom)))
 
     def at_rest(self, physics: Physics) -> bool:
         """Whether the released can has rested for :data:`REST_DURATION`."""
@@ -334,15 +310,6 @@ class ThrowingTask(Task):
         return physics.time >= MOVEMENT_DURATION - 1e-9 and self.at_rest(physics)
 
     # ---------------------------------------------------------------- outcome
-    def can_position(self, physics: Physics) -> NDArray[np.float64]:
-        """World position of the can's centre (m)."""
-        return physics.data.xpos[self._can[0]].copy()
-
-    def floor_distance(self, physics: Physics) -> float:
-        """Distance on the floor between the can's centre and the goal (m)."""
-        x, y = physics.data.xpos[self._can[0], :2]
-        return float(np.hypot(x - self.goal[0], y - self.goal[1]))
-
     def final_position(self, physics: Physics) -> NDArray[np.float64]:
         """The scored can position (m): at sample T if it rests there, else where it rests.
 
@@ -351,29 +318,25 @@ class ThrowingTask(Task):
         rolling at T ends elsewhere; then (more than :data:`AT_T_MATCH` from the
         resting position) the resting position is what the throw achieved.
         """
-        return final_position(self.position_at_T, self._can_state_position(physics))
-
-    def _can_state_position(self, physics: Physics) -> NDArray[np.float64]:
-        """The can's position in the simulation state (its free joint), as rollouts see it."""
-        qadr = self._can[1]
-        return physics.data.qpos[qadr : qadr + 3].copy()
+        resting = cast(ThrowingPhysics, physics).can_state_position()
+        return final_position(self.position_at_T, resting)
 
     def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
-        vadr = self._can[2]
+        throwing = cast(ThrowingPhysics, physics)
         return np.concatenate(
             [
-                physics.arm_qpos(),
-                physics.arm_qvel(),
-                self.can_position(physics),
-                physics.data.qvel[vadr : vadr + 3],
+                throwing.arm_qpos(),
+                throwing.arm_qvel(),
+                throwing.can_position(),
+                throwing.can_velocity()[:3],
                 self.goal,
-                [physics.time / MOVEMENT_DURATION, float(self.released)],
+                [throwing.time / MOVEMENT_DURATION, float(self.released)],
             ]
         )
 
     def get_reward(self, physics: Physics) -> dict[str, float]:
         """Decrease of the can-goal distance on the floor during the step (m)."""
-        distance = self.floor_distance(physics)
+        distance = cast(ThrowingPhysics, physics).floor_distance(self.goal)
         progress = self._previous_distance - distance
         self._previous_distance = distance
         return {"progress": progress}
@@ -385,7 +348,7 @@ class ThrowingTask(Task):
     def outcome(self, physics: Physics) -> dict[str, Any]:
         """Where the can landed, was at T, rests, and which of them was scored."""
         flight = self.landing_time - self.release_time
-        resting = self._can_state_position(physics)
+        resting = cast(ThrowingPhysics, physics).can_state_position()
         final = self.final_position(physics)
         return {
             "final_position": final.tolist(),
@@ -406,7 +369,7 @@ class ThrowingTask(Task):
     def record(self, physics: Physics) -> NDArray[np.float64]:
         """Robot state and the can's position."""
         row = self.robot_record(physics, 3)
-        row[11:] = physics.data.xpos[self._can[0]]
+        row[11:] = cast(ThrowingPhysics, physics).can_position()
         return row
 
 
@@ -415,7 +378,7 @@ class _ThrowingMonitor:
 
     def __init__(self, model: mujoco.MjModel, goals: NDArray[np.float64], task: ThrowingTask):
         n = len(goals)
-        joint = model.joint("can")
+        joint = model.joint(CAN)
         time_size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
         self._qpos = time_size + int(joint.qposadr[0])
         self._qvel = time_size + model.nq + int(joint.dofadr[0])

@@ -1,5 +1,7 @@
 """Wiping (thesis chapter 3): rhythmic wiping of a whiteboard, and the rhythmic teacher.
 
+* :mod:`~lfd_envs.domains.wiping.physics`: :class:`WipingPhysics`, the scene's queries (the
+  eraser's pose and contact force, the ink tiles);
 * :mod:`~lfd_envs.domains.wiping.task`: :class:`WipingTask` (board, ink, eraser);
 * :mod:`~lfd_envs.domains.wiping.oracle`: :class:`RhythmicOracle`, the kinesthetic teacher of
   polishing, 8-shape and wiping patterns;
@@ -19,6 +21,7 @@ from lfd_envs.domains.wiping.oracle import (
     RhythmicOracle,
     intended_path,
 )
+from lfd_envs.domains.wiping.physics import WipingPhysics
 from lfd_envs.domains.wiping.task import WipingTask, random_ink
 from lfd_envs.environment import LfdEnv
 
@@ -103,6 +106,7 @@ __all__ = [
     "HumanVariability",
     "RhythmicDataset",
     "RhythmicOracle",
+    "WipingPhysics",
     "WipingTask",
     "intended_path",
     "make_rhythmic_dataset",

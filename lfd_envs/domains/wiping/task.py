@@ -3,14 +3,14 @@
 The whiteboard lies **flat** on the table the robot stands on (board normal = world
 +z), so that the impedance controller presses the eraser with a constant force
 against gravity-free contact geometry and the "low rotational stiffness about the
-board normal" of thesis 3.5.4 is a low stiffness about world z.
+board normal" of thesis 3.5.4 is a low stiffness about world z. The world is read through
+:class:`~lfd_envs.domains.wiping.physics.WipingPhysics`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -21,11 +21,18 @@ from lfd_envs.control.ik import solve_ik
 from lfd_envs.control.impedance import ImpedanceGains
 from lfd_envs.control.reference import Reference, Setpoints
 from lfd_envs.control.tracking import ControllerSettings
+from lfd_envs.domains.wiping.physics import (
+    BOARD_GEOM,
+    ERASER_GEOM,
+    INK_BODY,
+    TOUCH_SENSOR,
+    WipingPhysics,
+)
 from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.task import Task
+from lfd_envs.task import Context, ResetOptions, Task
 from lfd_envs.validation import as_float_array
 
 BOARD_CENTER = np.array([0.5, 0.0])  # (m) world x, y of the board centre
@@ -53,10 +60,7 @@ MAX_STEP = 0.02  # (m) largest set-point change per step (0.4 m/s at 20 Hz)
 CONTEXT_LOW = np.array([0.35, -0.22, CONTACT_HEIGHT + 0.05])
 CONTEXT_HIGH = np.array([0.65, 0.22, CONTACT_HEIGHT + 0.25])
 COARSE_SHAPE = (4, 8)  # blocks of the ink summary in the observation
-ERASER_GEOM = "eraser"
 INK_RGBA = (0.05, 0.1, 0.45, 1.0)
-BOARD_GEOM = "whiteboard"
-TOUCH_SENSOR = "eraser_touch"
 
 
 def cell_centers() -> NDArray[np.float64]:
@@ -169,6 +173,7 @@ class WipingTask(Task):
     """
 
     name = "PandaWiping-v0"
+    physics_type = WipingPhysics
     physics_dt = 0.002
     control_dt = 0.05
     substep_stride = 5
@@ -194,13 +199,9 @@ class WipingTask(Task):
         self.ink = np.zeros(INK_SHAPE, dtype=bool)
         self.initial_ink = np.zeros(INK_SHAPE, dtype=bool)
         self._command = np.zeros(3)
-        self._eraser = -1
-        self._board = -1
         self._stats = np.zeros(4)  # steps, steps in contact, force sum, max force
         self._previous_left = 1.0
         self._pressure = 0.0  # (N) low-pass filtered contact force
-        self._wrench = np.zeros(6)
-        self._touch = -1
         self._last_sample = -np.inf  # time of the last touch sample taken into the filter
 
     # ------------------------------------------------------------------ spaces
@@ -238,7 +239,7 @@ class WipingTask(Task):
     # ------------------------------------------------------------------- scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
         """Add the whiteboard and the eraser (a rigid part of the hand)."""
-        board = spec.worldbody.add_body(name="whiteboard", pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
+        board = spec.worldbody.add_body(name=BOARD_GEOM, pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
         board.add_geom(
             name=BOARD_GEOM,
             type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -253,7 +254,7 @@ class WipingTask(Task):
         )
         hand = spec.body(robot.hand)
         eraser = hand.add_body(
-            name="eraser", pos=[0.0, 0.0, panda.TCP_OFFSET + ERASER_HALF_SIZE[2]]
+            name=ERASER_GEOM, pos=[0.0, 0.0, panda.TCP_OFFSET + ERASER_HALF_SIZE[2]]
         )
         radius = ERASER_HALF_SIZE[2]
         half_length = ERASER_HALF_SIZE[0] - radius
@@ -288,7 +289,7 @@ class WipingTask(Task):
             nsample=self.substep_stride,
         )
         # One visual tile per ink cell (no collision); its alpha shows the ink left.
-        ink = spec.worldbody.add_body(name="ink")
+        ink = spec.worldbody.add_body(name=INK_BODY)
         for ix, iy in np.ndindex(*INK_SHAPE):
             x, y = self._centers[ix, iy]
             ink.add_geom(
@@ -303,18 +304,10 @@ class WipingTask(Task):
             )
 
     def initialize_episode(
-        self,
-        physics: Physics,
-        context: NDArray[np.float64],
-        rng: np.random.Generator,
-        options: Mapping[str, Any],
+        self, physics: Physics, context: Context, rng: np.random.Generator, options: ResetOptions
     ) -> None:
         """Put the tcp at the context (IK, tool down) and lay out the ink."""
-        self._eraser = physics.model.geom(ERASER_GEOM).id
-        self._eraser_body = physics.model.body(ERASER_GEOM).id
-        self._board = physics.model.geom(BOARD_GEOM).id
-        self._ink_geoms = physics.model.geom("ink_0_0").id + np.arange(INK_SHAPE[0] * INK_SHAPE[1])
-        self._model = physics.model
+        wiping = cast(WipingPhysics, physics)
         if options.get("ink") is not None:
             cells = as_float_array(options["ink"], name="ink", owner=self.name)
             if cells.shape != INK_SHAPE:
@@ -328,20 +321,19 @@ class WipingTask(Task):
             ink = random_ink(rng)
         self.ink = ink.copy()
         self.initial_ink = ink.copy()
-        self._show_ink()
-        solution = solve_ik(physics.model, context, self.quat, q_init=HOME_QPOS)
+        wiping.show_ink(self.ink)
+        solution = solve_ik(wiping.model, context, self.quat, q_init=HOME_QPOS)
         if not solution.success:
             raise RuntimeError(f"no IK solution for the start position {context.tolist()}")
-        physics.set_arm_qpos(solution.qpos)
-        physics.set_gripper(0.0)
-        physics.forward()
+        wiping.set_arm_qpos(solution.qpos)
+        wiping.set_gripper(0.0)
+        wiping.forward()
         self._command = np.array(context, dtype=np.float64)
         self._stats = np.zeros(4)
         self._previous_left = 1.0
         self._pressure = 0.0
-        self._touch = physics.model.sensor(TOUCH_SENSOR).id
         # The touch history holds samples from before this episode: only later ones count.
-        self._last_sample = physics.time - 0.5 * physics.timestep
+        self._last_sample = wiping.time - 0.5 * wiping.timestep
 
     # -------------------------------------------------------------------- loop
     def controller_settings(self) -> ControllerSettings:  # noqa: D102
@@ -380,21 +372,6 @@ class WipingTask(Task):
             default_quat=self.quat,
         )
 
-    def contact_force(self, physics: Physics) -> float:
-        """Total normal force (N) between the eraser and the board."""
-        data = physics.data
-        contacts = data.contact
-        eraser, board = self._eraser, self._board
-        first, second = contacts.geom1, contacts.geom2
-        pairs = np.flatnonzero(
-            ((first == eraser) & (second == board)) | ((first == board) & (second == eraser))
-        )
-        total = 0.0
-        for i in pairs:
-            mujoco.mj_contactForce(physics.model, data, int(i), self._wrench)
-            total += self._wrench[0]
-        return total
-
     def after_substep(self, physics: Physics) -> None:
         """Erase the cells under the eraser while its pressure exceeds 2 N.
 
@@ -405,12 +382,13 @@ class WipingTask(Task):
         eraser's current pose is erased (the eraser moves at most 4 mm, 0.4 m/s, between
         two calls: less than half a cell).
         """
-        times, forces = physics.sensor_history(self._touch)
+        wiping = cast(WipingPhysics, physics)
+        times, forces = wiping.touch_history()
         fresh = times > self._last_sample
         if not fresh.any():
             return
         self._last_sample = float(times[-1])
-        blend = min(physics.timestep / PRESSURE_TIME_CONSTANT, 1.0)
+        blend = min(wiping.timestep / PRESSURE_TIME_CONSTANT, 1.0)
         pressure, stats, pressed = self._pressure, self._stats, False
         for force in forces[fresh]:
             pressure += blend * (force - pressure)
@@ -423,22 +401,15 @@ class WipingTask(Task):
         self._pressure = pressure
         if not pressed:
             return
-        center = physics.data.xpos[self._eraser_body][:2]
+        center = wiping.eraser_center()
         rows, cols = footprint_window(center, ERASER_HALF_SIZE[:2])
         # Nothing left to erase near the eraser: the footprint cannot change the ink.
         if not self.ink[rows, cols].any():
             return
-        # The body's x axis is the eraser's long axis (the capsule geom's frame has
-        # its z axis along the capsule instead).
-        xmat = physics.data.xmat[self._eraser_body].reshape(3, 3)
-        axis = xmat[:2, 0] / (np.linalg.norm(xmat[:2, 0]) or 1.0)
-        under = footprint(center, axis, ERASER_HALF_SIZE[:2], self._centers)
+        under = footprint(center, wiping.eraser_axis(), ERASER_HALF_SIZE[:2], self._centers)
         if np.any(self.ink & under):
             self.ink &= ~under
-            self._show_ink()
-
-    def _show_ink(self) -> None:
-        self._model.geom_rgba[self._ink_geoms, 3] = self.ink.ravel().astype(float)
+            wiping.show_ink(self.ink)
 
     def ink_fraction(self) -> float:
         """Fraction of the initial ink that is left."""
