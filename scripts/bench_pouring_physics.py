@@ -25,7 +25,7 @@ from _common import output_dir, script_parser, write_json
 
 from lfd_envs import LfdEnv, execute
 from lfd_envs.domains.pouring.scene import BallSettings
-from lfd_envs.domains.pouring.task import PouringTask
+from lfd_envs.domains.pouring.task import GranularPouringTask
 from lfd_envs.records import Trajectory
 
 _DEFAULTS = {
@@ -58,7 +58,7 @@ LEVERS = _levers()
 
 
 def pour(physics: BallSettings, fill: float) -> dict:
-    env = LfdEnv(PouringTask(1, ball_settings=physics))
+    env = LfdEnv(GranularPouringTask(1, ball_settings=physics))
     time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
     tilt = np.interp(time_axis, [0.0, 5.0, 6.0], [0.0, 2.4, 2.4])
     movement = Trajectory(time_axis, tilt[:, None], ("tilt",))
@@ -90,7 +90,7 @@ def pour(physics: BallSettings, fill: float) -> dict:
 
 def flow_angles(fills: list[float]) -> dict[int, float]:
     """Tilt at which the first balls leave the pitcher, with a slow 0.25 rad/s ramp."""
-    env = LfdEnv(PouringTask(1))
+    env = LfdEnv(GranularPouringTask(1))
     time_axis = np.arange(0.0, 9.0, 0.04)
     tilt = np.where(time_axis < 1.0, 0.8 * time_axis, 0.8 + 0.25 * (time_axis - 1.0))
     movement = Trajectory(time_axis, np.clip(tilt, 0.0, 2.8)[:, None], ("tilt",))
@@ -109,7 +109,7 @@ def sensitivity(fills: list[float]) -> dict[str, list[int]]:
     The same movement twice (determinism), then offsets of +-1e-12, 1e-9 and 1e-6 rad:
     how chaotic the pour is.
     """
-    env = LfdEnv(PouringTask(1))
+    env = LfdEnv(GranularPouringTask(1))
     time_axis = np.arange(0.0, 6.0 + 1e-9, 0.04)
     tilt = np.interp(time_axis, [0.0, 1.0, 2.5, 3.0, 3.3, 6.0], [0.0, 1.6, 2.2, 2.2, 1.2, 1.2])
     offsets = [0.0, 0.0, 1e-12, -1e-12, 1e-9, 1e-6]
@@ -129,7 +129,7 @@ def quasi_static(fills: list[float], hold: float = 2.0) -> dict[str, list[int]]:
     A slow pour that waits for the flow to stop is the least chaotic movement there is:
     what it leaves is the granular noise floor of the pour.
     """
-    env = LfdEnv(PouringTask(1))
+    env = LfdEnv(GranularPouringTask(1))
     knots = np.array([0.0, 1.0, 2.5, 5.0, 5.6, 6.0])
     tilt = np.array([0.0, 1.0, hold, hold, 0.8, 0.8])
     held = np.array([0.0, 0.0, 1.0, 1.0, 0.0, 0.0])

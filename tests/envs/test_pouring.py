@@ -15,7 +15,7 @@ from lfd_envs.domains.pouring.database import (
 )
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.domains.pouring.scene import MAX_BALLS, MUG_FULL, measured_tilt, tilt_pose
-from lfd_envs.domains.pouring.task import PouringTask
+from lfd_envs.domains.pouring.task import GranularPouringTask
 from lfd_envs.records import Trajectory
 from lfd_envs.rotations import euler_to_matrix, matrix_to_euler
 
@@ -142,4 +142,4 @@ def test_physics_options_are_validated() -> None:
     with pytest.raises(ValueError, match="ball_joints must be"):
         pouring.BallSettings(ball_joints="ball")
     with pytest.raises(ValueError, match="context_dims must be 1, 2 or 3"):
-        PouringTask(4)
+        GranularPouringTask(4)

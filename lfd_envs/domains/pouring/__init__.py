@@ -3,8 +3,11 @@
 * :mod:`~lfd_envs.domains.pouring.scene`: constants, geometry and the scene builder;
 * :mod:`~lfd_envs.domains.pouring.physics`: :class:`PouringPhysics`, the scene's queries
   (pitcher pose, ball counts);
-* :mod:`~lfd_envs.domains.pouring.task`: :class:`PouringTask` (episode, observation,
-  reward, task cost);
+* :mod:`~lfd_envs.domains.pouring.pitcher`: :class:`PitcherTask`, what both worlds share
+  (contexts, spaces, the movement and its tcp reference, start pose, observation, reward,
+  task cost and record from the amounts poured);
+* :mod:`~lfd_envs.domains.pouring.task`: :class:`GranularPouringTask`, the balls' world
+  (v0: the balls settled at reset and counted);
 * :mod:`~lfd_envs.domains.pouring.oracle`: :class:`PouringOracle`, the scripted teacher;
 * :mod:`~lfd_envs.domains.pouring.database`: the thesis's demonstration databases;
 * :mod:`~lfd_envs.domains.pouring.liquid`, :mod:`~lfd_envs.domains.pouring.liquid_task`,
@@ -33,18 +36,16 @@ from lfd_envs.domains.pouring.oracle import (
     demonstration_movement,
 )
 from lfd_envs.domains.pouring.physics import PouringPhysics
+from lfd_envs.domains.pouring.pitcher import DEMONSTRATION_SAMPLES, PitcherTask
 from lfd_envs.domains.pouring.scene import BallSettings
-from lfd_envs.domains.pouring.task import DEMONSTRATION_SAMPLES, PouringTask
+from lfd_envs.domains.pouring.task import GranularPouringTask
 from lfd_envs.environment import LfdEnv
 
-_CONTEXTS = {
-    1: "| 0 | pitcher fill (``round(100 c)`` balls; the target is a full mug, 50 balls) "
-    "| 1 | [0.05, 1] |",
-    2: "| 0 | pitcher fill (``round(100 c)`` balls) | 1 | [0.05, 1] |\n"
-    "| 1 | desired mug fill (target ``round(50 c)`` balls) | 1 | [0.05, 1] |",
-    3: "| 0 | pitcher fill (``round(100 c)`` balls) | 1 | [0.05, 1] |\n"
-    "| 1 | desired mug fill (target ``round(50 c)`` balls) | 1 | [0.05, 1] |\n"
-    "| 2 | grasp height (fraction of the pitcher's height from its base) | 1 | [0, 1] |",
+#: What each world's documentation calls its amounts, by world version: what is poured,
+#: the pitcher's amount and the target of a context ``c``, and their unit.
+_AMOUNTS = {
+    0: ("balls", "``round(100 c)`` balls", "``round(50 c)`` balls", "balls"),
+    1: ("liquid", "``100 c`` units", "``50 c`` units", "units"),
 }
 _ACTIONS = {
     False: "| 0 | tilt target ``(a + 1) / 2 * 2.8``, reached at <= 1.5 rad/s | rad | [-1, 1] |",
@@ -59,26 +60,15 @@ _MOVEMENTS = {
     "negative pitch, about world y)",
 }
 
-_DOC = """``lfd/PandaPouring{dims}D-v0``: pour a desired amount of balls from a held pitcher.
 
-## Description
-The Panda holds a square pitcher (inner 8.4 x 8.4 x 15 cm, a lid with a 5 x 4.5 cm spout
-notch) rigidly in its hand, filled with up to 100 rigid balls of 1 cm radius standing for
-liquid, and pours them into a mug (inner radius 4 cm, height 7.5 cm; "full" = 50 balls,
-about 60 reach the brim) on a stand in front of it. Thesis chapter 4, Section 4.6.1 (the
-thesis used rigid spheres because PyBullet has no fluids). The pour of rigid balls is
-chaotic: the count of one movement changes by a ball or two under 1e-6 rad perturbations.
-The movement (``lfd_envs.execute``) is {movement}; the robot tracks it with the
-Cartesian impedance controller. A movement lasts 6 s (100 samples in the databases), then
-its last pose is held for 1 s before the balls are counted.
-
-## Context
+#: The Context, Action Space and Observation Space sections, the same in both worlds.
+_SPACES = """## Context
 | index | meaning | unit | range |
 |---|---|---|---|
 {contexts}
 
 ## Action Space
-``Box(-1, 1, ({n_action},), float32)``, one action per 0.04 s:
+``Box(-1, 1, ({n_action},), float32)``, one action per 0.04 s{as_v0}:
 
 | index | meaning | unit | range |
 |---|---|---|---|
@@ -93,13 +83,29 @@ its last pose is held for 1 s before the balls are counted.
 | 3-5 | pitcher roll, pitch, yaw (extrinsic x-y-z, upright = 0) | rad | [-pi, pi] |
 | 6-8 | pouring-edge velocity (world) | m/s | [-5, 5] |
 | 9-15 | joint angles joint1 ... joint7 | rad | joint limits |
-| 16 | balls in the mug / 50 | 1 | [0, 2] |
-| 17 | balls left in the pitcher / 100 | 1 | [0, 1] |
-| 18 | balls spilled / 100 | 1 | [0, 1] |
+| 16 | {amount} in the mug / 50 | 1 | [0, 2] |
+| 17 | {amount} left in the pitcher / 100 | 1 | [0, 1] |
+| 18 | {amount} spilled / 100 | 1 | [0, 1] |
 | 19 | target / 50 | 1 | [0, 1] |
 | {context_rows} | the context (see Context) | 1 | the context box |
 
-## Rewards
+"""
+
+_GRANULAR_DOC = """\
+``lfd/PandaPouring{dims}D-v0``: pour a desired amount of balls from a held pitcher.
+
+## Description
+The Panda holds a square pitcher (inner 8.4 x 8.4 x 15 cm, a lid with a 5 x 4.5 cm spout
+notch) rigidly in its hand, filled with up to 100 rigid balls of 1 cm radius standing for
+liquid, and pours them into a mug (inner radius 4 cm, height 7.5 cm; "full" = 50 balls,
+about 60 reach the brim) on a stand in front of it. Thesis chapter 4, Section 4.6.1 (the
+thesis used rigid spheres because PyBullet has no fluids). The pour of rigid balls is
+chaotic: the count of one movement changes by a ball or two under 1e-6 rad perturbations.
+The movement (``lfd_envs.execute``) is {movement}; the robot tracks it with the
+Cartesian impedance controller. A movement lasts 6 s (100 samples in the databases), then
+its last pose is held for 1 s before the balls are counted.
+
+{spaces}## Rewards
 ``progress``: the decrease of ``|balls in mug - target| / 50`` during the step (in
 ``info["reward_progress"]``), so the return of an episode is ``(target - task_cost) / 50``.
 
@@ -118,8 +124,8 @@ simulation), ``target``, ``balls_initial``, ``is_success`` (within 2 balls).
 ## Arguments
 ``gym.make("lfd/PandaPouring{dims}D-v0", ball_settings=None, render_mode=None, width=480,
 height=480, camera=None)``: ``ball_settings`` a ``BallSettings`` (ball joints, contacts,
-solver, time step); the renderer's mode, image size and camera (``"front"`` by default,
-also ``"pour_view"``).
+solver, time step); the renderer's mode, image size and camera (``"pour_view"`` by default,
+also the robot's ``"front"``).
 ``reset(options={{"context": c}})`` sets the context.
 
 ## Version History
@@ -129,7 +135,8 @@ also ``"pour_view"``).
   granular world.
 """
 
-_LIQUID_DOC = """``lfd/PandaPouring{dims}D-v1``: pour a desired volume of liquid from a pitcher.
+_LIQUID_DOC = """\
+``lfd/PandaPouring{dims}D-v1``: pour a desired volume of liquid from a pitcher.
 
 ## Description
 The v0 world (``lfd/PandaPouring{dims}D-v0``: the Panda, the pitcher with its spout notch
@@ -144,34 +151,7 @@ the movement (v0's rigid balls are chaotic). The movement (``lfd_envs.execute``)
 {movement}; 6 s, then the last pose is held for 1 s. Renders show the liquid in the
 pitcher and in the mug (levels that follow the volumes) and the stream.
 
-## Context
-| index | meaning | unit | range |
-|---|---|---|---|
-{contexts}
-
-## Action Space
-``Box(-1, 1, ({n_action},), float32)``, one action per 0.04 s, as v0:
-
-| index | meaning | unit | range |
-|---|---|---|---|
-{actions}
-
-## Observation Space
-``Box(({n_obs},), float32)``:
-
-| index | meaning | unit | range |
-|---|---|---|---|
-| 0-2 | pouring-edge position (world) | m | [-1.5, 1.5] |
-| 3-5 | pitcher roll, pitch, yaw (extrinsic x-y-z, upright = 0) | rad | [-pi, pi] |
-| 6-8 | pouring-edge velocity (world) | m/s | [-5, 5] |
-| 9-15 | joint angles joint1 ... joint7 | rad | joint limits |
-| 16 | liquid in the mug / 50 | 1 | [0, 2] |
-| 17 | liquid left in the pitcher / 100 | 1 | [0, 1] |
-| 18 | liquid spilled / 100 | 1 | [0, 1] |
-| 19 | target / 50 | 1 | [0, 1] |
-| {context_rows} | the context (see Context) | 1 | the context box |
-
-## Rewards
+{spaces}## Rewards
 ``progress``: the decrease of ``|in mug - target| / 50`` during the step.
 
 ## Starting State
@@ -194,38 +174,36 @@ inertia); the renderer's mode, image size and camera.
 """
 
 
-def _document(dims: int) -> str:
-    six_dof = dims == 3
-    n_obs = 20 + dims
-    rows = "20" if dims == 1 else f"20-{19 + dims}"
-    return _DOC.format(
-        dims=dims,
-        movement=_MOVEMENTS[six_dof],
-        contexts=_CONTEXTS[dims],
-        n_action=6 if six_dof else 1,
-        actions=_ACTIONS[six_dof],
-        n_obs=n_obs,
-        context_rows=rows,
-    )
+def _context_rows(dims: int, version: int) -> str:
+    """The rows of the Context table of ``dims`` context dimensions in world ``version``."""
+    _, fill, target, unit = _AMOUNTS[version]
+    if dims == 1:
+        return f"| 0 | pitcher fill ({fill}; the target is a full mug, 50 {unit}) | 1 | [0.05, 1] |"
+    rows = [
+        f"| 0 | pitcher fill ({fill}) | 1 | [0.05, 1] |",
+        f"| 1 | desired mug fill (target {target}) | 1 | [0.05, 1] |",
+    ]
+    if dims == 3:
+        rows.append(
+            "| 2 | grasp height (fraction of the pitcher's height from its base) | 1 | [0, 1] |"
+        )
+    return "\n".join(rows)
 
 
-def _liquid_document(dims: int) -> str:
+def _document(dims: int, version: int) -> str:
+    """The documentation of ``lfd/PandaPouring{dims}D-v{version}``."""
     six_dof = dims == 3
-    rows = "20" if dims == 1 else f"20-{19 + dims}"
-    contexts = (
-        _CONTEXTS[dims]
-        .replace("``round(100 c)`` balls", "``100 c`` units")
-        .replace("``round(50 c)`` balls", "``50 c`` units")
-    )
-    return _LIQUID_DOC.format(
-        dims=dims,
-        movement=_MOVEMENTS[six_dof],
-        contexts=contexts.replace("a full mug, 50 balls", "a full mug, 50 units"),
+    spaces = _SPACES.format(
+        contexts=_context_rows(dims, version),
         n_action=6 if six_dof else 1,
+        as_v0=", as v0" if version else "",
         actions=_ACTIONS[six_dof],
         n_obs=20 + dims,
-        context_rows=rows,
+        amount=_AMOUNTS[version][0],
+        context_rows="20" if dims == 1 else f"20-{19 + dims}",
     )
+    template = _LIQUID_DOC if version else _GRANULAR_DOC
+    return template.format(dims=dims, movement=_MOVEMENTS[six_dof], spaces=spaces)
 
 
 def make_liquid_pouring(context_dims: int, *, tau: float = 0.0, **env_kwargs: Any) -> LfdEnv:
@@ -247,16 +225,16 @@ def make_liquid_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented b
     return make_liquid_pouring(3, **kwargs)
 
 
-make_liquid_pouring_1d.__doc__ = _liquid_document(1)
-make_liquid_pouring_2d.__doc__ = _liquid_document(2)
-make_liquid_pouring_3d.__doc__ = _liquid_document(3)
+make_liquid_pouring_1d.__doc__ = _document(1, version=1)
+make_liquid_pouring_2d.__doc__ = _document(2, version=1)
+make_liquid_pouring_3d.__doc__ = _document(3, version=1)
 
 
 def make_pouring(
     context_dims: int, *, ball_settings: BallSettings | None = None, **env_kwargs: Any
 ) -> LfdEnv:
     """A pouring env with ``context_dims`` context dimensions (see the factories below)."""
-    task = PouringTask(context_dims, ball_settings=ball_settings)
+    task = GranularPouringTask(context_dims, ball_settings=ball_settings)
     return LfdEnv(task, oracle=PouringOracle, **env_kwargs)
 
 
@@ -272,19 +250,20 @@ def make_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
     return make_pouring(3, **kwargs)
 
 
-make_pouring_1d.__doc__ = _document(1)
-make_pouring_2d.__doc__ = _document(2)
-make_pouring_3d.__doc__ = _document(3)
+make_pouring_1d.__doc__ = _document(1, version=0)
+make_pouring_2d.__doc__ = _document(2, version=0)
+make_pouring_3d.__doc__ = _document(3, version=0)
 
 __all__ = [
     "DEMONSTRATION_SAMPLES",
     "BallSettings",
+    "GranularPouringTask",
     "LiquidPouringOracle",
     "LiquidPouringTask",
     "PouringDatabase",
     "PouringOracle",
+    "PitcherTask",
     "PouringPhysics",
-    "PouringTask",
     "TeleoperationVariability",
     "database_contexts",
     "demonstration_movement",

@@ -29,26 +29,18 @@ ball early, then topping up) is not used, since the model's stop rule needs no t
 from __future__ import annotations
 
 import copy
-import dataclasses
-from typing import Any, cast
+from typing import cast
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_envs.control.reference import Reference, minimum_jerk
+from lfd_envs.control.reference import Reference
 from lfd_envs.domains.pouring.liquid import PouringLiquid, flow_start_tilt
 from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
-from lfd_envs.domains.pouring.oracle import CommandStream, TeleoperationVariability
+from lfd_envs.domains.pouring.oracle import CommandStream, PitcherOracle
 from lfd_envs.domains.pouring.physics import PouringPhysics
-from lfd_envs.domains.pouring.scene import (
-    MAX_TILT,
-    PIVOT_IN_PITCHER,
-    PIVOT_START,
-    measured_tilt,
-)
+from lfd_envs.domains.pouring.scene import MAX_TILT, PIVOT_IN_PITCHER, measured_tilt
 from lfd_envs.environment import LfdEnv, unwrap
-from lfd_envs.execution import execute
 from lfd_envs.records import Demonstration
 from lfd_envs.rotations import rotation_y
 
@@ -108,26 +100,17 @@ class _LiquidPourer(CommandStream):
     BACK_MARGIN = 0.3  # (rad) below the flow-start tilt: nothing leaves there
     APPROACH_MARGIN = 0.15  # (rad) before the flow-start tilt, where tilting slows
     DEADLINE = 5.7  # (s) no pouring after this
-    APPROACH = 1.5  # (s) 3D: move to the pouring pose
 
     def __init__(
         self, task: LiquidPouringTask, speed: float, tremor: NDArray[np.float64] | None
     ) -> None:
-        self.task = task
+        super().__init__(task)
         self.speed = speed
         self.tremor = tremor
         self.tilt = 0.0
         self.flow_tilt = flow_start_tilt(task.liquid.initial / 100.0)
-        self.phase = "approach" if task.config.six_dof else "tilt"
-        self.last_values = task.start_movement()
         self.step = 0
         self.last_tremor = 0.0
-        self.commands: list[tuple[float, NDArray[np.float64]]] = []
-
-    def values(self, tilt: float) -> NDArray[np.float64]:
-        if not self.task.config.six_dof:
-            return np.array([tilt])
-        return np.array([*PIVOT_START, 0.0, -tilt, 0.0])
 
     def __call__(self, env: LfdEnv) -> Reference:
         task, liquid = self.task, self.task.liquid
@@ -135,11 +118,7 @@ class _LiquidPourer(CommandStream):
         t0 = env.physics.time
         t1 = t0 + dt
         if self.phase == "approach":
-            fraction = min(t1 / self.APPROACH, 1.0)
-            values = minimum_jerk(task.start_movement(), self.values(0.0), np.array([fraction]))
-            if fraction >= 1.0:
-                self.phase = "tilt"
-            return self._segment(env, values[0], t0, t1)
+            return self._approach(env, t0, t1)
         target = task.target
         stop = max(self.flow_tilt - self.BACK_MARGIN, 0.0)
         feasible = target <= liquid.initial
@@ -181,7 +160,7 @@ class _LiquidPourer(CommandStream):
         return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
 
 
-class LiquidPouringOracle:
+class LiquidPouringOracle(PitcherOracle):
     """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v1``.
 
     Parameters
@@ -192,36 +171,15 @@ class LiquidPouringOracle:
         Human-like variability (speed and tremor); by default on for 1D, off for 2D, 3D.
     """
 
-    def __init__(
-        self, env: gym.Env[Any, Any], *, variability: TeleoperationVariability | None = None
-    ) -> None:
-        self.env = env
-        base = unwrap(env)
-        if not isinstance(base.task, LiquidPouringTask):
-            raise TypeError("LiquidPouringOracle needs a liquid pouring environment (v1)")
-        if variability is None and base.task.config.context_dims == 1:
-            variability = TeleoperationVariability()
-        self.variability = variability
+    world = LiquidPouringTask
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """A recorded pour at ``context``; ``info`` adds the oracle's ``speed``."""
-        base = unwrap(self.env)
-        task = cast(LiquidPouringTask, base.task)
+        task = cast(LiquidPouringTask, unwrap(self.env).task)
         speed, tremor = 1.0, None
         if self.variability is not None:
             var = self.variability
             speed = float(rng.uniform(*var.speed_range))
-            n = int(round(base.episode_duration / task.control_dt)) + 2
-            tremor = var.tremor_series(rng, task.control_dt * np.arange(n))
-        box: dict[str, _LiquidPourer] = {}
-
-        def policy(env: LfdEnv) -> Reference:
-            if "pourer" not in box:
-                box["pourer"] = _LiquidPourer(task, speed, tremor)
-            return box["pourer"](env)
-
-        rollout = execute(base, policy, context=context)
-        rollout = dataclasses.replace(
-            rollout, commanded=box["pourer"].commanded(task.movement_columns)
-        )
-        return dataclasses.replace(rollout, info={**rollout.info, "oracle_speed": speed})
+            tremor = var.tremor_series(rng, self._control_times())
+        info = {"oracle_speed": speed}
+        return self._pour(lambda: _LiquidPourer(task, speed, tremor), context, info)

@@ -1,7 +1,8 @@
 """Pouring a liquid (``lfd/PandaPouring{1,2,3}D-v1``): the v0 world with the balls replaced.
 
 Same robot, pitcher, mug, contexts, movement variables, step and ``execute`` interfaces
-as :class:`~lfd_envs.domains.pouring.task.PouringTask` (v0); the pitcher holds a liquid
+as the granular world (:class:`~lfd_envs.domains.pouring.task.GranularPouringTask`, v0;
+both are :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`); the pitcher holds a liquid
 (:class:`~lfd_envs.domains.pouring.liquid.PouringLiquid`, the reduced-order model: the
 free surface of the box cut by a plane, the weir law over the spout notch, a ballistic
 stream, a mug that overflows at its brim) advanced at every physics step from the
@@ -17,34 +18,27 @@ the cost, ``max(0, target - initial)``) and ``is_success`` (within 1 unit).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any, cast
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from lfd_envs.domains.pouring import scene
 from lfd_envs.domains.pouring.liquid import A_HALF, UNIT_M3, PouringLiquid
 from lfd_envs.domains.pouring.physics import PouringPhysics
+from lfd_envs.domains.pouring.pitcher import PitcherTask
 from lfd_envs.domains.pouring.scene import (
-    LIQUID_GEOMS,
     MAX_BALLS,
     MUG_BOTTOM,
     MUG_CENTRE,
     MUG_FULL,
     MUG_RADIUS,
-    PITCHER_UPRIGHT,
-    POSE_COLUMNS,
     STAND_HEIGHT,
-    TILT_COLUMN,
-    measured_tilt,
 )
-from lfd_envs.domains.pouring.task import PouringTask
 from lfd_envs.physics import Physics
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.rotations import matrix_to_euler
-from lfd_envs.task import Task
+from lfd_envs.task import Context
 
 #: The liquid's amounts (units) in the records and the observation, in this order.
 LIQUID_KEYS = ("liquid_in_mug", "liquid_left", "liquid_spilled")
@@ -64,7 +58,7 @@ def context_amounts(context: ArrayLike) -> tuple[float, float]:
     return initial, target
 
 
-class LiquidPouringTask(PouringTask):
+class LiquidPouringTask(PitcherTask):
     """Pour a liquid from the held pitcher into the mug (see the module docstring).
 
     Parameters
@@ -74,46 +68,30 @@ class LiquidPouringTask(PouringTask):
         First-order lag (s) of the outflow (the liquid's inertia); 0: none.
     """
 
+    world_version = 1
+
     def __init__(self, context_dims: int = 1, *, tau: float = 0.0) -> None:
         super().__init__(context_dims)
-        self.name = self.config.name.replace("-v0", "-v1")
         floor = STAND_HEIGHT + MUG_BOTTOM
         self.liquid = PouringLiquid(tuple(MUG_CENTRE.tolist()), floor, tau=tau)
-        self._units = 0.0
-        self._liquid_target = float(MUG_FULL)
+        self._target = float(MUG_FULL)
         self._velocity = np.zeros(6)
-        self._geoms: tuple[int, int, int] | None = None
 
     # ------------------------------------------------------------- episode
-    @property
-    def target(self) -> float:  # type: ignore[override]
-        """Units wanted in the mug this episode."""
-        return self._liquid_target
-
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
-        """The v0 scene without balls, with the liquid's visuals."""
-        scene.build_scene(spec, robot, self.ball_settings, balls=False)
+        """The pouring scene without balls, with the liquid's visuals; solver settings."""
+        pitcher, mug = scene.build_scene(spec, robot)
+        scene.add_liquid_visuals(spec, pitcher, mug)
 
-    def initialize_episode(
-        self,
-        physics: Physics,
-        context: NDArray[np.float64],
-        rng: np.random.Generator,
-        options: Mapping[str, Any],
-    ) -> None:
-        """Grasp (3D), the hand at the start pose, ``100 c_0`` units in the pitcher."""
-        pouring = cast(PouringPhysics, physics)
-        model = pouring.model
-        self._n_balls = 0
-        self._units, self._liquid_target = context_amounts(context)
-        self._target = int(round(self._liquid_target))
-        self._hold_pitcher(pouring, context)
-        pouring.forward()
-        self.liquid.reset(self._units)
-        in_pitcher, in_mug, stream = (model.geom(name).id for name in LIQUID_GEOMS)
-        self._geoms = (in_pitcher, in_mug, stream)
-        self._show_liquid(pouring)
-        self._start_commands(float(self._liquid_target))
+    def fill(self, physics: PouringPhysics, context: Context) -> None:
+        """``100 c_0`` units in the pitcher, none in the mug, and the target (units).
+
+        The amounts of :func:`context_amounts`.
+        """
+        initial, self._target = context_amounts(context)
+        physics.forward()
+        self.liquid.reset(initial)
+        self._show_liquid(physics)
 
     # ------------------------------------------------------------------ loop
     def after_substep(self, physics: Physics) -> None:
@@ -138,64 +116,17 @@ class LiquidPouringTask(PouringTask):
         self._show_liquid(cast(PouringPhysics, physics))
 
     def _show_liquid(self, physics: PouringPhysics) -> None:
-        """Sizes and poses of the three visual geoms from the liquid's state."""
-        if self._geoms is None:
-            return
-        model = physics.model
-        in_pitcher, in_mug, stream = self._geoms
-        level = self.liquid.left * UNIT_M3 / (4 * A_HALF * A_HALF)  # upright height (m)
-        model.geom_size[in_pitcher, 2] = max(level / 2, 1e-4)
-        model.geom_pos[in_pitcher, 2] = max(level / 2, 1e-4)
-        depth = self.liquid.in_mug * UNIT_M3 / (np.pi * MUG_RADIUS**2)
-        model.geom_size[in_mug, 1] = max(depth / 2, 1e-4)
-        model.geom_pos[in_mug, 2] = MUG_BOTTOM + max(depth / 2, 1e-4)
-        points = self.liquid.stream_points(2) if self.liquid.stream_on else None
-        if points is None:
-            model.geom_pos[stream] = (0.0, 0.0, -1.0)
-            model.geom_size[stream, 1] = 1e-4
-            return
-        start, end = points[0], points[-1]
-        axis = end - start
-        length = float(np.linalg.norm(axis))
-        model.geom_pos[stream] = (start + end) / 2
-        model.geom_size[stream, 1] = max(length / 2, 1e-4)
-        if length > 1e-9:
-            quat = np.empty(4)
-            mujoco.mju_quatZ2Vec(quat, axis / length)
-            model.geom_quat[stream] = quat
+        """The liquid's visuals from its state: the levels of its volumes and its stream."""
+        liquid = self.liquid
+        level = liquid.left * UNIT_M3 / (4 * A_HALF * A_HALF)  # upright height (m)
+        depth = liquid.in_mug * UNIT_M3 / (np.pi * MUG_RADIUS**2)
+        physics.show_liquid(level, depth, liquid.stream_points(2) if liquid.stream_on else None)
 
     # ------------------------------------------------------------- outcome
-    def get_observation(self, physics: Physics) -> NDArray[np.float64]:
-        """As v0, with the liquid's amounts (units / 50, / 100, / 100) for the ball counts."""
-        pouring = cast(PouringPhysics, physics)
-        pivot, rotation = pouring.pitcher_pose()
+    def amounts(self, physics: PouringPhysics) -> tuple[float, float, float]:
+        """Units in the mug, left in the pitcher and spilled."""
         liquid = self.liquid
-        return np.concatenate(
-            [
-                pivot,
-                matrix_to_euler(rotation @ PITCHER_UPRIGHT.T),
-                pouring.pivot_velocity(),
-                pouring.arm_qpos(),
-                [
-                    liquid.in_mug / MUG_FULL,
-                    liquid.left / MAX_BALLS,
-                    liquid.spilled / MAX_BALLS,
-                    self._liquid_target / MUG_FULL,
-                ],
-                self._context_values,
-            ]
-        )
-
-    def get_reward(self, physics: Physics) -> dict[str, float]:
-        """Decrease of ``|in mug - target| / 50`` during the step."""
-        error = abs(self.liquid.in_mug - self._liquid_target)
-        progress = (self._previous_error - error) / MUG_FULL
-        self._previous_error = error
-        return {"progress": progress}
-
-    def task_cost(self, physics: Physics) -> float:
-        """``|in mug - target|`` (units)."""
-        return float(abs(self.liquid.in_mug - self._liquid_target))
+        return liquid.in_mug, liquid.left, liquid.spilled
 
     def outcome(self, physics: Physics) -> dict[str, Any]:
         """The liquid's amounts, the target and the unavoidable shortfall (units)."""
@@ -205,20 +136,9 @@ class LiquidPouringTask(PouringTask):
             "liquid_spilled": liquid.spilled,
             "liquid_left": liquid.left,
             "liquid_initial": liquid.initial,
-            "target": self._liquid_target,
-            "shortfall": max(0.0, self._liquid_target - liquid.initial),
-            "is_success": bool(abs(liquid.in_mug - self._liquid_target) <= SUCCESS_UNITS),
+            "target": self._target,
+            "shortfall": max(0.0, self._target - liquid.initial),
+            "is_success": bool(abs(liquid.in_mug - self._target) <= SUCCESS_UNITS),
         }
 
-    record_columns = (*Task.record_columns, TILT_COLUMN, *POSE_COLUMNS, *LIQUID_KEYS)
-
-    def record(self, physics: Physics) -> NDArray[np.float64]:
-        """Robot state, the pitcher's tilt and 6-D pose, and the liquid's amounts."""
-        row = self.robot_record(physics, 7 + len(LIQUID_KEYS))
-        pivot, rotation = self.pitcher_pose(physics)
-        row[11] = measured_tilt(rotation)
-        row[12:15] = pivot
-        row[15:18] = self.recorded_euler(rotation)
-        liquid = self.liquid
-        row[18:] = [liquid.in_mug, liquid.left, liquid.spilled]
-        return row
+    record_columns = (*PitcherTask.record_columns, *LIQUID_KEYS)

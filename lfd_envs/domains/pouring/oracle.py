@@ -32,9 +32,11 @@ The demonstration is the *recorded* movement (tilt, or the 6-D pitcher pose), se
 
 from __future__ import annotations
 
+import abc
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 import gymnasium as gym
 import numpy as np
@@ -42,8 +44,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.control.reference import Reference, minimum_jerk
 from lfd_envs.domains.pouring.physics import PouringPhysics
+from lfd_envs.domains.pouring.pitcher import DEMONSTRATION_SAMPLES, PitcherTask
 from lfd_envs.domains.pouring.scene import MAX_TILT, MOVEMENT_DURATION, PIVOT_START
-from lfd_envs.domains.pouring.task import DEMONSTRATION_SAMPLES, PouringTask
+from lfd_envs.domains.pouring.task import GranularPouringTask
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.execution import execute
 from lfd_envs.records import Demonstration, Trajectory
@@ -79,17 +82,47 @@ class TeleoperationVariability:
         return np.asarray(self.tremor / np.sqrt(3.0) * waves.sum(axis=1))
 
 
-class CommandStream:
-    """What a closed-loop teacher commanded, one control period's segment at a time.
+class CommandStream(abc.ABC):
+    """A closed-loop pourer of a pitcher world, and what it commanded.
 
-    Subclasses set ``task``, ``last_values`` (the movement values at the start) and an
-    empty ``commands`` list, and call :meth:`_segment` once per period;
-    :meth:`commanded` is then the command stream.
+    The pourer of one demonstration: called once per control period (``pourer(env)``, the
+    policy of :func:`~lfd_envs.execute`), it returns the period's segment
+    (:meth:`_segment`), from the start pose (3D: first the approach to the pouring pose,
+    :meth:`_approach`) to the tilts of :meth:`values`; :meth:`commanded` is then the
+    command stream.
+
+    Parameters
+    ----------
+    task : PitcherTask
+        The task of the episode, reset already (the start pose depends on the grasp).
     """
 
-    task: PouringTask
-    last_values: NDArray[np.float64]
-    commands: list[tuple[float, NDArray[np.float64]]]
+    APPROACH = 1.5  # (s) 3D: move to the pouring pose
+
+    def __init__(self, task: PitcherTask) -> None:
+        self.task = task
+        self.phase = "approach" if task.config.six_dof else "tilt"
+        self.last_values = task.start_movement()
+        self.commands: list[tuple[float, NDArray[np.float64]]] = []
+
+    @abc.abstractmethod
+    def __call__(self, env: LfdEnv) -> Reference:
+        """The reference of the coming control period."""
+
+    def values(self, tilt: float) -> NDArray[np.float64]:
+        """The movement values of the pitcher at the pouring pose tilted by ``tilt`` (rad)."""
+        if not self.task.config.six_dof:
+            return np.array([tilt])
+        return np.array([*PIVOT_START, 0.0, -tilt, 0.0])
+
+    def _approach(self, env: LfdEnv, t0: float, t1: float) -> Reference:
+        """3D: the period's part of the minimum-jerk move from the start to the pouring pose."""
+        fraction = min(t1 / self.APPROACH, 1.0)
+        start = self.task.start_movement()
+        values = minimum_jerk(start, self.values(0.0), np.array([fraction]))[0]
+        if fraction >= 1.0:
+            self.phase = "tilt"
+        return self._segment(env, values, t0, t1)
 
     def _segment(self, env: LfdEnv, values: NDArray[np.float64], t0: float, t1: float) -> Reference:
         reference = self.task.segment_reference(env.physics, self.last_values, values, t0, t1)
@@ -121,28 +154,30 @@ class _Pourer(CommandStream):
     SAFE_TILT = 1.35  # (rad) below it nothing leaves through the spout notch
     DEADLINE = 5.7  # (s) no pouring after this
     APPROACH_MARGIN = 0.25  # (rad) below the predicted flow angle, where tilting slows
-    APPROACH = 1.5  # (s) 3D: move to the pouring pose
+
+    task: GranularPouringTask
 
     def __init__(
-        self, task: PouringTask, lead: int, speed: float, tremor: NDArray[np.float64] | None
+        self,
+        task: GranularPouringTask,
+        lead: int,
+        speed: float,
+        tremor: NDArray[np.float64] | None,
     ) -> None:
-        self.task = task
+        super().__init__(task)
         self.lead = lead
         self.speed = speed
         self.tremor = tremor
         self.tilt = 0.0
         self.flow_angle: float | None = None
-        self.phase = "approach" if task.config.six_dof else "tilt"
-        self.last_values = task.start_movement()
         self.settled_since: float | None = None
         self.step = 0
         self.poured: list[int] = []
-        self.commands: list[tuple[float, NDArray[np.float64]]] = []
 
     @staticmethod
     def expected_in_mug(env: LfdEnv) -> int:
         """Balls in the mug plus those in the air above it (they will land in it)."""
-        task = cast(PouringTask, env.task)
+        task = cast(GranularPouringTask, env.task)
         return cast(PouringPhysics, env.physics).expected_in_mug(task.n_balls)
 
     @staticmethod
@@ -164,11 +199,6 @@ class _Pourer(CommandStream):
         """
         return 2.5 - 0.009 * n_balls
 
-    def values(self, tilt: float) -> NDArray[np.float64]:
-        if not self.task.config.six_dof:
-            return np.array([tilt])
-        return np.array([*PIVOT_START, 0.0, -tilt, 0.0])
-
     def __call__(self, env: LfdEnv) -> Reference:
         task = self.task
         dt = task.control_dt
@@ -176,13 +206,7 @@ class _Pourer(CommandStream):
         t1 = t0 + dt
         target = task.target
         if self.phase == "approach":
-            fraction = min(t1 / self.APPROACH, 1.0)
-            start = task.start_movement()
-            end = self.values(0.0)
-            values = minimum_jerk(start, end, np.array([fraction]))[0]
-            if fraction >= 1.0:
-                self.phase = "tilt"
-            return self._segment(env, values, t0, t1)
+            return self._approach(env, t0, t1)
         expected = self.expected_in_mug(env)
         left = task.count(env.physics)["balls_left"]
         self.poured.append(task.n_balls - left)
@@ -255,7 +279,68 @@ class _Pourer(CommandStream):
         return self._segment(env, self.values(float(np.clip(command, 0.0, MAX_TILT))), t0, t1)
 
 
-class PouringOracle:
+class PitcherOracle:
+    """The scripted closed-loop teacher of a pitcher world: one pourer per demonstration.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        An environment of the world (:attr:`world`) the demonstrations are executed in.
+    variability : TeleoperationVariability, optional
+        Human-like variability; by default on for 1D (teleoperation in the thesis) and
+        off for 2D and 3D (a scripted controller in the thesis).
+
+    Raises
+    ------
+    TypeError
+        If ``env`` is not an environment of :attr:`world`.
+    """
+
+    #: The task of the environments this teacher demonstrates in.
+    world: ClassVar[type[PitcherTask]]
+
+    def __init__(
+        self, env: gym.Env[Any, Any], *, variability: TeleoperationVariability | None = None
+    ) -> None:
+        self.env = env
+        task = unwrap(env).task
+        if not isinstance(task, self.world):
+            raise TypeError(
+                f"{type(self).__name__} needs an environment of {self.world.__name__}, "
+                f"found one of {type(task).__name__}"
+            )
+        if variability is None and task.config.context_dims == 1:
+            variability = TeleoperationVariability()
+        self.variability = variability
+
+    def _control_times(self) -> NDArray[np.float64]:
+        """The start times (s) of an episode's control periods, and two more."""
+        base = unwrap(self.env)
+        n = int(round(base.episode_duration / base.task.control_dt)) + 2
+        return base.task.control_dt * np.arange(n)
+
+    def _pour(
+        self, make_pourer: Callable[[], CommandStream], context: ArrayLike, info: dict[str, Any]
+    ) -> Demonstration:
+        """The recorded pour of a pourer made at the episode's start, ``info`` added."""
+        base = unwrap(self.env)
+        pourers: list[CommandStream] = []
+
+        def policy(env: LfdEnv) -> Reference:
+            # Made after the reset: the start pose and the fill are the episode's.
+            if not pourers:
+                pourers.append(make_pourer())
+            return pourers[0](env)
+
+        rollout = execute(base, policy, context=context)
+        return dataclasses.replace(
+            rollout,
+            commanded=pourers[0].commanded(base.task.movement_columns),
+            info={**rollout.info, **info},
+        )
+
+
+class PouringOracle(PitcherOracle):
     """Scripted closed-loop pouring teacher of ``lfd/PandaPouring{1,2,3}D-v0``.
 
     Parameters
@@ -269,6 +354,8 @@ class PouringOracle:
         off for 2D and 3D (a scripted controller in the thesis).
     """
 
+    world = GranularPouringTask
+
     def __init__(
         self,
         env: gym.Env[Any, Any],
@@ -276,38 +363,18 @@ class PouringOracle:
         lead: int = 0,
         variability: TeleoperationVariability | None = None,
     ) -> None:
-        self.env = env
-        base = unwrap(env)
-        if not isinstance(base.task, PouringTask):
-            raise TypeError("PouringOracle needs a pouring environment")
+        super().__init__(env, variability=variability)
         self.lead = lead
-        if variability is None and base.task.config.context_dims == 1:
-            variability = TeleoperationVariability()
-        self.variability = variability
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """A recorded pour at ``context``; ``info`` adds the oracle's ``lead`` and ``speed``."""
-        base = unwrap(self.env)
-        task = base.task
-        task = cast(PouringTask, task)
+        task = cast(GranularPouringTask, unwrap(self.env).task)
         lead, speed, tremor = self.lead, 1.0, None
         if self.variability is not None:
             var = self.variability
             speed = float(rng.uniform(*var.speed_range))
             # Teleoperators stop a little early rather than overfill, then top up.
             lead = self.lead + int(rng.integers(0, var.lead_jitter + 1))
-            n = int(round(base.episode_duration / task.control_dt)) + 2
-            tremor = var.tremor_series(rng, task.control_dt * np.arange(n))
-        pourer_box: dict[str, _Pourer] = {}
-
-        def policy(env: LfdEnv) -> Reference:
-            if "pourer" not in pourer_box:
-                pourer_box["pourer"] = _Pourer(task, lead, speed, tremor)
-            return pourer_box["pourer"](env)
-
-        rollout = execute(base, policy, context=context)
-        rollout = dataclasses.replace(
-            rollout, commanded=pourer_box["pourer"].commanded(task.movement_columns)
-        )
-        info = {**rollout.info, "oracle_lead": lead, "oracle_speed": speed}
-        return dataclasses.replace(rollout, info=info)
+            tremor = var.tremor_series(rng, self._control_times())
+        info = {"oracle_lead": lead, "oracle_speed": speed}
+        return self._pour(lambda: _Pourer(task, lead, speed, tremor), context, info)

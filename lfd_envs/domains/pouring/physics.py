@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.domains.pouring.scene import (
     BALL_RADIUS,
+    LIQUID_GEOMS,
     MAX_BALLS,
     MUG_BOTTOM,
     MUG_CENTRE,
@@ -37,7 +38,7 @@ class PouringPhysics(Physics):
     Parameters
     ----------
     model : mujoco.MjModel
-        A model built by :class:`~lfd_envs.domains.pouring.task.PouringTask`.
+        A model built by a :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`.
     data : mujoco.MjData, optional
         Its data; a new one is created when omitted.
     """
@@ -53,6 +54,9 @@ class PouringPhysics(Physics):
         self.ball_joints = np.array([model.body_jntadr[b] for b in self.ball_bodies], dtype=int)
         self.lid_geoms = [model.geom(f"pitcher_lid{k}").id for k in range(3)]
         self.funnel_geoms = [model.geom(f"pitcher_funnel{k}").id for k in range(4)]
+        # The liquid's visuals, in the liquid worlds only.
+        liquid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, LIQUID_GEOMS[0]) >= 0
+        self.liquid_geoms = [model.geom(name).id for name in LIQUID_GEOMS] if liquid else []
 
     # ---------------------------------------------------------------- pitcher
     def pitcher_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -161,3 +165,37 @@ class PouringPhysics(Physics):
                 np.asarray(position) - model.body_pos[self.ball_bodies[index]]
             )
             data.qvel[dof : dof + 3] = 0.0
+
+    # ----------------------------------------------------------------- liquid
+    def show_liquid(self, level: float, depth: float, stream: NDArray[np.float64] | None) -> None:
+        """Size and place the liquid's visuals (liquid worlds): its state as the scene shows it.
+
+        Parameters
+        ----------
+        level : float
+            Height (m) of the liquid in the upright pitcher.
+        depth : float
+            Depth (m) of the liquid in the mug.
+        stream : ndarray of shape (n, 3) or None
+            Points of the stream from the pouring edge to where it lands (world, m; the
+            first and last are used), None when nothing flows.
+        """
+        model = self.model
+        in_pitcher, in_mug, jet = self.liquid_geoms
+        model.geom_size[in_pitcher, 2] = max(level / 2, 1e-4)
+        model.geom_pos[in_pitcher, 2] = max(level / 2, 1e-4)
+        model.geom_size[in_mug, 1] = max(depth / 2, 1e-4)
+        model.geom_pos[in_mug, 2] = MUG_BOTTOM + max(depth / 2, 1e-4)
+        if stream is None:
+            model.geom_pos[jet] = (0.0, 0.0, -1.0)
+            model.geom_size[jet, 1] = 1e-4
+            return
+        start, end = stream[0], stream[-1]
+        axis = end - start
+        length = float(np.linalg.norm(axis))
+        model.geom_pos[jet] = (start + end) / 2
+        model.geom_size[jet, 1] = max(length / 2, 1e-4)
+        if length > 1e-9:
+            quat = np.empty(4)
+            mujoco.mju_quatZ2Vec(quat, axis / length)
+            model.geom_quat[jet] = quat

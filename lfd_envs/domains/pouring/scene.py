@@ -16,6 +16,7 @@ and contact bits so that balls touch only each other, the containers and the sta
 contacts and with gravity compensation. The pitcher has a lid with a spout notch
 narrower than the mug, so that the stream goes into it; at reset the balls are
 poured in and settled (:func:`lfd_envs.domains.pouring.task.settled_ball_positions`).
+The liquid worlds (v1) build the same scene without the balls, with the liquid's visuals.
 
 Frames: the pitcher frame has its origin at the inner bottom centre, x lateral, y toward
 the spout, z up; the pouring edge ("pivot") is the outer top edge of the spout wall.
@@ -145,16 +146,31 @@ def hand_from_pitcher(
 
 
 def build_scene(
-    spec: mujoco.MjSpec, robot: PandaHandles, settings: BallSettings, *, balls: bool = True
-) -> None:
-    """Add the stand, the mug, the pitcher (a part of the hand) and the balls; solver settings.
+    spec: mujoco.MjSpec, robot: PandaHandles, *, solver: str = "CG", iterations: int = 10
+) -> tuple[mujoco.MjsBody, mujoco.MjsBody]:
+    """Add the stand, the mug, the pitcher (a part of the hand) and the pouring camera.
 
-    ``balls=False`` (the liquid worlds) builds no balls but the liquid's visuals instead:
-    the liquid in the pitcher and in the mug, and the stream (:func:`add_liquid_visuals`).
+    What the pitcher holds is added by the world: the balls (:func:`add_balls`) or the
+    liquid's visuals (:func:`add_liquid_visuals`).
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+        The robot's spec (:func:`lfd_envs.robot.make_panda_spec`).
+    robot : PandaHandles
+        Its handles (the hand holds the pitcher).
+    solver : {"CG", "Newton", "PGS"}, default "CG"
+        MuJoCo's constraint solver (the measured choice of :class:`BallSettings`).
+    iterations : int, default 10
+        Its iterations.
+
+    Returns
+    -------
+    pitcher, mug : mujoco.MjsBody
+        The bodies of the pitcher and of the mug, for what the world adds to them.
     """
-    options = settings
-    spec.option.solver = getattr(mujoco.mjtSolver, f"mjSOL_{options.solver.upper()}")
-    spec.option.iterations = options.iterations
+    spec.option.solver = getattr(mujoco.mjtSolver, f"mjSOL_{solver.upper()}")
+    spec.option.iterations = iterations
     world = {"contype": panda.WORLD_CONTYPE, "conaffinity": panda.WORLD_CONAFFINITY}
     stand = spec.worldbody.add_body(name="stand", pos=[*MUG_CENTRE, STAND_HEIGHT / 2])
     stand.add_geom(
@@ -241,29 +257,32 @@ def build_scene(
             rgba=[0.0, 0.0, 0.0, 0.0],
         )
     pitcher.add_site(name="pivot", pos=list(PIVOT_IN_PITCHER), size=[0.004, 0, 0])
-    if not balls:
-        add_liquid_visuals(spec, pitcher, mug)
-    for i in range(MAX_BALLS if balls else 0):
+    spec.worldbody.add_camera(
+        name="pour_view", pos=[1.0, -0.45, 0.55], xyaxes=[0.42, 0.91, 0.0, -0.3, 0.14, 0.94]
+    )
+    return pitcher, mug
+
+
+def add_balls(spec: mujoco.MjSpec, settings: BallSettings) -> None:
+    """Add the :data:`MAX_BALLS` balls, parked (:func:`parking_position`), as ``settings`` say."""
+    for i in range(MAX_BALLS):
         ball = spec.worldbody.add_body(name=f"ball{i}", pos=list(parking_position(i)))
-        if options.ball_joints == "free":
+        if settings.ball_joints == "free":
             ball.add_freejoint()
         else:
             for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]):
-                ball.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, damping=options.drag)
+                ball.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, damping=settings.drag)
         ball.add_geom(
             name=f"ball{i}",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[BALL_RADIUS, 0.0, 0.0],
             mass=BALL_MASS,
-            condim=options.condim,
-            friction=[options.friction, 0.005, 0.0001],
+            condim=settings.condim,
+            friction=[settings.friction, 0.005, 0.0001],
             contype=BALL_CONTYPE,
             conaffinity=BALL_CONAFFINITY,
             rgba=[0.2, 0.45, 0.95, 1.0],
         )
-    spec.worldbody.add_camera(
-        name="pour_view", pos=[1.0, -0.45, 0.55], xyaxes=[0.42, 0.91, 0.0, -0.3, 0.14, 0.94]
-    )
 
 
 #: Names of the liquid's visual geoms (no collisions): the liquid in the pitcher (a box in
