@@ -1,6 +1,6 @@
-"""Tests of liquid.py: independent references (polygon clipping + exact quadrature,
-Monte Carlo, the classical vertex formula, numerical integration of the weir law,
-a rigorous drain bound) and scripted pours."""
+"""Tests of the liquid model (free_surface.py, weir.py, liquid.py): independent references
+(polygon clipping + exact quadrature, Monte Carlo, the classical vertex formula, numerical
+integration of the weir law, a rigorous drain bound) and scripted pours."""
 
 from __future__ import annotations
 
@@ -12,25 +12,31 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lfd_envs.domains.pouring import liquid as lq
-from lfd_envs.domains.pouring.liquid import (
+from lfd_envs.domains.pouring import weir
+from lfd_envs.domains.pouring.free_surface import (
     A_HALF,
     BOX_VOLUME,
-    CD,
-    D_NOTCH,
     H_IN,
-    H_MUG,
-    T_WALL,
-    UNIT_M3,
-    W_NOTCH,
-    G,
-    PouringLiquid,
     box_plane_offset,
     box_plane_volume,
     box_plane_volume_np,
-    flow_start_tilt,
     free_surface_height,
-    notch_geometry,
     tilt_rotation,
+)
+from lfd_envs.domains.pouring.liquid import (
+    H_MUG,
+    UNIT_M3,
+    PouringLiquid,
+    edge_pose,
+    flow_start_tilt,
+    scripted_tilt,
+)
+from lfd_envs.domains.pouring.weir import (
+    CD,
+    D_NOTCH,
+    W_NOTCH,
+    G,
+    notch_geometry,
     weir_discharge,
 )
 
@@ -127,6 +133,17 @@ def s_range(n, L):
     return lo, hi
 
 
+def zero_component_planes(seed, count, L, margin=0.0):
+    """``count`` seeded planes ``(n, k, s)``, ``n[k] = 0``, ``s`` in the box's range +- margin."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        n = rng.normal(size=3)
+        k = rng.integers(3)
+        n[k] = 0.0
+        lo, hi = s_range(n, L)
+        yield n, k, rng.uniform(lo - margin, hi + margin)
+
+
 # ============================================================== box cut by a plane
 L_TEST = (1.0, 2.0, 0.5)
 
@@ -147,14 +164,8 @@ def test_axis_aligned_exact():
 
 
 def test_one_zero_component_equals_polygon_area_times_length():
-    rng = np.random.default_rng(1)
     L = L_TEST
-    for _ in range(200):
-        n = rng.normal(size=3)
-        k = rng.integers(3)
-        n[k] = 0.0
-        lo, hi = s_range(n, L)
-        s = rng.uniform(lo - 0.1, hi + 0.1)
+    for n, k, s in zero_component_planes(1, 200, L, margin=0.1):
         idx = [i for i in range(3) if i != k]
         ref = L[k] * clip_area(n[idx[0]], n[idx[1]], s, L[idx[0]], L[idx[1]])
         assert box_plane_volume(n, s, L) == pytest.approx(ref, abs=1e-14)
@@ -222,14 +233,8 @@ def test_numpy_reference_matches_scalar():
 def test_tiny_component_sandwich(eps):
     """Exactness for tiny components without perturbation: adding eps to n_k moves n.x by at
     most eps L_k on the box, so V(n, s - eps L_k) <= V(n + eps e_k, s) <= V(n, s + eps L_k)."""
-    rng = np.random.default_rng(6)
     L = L_TEST
-    for _ in range(300):
-        n = rng.normal(size=3)
-        k = rng.integers(3)
-        n[k] = 0.0
-        lo, hi = s_range(n, L)
-        s = rng.uniform(lo, hi)
+    for n, k, s in zero_component_planes(6, 300, L):
         m = n.copy()
         m[k] = eps
         v = box_plane_volume(m, s, L)
@@ -378,7 +383,7 @@ def test_weir_continuous_in_roll_and_across_the_series_switch():
     # D_r G around r = 1e-3 x (series <-> direct): smooth to ~1e-12 relative
     x = 0.01
     rs = x * 1e-3 * (1 + np.linspace(-1e-6, 1e-6, 11))
-    vals = np.array([lq._dg25(x, r) for r in rs])
+    vals = np.array([weir._dg25(x, r) for r in rs])
     d = np.diff(vals)  # the true slope is ~ -G''/2; a branch jump would show in d
     assert np.max(np.abs(d - np.median(d))) <= 1e-12 * vals[0]
 
@@ -399,27 +404,16 @@ def test_yaw_and_translation_do_not_change_the_flow():
 # ============================================================= scripted test scene
 MUG_FLOOR = 0.3
 PIVOT = np.array([0.05, 0.0, MUG_FLOOR + H_MUG + 0.03])  # 1 cm outside the rim, 3 cm above
-PIVOT_IN_PITCHER = np.array([0.0, A_HALF + T_WALL, H_IN])
 
 
 def pose(theta, theta_dot, pivot=PIVOT):
     """Pitcher turning about its pouring edge fixed at ``pivot``; spout toward the mug (-x)."""
-    R = tilt_rotation(theta)
-    p = pivot - R @ PIVOT_IN_PITCHER
-    w = np.array([0.0, -theta_dot, 0.0])  # d/dt of R_upright Rx(-theta)
-    return R, p, np.cross(w, p - pivot), w
+    return edge_pose(theta, theta_dot, pivot)
 
 
 def profile(t, delta=0.0):
-    """0 -> 2.0 rad over 3 s, hold 2 s, back to 0 in 1 s, rest; (theta, theta_dot)."""
-    if t < 3.0:
-        th, thd = 2.0 * t / 3.0, 2.0 / 3.0
-    elif t < 5.0:
-        th, thd = 2.0, 0.0
-    elif t < 6.0:
-        th, thd = 2.0 * (6.0 - t), -2.0
-    else:
-        th, thd = 0.0, 0.0
+    """The scripted pour (0 -> 2.0 rad over 3 s, ...), its tilt offset by ``delta``."""
+    th, thd = scripted_tilt(t)
     return th + delta, thd
 
 

@@ -12,7 +12,9 @@
 * :mod:`~lfd_envs.domains.pouring.database`: the thesis's demonstration databases;
 * :mod:`~lfd_envs.domains.pouring.liquid`, :mod:`~lfd_envs.domains.pouring.liquid_task`,
   :mod:`~lfd_envs.domains.pouring.liquid_oracle`: the liquid worlds (v1): a
-  reduced-order liquid instead of the balls, its task and its teacher.
+  reduced-order liquid instead of the balls, its task and its teacher; the liquid's
+  geometry in :mod:`~lfd_envs.domains.pouring.free_surface` (the pitcher box cut by a
+  plane) and its outflow in :mod:`~lfd_envs.domains.pouring.weir` (the weir law).
 
 The factories below are the entry points of ``lfd/PandaPouring{1,2,3}D-v0`` and ``-v1``;
 their docstrings are the environments' documentation.

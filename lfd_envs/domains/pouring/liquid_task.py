@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from lfd_envs.domains.pouring import scene
-from lfd_envs.domains.pouring.liquid import A_HALF, UNIT_M3, PouringLiquid
+from lfd_envs.domains.pouring.free_surface import A_HALF
+from lfd_envs.domains.pouring.liquid import UNIT_M3, PouringLiquid
 from lfd_envs.domains.pouring.physics import PouringPhysics
 from lfd_envs.domains.pouring.pitcher import PitcherTask
 from lfd_envs.domains.pouring.scene import (
