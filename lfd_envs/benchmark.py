@@ -1,6 +1,7 @@
 """Speed of the environments against MuJoCo's raw step rate and against panda-gym.
 
     lfd bench [--seconds 2] [--rounds 3] [--quick] [--out FILE]
+    lfd bench --controllers [--out FILE]        the controllers' tracking instead
     python -m lfd_envs.benchmark ...            (the same)
 
 Everything is measured in one run, in interleaved blocks: every subject runs for
@@ -42,6 +43,7 @@ import numpy as np
 
 import lfd_envs
 from lfd_envs import execute
+from lfd_envs.control import performance
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.records import Trajectory
 
@@ -187,7 +189,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--seed", type=int, default=0, help="reset seed")
     parser.add_argument("--seconds", type=float, default=2.0, help="wall time per block")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds")
+    parser.add_argument(
+        "--controllers",
+        action="store_true",
+        help="instead: the controllers' circle tracking and step responses "
+        "(lfd_envs.control.performance), written to --out",
+    )
     args = parser.parse_args(argv)
+    if args.controllers:
+        figures: dict[str, Any] = performance.main([])
+        target = Path(args.out)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(json.dumps(figures, indent=2, default=_plain))
+        print(f"wrote {target}")
+        return figures
     seconds, rounds = (1.0, 1) if args.quick else (args.seconds, args.rounds)
     ids = list(lfd_envs.registered_ids())
     try:

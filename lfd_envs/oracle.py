@@ -12,7 +12,7 @@ how far it was from the request.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,6 +34,26 @@ class Oracle(Protocol):
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """Demonstrate the task at ``context``; ``rng`` drives any human-like variability."""
         ...
+
+
+class FixedDurationOracle:
+    """A teacher whose demonstrations last ``duration`` seconds.
+
+    For teachers whose ``demonstrate`` takes a ``duration`` (the rhythmic teacher of
+    wiping, whose demonstrations are long by default): ``demonstrate(context, rng)``
+    calls ``oracle.demonstrate(context, rng, duration=duration)``.
+    """
+
+    def __init__(self, oracle: Any, duration: float) -> None:
+        self.oracle = oracle
+        self.duration = duration
+
+    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
+        """The teacher's demonstration at ``context``, ``duration`` seconds long."""
+        demonstration: Demonstration = self.oracle.demonstrate(
+            context, rng, duration=self.duration
+        )
+        return demonstration
 
 
 class DatabaseOracle:

@@ -1,9 +1,12 @@
-"""Registration of every environment of the package, in one place.
+"""Registration of every task of the package, in one place: its env id and its bundle.
 
+Each domain lists its tasks (:class:`~lfd_envs.bundle.TaskBundle`) in its ``bundle``
+module's ``TASKS``; :data:`DOMAINS` names those modules, one line per domain.
 Gymnasium 1.x has no entry-point plugin any more, so ``import lfd_envs`` calls
 :func:`register_envs`; ``gym.make("lfd_envs:lfd/<Name>-v0")`` imports the package
 first and therefore works without a prior import. Entry points are strings, so
-registering imports no task module.
+``gym.make`` builds the env only when asked. A task defined elsewhere (a user's own
+domain) joins with one :func:`register_task` call.
 
 Versioning follows Gymnasium: an id's meaning (spaces, reward, dynamics that
 change results) never changes; a change gets a new ``-vN``.
@@ -11,43 +14,105 @@ change results) never changes; a change gets a new ``-vN``.
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
 
 import gymnasium as gym
 
+from lfd_envs.bundle import TaskBundle
+
 NAMESPACE = "lfd"
 
-#: (name, entry point, kwargs, max_episode_steps) of every registered environment.
-ENVIRONMENTS: tuple[tuple[str, str, dict[str, Any], int | None], ...] = (
-    # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
-    ("PandaWiping-v0", "lfd_envs.domains.wiping:make_wiping", {}, 400),
-    # 7 s at 25 Hz (a 6 s movement, then 1 s for the balls to settle).
-    ("PandaPouring1D-v0", "lfd_envs.domains.pouring:make_pouring_1d", {}, 175),
-    ("PandaPouring2D-v0", "lfd_envs.domains.pouring:make_pouring_2d", {}, 175),
-    ("PandaPouring3D-v0", "lfd_envs.domains.pouring:make_pouring_3d", {}, 175),
-    # The same worlds with a reduced-order liquid instead of the balls.
-    ("PandaPouring1D-v1", "lfd_envs.domains.pouring:make_liquid_pouring_1d", {}, 175),
-    ("PandaPouring2D-v1", "lfd_envs.domains.pouring:make_liquid_pouring_2d", {}, 175),
-    ("PandaPouring3D-v1", "lfd_envs.domains.pouring:make_liquid_pouring_3d", {}, 175),
-    # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
-    ("PandaThrowing-v1", "lfd_envs.domains.throwing:make_throwing", {}, 1200),
+#: The domains of the package: each module's ``TASKS`` are registered by ``import lfd_envs``.
+DOMAINS: tuple[str, ...] = (
+    "lfd_envs.domains.wiping.bundle",
+    "lfd_envs.domains.pouring.bundle",
+    "lfd_envs.domains.throwing.bundle",
 )
+
+_BUNDLES: dict[str, TaskBundle] = {}
+#: Names of the package's own tasks (those of DOMAINS).
+_PACKAGE: list[str] = []
+
+
+def register_task(bundle: TaskBundle) -> TaskBundle:
+    """Register ``bundle``'s env id with Gymnasium and the bundle under its name.
+
+    Registering the same bundle again changes nothing; another bundle with a taken name
+    or env id is refused.
+
+    Raises
+    ------
+    ValueError
+        If the name or the env id belongs to another bundle.
+    TypeError
+        If ``bundle`` is not a :class:`~lfd_envs.bundle.TaskBundle`.
+    """
+    if not isinstance(bundle, TaskBundle):
+        raise TypeError(f"register_task expects a TaskBundle, found {type(bundle).__name__}")
+    known = _BUNDLES.get(bundle.name)
+    if known is not None:
+        if known is bundle:
+            return bundle
+        raise ValueError(f"a task named {bundle.name!r} is registered already ({known.env_id})")
+    taken = [b.name for b in _BUNDLES.values() if b.env_id == bundle.env_id]
+    if taken:
+        raise ValueError(f"{bundle.env_id} is registered already, by the task {taken[0]!r}")
+    if bundle.env_id not in gym.registry:
+        gym.register(
+            id=bundle.env_id,
+            entry_point=bundle.entry_point,
+            kwargs=dict(bundle.env_kwargs),
+            max_episode_steps=bundle.max_episode_steps,
+        )
+    _BUNDLES[bundle.name] = bundle
+    return bundle
 
 
 def register_envs() -> None:
-    """Register every environment of :data:`ENVIRONMENTS` (idempotent)."""
-    for name, entry_point, kwargs, max_episode_steps in ENVIRONMENTS:
-        env_id = f"{NAMESPACE}/{name}"
-        if env_id in gym.registry:
-            continue
-        gym.register(
-            id=env_id,
-            entry_point=entry_point,
-            kwargs=kwargs,
-            max_episode_steps=max_episode_steps,
-        )
+    """Register every task of :data:`DOMAINS` (idempotent)."""
+    for module in DOMAINS:
+        for bundle in importlib.import_module(module).TASKS:
+            register_task(bundle)
+            if bundle.name not in _PACKAGE:
+                _PACKAGE.append(bundle.name)
+
+
+def unregister_task(name: str) -> None:
+    """Remove a task registered by :func:`register_task` (and its env id from Gymnasium).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or one of the package's own tasks.
+    """
+    if name in _PACKAGE:
+        raise ValueError(f"{name!r} is one of the package's tasks and cannot be unregistered")
+    bundle = task_bundle(name)
+    del _BUNDLES[bundle.name]
+    gym.registry.pop(bundle.env_id, None)
+
+
+def task_bundles() -> dict[str, TaskBundle]:
+    """Every registered task, by name, in registration order."""
+    return dict(_BUNDLES)
+
+
+def task_bundle(name: str) -> TaskBundle:
+    """The registered task ``name`` (e.g. ``"pouring1d"``) or the one of env id ``name``.
+
+    Raises
+    ------
+    ValueError
+        Naming the registered tasks, if there is none of that name.
+    """
+    if name in _BUNDLES:
+        return _BUNDLES[name]
+    for bundle in _BUNDLES.values():
+        if bundle.env_id == name:
+            return bundle
+    raise ValueError(f"no task {name!r} is registered; the tasks are {sorted(_BUNDLES)}")
 
 
 def registered_ids() -> list[str]:
-    """Ids of this package's environments, e.g. ``["lfd/PandaWiping-v0"]``."""
-    return [f"{NAMESPACE}/{name}" for name, *_ in ENVIRONMENTS]
+    """Env ids of the package's own tasks, e.g. ``["lfd/PandaWiping-v0", ...]``."""
+    return [_BUNDLES[name].env_id for name in _PACKAGE]

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from _common import output_dir, script_parser, write_json
 
-from lfd_agents.experiments.chapter3 import toy_demonstrations
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.experiments.rhythmic.methods import toy_demonstrations
 from lfd_agents.primitives.basis import evenly_spread_rbf_basis, rbf_basis, ridge_weights
 
 

@@ -27,13 +27,10 @@ import numpy as np  # noqa: E402
 from _common import output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import Result  # noqa: E402
-from lfd_agents.experiments import chapter5  # noqa: E402
-from lfd_agents.experiments.databases import (  # noqa: E402
-    database_path,
-    ensure_database,
-    load_database,
-)
+from lfd_agents.experiments.databases import ensure_database, load_database  # noqa: E402
+from lfd_agents.experiments.throwing import methods as chapter5  # noqa: E402
 from lfd_envs.oracle import DatabaseOracle  # noqa: E402
+from lfd_envs.registration import task_bundle  # noqa: E402
 
 TARGETS = {"active imitation": 2.0, "active intrinsic motivation": None, "arbitration": 10.0}
 
@@ -45,8 +42,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
     folder = Path(args.out) / "databases"
-    full = database_path("throwing", False, folder).exists()
-    entry = ensure_database("throwing", quick=not full, folder=folder)
+    bundle = task_bundle("throwing")
+    assert bundle.database is not None
+    full = bundle.database.path(folder, quick=False).exists()
+    entry = ensure_database(bundle, quick=not full, folder=folder)
     database = load_database(entry["path"], entry["digest"])
     repeats = 1 if args.quick else args.repeats
     evaluations = 20 if args.quick else 100

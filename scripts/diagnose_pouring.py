@@ -3,7 +3,7 @@
     python scripts/diagnose_pouring.py --dims 3 [--repeats 3] [--results lfd-output/pouring-3d]
     python scripts/diagnose_pouring.py --dims 2 --world liquid   # on lfd/PandaPouring2D-v1
 
-Two parts, for the test set of the ``dims``-D experiment (``chapter4.pouring_setup``) in
+Two parts, for the test set of the ``dims``-D experiment (``active_learning_setup``) in
 the granular world (``--world granular``, ``lfd/PandaPouring{d}D-v0``, costs in balls,
 ``lfd run pouring-<d>d``) or the liquid one (``--world liquid``, ``-v1``, units,
 ``lfd run liquid-<d>d``):
@@ -37,27 +37,25 @@ import json
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from _common import output_dir, script_parser, write_json
 
 from lfd_agents.core.runner import EVAL_SEED
 from lfd_agents.core.sweep import load_runs
-from lfd_agents.experiments import chapter4
-from lfd_agents.experiments.catalogue import POURING_WORLDS, pouring_n_test
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.experiments.pouring.methods import ActiveLearningSetup, active_learning_setup
+from lfd_agents.experiments.pouring.study import POURING_WORLDS, pouring_n_test
 from lfd_envs.domains.pouring.liquid_task import context_amounts
 from lfd_envs.domains.pouring.oracle import demonstration_movement
-from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements
-from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.records import Trajectory
+from lfd_envs.registration import task_bundle
 
 #: Standard deviation of the perturbations of the replayed movements (rad or m).
 PERTURBATION = 1e-6
 #: A requested context is "at a face" within this fraction of the context range.
 FACE_MARGIN = 0.05
-#: ``--world``: the env version (its experiment and database prefix is the catalogue's).
+#: ``--world``: the env version (its experiments' and tasks' prefix is the pouring study's).
 WORLDS = {"granular": 0, "liquid": 1}
 
 
@@ -73,14 +71,15 @@ def face_distance(contexts: np.ndarray, low: np.ndarray, high: np.ndarray) -> np
     return np.minimum(scaled, 1.0 - scaled).min(axis=1)
 
 
-def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
+def teacher(setup: ActiveLearningSetup, repeats: int, seed: int) -> dict:
     """The teacher's demonstrations at the test contexts and their open-loop replays."""
-    env = gym.make(setup.env_id)
-    oracle = DatabaseOracle(setup.database) if setup.database is not None else unwrap(env).oracle
+    env = setup.bundle.make_env()
+    oracle = setup.bundle.teacher(setup.database, env)
     test = setup.test_contexts
     rng = np.random.default_rng(seed)
     demonstrations = [oracle.demonstrate(c, rng) for c in test]
-    movements = [demonstration_movement(d.trajectory, setup.columns) for d in demonstrations]
+    columns = setup.bundle.movement_spec.columns
+    movements = [demonstration_movement(d.trajectory, columns) for d in demonstrations]
 
     # Repeat 0 replays the recorded movement; repeat r >= 1 adds independent N(0, 1e-6)
     # noise to every value (rad or m): the world is deterministic, so this is the spread of
@@ -107,7 +106,7 @@ def teacher(setup: chapter4.PouringSetup, repeats: int, seed: int) -> dict:
     demo_costs = np.array([d.task_cost for d in demonstrations])
     spread = replays.std(axis=0)
     out: dict[str, Any] = {}
-    if setup.env_id.endswith("-v1"):
+    if setup.bundle.env_id.endswith("-v1"):
         floor = shortfalls(test)
         out = {
             "shortfall": floor,
@@ -143,7 +142,7 @@ def load_record(folder: Path) -> dict:
     }
 
 
-def check_test_set(setup: chapter4.PouringSetup, record: dict) -> None:
+def check_test_set(setup: ActiveLearningSetup, record: dict) -> None:
     """``ValueError`` unless the result file was evaluated on this setup's test set."""
     stored = np.asarray(record["test_contexts"], dtype=np.float64)
     if stored.shape != setup.test_contexts.shape or not np.allclose(stored, setup.test_contexts):
@@ -154,14 +153,14 @@ def check_test_set(setup: chapter4.PouringSetup, record: dict) -> None:
 
 
 def methods(
-    setup: chapter4.PouringSetup,
+    setup: ActiveLearningSetup,
     record: dict,
     floor: np.ndarray,
     shortfall: np.ndarray | None = None,
 ) -> dict:
     """Per method: cost above the teacher's replay (and the shortfall), where it asks."""
     check_test_set(setup, record)
-    low, high = setup.context_low, setup.context_high
+    low, high = setup.bundle.context_box.low, setup.bundle.context_box.high
     out: dict = {
         "test_contexts": {
             "median_face_distance": float(np.median(face_distance(setup.test_contexts, low, high))),
@@ -211,11 +210,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"{prefix}{args.dims}d", quick=args.quick, folder=out / "databases", n_jobs=args.jobs
         )
         database = load_database(entry["path"], entry["digest"])
-    setup = chapter4.pouring_setup(
-        args.dims,
+    setup = active_learning_setup(
+        task_bundle(f"{prefix}{args.dims}d"),
         database=database,
         n_test=pouring_n_test(args.dims, version, args.quick),
-        version=version,
     )
     folder = args.results or (None if args.quick else str(out / f"{prefix}-{args.dims}d"))
     results = Path(folder or ".")
@@ -229,7 +227,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     payload: dict = {
         "dims": args.dims,
         "world": args.world,
-        "env_id": setup.env_id,
+        "env_id": setup.bundle.env_id,
         "quick": args.quick,
         "repeats": repeats,
     }

@@ -28,20 +28,20 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from _common import output_dir, script_parser, write_json
 
 from lfd_agents import run
-from lfd_agents.experiments import chapter5
 from lfd_agents.experiments.databases import ensure_database, load_database
+from lfd_agents.experiments.throwing import methods as chapter5
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.oracle import DatabaseOracle
+from lfd_envs.registration import task_bundle
 
 
 def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
-    env = gym.make(chapter5.ENV_ID)
+    env = task_bundle(chapter5.TASK).make_env()
     agent = chapter5.make_agent("imitation", seed)
     goals = chapter5.initial_goals(database, n, seed)
     run(agent, env, DatabaseOracle(database), 0, initial=goals, evaluate_at=[], seed=seed)
@@ -73,7 +73,7 @@ def diagnose(database, n: int, seed: int, grid: np.ndarray) -> dict:
 
 
 def trial_outcomes(database, n_initial: int, n_trials: int, seed: int) -> dict:
-    env = gym.make(chapter5.ENV_ID)
+    env = task_bundle(chapter5.TASK).make_env()
     agent = chapter5.make_agent("intrinsic", seed, intrinsic="active")
     goals = chapter5.initial_goals(database, n_initial, seed)
     run(agent, env, DatabaseOracle(database), n_trials, initial=goals, seed=seed)

@@ -57,9 +57,9 @@ def canonical_digest(value: Any, folder: str | Path) -> str:
 
 def _experiment_names() -> list[str]:
     try:
-        from lfd_agents.experiments import registry
+        from lfd_agents.experiments.registry import experiments
 
-        return list(registry.EXPERIMENTS)
+        return list(experiments())
     except ImportError:  # the layout before the registry
         from lfd_agents.experiments.catalogue import EXPERIMENTS
 

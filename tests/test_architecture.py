@@ -37,6 +37,11 @@ def _imported(node: ast.AST) -> list[str]:
     return []
 
 
+def _in(name: str, packages: tuple[str, ...]) -> bool:
+    """Whether the module ``name`` is one of ``packages`` or inside one."""
+    return any(name == p or name.startswith(p + ".") for p in packages)
+
+
 def _is_generic(path: Path) -> bool:
     parts = path.relative_to(ROOT).parts
     return not (parts[:2] == ("lfd_envs", "domains") or parts[:2] == ("lfd_agents", "experiments"))
@@ -50,7 +55,7 @@ def test_layering(path: Path) -> None:
     if package == "lfd_envs":
         assert not [n for n in names if n.split(".")[0] == "lfd_agents"], "imports lfd_agents"
     if _is_generic(path):
-        domain = sorted({n for n in names if n.startswith(DOMAINS)})
+        domain = sorted({n for n in names if _in(n, DOMAINS)})
         assert not domain, f"a generic module imports task domains: {domain}"
 
 
@@ -111,4 +116,5 @@ def test_the_rule_would_catch_a_violation(tmp_path: Path) -> None:
     planted = "def f():\n    from lfd_envs.domains.pouring import scene\n    return scene\n"
     tree = ast.parse(planted)
     names = [name for node in ast.walk(tree) for name in _imported(node)]
-    assert any(n.startswith(DOMAINS) for n in names)
+    assert any(_in(n, DOMAINS) for n in names)
+    assert not _in("lfd_envs.database", DOMAINS)  # a generic module whose name starts alike

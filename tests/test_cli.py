@@ -13,7 +13,7 @@ import pytest
 import lfd_envs
 from lfd_agents import cli
 from lfd_agents.core.history import History
-from lfd_agents.experiments.catalogue import EXPERIMENTS
+from lfd_agents.experiments.registry import experiments
 
 
 def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:
@@ -31,10 +31,10 @@ def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:
 
 def test_list_names_every_experiment_and_env(capsys: pytest.CaptureFixture[str]) -> None:
     listed = cli.main(["list"])
-    assert listed["experiments"] == list(EXPERIMENTS)
+    assert listed["experiments"] == list(experiments())
     assert listed["environments"] == list(lfd_envs.registered_ids())
     printed = capsys.readouterr().out
-    assert all(name in printed for name in EXPERIMENTS)
+    assert all(name in printed for name in experiments())
 
 
 @pytest.mark.parametrize("command", ["demo", "list", "run", "plot", "bench", "export-minari"])
@@ -71,3 +71,42 @@ def test_bench_quick_prints_the_table_and_writes_its_record(tmp_path: Path) -> N
         assert row["env_steps_per_s"] > 0 and 0 < row["env_over_raw"] < 1.5
     evaluation = record["throwing_evaluation"]
     assert evaluation["threaded_available"] and evaluation["max_cost_difference_m"] < 1e-9
+
+
+def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``lfd report``: the tables of every learning-curve experiment found, in registry order."""
+    folder = tmp_path / "fig-5.5"
+    folder.mkdir()
+    summary = {
+        "summary": {
+            "10 random demos": {"eval_at": [0], "median": [0.13], "seeds": [0, 1]},
+            "active IM from 10": {
+                "eval_at": [0, 5, 10, 15, 20],
+                "median": [0.13, 0.11, 0.1, 0.1, 0.1],
+                "seeds": [0, 1],
+                "fine_grid_median": 0.09,
+            },
+        },
+        "claims": [
+            {
+                "claim": "a < b",
+                "median_a": 0.1,
+                "median_b": 0.13,
+                "p_value": 0.01,
+                "p_wilcoxon": 0.02,
+                "significant": True,
+            }
+        ],  # fmt: skip
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+    chapter4 = tmp_path / "liquid-2d"
+    chapter4.mkdir()
+    entry = {"eval_at": [0, 5, 10, 15, 20], "median_cost": [9.0, 4.0, 3.0, 2.0, 1.5]}
+    (chapter4 / "summary.json").write_text(json.dumps({"summary": {"active": entry}}))
+    cli.main(["report", "--results", str(tmp_path), "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out
+    assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out
+    assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out
+    assert out.index("liquid-2d") < out.index("fig-5.5")
+    assert (tmp_path / "results_report.md").exists()

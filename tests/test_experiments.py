@@ -16,8 +16,10 @@ import pytest
 from lfd_agents import cli
 from lfd_agents.core.plotting import QUICK_MARK
 from lfd_agents.core.sweep import load_runs
-from lfd_agents.experiments.catalogue import EXPERIMENTS
+from lfd_agents.experiments.registry import experiments
 from lfd_envs.physics import simulation_platform
+
+EXPERIMENTS = experiments()
 
 
 @pytest.fixture(scope="module")

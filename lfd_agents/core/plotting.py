@@ -4,6 +4,8 @@
 * :func:`save_figure` and :func:`write_markdown`: every figure and table of the
   experiments goes through them; a quick variant's output says "quick" on it, so that it
   cannot pass for the full experiment.
+* :func:`covariance_ellipse` and :func:`box_rectangle`: a 2-D Gaussian component and a
+  2-D context box as patches.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Ellipse, Rectangle
 
 from lfd_agents.core.history import History
+from lfd_envs.context_box import ContextBox
 from lfd_envs.storage import atomic_write
 
 #: The mark on the figures and tables of quick variants.
@@ -85,3 +89,21 @@ def plot_histories(
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=8)
     return ax
+
+
+def covariance_ellipse(mean: Any, cov: Any, *, sigmas: float = 1.0, **style: Any) -> Ellipse:
+    """The ``sigmas``-standard-deviation ellipse of a 2 x 2 covariance (or scale) matrix."""
+    values, vectors = np.linalg.eigh(np.asarray(cov))
+    angle = np.degrees(np.arctan2(vectors[1, 1], vectors[0, 1]))
+    width, height = 2 * sigmas * np.sqrt(values[1]), 2 * sigmas * np.sqrt(values[0])
+    return Ellipse(mean, width, height, angle=angle, **style)
+
+
+def box_rectangle(box: ContextBox, **style: Any) -> Rectangle:
+    """A 2-D context box (e.g. throwing's goal space G) as a rectangle patch."""
+    if box.dims != 2:
+        raise ValueError(f"box_rectangle draws 2-D boxes, found {box.dims} dimensions")
+    size = box.high - box.low
+    return Rectangle(
+        (float(box.low[0]), float(box.low[1])), float(size[0]), float(size[1]), **style
+    )

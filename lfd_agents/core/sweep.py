@@ -2,7 +2,9 @@
 
 An :class:`Experiment` is a named set of runs. Each run (:class:`RunSpec`) is a call
 ``function(**kwargs) -> dict`` of a module-level function with JSON-able arguments,
-identified by a stable ``key`` (``<label>-seed<seed>``); an experiment whose later runs
+stored under a stable ``key`` (``<label>-seed<seed>``) and identified by the function's
+explicit id (:func:`run_function`: ``@run_function("pouring.active-learning")``, so that
+a function may move between modules) and its arguments; an experiment whose later runs
 depend on earlier results (chapter 5's random arbitration takes its probability from
 the active one) lists them in later *stages*. :func:`run_experiment` runs them
 
@@ -20,8 +22,15 @@ the active one) lists them in later *stages*. :func:`run_experiment` runs them
   killed sweep leaves no process behind (a Ray cluster keeps its own workers: ``ray
   stop`` ends a local one);
 * with **resume**: ``resume=True`` reuses the finished runs when the experiment's
-  settings and the run's arguments are identical (compared by digest), and refuses
-  with a ``ValueError`` naming what differs otherwise; more seeds extend an experiment;
+  settings and the run's id and arguments are identical (compared by digest), and
+  refuses with a ``ValueError`` naming what differs otherwise; more seeds extend an
+  experiment;
+* with **provenance**: every run record stores the code it ran with
+  (:func:`~lfd_agents.core.provenance.code_provenance`: the package version, the git
+  commit and whether the tree was dirty, a digest of the sources, the library versions),
+  and a resumed experiment refuses finished runs of other code, naming the files or the
+  commit that differ, unless ``reuse_other_code=True`` (for a change known not to alter
+  results); the summary lists the code of its runs;
 * with a **progress bar** (runs done / total, ETA, the latest run's cost);
 
 then summarises every run (the summary always sees runs read back from their JSON,
@@ -47,17 +56,52 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
+from lfd_agents.core.provenance import code_differences, code_provenance, same_code, summary_of
 from lfd_envs.physics import simulation_platform
 from lfd_envs.storage import to_jsonable, write_json
 
 #: Backends of :func:`run_experiment`.
 BACKENDS = ("joblib", "ray")
 _KEY = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+#: Run functions by id (:func:`run_function`).
+RUN_FUNCTIONS: dict[str, Callable[..., dict[str, Any]]] = {}
+
+_Function = TypeVar("_Function", bound=Callable[..., Any])
+
+
+def run_function(run_id: str) -> Callable[[_Function], _Function]:
+    """Name a run function by a stable id (its identity in run records), e.g. ``"toys.figure"``.
+
+    The id, not the function's module path, identifies the runs it makes, so the
+    function can move without invalidating finished runs; two functions cannot share
+    an id.
+
+    Raises
+    ------
+    ValueError
+        If ``run_id`` is malformed or names another function already.
+    """
+    if not isinstance(run_id, str) or not _KEY.match(run_id):
+        raise ValueError(f"run_id must match {_KEY.pattern}, found {run_id!r}")
+
+    def decorate(function: _Function) -> _Function:
+        known = RUN_FUNCTIONS.get(run_id)
+        if known is not None and _qualified(known) != _qualified(function):
+            raise ValueError(f"run id {run_id!r} names {_qualified(known)} already")
+        RUN_FUNCTIONS[run_id] = function
+        function.run_id = run_id  # type: ignore[attr-defined]
+        return function
+
+    return decorate
+
+
+def _qualified(function: Callable[..., Any]) -> str:
+    return f"{function.__module__}:{function.__qualname__}"
 
 
 def run_key(label: str, seed: int) -> str:
@@ -78,9 +122,9 @@ class RunSpec:
         The method (or condition) the run belongs to.
     seed : int
     function : callable
-        A module-level function (so that worker processes and Ray can import it)
-        returning a dict; a float ``"cost"`` entry, when present, is shown by the
-        progress bar.
+        A module-level function (so that worker processes and Ray can import it) named
+        by :func:`run_function`, returning a dict; a float ``"cost"`` entry, when present,
+        is shown by the progress bar.
     kwargs : mapping
         JSON-able arguments (numbers, strings, lists, numpy arrays): they are stored with
         the run and their digest decides whether a finished run can be reused.
@@ -91,19 +135,26 @@ class RunSpec:
     function: Callable[..., dict[str, Any]]
     kwargs: Mapping[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if not isinstance(getattr(self.function, "run_id", None), str):
+            raise ValueError(
+                f"run {self.key}: {_qualified(self.function)} has no run id; name it with "
+                "@run_function('<study>.<name>')"
+            )
+
     @property
     def key(self) -> str:
         """:func:`run_key` of the label and seed."""
         return run_key(self.label, self.seed)
 
     @property
-    def target(self) -> str:
-        """``module:qualname`` of the function."""
-        return f"{self.function.__module__}:{self.function.__qualname__}"
+    def id(self) -> str:
+        """The function's stable id (:func:`run_function`)."""
+        return str(self.function.run_id)  # type: ignore[attr-defined]
 
     def description(self) -> dict[str, Any]:
-        """The JSON-able identity of the run: its function and arguments."""
-        return {"function": self.target, "kwargs": to_jsonable(dict(self.kwargs))}
+        """The JSON-able identity of the run: its function's id and its arguments."""
+        return {"function": self.id, "kwargs": to_jsonable(dict(self.kwargs))}
 
 
 #: ``stage(finished) -> runs``: the runs of one stage, given the results of the earlier
@@ -234,7 +285,7 @@ def _execute(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
     result = spec.function(**spec.kwargs)
     if not isinstance(result, Mapping):
         kind = type(result).__name__
-        raise TypeError(f"run {spec.key}: {spec.target} returned {kind}, not a dict")
+        raise TypeError(f"run {spec.key}: {spec.id} returned {kind}, not a dict")
     record = to_jsonable(
         {
             "key": spec.key,
@@ -245,13 +296,14 @@ def _execute(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
             "result": result,
             "wall_s": time.perf_counter() - start,
             "platform": simulation_platform(),
+            "code": code_provenance(),
         }
     )
     record["record_digest"] = digest(record)
     return record
 
 
-#: Entries of every run record.
+#: Entries of every run record (and ``code``, its provenance, in records made since it exists).
 RECORD_KEYS = ("key", "label", "seed", "digest", "run", "result", "wall_s", "platform")
 
 
@@ -364,6 +416,7 @@ def run_experiment(
     n_jobs: int = 1,
     address: str | None = None,
     resume: bool = False,
+    reuse_other_code: bool = False,
     progress: bool = True,
     publish: str | Path | None = None,
 ) -> ExperimentResult:
@@ -383,8 +436,12 @@ def run_experiment(
         Ray only: the cluster to join (``"auto"`` or ``"HOST:PORT"``); a local instance
         with ``n_jobs`` CPUs by default.
     resume : bool, default False
-        Reuse the finished runs in the folder (settings and run arguments must match).
-        Without it an existing folder with finished runs is refused.
+        Reuse the finished runs in the folder (settings and run arguments must match,
+        and the code: see ``reuse_other_code``). Without it an existing folder with
+        finished runs is refused.
+    reuse_other_code : bool, default False
+        Reuse finished runs made by other code too (other sources than this process's);
+        by default they are refused, naming the files or the commit that differ.
     progress : bool, default True
         Show a tqdm progress bar (runs done / total, ETA, latest cost).
     publish : path, optional
@@ -405,6 +462,7 @@ def run_experiment(
     start = time.perf_counter()
     folder = Path(out) / experiment.folder_name
     _check_settings(folder, experiment, resume)
+    code = code_provenance()
     finished: dict[str, dict[str, Any]] = {}
     order: list[str] = []
     reused = 0
@@ -427,6 +485,13 @@ def run_experiment(
                             f"finished run {spec.key} in {path.parent} was made with other "
                             f"arguments (differing: {', '.join(changed) or 'the digest'}): "
                             "remove it to run it again, or choose another out folder"
+                        )
+                    if not reuse_other_code and not same_code(record.get("code"), code):
+                        raise ValueError(
+                            f"finished run {spec.key} in {path.parent} was made by other code "
+                            f"({code_differences(record.get('code'), code)}): remove it to "
+                            "run it again, or pass reuse_other_code=True (--reuse-other-code) "
+                            "if the change cannot alter its result"
                         )
                     finished[spec.key] = record
                     reused += 1
@@ -458,6 +523,9 @@ def run_experiment(
         "n_jobs": int(n_jobs),
         "reused_runs": reused,
         "platforms": platforms(runs),
+        "code": {k: v for k, v in code.items() if k != "sources"}
+        | {"sources": code["sources"]["digest"]},
+        "run_codes": summary_of([r.get("code") for r in runs]),
     }
     write_json(folder / "summary.json", summary)
     figures = experiment.plot(runs, summary, folder, experiment.quick) if experiment.plot else []

@@ -22,18 +22,19 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
 
 import lfd_envs  # noqa: E402, F401 (registers the envs)
-from lfd_agents.core.plotting import save_figure  # noqa: E402
+from lfd_agents.core.plotting import box_rectangle, save_figure  # noqa: E402
 from lfd_agents.core.runner import run  # noqa: E402
-from lfd_agents.experiments.chapter5 import throwing_agent_kwargs  # noqa: E402
-from lfd_agents.learners.arbitration import ActiveImitationAgent  # noqa: E402
+from lfd_agents.experiments.learners import skill_agent  # noqa: E402
+from lfd_agents.learners.arbitration import SkillAgent  # noqa: E402
 from lfd_envs import execute  # noqa: E402
-from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW, evaluation_goals  # noqa: E402
+from lfd_envs.domains.throwing.task import evaluation_goals  # noqa: E402
 from lfd_envs.environment import unwrap  # noqa: E402
+from lfd_envs.registration import task_bundle  # noqa: E402
 
-ENV_ID = "lfd/PandaThrowing-v1"
+#: The demo's task (a registered bundle).
+TASK = "throwing"
 
 
 def demo(
@@ -71,13 +72,12 @@ def demo(
         raise ValueError(f"n_requests must be a positive integer, found {n_requests!r}")
     start = time.perf_counter()
     folder = Path(out)
-    env = gym.make(ENV_ID)
+    bundle = task_bundle(TASK)
+    env = bundle.make_env()
     oracle = unwrap(env).oracle
     assert oracle is not None
     test = evaluation_goals(3 if quick else 5)
-    agent = ActiveImitationAgent(
-        **throwing_agent_kwargs(), n_evaluations=15 if quick else 100, random_state=seed
-    )
+    agent = skill_agent(bundle, "imitation", seed, n_evaluations=15 if quick else 100)
     history = run(
         agent, env, oracle, int(n_requests), initial=2, test_contexts=test, seed=seed,
         progress=progress,
@@ -106,7 +106,7 @@ def demo(
 
 def _plot_throws(
     env: gym.Env[Any, Any],
-    agent: ActiveImitationAgent,
+    agent: SkillAgent,
     goals: np.ndarray,
     path: Path,
     quick: bool,
@@ -114,9 +114,7 @@ def _plot_throws(
 ) -> Path:
     """The can's path (top and side views) for the learned movement at some test goals."""
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.2))
-    low = (float(GOAL_LOW[0]), float(GOAL_LOW[1]))
-    size = GOAL_HIGH - GOAL_LOW
-    top.add_patch(Rectangle(low, float(size[0]), float(size[1]), color="0.9", zorder=0))
+    top.add_patch(box_rectangle(task_bundle(TASK).context_box, color="0.9", zorder=0))
     shown = goals[np.linspace(0, len(goals) - 1, min(5, len(goals))).astype(int)]
     for k, goal in enumerate(shown):
         rollout = execute(env, agent.predict(goal), context=goal, seed=seed + k)

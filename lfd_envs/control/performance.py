@@ -1,6 +1,6 @@
 """How well the controllers track: circle tracking and step responses on the bare Panda.
 
-``python -m lfd_envs.control.performance`` (or ``scripts/controller_performance.py``)
+``python -m lfd_envs.control.performance`` (or ``lfd bench --controllers``)
 builds the Panda, tracks a 0.5 Hz circle of 5 cm radius with the Cartesian impedance
 controller and with the joint PD controller, applies step targets to both, checks the
 model's flange against the DH kinematics, and prints the errors.

@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from lfd_agents import Result
 from lfd_agents.core.protocol import Modality
-from lfd_agents.experiments.chapter5 import policy_task_cost
+from lfd_agents.experiments.throwing.methods import policy_task_cost
 from lfd_agents.learners.arbitration import (
     ActiveImitationAgent,
     ArbitrationAgent,
@@ -21,7 +18,6 @@ from lfd_agents.maths.student_t import TMixture
 from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs.domains.throwing.task import final_position
 from lfd_envs.records import Rollout, Trajectory
-from tests._scripts import run_script
 
 TIME = np.linspace(0.0, 1.0, 60)
 COLUMNS = ("q1", "q2", "obj_x", "obj_y")
@@ -201,17 +197,6 @@ def test_agent_validation() -> None:
 # ----------------------------------------------------------------- scripts
 
 
-def test_policy_diagnostic_quick(tmp_path: Path) -> None:
-    run_script("diagnose_throwing_policy.py", "--quick", "--seeds", "1", "--out", str(tmp_path))
-    record = json.loads((tmp_path / "diagnose_policy.json").read_text())
-    (row,) = record["rows"]
-    (trial,) = record["trials"]
-    assert trial["trials"] == 2 and 0 <= trial["inside_goal_space"] <= 2
-    for key in ("grid", "in_sample", "reconstruction"):
-        assert 0.0 <= row[f"{key}_median"] < 5.0 and np.isfinite(row[f"{key}_mean"])
-    assert 0.0 <= row["map_to_own_weights_median"] and row["weight_spread_median"] > 0
-
-
 def test_policy_task_cost_executes_every_goal() -> None:
     env = gym.make("lfd/PandaThrowing-v1")
     goals = np.array([[0.4, 0.0], [0.6, 0.1]])
@@ -219,34 +204,6 @@ def test_policy_task_cost_executes_every_goal() -> None:
     mean, costs = policy_task_cost(env, oracle.place_movement, goals)
     assert costs.shape == (2,) and mean == pytest.approx(costs.mean())
     assert np.all(costs < 0.01)
-
-
-def test_chapter_5_basis_reconstructs_every_database_throw(tmp_path: Path) -> None:
-    """Issue 18's property on the quick database (10 placements, 10 throws).
-
-    The ridge weights of each demonstration's joints, executed open loop at its goal:
-    the can lands (first touches the floor) within 1 cm of where the demonstration's did,
-    at worst; it ends within 1.5 cm of the demonstration's final position on average; at
-    worst the task cost is 1 cm above that of the demonstration's own recorded joints
-    replayed the same way (the recorded joints trail the oracle's commands: the replay is
-    the floor of any representation of the recorded data); the joint velocities at
-    release differ by less than 0.03 rad/s. (``scripts/throwing_reconstruction.py``
-    without ``--quick`` checks the full 460-entry database, where the touchdown, the
-    mean and the release velocity hold but the final position's worst case does not:
-    far throws that either tip over or roll on after landing.)
-    """
-    run_script(
-        "throwing_reconstruction.py", "--quick", "--margins", "widths", "--out", str(tmp_path)
-    )
-    record = json.loads((tmp_path / "throwing_reconstruction.json").read_text())
-    result = record["reconstruction"]["widths"]
-    assert result["unstable"] == 0
-    assert result["touchdown_error"]["max"] < 0.01
-    assert result["landing_error"]["mean"] < 0.015
-    assert result["cost_excess_vs_replay"]["max"] < 0.01
-    assert result["release_velocity_error"]["max"] < 0.03
-    stops = record["stops"]
-    assert stops["n"] == 20 and 0 <= stops["scored_at_T"] <= 20
 
 
 def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
@@ -262,40 +219,3 @@ def test_the_final_position_is_the_can_at_T_when_it_rests_there() -> None:
         np.hypot(*(np.asarray(info["final_position"][:2]) - [1.1, 0.1]))
     )
     assert np.isfinite(info["landing_position"]).all()
-
-
-def test_results_report_tables_from_summaries(tmp_path: Path) -> None:
-    folder = tmp_path / "fig-5.5"
-    folder.mkdir()
-    summary = {
-        "summary": {
-            "10 random demos": {"eval_at": [0], "median": [0.13], "seeds": [0, 1]},
-            "active IM from 10": {
-                "eval_at": [0, 5, 10, 15, 20],
-                "median": [0.13, 0.11, 0.1, 0.1, 0.1],
-                "seeds": [0, 1],
-                "fine_grid_median": 0.09,
-            },
-        },
-        "claims": [
-            {
-                "claim": "a < b",
-                "median_a": 0.1,
-                "median_b": 0.13,
-                "p_value": 0.01,
-                "p_wilcoxon": 0.02,
-                "significant": True,
-            }
-        ],  # fmt: skip
-    }
-    (folder / "summary.json").write_text(json.dumps(summary))
-    chapter4 = tmp_path / "liquid-2d"
-    chapter4.mkdir()
-    entry = {"eval_at": [0, 5, 10, 15, 20], "median_cost": [9.0, 4.0, 3.0, 2.0, 1.5]}
-    (chapter4 / "summary.json").write_text(json.dumps({"summary": {"active": entry}}))
-    out = run_script("results_report.py", "--results", str(tmp_path), "--out", str(tmp_path))
-    assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out.stdout
-    assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out.stdout
-    assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out.stdout
-    assert out.stdout.index("liquid-2d") < out.stdout.index("fig-5.5")
-    assert (tmp_path / "results_report.md").exists()

@@ -16,7 +16,11 @@ from sklearn.exceptions import NotFittedError
 from sklearn.mixture import BayesianGaussianMixture
 
 from lfd_agents import BayesianProMP
-from lfd_agents.experiments.chapter4 import coin_entropies, toy_dataset, toy_uncertainties
+from lfd_agents.experiments.pouring.uncertainty import (
+    coin_entropies,
+    toy_dataset,
+    toy_uncertainties,
+)
 from lfd_agents.maths.mixtures import (
     ScaledGaussianMixtureEntropy,
     condition_gaussian_mixture,

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from lfd_agents.experiments import chapter3
+from lfd_agents.experiments.rhythmic import methods as chapter3
+from lfd_envs.domains.wiping.bundle import wiping_starts
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
 
@@ -44,7 +45,7 @@ def test_sample_mode_varies_more_than_mean_mode(polishing) -> None:
 
 
 def test_fmp_agent_wipes_through_the_runner_quick() -> None:
-    starts = chapter3.wiping_starts()[[0, 3]]  # one over the board, one high outside it
+    starts = wiping_starts()[[0, 3]]  # one over the board, one high outside it
     result = chapter3.wiping_on_robot(seed=0, duration=30.0, starts=starts)
     history = result["history"]
     assert [r.modality.value for r in history.results] == ["demonstration"]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -18,14 +17,14 @@ import lfd_envs  # noqa: E402,F401
 from lfd_agents.core.history import History
 from lfd_agents.core.plotting import plot_histories  # noqa: E402
 from lfd_agents.core.runner import EVAL_SEED, evaluate  # noqa: E402
-from lfd_agents.experiments import rl_comparison as rc  # noqa: E402
+from lfd_agents.experiments.rl_comparison import methods as rc  # noqa: E402
 from lfd_agents.learners import rl  # noqa: E402
 from lfd_agents.primitives.bayesian_promp import BayesianProMP, evenly_spread_rbf_basis  # noqa: E402
 from lfd_agents.primitives.movement_model import RobotObjectProMP  # noqa: E402
 from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402
-from tests._scripts import run_script  # noqa: E402
+from lfd_envs.registration import task_bundle  # noqa: E402
 
 ENV_IDS = (
     "lfd/PandaWiping-v0",
@@ -185,7 +184,7 @@ def test_episodic_basis_is_the_learners(name: str) -> None:
     """The episodic action of each task is in its learner's representation."""
     rng = np.random.default_rng(0)
     database = _tiny_throwing_database() if name == "throwing" else None
-    task = rc.comparison_task(name, database=database, quick=True)
+    task = rc.comparison(task_bundle(name), database=database, quick=True)
     T = task.time.size
     if name == "throwing":
         learner: object = RobotObjectProMP().fit(rng.normal(size=(3, T, 10)))
@@ -332,10 +331,9 @@ def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -
     """SAC on quick 1D pouring for 1 rollout, then resumed to 2 from its checkpoint."""
     from lfd_agents.experiments.databases import ensure_database, load_database
 
-    entry = ensure_database("pouring1d", quick=True, folder=tmp_path / "databases")
-    task = rc.comparison_task(
-        "pouring1d", database=load_database(entry["path"], entry["digest"]), quick=True
-    )
+    bundle = task_bundle("pouring1d")
+    entry = ensure_database(bundle, quick=True, folder=tmp_path / "databases")
+    task = rc.comparison(bundle, database=load_database(entry["path"], entry["digest"]), quick=True)
     common = {"budget": 1, "eval_every": 1, "n_demonstrations": 3, "n_envs": 1, "quick": True}
     checkpoint = tmp_path / "checkpoints" / "SAC_seed0"
     first = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **common)
@@ -344,14 +342,3 @@ def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -
     np.testing.assert_array_equal(after.eval_n_executions, [0, 1, 2])
     # The first evaluations are the checkpoint's, not recomputed.
     np.testing.assert_array_equal(after.eval_costs[:2], first.eval_costs)
-
-
-def test_bench_rl_quick(tmp_path: Path) -> None:
-    out = tmp_path / "bench_rl.json"
-    run_script("bench_rl.py", "--quick", "--out", str(out))
-    record = json.loads(out.read_text())
-    for entry in record["envs"].values():
-        assert entry["raw_steps_per_s"] > 0 and entry["sb3_1proc_steps_per_s"] > 0
-        assert entry["overhead_1proc"] == pytest.approx(
-            1 - entry["sb3_1proc_steps_per_s"] / entry["raw_steps_per_s"]
-        )

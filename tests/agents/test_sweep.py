@@ -15,11 +15,20 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lfd_agents.core.sweep import Experiment, RunSpec, digest, load_runs, run_experiment, run_key
+from lfd_agents.core.sweep import (
+    Experiment,
+    RunSpec,
+    digest,
+    load_runs,
+    run_experiment,
+    run_function,
+    run_key,
+)
 
 CALLS: list[tuple[str, int]] = []
 
 
+@run_function("tests.square")
 def square(*, label: str, seed: int, scale: float = 1.0) -> dict[str, Any]:
     """A run: deterministic in its arguments, with a numpy array in its result."""
     CALLS.append((label, seed))
@@ -27,6 +36,7 @@ def square(*, label: str, seed: int, scale: float = 1.0) -> dict[str, Any]:
     return {"values": rng.normal(size=3) * scale, "cost": float(seed * scale)}
 
 
+@run_function("tests.fails")
 def fails(*, label: str, seed: int) -> dict[str, Any]:
     if seed == 2:
         raise RuntimeError("run 2 breaks")
@@ -175,6 +185,7 @@ def test_ray_backend_gives_the_same_runs_as_joblib(tmp_path: Path) -> None:
 
 
 # ------------------------------------------------------------- reliability
+@run_function("tests.slow-square")
 def slow_square(*, label: str, seed: int, pids: str) -> dict[str, Any]:
     """A run that takes 0.4 s and leaves its process id in ``pids`` (for the kill test)."""
     Path(pids, str(os.getpid())).touch()

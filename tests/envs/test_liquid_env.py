@@ -7,16 +7,12 @@ mug, and the teacher's accuracy and smoothness (``scripts/liquid_oracle_report.p
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from lfd_envs import execute
 from lfd_envs.records import Trajectory
-from tests._scripts import run_script
 
 TIME = np.linspace(0.0, 6.0, 100)
 TILT = np.interp(TIME, [0.0, 1.5, 3.5, 4.5, 6.0], [0.0, 1.9, 2.2, 1.0, 0.5])
@@ -63,27 +59,6 @@ def test_a_pitcher_held_away_from_the_mug_spills_everything() -> None:
     assert info["liquid_in_mug"] == 0.0
     assert info["liquid_spilled"] > 0.9 * (info["liquid_initial"] - info["liquid_left"]) > 20
     assert rollout.task_cost == pytest.approx(50 * 0.5)
-
-
-def test_the_teacher_pours_within_half_a_unit_and_its_replay_is_smooth(tmp_path: Path) -> None:
-    """The quick report: 20 demonstrations over the three worlds (6 + 9 + 5 contexts).
-
-    On the feasible contexts every pour ends within 0.5 unit of its target; the open-loop
-    replay of the recorded movement (100 samples) costs within 0.5 unit of the
-    demonstration (median) and 1.5 (max); 1e-6 perturbations of the replayed movements
-    change their costs by at most 1e-3 unit (feasible contexts: a teacher that pours
-    everything tilts the 3D pitcher past pi/2, where its Euler angles flip). The full
-    report checks 114 contexts.
-    """
-    run_script("liquid_oracle_report.py", "--quick", "--out", str(tmp_path))
-    worlds = json.loads((tmp_path / "liquid_oracle.json").read_text())["worlds"]
-    assert sum(world["n"] for world in worlds.values()) == 20
-    for world in worlds.values():
-        assert world["unstable"] == 0 and world["feasible"] >= 2
-        assert world["within_half_unit"] == 1.0
-        assert world["replay_difference_median"] <= 0.5
-        assert world["replay_difference_max"] <= 1.5
-        assert world["perturbation_change_max_feasible"] <= 1e-3
 
 
 @pytest.mark.parametrize("version", [0, 1])

@@ -16,7 +16,7 @@ runs it:
 
 :func:`run_area` draws ``n`` cases of an area with a fixed Hypothesis seed
 (``derandomize``), so the same cases come back on every machine. The tests
-(``tests/fuzz/test_fuzz.py``) require no ``other``; ``scripts/fuzz_report.py`` writes
+(``tests/fuzz/test_fuzz.py``) require no ``other``; ``python -m tests.fuzz.report`` writes
 the counts per area.
 """
 

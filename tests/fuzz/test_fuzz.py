@@ -3,15 +3,17 @@
 Each bad input must end in a clear ``ValueError``/``TypeError``/``RuntimeError`` naming
 the argument, or be a documented accept (see :mod:`tests.fuzz.cases`). The default run
 draws up to 40 cases per area (Hypothesis stops earlier when an area has fewer distinct
-cases); ``-m slow`` draws up to 400. ``scripts/fuzz_report.py`` prints the counts.
+cases); ``-m slow`` draws up to 400. ``python -m tests.fuzz.report`` prints the counts.
 """
 
 from __future__ import annotations
 
 import functools
+import json
 
 import pytest
 
+from tests.fuzz import report
 from tests.fuzz.cases import AREAS, Outcome, counts, others, run_area
 
 N_DEFAULT = 40
@@ -77,11 +79,7 @@ def test_the_reported_cases_get_clear_messages() -> None:
             call()
 
 
-def test_fuzz_report_script(tmp_path) -> None:
-    import json
-
-    from tests._scripts import run_script
-
-    run_script("fuzz_report.py", "--examples", "3", "--out", str(tmp_path))
-    summary = json.loads((tmp_path / "fuzz" / "summary.json").read_text())
+def test_fuzz_report(tmp_path) -> None:
+    summary = report.main(["--examples", "3", "--out", str(tmp_path)])
+    assert summary == json.loads((tmp_path / "fuzz" / "summary.json").read_text())
     assert summary["total"]["tried"] == 3 * len(AREAS) and summary["total"]["other"] == 0

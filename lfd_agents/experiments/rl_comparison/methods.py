@@ -1,9 +1,12 @@
 """Reinforcement learning against the learners from demonstration, on one task.
 
-``scripts/compare_rl.py`` runs, with these functions, on one task and its fixed test contexts,
+``lfd run rl-<task>`` runs, with these functions, on one task (a registered
+:class:`~lfd_envs.bundle.TaskBundle` with RL settings, :class:`~lfd_envs.bundle.RLSettings`)
+and its fixed test contexts,
 
-* the task's learners from demonstration (through :func:`lfd_agents.run`), evaluated
-  after 1 .. ``n_demonstrations`` demonstrations;
+* the task's learners from demonstration (:func:`lfd_agents.experiments.learners.make_learner`,
+  through :func:`lfd_agents.run`), evaluated after 1 .. ``n_demonstrations``
+  demonstrations;
 * ``PPO`` and ``SAC`` step-based (:func:`lfd_agents.learners.rl.make_vec_env`) and ``PPO``
   episodic (:class:`lfd_agents.learners.rl.EpisodicEnv`, its action scaling fitted to
   ``n_demonstrations`` oracle demonstrations), evaluated every ``eval_every`` rollouts
@@ -16,7 +19,7 @@ draws them together. :func:`rollouts_to_match` then gives, for each RL method, t
 number of rollouts after which its mean test cost (over seeds) first reaches the best
 learner's cost with ``n_demonstrations`` demonstrations.
 
-Choices (no thesis counterpart):
+Choices (no thesis counterpart), per task in its bundle's RL settings:
 
 * Learners: pouring, the Bayesian ProMP with active and with random contexts (chapter
   4, two random initial demonstrations); throwing, active imitation (chapter 5, two
@@ -25,7 +28,8 @@ Choices (no thesis counterpart):
   that one).
 * Episodic ProMP bases: the learners' representation, ``n_basis`` evenly spread RBFs
   per movement column (pouring 20, throwing 30 over the 7 joints, wiping 40 over the
-  tcp position for the 20-s episode).
+  tcp position for the 20-s episode), at the movement spec's sample times (wiping, whose
+  movement has none: one sample per control period of the episode).
 * Checkpoints: after every evaluation each RL run saves its model (and SAC's replay
   buffer) and its history under ``<out>/checkpoints``; ``resume=True`` continues from
   there (the rollouts since the last evaluation are run again).
@@ -35,7 +39,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -44,201 +48,122 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lfd_agents.core.history import History
-from lfd_agents.core.protocol import Agent
 from lfd_agents.core.runner import EVAL_SEED, run
-from lfd_agents.experiments import chapter4, chapter5
-from lfd_agents.experiments.chapter3 import FixedDurationOracle, wiping_starts
-from lfd_agents.experiments.chapter5 import throwing_agent_kwargs
+from lfd_agents.experiments.learners import make_learner
 from lfd_agents.learners import rl
-from lfd_agents.learners.rhythmic import FMPAgent
 from lfd_agents.learners.rl import EpisodicEnv
 from lfd_agents.primitives.basis import evenly_spread_rbf_basis, rbf_basis
-from lfd_envs.domains.throwing.task import evaluation_goals
-from lfd_envs.environment import unwrap
+from lfd_envs.bundle import RLSettings, TaskBundle
+from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.execution import evaluate_movements
-from lfd_envs.oracle import DatabaseOracle
+from lfd_envs.registration import task_bundles
 
-TASKS = ("wiping", "pouring1d", "pouring2d", "pouring3d", "throwing")
 RL_METHODS = ("PPO", "SAC", "PPO-episodic")
 
 
-@dataclass
-class ComparisonTask:
-    """What one comparison needs about a task.
+def comparison_tasks() -> list[str]:
+    """Names of the registered tasks that take part in the RL comparison."""
+    return [name for name, bundle in task_bundles().items() if bundle.rl is not None]
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """One task of the RL comparison, as one variant sets it up (its knowledge: the bundle).
 
     Attributes
     ----------
-    name, env_id : str
+    bundle : TaskBundle
+        The task, with RL settings.
+    database : DemonstrationDatabase or None
+        The task's database (it answers the learners and the episodic demonstrations).
+    quick : bool
+        The quick variant (fewer test contexts, cheaper learners).
     test_contexts : ndarray of shape (n_test, n_context)
-    columns : tuple of str
-        Movement columns of the episodic action.
-    time : ndarray of shape (T,)
-        Sample times of the episodic movement (s).
-    n_basis : int
-        RBFs per column of the episodic action.
-    basis : str
-        ``"evenly_spread"`` (chapter 4's RBFs) or ``"chapter5"`` (centres from ``-2h``
-        to ``T + 2h``).
-    movement_low, movement_high : ndarray or None
-        Bounds the episodic movement is clipped to.
-    oracle : object
-        Answers ``demonstrate(context, rng)`` (the env's oracle or a database).
-    learners : dict of str to callable
-        ``learner(seed) -> (agent, initial, oracle)``: a fresh learner, its initial
-        demonstrations (contexts, or their number) and who demonstrates to it.
-    demonstration_contexts : callable
-        ``(n, seed) -> contexts`` of the demonstrations the episodic scaling is fitted to.
     """
 
-    name: str
-    env_id: str
+    bundle: TaskBundle
+    database: DemonstrationDatabase | None
+    quick: bool
     test_contexts: NDArray[np.float64]
-    columns: tuple[str, ...]
-    time: NDArray[np.float64]
-    n_basis: int
-    basis: str
-    movement_low: NDArray[np.float64] | None
-    movement_high: NDArray[np.float64] | None
-    oracle: Any
-    learners: dict[str, Callable[[int], tuple[Agent, Any, Any]]]
-    demonstration_contexts: Callable[[int, int], NDArray[np.float64]]
-    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def rl(self) -> RLSettings:
+        """The task's RL settings."""
+        assert self.bundle.rl is not None
+        return self.bundle.rl
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Movement columns of the episodic action."""
+        return self.bundle.movement_spec.columns
+
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """Sample times of the episodic movement (s)."""
+        spec = self.bundle.movement_spec
+        if spec.time is not None:
+            return np.asarray(spec.time)
+        task = self.bundle.task
+        n_steps = int(round(task.episode_duration / task.control_dt))
+        return np.arange(n_steps, dtype=np.float64) * float(task.control_dt)
+
+    def movement_bounds(self) -> tuple[NDArray[np.float64] | None, NDArray[np.float64] | None]:
+        """The range the episodic movement is clipped to (None, None: unclipped)."""
+        spec = self.bundle.movement_spec
+        if not self.rl.clip_movements or spec.low is None or spec.high is None:
+            return None, None
+        return np.array(spec.low), np.array(spec.high)
 
 
-def comparison_task(
-    name: str, *, database: Any = None, quick: bool = False, n_test: int | None = None
-) -> ComparisonTask:
-    """The :class:`ComparisonTask` of ``name`` (one of :data:`TASKS`).
+def comparison(
+    bundle: TaskBundle,
+    *,
+    database: DemonstrationDatabase | None = None,
+    quick: bool = False,
+    n_test: int | None = None,
+) -> Comparison:
+    """The :class:`Comparison` on ``bundle``'s task.
 
-    ``database``: the pouring database (1D, 2D) or the throwing database. ``quick``:
-    fewer test contexts and cheaper learners (for tests).
+    ``n_test`` asks the task for that many test contexts; by default its whole test set,
+    and in the quick variant the first ``first`` of ``n_test`` of its RL settings'
+    ``quick_test``.
+
+    Raises
+    ------
+    ValueError
+        If the task has no RL settings, or needs its database and none is given.
     """
-    if name not in TASKS:
-        raise ValueError(f"task must be one of {TASKS}, found {name!r}")
-    if name == "wiping":
-        return _wiping_task(quick, n_test)
-    if name == "throwing":
-        return _throwing_task(database, quick, n_test)
-    return _pouring_task(int(name[-2]), database, quick, n_test)
-
-
-def _wiping_task(quick: bool, n_test: int | None) -> ComparisonTask:
-
-    base = unwrap(gym.make("lfd/PandaWiping-v0"))
-    n_steps = int(round(base.task.episode_duration / base.task.control_dt))
-    test = wiping_starts()[: n_test or (2 if quick else None)]
-    # The FMP learns from one long demonstration; the episodic scaling from 20-s ones.
-    teacher = base.oracle
-    long_demo = FixedDurationOracle(teacher, 30.0) if quick else teacher
-    episode = FixedDurationOracle(teacher, base.task.episode_duration)
-
-    def fmp(seed: int) -> tuple[Agent, Any, Any]:
-        return FMPAgent(n_steps=n_steps, random_state=seed), 0, long_demo
-
-    box = base.task.context_box
-    return ComparisonTask(
-        name="wiping",
-        env_id="lfd/PandaWiping-v0",
-        test_contexts=test,
-        columns=tuple(base.task.movement_columns),
-        time=np.arange(n_steps, dtype=np.float64) * float(base.task.control_dt),
-        n_basis=40,
-        basis="evenly_spread",
-        movement_low=None,
-        movement_high=None,
-        oracle=episode,
-        learners={"FMP": fmp},
-        demonstration_contexts=lambda n, seed: box.sample(np.random.default_rng([seed, 9]), n),
-        settings={"fmp_demonstration_s": 30.0 if quick else "oracle default (120)"},
-    )
-
-
-def _pouring_task(dims: int, database: Any, quick: bool, n_test: int | None) -> ComparisonTask:
-
-    setup = chapter4.pouring_setup(
-        dims,
-        database=database,
-        n_test=n_test or (4 if quick else None),
-        n_evaluations=15 if quick else 100,
-    )
-    test = setup.test_contexts[: n_test or 2] if quick else setup.test_contexts
-    if setup.database is not None:
-        oracle: Any = DatabaseOracle(setup.database)
+    if bundle.rl is None:
+        raise ValueError(f"the task {bundle.name!r} is not part of the RL comparison")
+    if bundle.database is not None and database is None:
+        raise ValueError(
+            f"the {bundle.name} comparison needs its database ({bundle.database.name})"
+        )
+    if n_test is not None:
+        test = bundle.test_contexts(n_test, database)
+    elif quick:
+        asked, first = bundle.rl.quick_test
+        test = bundle.test_contexts(asked, database)[:first]
     else:
-        oracle = unwrap(gym.make(setup.env_id)).oracle
-
-    def learner(method: str) -> Callable[[int], tuple[Agent, Any, Any]]:
-        def make(seed: int) -> tuple[Agent, Any, Any]:
-            agent = chapter4.make_agent(setup, method, seed)
-            return agent, chapter4.initial_contexts(setup, 2, seed), oracle
-
-        return make
-
-    agent = chapter4.make_agent(setup, "random", 0)
-    return ComparisonTask(
-        name=f"pouring{dims}d",
-        env_id=setup.env_id,
-        test_contexts=test,
-        columns=setup.columns,
-        time=np.asarray(agent.time, dtype=np.float64),
-        n_basis=20,
-        basis="evenly_spread",
-        movement_low=setup.movement_low,
-        movement_high=setup.movement_high,
-        oracle=oracle,
-        learners={
-            "BayesianProMP-active": learner("active"),
-            "BayesianProMP-random": learner("random"),
-        },
-        demonstration_contexts=lambda n, seed: chapter4.initial_contexts(setup, n, seed + 1000),
-    )
-
-
-def _throwing_task(database: Any, quick: bool, n_test: int | None) -> ComparisonTask:
-
-    if database is None:
-        raise ValueError("the throwing comparison needs the throwing database")
-    kwargs = throwing_agent_kwargs()
-    test = evaluation_goals()
-    if quick or n_test:
-        test = test[np.linspace(0, len(test) - 1, n_test or 2).astype(int)]
-
-    oracle = DatabaseOracle(database)
-
-    def imitation(seed: int) -> tuple[Agent, Any, Any]:
-        extra = {"n_evaluations": 15, "entropy_grid": 3} if quick else {}
-        agent = chapter5.make_agent("imitation", seed, **extra)
-        return agent, chapter5.initial_goals(database, 2, seed), oracle
-
-    return ComparisonTask(
-        name="throwing",
-        env_id=chapter5.ENV_ID,
-        test_contexts=test,
-        columns=tuple(kwargs["columns"][: kwargs["n_robot_dims"]]),
-        time=np.asarray(kwargs["time"]),
-        n_basis=30,
-        basis="chapter5",
-        movement_low=kwargs["robot_low"],
-        movement_high=kwargs["robot_high"],
-        oracle=oracle,
-        learners={"ActiveImitation": imitation},
-        demonstration_contexts=lambda n, seed: chapter5.initial_goals(database, n, seed + 1000),
-    )
+        test = bundle.test_contexts(None, database)
+    return Comparison(bundle, database, quick, np.asarray(test, dtype=np.float64))
 
 
 # ---------------------------------------------------------------- learners
 
 
-def run_learner(task: ComparisonTask, label: str, seed: int, n_demonstrations: int = 10) -> History:
+def run_learner(setup: Comparison, label: str, seed: int, n_demonstrations: int = 10) -> History:
     """One learner from demonstration, evaluated after each of its demonstrations.
 
     A learner that starts from no initial demonstration (FMP) asks for one: its
     single long demonstration.
     """
-    agent, initial, oracle = task.learners[label](seed)
+    agent, initial, oracle = make_learner(
+        setup.bundle, label, seed, quick=setup.quick, database=setup.database
+    )
     n_initial = initial if isinstance(initial, int) else len(initial)
     budget = 1 if n_initial == 0 else n_demonstrations - n_initial
-    env = gym.make(task.env_id)
+    env = setup.bundle.make_env()
     history = run(
         agent,
         env,
@@ -246,46 +171,51 @@ def run_learner(task: ComparisonTask, label: str, seed: int, n_demonstrations: i
         budget,
         initial=initial,
         evaluate_at=range(max(n_initial, 1), n_initial + budget + 1),
-        test_contexts=task.test_contexts,
+        test_contexts=setup.test_contexts,
         seed=seed,
     )
     env.close()
-    history.metadata.update({"method": label, "task": task.name})
+    history.metadata.update({"method": label, "task": setup.bundle.name})
     return history
 
 
 # ---------------------------------------------------------------------- RL
 
 
-def demonstrations(task: ComparisonTask, n: int, seed: int) -> NDArray[np.float64]:
-    """``n`` oracle demonstrations (n, T, len(columns)) resampled on ``task.time``."""
+def demonstrations(setup: Comparison, n: int, seed: int) -> NDArray[np.float64]:
+    """``n`` oracle demonstrations (n, T, len(columns)) resampled on ``setup.time``."""
     rng = np.random.default_rng([seed, 11])
+    bundle, rl_settings = setup.bundle, setup.rl
+    teacher: Any = bundle.teacher(setup.database)
+    if rl_settings.episodic_teacher is not None:
+        teacher = rl_settings.episodic_teacher(teacher, bundle.task)
+    offset, salt = rl_settings.demonstration_stream
     out = []
-    for context in task.demonstration_contexts(n, seed):
-        demonstration = task.oracle.demonstrate(context, rng)
-        out.append(demonstration.trajectory.select(task.columns).resample(task.time).values)
+    for context in bundle.draw_contexts(n, seed + offset, salt, setup.database):
+        demonstration = teacher.demonstrate(context, rng)
+        out.append(demonstration.trajectory.select(setup.columns).resample(setup.time).values)
     return np.array(out)
 
 
-def episodic_basis(task: ComparisonTask) -> NDArray[np.float64]:
+def episodic_basis(setup: Comparison) -> NDArray[np.float64]:
     """The episodic action's basis: the task's learner's RBFs, shape (T, n_basis)."""
-    if task.basis == "chapter5":
-        return rbf_basis(task.time.size, task.n_basis)
-    if task.basis == "evenly_spread":
-        return evenly_spread_rbf_basis(task.time.size, task.n_basis)
-    raise ValueError(f"basis must be 'chapter5' or 'evenly_spread', found {task.basis!r}")
+    size, n_basis = setup.time.size, setup.rl.n_basis
+    if setup.rl.basis == "chapter5":
+        return rbf_basis(size, n_basis)
+    return evenly_spread_rbf_basis(size, n_basis)
 
 
-def episodic_env(task: ComparisonTask, n_demonstrations: int, seed: int) -> Any:
-    """The task's :class:`~lfd_agents.learners.rl.EpisodicEnv`, scaled from oracle demonstrations."""
+def episodic_env(setup: Comparison, n_demonstrations: int, seed: int) -> Any:
+    """The task's :class:`~lfd_agents.learners.rl.EpisodicEnv`, scaled from demonstrations."""
+    low, high = setup.movement_bounds()
     return EpisodicEnv.from_demonstrations(
-        gym.make(task.env_id),
-        demonstrations(task, n_demonstrations, seed),
-        task.columns,
-        task.time,
-        basis=episodic_basis(task),
-        movement_low=task.movement_low,
-        movement_high=task.movement_high,
+        setup.bundle.make_env(),
+        demonstrations(setup, n_demonstrations, seed),
+        setup.columns,
+        setup.time,
+        basis=episodic_basis(setup),
+        movement_low=low,
+        movement_high=high,
     )
 
 
@@ -300,7 +230,7 @@ def _model_settings(method: str, quick: bool) -> dict[str, Any]:
 
 
 def run_rl(
-    task: ComparisonTask,
+    setup: Comparison,
     method: str,
     seed: int,
     *,
@@ -330,9 +260,10 @@ def run_rl(
     if budget < 1 or eval_every < 1:
         raise ValueError(f"budget and eval_every must be >= 1, found {budget}, {eval_every}")
     algorithm = method.split("-")[0]
-    eval_env = gym.make(task.env_id)
+    env_id = setup.bundle.env_id
+    eval_env = gym.make(env_id)
     if method == "PPO-episodic":
-        episodic = episodic_env(task, n_demonstrations, seed)
+        episodic = episodic_env(setup, n_demonstrations, seed)
         train_env: Any = DummyVecEnv([lambda: episodic])
         train_env.seed(seed)
         n_demos = n_demonstrations
@@ -341,9 +272,9 @@ def run_rl(
         def movement_at(model: Any) -> Callable[[NDArray[np.float64]], Any]:
             return episodic.movement_at(model)
     else:
-        train_env = rl.make_vec_env(task.env_id, n_envs, subprocess=n_envs > 1, seed=seed)
+        train_env = rl.make_vec_env(env_id, n_envs, subprocess=n_envs > 1, seed=seed)
         n_demos = 0
-        spec = gym.spec(task.env_id)
+        spec = gym.spec(env_id)
         max_steps = int(spec.max_episode_steps or 1000)
 
         def movement_at(model: Any) -> Callable[[NDArray[np.float64]], Any]:
@@ -364,11 +295,11 @@ def run_rl(
     else:
         model = rl.make_model(algorithm, train_env, seed=seed, **_model_settings(method, quick))
         history = History(
-            test_contexts=task.test_contexts,
+            test_contexts=setup.test_contexts,
             metadata={
                 "method": method,
-                "task": task.name,
-                "env": task.env_id,
+                "task": setup.bundle.name,
+                "env": env_id,
                 "seed": seed,
                 "budget_rollouts": budget,
                 "eval_every": eval_every,
@@ -379,7 +310,9 @@ def run_rl(
     start = time.perf_counter()
 
     def evaluate(rollouts: int) -> None:
-        costs = evaluate_movements(eval_env, movement_at(model), task.test_contexts, seed=EVAL_SEED)
+        costs = evaluate_movements(
+            eval_env, movement_at(model), setup.test_contexts, seed=EVAL_SEED
+        )
         history.add_evaluation(n_demos, rollouts, costs)
         if folder is not None:
             assert model_path is not None and history_path is not None
@@ -466,9 +399,9 @@ def rollouts_to_match(histories: Sequence[History], target: float) -> int | None
 
 __all__ = [
     "RL_METHODS",
-    "TASKS",
-    "ComparisonTask",
-    "comparison_task",
+    "Comparison",
+    "comparison",
+    "comparison_tasks",
     "demonstrations",
     "episodic_basis",
     "episodic_env",

@@ -1,4 +1,4 @@
-"""The experiments of thesis chapter 5 on ``lfd/PandaThrowing-v1`` (the catalogue runs them).
+"""Chapter 5's experiments on ``lfd/PandaThrowing-v1`` as library functions (the study runs them).
 
 Every run starts from demonstrations drawn at random from the throwing database
 (:func:`initial_goals`: the same for every method of a seed), answers demonstration
@@ -8,12 +8,16 @@ and executes the agents' own movements in the simulator, all through
 of the distance between the resting can and the goal, for the MAP movement at that goal.
 
 * :func:`run_agent`: one run (an agent kind, its strategies, a seed); the figures'
-  (label, seed) runs are listed in :mod:`lfd_agents.experiments.catalogue`.
+  (label, seed) runs are listed in :mod:`lfd_agents.experiments.throwing.study`.
 * :func:`goal_selection` (Fig. 5.3): the goals active imitation requests first.
 * :func:`arbitration_results` (Figs. 5.7, 5.8): the arbitration's shares of modalities
   and the imitation baselines at the arbitration's numbers of demonstrations.
-* :func:`summarise`, :func:`compare`, :func:`claims`: medians, quartiles and the
-  one-sided Mann-Whitney tests of the thesis's claims on per-seed costs.
+* :func:`summarise`, :func:`claims`: medians, quartiles and the one-sided Mann-Whitney
+  tests of the thesis's claims on per-seed costs
+  (:func:`lfd_agents.experiments.statistics.compare`).
+
+The task is the registered bundle ``"throwing"`` (:data:`TASK`); its learners are built
+by :func:`lfd_agents.experiments.learners.skill_agent`.
 """
 
 from __future__ import annotations
@@ -26,49 +30,22 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from lfd_agents.core.protocol import Result
-from lfd_agents.core.runner import evaluate, run
+from lfd_agents.core.protocol import Agent, Query
+from lfd_agents.core.runner import RunCallback, evaluate, run
+from lfd_agents.experiments.learners import INITIAL_STREAMS, skill_agent
 from lfd_agents.experiments.statistics import compare
-from lfd_agents.learners.arbitration import (
-    ActiveImitationAgent,
-    ArbitrationAgent,
-    IntrinsicallyMotivatedAgent,
-    SkillAgent,
-)
-from lfd_envs.domains.throwing import (
-    GOAL_HIGH,
-    GOAL_LOW,
-    TRAJECTORY_COLUMNS,
-    ThrowingDatabase,
-    ThrowingTask,
-    evaluation_goals,
-)
+from lfd_agents.learners.arbitration import SkillAgent
+from lfd_envs.domains.throwing import ThrowingDatabase, evaluation_goals
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.physics import simulation_platform
 from lfd_envs.records import Trajectory
+from lfd_envs.registration import task_bundle
 
+#: Requests (iterations) after which the task cost is measured.
 EVAL_AT = (0, 5, 10, 15, 20)
-ENV_ID = "lfd/PandaThrowing-v1"
-
-
-def throwing_agent_kwargs() -> dict[str, Any]:
-    """The :class:`SkillAgent` settings of the thesis on ``lfd/PandaThrowing-v1``.
-
-    The goal space G, the 10 trajectory columns (7 joints, then the can), the task's
-    movement time (639 samples at 240 Hz) and the joint limits the movements are clipped to.
-    """
-    spec = ThrowingTask().movement_spec
-    assert spec.time is not None and spec.low is not None and spec.high is not None
-    return {
-        "goal_low": GOAL_LOW,
-        "goal_high": GOAL_HIGH,
-        "columns": TRAJECTORY_COLUMNS,
-        "n_robot_dims": len(spec.columns),
-        "time": np.array(spec.time),
-        "robot_low": np.array(spec.low),
-        "robot_high": np.array(spec.high),
-    }
+#: The task (a registered bundle).
+TASK = "throwing"
 
 
 def policy_task_cost(
@@ -92,20 +69,12 @@ def policy_task_cost(
 
 def initial_goals(database: ThrowingDatabase, n: int, seed: int) -> NDArray[np.float64]:
     """``n`` database goals drawn without replacement by the seed (shared by all methods)."""
-    rng = np.random.default_rng([seed, 5])
-    return database.goals[rng.choice(len(database), size=n, replace=False)]
+    return task_bundle(TASK).draw_contexts(n, seed, INITIAL_STREAMS["active-imitation"], database)
 
 
 def make_agent(kind: str, seed: int, **kwargs: Any) -> SkillAgent:
     """``kind`` in {"imitation", "intrinsic", "arbitration"} with the throwing settings."""
-    classes = {
-        "imitation": ActiveImitationAgent,
-        "intrinsic": IntrinsicallyMotivatedAgent,
-        "arbitration": ArbitrationAgent,
-    }
-    if kind not in classes:
-        raise ValueError(f"kind must be one of {sorted(classes)}, found {kind!r}")
-    return classes[kind](**throwing_agent_kwargs(), random_state=seed, **kwargs)
+    return skill_agent(task_bundle(TASK), kind, seed, **kwargs)
 
 
 def run_agent(
@@ -139,7 +108,7 @@ def run_agent(
     if bad:
         raise ValueError(f"eval_at has {bad}, outside [0, budget = {budget}]")
     start = time.perf_counter()
-    env = gym.make(ENV_ID)
+    env = task_bundle(TASK).make_env()
     agent = make_agent(kind, seed, **agent_kwargs)
     history = run(
         agent,
@@ -177,6 +146,32 @@ def run_agent(
     }
 
 
+class _GoalFrames(RunCallback):
+    """Records, at every request, the goal marginal of the model that chose it (Fig. 5.3)."""
+
+    def __init__(self) -> None:
+        self.frames: list[dict[str, Any]] = []
+
+    def on_query(self, agent: Agent, query: Query) -> None:
+        assert isinstance(agent, SkillAgent)
+        marginal = agent.model_.goal_marginal()
+        finals = np.column_stack(
+            [
+                [r.trajectory["can_x"][-1] for r in agent.results_],
+                [r.trajectory["can_y"][-1] for r in agent.results_],
+            ]
+        )
+        self.frames.append(
+            {
+                "demonstrated": finals,
+                "next": np.asarray(query.context),
+                "means": marginal.means,
+                "scales": marginal.scales,
+                "weights": marginal.weights,
+            }
+        )
+
+
 def goal_selection(
     database: ThrowingDatabase, *, n_requests: int = 6, n_evaluations: int = 100, seed: int = 0
 ) -> list[dict[str, Any]]:
@@ -186,32 +181,19 @@ def goal_selection(
     by the database (no evaluation). Per request: the demonstrated final can positions,
     the next goal and the goal marginal's components (means, 2 x 2 scales, weights).
     """
-    oracle, rng = DatabaseOracle(database), np.random.default_rng(seed)
-    agent = make_agent("imitation", seed, n_evaluations=n_evaluations)
-    first = initial_goals(database, 2, seed)
-    agent.add_results([Result(None, oracle.demonstrate(g, rng)) for g in first])
-    frames = []
-    for _ in range(n_requests):
-        query = agent.ask()
-        marginal = agent.model_.goal_marginal()
-        finals = np.column_stack(
-            [
-                [r.trajectory["can_x"][-1] for r in agent.results_],
-                [r.trajectory["can_y"][-1] for r in agent.results_],
-            ]
-        )
-        frames.append(
-            {
-                "demonstrated": finals,
-                "next": np.asarray(query.context),
-                "means": marginal.means,
-                "scales": marginal.scales,
-                "weights": marginal.weights,
-            }
-        )
-        assert query.context is not None
-        agent.tell(Result(query, oracle.demonstrate(query.context, rng)))
-    return frames
+    frames = _GoalFrames()
+    env = task_bundle(TASK).make_env()
+    run(
+        make_agent("imitation", seed, n_evaluations=n_evaluations),
+        env,
+        DatabaseOracle(database),
+        n_requests,
+        initial=initial_goals(database, 2, seed),
+        seed=seed,
+        callback=frames,
+    )
+    env.close()
+    return frames.frames
 
 
 def arbitration_results(

@@ -1,6 +1,6 @@
 """Counts of the fuzz suite per area: bad inputs tried, clear errors, documented accepts, other.
 
-    python scripts/fuzz_report.py [--examples 40] [--out lfd-output]
+    python -m tests.fuzz.report [--examples 40] [--out lfd-output]
 
 Draws the same cases as ``tests/fuzz`` (Hypothesis, fixed seed; ``--examples`` per
 area: 40 is the default test run, 400 the ``slow`` one) and writes
@@ -10,21 +10,21 @@ and every ``other`` outcome.
 
 from __future__ import annotations
 
+import argparse
 import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests package
-
-from _common import output_dir, script_parser, write_json  # noqa: E402
-
-from lfd_agents.core.plotting import markdown_table, write_markdown  # noqa: E402
-from tests.fuzz.cases import AREAS, counts, others, run_area  # noqa: E402
+from lfd_agents.core.plotting import markdown_table, write_markdown
+from lfd_envs.storage import write_json
+from tests.fuzz.cases import AREAS, counts, others, run_area
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = script_parser(__doc__, out="lfd-output", quick=None, jobs=None, seed=None)
+    """Run the fuzz cases of every area and write their counts (see the module docstring)."""
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--out", default="lfd-output", help="output folder")
     parser.add_argument("--examples", type=int, default=40, help="cases per area")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")  # MuJoCo's own warnings of the unstable cases
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     }
     rows = [[area, *row.values()] for area, row in table.items()] + [["total", *total.values()]]
     text = markdown_table(["area", "tried", "clear error", "documented accept", "other"], rows)
-    folder = output_dir(Path(args.out) / "fuzz")
+    folder = Path(args.out) / "fuzz"
     summary = {
         "examples_per_area": args.examples,
         "areas": table,
@@ -56,4 +56,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -3,8 +3,10 @@
     lfd demo                       the main job on a default task (about a minute)
     lfd list                       experiments and environment ids
     lfd run <experiment> [--quick] [--seeds N] [--jobs N] [--backend joblib|ray]
-                         [--address auto|HOST:PORT] [--out DIR] [--resume] [--publish]
+                         [--address auto|HOST:PORT] [--out DIR] [--resume]
+                         [--reuse-other-code] [--publish]
     lfd plot <record>              redraw an experiment folder, or plot a History file
+    lfd report [--results DIR]     tables and claims of the learning-curve experiments
     lfd bench [--quick]            environment speed (against panda-gym when installed)
     lfd export-minari --task ID    oracle demonstrations as a Minari dataset
 
@@ -28,14 +30,15 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 
-import lfd_envs  # noqa: E402
+from lfd_agents.cli.report import report  # noqa: E402
 from lfd_agents.core.history import History  # noqa: E402
 from lfd_agents.core.plotting import plot_histories, save_figure  # noqa: E402
 from lfd_agents.core.sweep import load_runs, run_experiment  # noqa: E402
-from lfd_agents.experiments.catalogue import EXPERIMENTS, build  # noqa: E402
 from lfd_agents.experiments.demo import demo  # noqa: E402
+from lfd_agents.experiments.registry import build, experiments  # noqa: E402
 from lfd_envs.benchmark import main as benchmark  # noqa: E402
 from lfd_envs.minari_export import export_minari  # noqa: E402
+from lfd_envs.registration import task_bundles  # noqa: E402
 
 DEFAULT_OUT = "lfd-output"
 PUBLISHED = Path("docs") / "results"
@@ -59,15 +62,17 @@ def _demo(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _list(args: argparse.Namespace) -> dict[str, Any]:
+    known = experiments()
     print("experiments (lfd run <name> [--quick]):")
-    for info in EXPERIMENTS.values():
+    for info in known.values():
         seeds = f"{info.seeds} seeds" if info.seeds else "one run"
         print(f"  {info.name:18s} ch. {info.chapter:3s} {info.description} [{seeds}]")
-    ids = list(lfd_envs.registered_ids())
-    print("environments (gym.make(id)):")
-    for env_id in ids:
-        print(f"  {env_id}")
-    return {"experiments": list(EXPERIMENTS), "environments": ids}
+    bundles = task_bundles()
+    print("tasks and environments (gym.make(id)):")
+    for name, bundle in bundles.items():
+        print(f"  {bundle.env_id:24s} {name:10s} {bundle.description}")
+    ids = [bundle.env_id for bundle in bundles.values()]
+    return {"experiments": list(known), "environments": ids, "tasks": list(bundles)}
 
 
 def _run(args: argparse.Namespace) -> dict[str, Any]:
@@ -84,6 +89,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         n_jobs=args.jobs,
         address=args.address,
         resume=args.resume,
+        reuse_other_code=args.reuse_other_code,
         progress=not args.no_progress,
         publish=publish,
     )
@@ -121,6 +127,13 @@ def _plot(args: argparse.Namespace) -> dict[str, Any]:
     for path in paths:
         print(f"wrote {path}")
     return {"paths": [str(p) for p in paths]}
+
+
+def _report(args: argparse.Namespace) -> dict[str, Any]:
+    result = report(args.results, args.out)
+    print(result["text"])
+    print(f"wrote {result['path']}")
+    return result
 
 
 def _export(args: argparse.Namespace) -> dict[str, Any]:
@@ -190,6 +203,12 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default=DEFAULT_OUT, help="output folder")
     run.add_argument("--resume", action="store_true", help="reuse the finished runs in --out")
     run.add_argument(
+        "--reuse-other-code",
+        action="store_true",
+        help="with --resume: reuse finished runs made by other code (a change known not to "
+        "alter results); they are refused by default, naming the files that differ",
+    )
+    run.add_argument(
         "--publish", action="store_true", help=f"copy the summary and figures to {PUBLISHED}/<name>"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -198,6 +217,17 @@ def parser() -> argparse.ArgumentParser:
     plot = commands.add_parser("plot", help="redraw an experiment folder or plot a History")
     plot.add_argument("record", help="an experiment folder (<out>/<name>) or a History file")
     plot.set_defaults(handler=_plot)
+
+    reporting = commands.add_parser(
+        "report",
+        help="tables and claims of the learning-curve experiments",
+        formatter_class=defaults,
+    )
+    reporting.add_argument(
+        "--results", default=DEFAULT_OUT, help="folder of the experiments (or docs/results)"
+    )
+    reporting.add_argument("--out", default=DEFAULT_OUT, help="writes <out>/results_report.md")
+    reporting.set_defaults(handler=_report)
 
     # Parsed by lfd_envs.benchmark itself (see main); listed here for the help.
     commands.add_parser("bench", help="environment speed (`lfd bench --help`)", add_help=False)

@@ -1,4 +1,4 @@
-"""The experiments of thesis chapter 3 as library functions (the catalogue runs them).
+"""The methods of thesis chapter 3's experiments as library functions (the study runs them).
 
 * :func:`table_3_1`: 8-shape heat-map KL divergences of FMP and ProMP-VM-Mult.
 * :func:`toy_point_to_point`: Fig. 3.3, symmetrised FMP against an RBF ProMP mixture.
@@ -32,8 +32,9 @@ from lfd_agents.primitives.fmp import FourierMP
 from lfd_agents.primitives.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
 from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
 from lfd_envs.domains.wiping.oracle import RhythmicOracle
-from lfd_envs.domains.wiping.task import CONTACT_HEIGHT
+from lfd_envs.domains.wiping.bundle import wiping_starts
 from lfd_envs.environment import unwrap
+from lfd_envs.oracle import FixedDurationOracle
 from lfd_envs.signals import cut_periods
 
 # --------------------------------------------------------------------- Table 3.1
@@ -260,23 +261,6 @@ def generation_spread(
 # ------------------------------------------------------------------- robot
 
 
-def wiping_starts() -> NDArray[np.float64]:
-    """Five start positions for the robot experiment.
-
-    Two over the demonstrated area, three outside it (beyond the board's edges or high
-    above it).
-    """
-    return np.array(
-        [
-            [0.50, 0.00, CONTACT_HEIGHT + 0.06],
-            [0.45, 0.10, CONTACT_HEIGHT + 0.10],
-            [0.64, -0.21, CONTACT_HEIGHT + 0.20],
-            [0.36, 0.21, CONTACT_HEIGHT + 0.25],
-            [0.62, 0.20, CONTACT_HEIGHT + 0.08],
-        ]
-    )
-
-
 def wiping_on_robot(
     *,
     seed: int = 0,
@@ -311,15 +295,3 @@ def wiping_on_robot(
         "demonstration_ink_erased": 1.0 - demonstration.task_cost,
         "n_windows": int(agent.windows_.shape[0]),
     }
-
-
-class FixedDurationOracle:
-    """A :class:`RhythmicOracle` whose wiping demonstrations last ``duration`` seconds."""
-
-    def __init__(self, oracle: Any, duration: float) -> None:
-        self.oracle = oracle
-        self.duration = duration
-
-    def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Any:
-        """A wiping demonstration of ``duration`` seconds from ``context``."""
-        return self.oracle.demonstrate(context, rng, kind="wiping", duration=self.duration)

@@ -1,0 +1,85 @@
+"""``lfd report``: the tables of the learning-curve experiments, from their summaries.
+
+For every registered experiment whose summary lies under ``--results`` (``lfd run
+<name>``'s output, or the published ``docs/results``) and holds learning curves (chapter
+4's ``pouring-*`` and ``liquid-*``, chapter 5's ``fig-5.4`` ... ``fig-5.8``): per method the
+median over seeds of the test-set mean cost at 0, 5, 10, 15 and 20 requests (chapter 5
+adds the 10 x 10 grid after the last one), then every claim with its one-sided
+Mann-Whitney and paired Wilcoxon p-values. The report goes to ``<out>/results_report.md``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from lfd_agents.core.plotting import markdown_table, write_markdown
+from lfd_agents.experiments.registry import ExperimentInfo, experiments
+
+#: Evaluation points (requests) of the tables' columns.
+COLUMNS = (0, 5, 10, 15, 20)
+
+
+def has_curves(summary: dict[str, Any]) -> bool:
+    """Whether a summary holds per-method learning curves (``summary[label]["eval_at"]``)."""
+    entries = summary.get("summary")
+    return isinstance(entries, dict) and all(
+        isinstance(e, dict) and "eval_at" in e for e in entries.values()
+    )
+
+
+def tables(summary: dict[str, Any]) -> str:
+    """The cost and claim tables of one experiment's summary."""
+    rows = []
+    fine_grid = any("fine_grid_median" in e for e in summary["summary"].values())  # ch. 5
+    for label, entry in summary["summary"].items():
+        medians = entry["median"] if "median" in entry else entry["median_cost"]  # ch. 5, 4
+        costs = dict(zip(entry["eval_at"], medians, strict=True))
+        cells = [f"{costs[k]:.3f}" if k in costs else "" for k in COLUMNS]
+        row = [label, len(entry.get("seeds", [])), *cells]
+        if fine_grid:
+            fine = entry.get("fine_grid_median")
+            row.append("" if fine is None else f"{fine:.3f}")
+        rows.append(row)
+    header = ["method", "seeds", *(f"@{k}" for k in COLUMNS)]
+    text = markdown_table(header + (["10 x 10 @last"] if fine_grid else []), rows)
+    claims = [
+        [c["claim"], f"{c['median_a']:.3f}", f"{c['median_b']:.3f}", f"{c['p_value']:.2g}",
+         f"{c['p_wilcoxon']:.2g}", "yes" if c["significant"] else "no"]
+        for c in summary.get("claims", [])
+    ]  # fmt: skip
+    if claims:
+        header = ["claim", "median a", "median b", "p Mann-Whitney", "p Wilcoxon", "holds (MW)"]
+        text += "\n" + markdown_table(header, claims)
+    return text
+
+
+def _title(info: ExperimentInfo, summary: dict[str, Any]) -> str:
+    unit = summary.get("unit", "m" if info.chapter == "5" else "")
+    where = summary.get("env_id", "")
+    parts = [info.figure or info.name, where, f"costs in {unit}" if unit else ""]
+    return ", ".join(p for p in parts if p)
+
+
+def report(results: str | Path, out: str | Path) -> dict[str, Any]:
+    """Write ``<out>/results_report.md`` from the summaries under ``results``.
+
+    Returns
+    -------
+    dict
+        ``text`` (the markdown), ``figures`` (experiment -> summary path), ``path``.
+    """
+    parts, found = [], {}
+    for name, info in experiments().items():
+        path = Path(results) / name / "summary.json"
+        if not path.exists():
+            continue
+        summary = json.loads(path.read_text())
+        if not has_curves(summary):
+            continue
+        found[name] = str(path)
+        parts.append(f"### {_title(info, summary)}: `{name}`\n\n" + tables(summary))
+    text = "\n".join(parts)
+    target = write_markdown(Path(out) / "results_report.md", text, quick=False)
+    return {"text": text, "figures": found, "path": str(target)}

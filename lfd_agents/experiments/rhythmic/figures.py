@@ -1,0 +1,172 @@
+"""The figures (and markdown tables) of chapter 3's experiments, from their run records.
+
+Every function has the signature of :attr:`lfd_agents.core.sweep.Experiment.plot`:
+``plot(runs, summary, folder, quick) -> list of paths``, reads the runs as the runner
+stored them (JSON: lists, not arrays) and saves through
+:func:`lfd_agents.core.plotting.save_figure`, which marks quick figures as such.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from lfd_agents.core.plotting import (  # noqa: E402
+    markdown_table,
+    save_figure,
+    write_markdown,
+)
+
+Runs = list[dict[str, Any]]
+
+
+def table_3_1(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
+    """Fig. 3.9's heat-maps of the first seed and Table 3.1 as markdown."""
+    heatmaps = next(r["result"]["heatmaps"] for r in runs if "heatmaps" in r["result"])
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4))
+    panels = [("demonstrations", "Demonstrations"), ("mult", "ProMP-VM-Mult"), ("fmp", "FMP")]
+    for ax, (name, title) in zip(axes, panels, strict=True):
+        ax.imshow(np.asarray(heatmaps[name]).T, origin="lower", cmap="magma")
+        ax.set_title(title)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    mean, std = summary["mean"], summary["std"]
+    rows = [
+        [
+            f"{kind.title()} KL",
+            f"{mean[f'mult_{kind}']:.3f} +- {std[f'mult_{kind}']:.3f}",
+            f"{mean[f'fmp_{kind}']:.3f} +- {std[f'fmp_{kind}']:.3f}",
+        ]
+        for kind in ("forward", "reverse")
+    ]
+    ratios = summary["ratios"]
+    text = (
+        f"# Table 3.1 (8-shape), {len(summary['per_seed'])} seeds, "
+        f"{summary['n_samples']} samples per model\n\n"
+        + markdown_table(["", "ProMP-VM-Mult", "FMP"], rows)
+        + f"\nRatios FMP / ProMP-VM-Mult: forward {ratios['forward']:.2f}, reverse "
+        f"{ratios['reverse']:.2f} (thesis: 0.11/0.20 = 0.55, 0.28/0.53 = 0.53).\n"
+        f"Grid: {summary['grid']}.\n"
+    )
+    return [
+        save_figure(fig, folder / "fig_3_9_heatmaps.png", quick=quick),
+        write_markdown(folder / "table_3_1.md", text, quick=quick),
+    ]
+
+
+def fig_3_3(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
+    """Fig. 3.3's panels (a), (c), (d), (f) and the KL table."""
+    result = runs[0]["result"]
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.2), sharey=True)
+    panels = [
+        ("demonstrations", "(a) demonstrations"),
+        ("rbf_reconstruction", "(c) RBF reconstruction"),
+        ("rbf_promp_samples", "(d) RBF ProMP samples"),
+        ("fmp_samples", "(f) FMP samples"),
+    ]
+    for ax, (key, title) in zip(axes, panels, strict=True):
+        ax.plot(np.asarray(result[key])[:, :, 0].T, lw=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("t")
+    rows = [
+        ["Forward KL", summary["rbf_promp"]["forward_kl"], summary["fmp"]["forward_kl"]],
+        ["Reverse KL", summary["rbf_promp"]["reverse_kl"], summary["fmp"]["reverse_kl"]],
+    ]
+    text = (
+        "# Fig. 3.3 toy (20 non-aligned point-to-point demonstrations)\n\n"
+        + markdown_table(
+            ["", "ProMP, 20 RBFs, 5 Gaussians", "FMP (symmetrised), 5 Gaussians"], rows
+        )
+        + f"\nRBF reconstruction RMSE of the demonstrations: "
+        f"{summary['rbf_reconstruction_rmse']:.4f}.\n"
+    )
+    return [
+        save_figure(fig, folder / "fig_3_3.png", quick=quick),
+        write_markdown(folder / "fig_3_3.md", text, quick=quick),
+    ]
+
+
+def limit_cycles(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
+    """Figs. 3.5-3.7 and 3.10 (generations from the starts), Fig. 3.11 and the tables."""
+    out = []
+    text = (
+        "# Limit cycles (Figs. 3.5-3.7, 3.10)\n\n"
+        "Mean distance (m) of the last period to the demonstrations.\n\n"
+    )
+    names = {"polishing": "fig_3_5_3_7_polishing.png", "eight": "fig_3_10_eight.png"}
+    for result in (r["result"] for r in runs):
+        kind = result["kind"]
+        if kind == "wiping":
+            fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+            for mode, style in (("mean", "-"), ("sample", "--")):
+                trajectory = np.asarray(result[f"{mode}_trajectory"])
+                for k, ax in enumerate(axes):
+                    ax.plot(trajectory[:, k], style, lw=0.9, label=mode)
+                    ax.set_ylabel("xyz"[k] + " (m)")
+            axes[0].legend()
+            axes[-1].set_xlabel("sample (20 Hz)")
+            out.append(save_figure(fig, folder / "fig_3_11_generation.png", quick=quick))
+            continue
+        models = list(result["trajectories"])
+        fig = plt.figure(figsize=(4.2 * len(models), 4))
+        demo = np.asarray(result["demonstration"])
+        for n, model in enumerate(models, start=1):
+            ax = fig.add_subplot(1, len(models), n, projection="3d")
+            ax.plot(*demo.T, color="0.8", lw=0.4)
+            for label, trajectory in result["trajectories"][model].items():
+                trajectory = np.asarray(trajectory)
+                ax.plot(*trajectory.T, lw=1.0, label=label)
+                ax.scatter(*trajectory[0], s=12)
+            ax.set_title(f"{kind}: {model}", fontsize=9)
+        fig.axes[0].legend(fontsize=6, loc="upper left")
+        out.append(save_figure(fig, folder / names[kind], quick=quick))
+        labels = list(result["start_distance"])
+        rows = [["start's distance", *[result["start_distance"][s] for s in labels]]]
+        rows += [[m, *[d[s] for s in labels]] for m, d in result["distances"].items()]
+        text += f"## {kind}\n\n" + markdown_table(["", *labels], rows) + "\n"
+    spread = summary["fig_3_11"]
+    text += "## Fig. 3.11: 400-step wiping generations (m)\n\n" + markdown_table(
+        ["mode", "cycle-to-cycle spread", "spread across 5 runs"],
+        [
+            [m, spread[m]["cycle_to_cycle_spread"], spread[m]["across_runs_spread"]]
+            for m in ("mean", "sample")
+        ],
+    )
+    out.append(write_markdown(folder / "limit_cycles.md", text, quick=quick))
+    return out
+
+
+def wiping_robot(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
+    """The ink each start erased, per mode (table) and as bars."""
+    modes = {mode: summary[mode] for mode in ("mean", "sample") if mode in summary}
+    rows = [
+        [mode, str([round(v, 3) for v in start]), erased]
+        for mode, result in modes.items()
+        for start, erased in zip(result["starts"], result["ink_erased"], strict=True)
+    ]
+    text = (
+        "# FMP wiping on lfd/PandaWiping-v0 (20 s per start)\n\n"
+        + markdown_table(["mode", "start (m)", "ink erased"], rows)
+        + f"\nThe oracle's demonstration erased {summary['mean']['demonstration_ink_erased']:.3f} "
+        f"of its ink; {summary['mean']['n_windows']} windows.\n"
+    )
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    width = 0.4
+    for k, (mode, result) in enumerate(modes.items()):
+        starts = np.arange(len(result["ink_erased"]))
+        ax.bar(starts + (k - 0.5) * width, result["ink_erased"], width, label=mode)
+    ax.set_xlabel("start position")
+    ax.set_ylabel("share of the ink erased in 20 s")
+    ax.set_ylim(0, 1.05)
+    ax.legend()
+    return [
+        save_figure(fig, folder / "wiping_robot.png", quick=quick),
+        write_markdown(folder / "wiping_robot.md", text, quick=quick),
+    ]

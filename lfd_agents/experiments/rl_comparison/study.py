@@ -1,0 +1,189 @@
+"""The RL comparison's experiments: ``rl-<task>`` for every task with RL settings.
+
+Each experiment runs the task's learners from demonstration and the RL methods of
+:data:`~lfd_agents.experiments.rl_comparison.methods.RL_METHODS` over the seeds, and
+summarises how many rollouts each RL method needs to match the best learner with
+``n_demonstrations`` demonstrations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from lfd_agents.core.history import History
+from lfd_agents.core.sweep import Experiment, RunSpec, run_function
+from lfd_agents.experiments import learners
+from lfd_agents.experiments.databases import DatabaseRef, ensure_database, maybe_load
+from lfd_agents.experiments.registry import ExperimentInfo, per_task
+from lfd_agents.experiments.rl_comparison import figures
+from lfd_agents.experiments.rl_comparison import methods as rc
+from lfd_envs.bundle import TaskBundle
+from lfd_envs.registration import task_bundle
+
+
+def _comparison(
+    task: str, database: DatabaseRef | None, quick: bool, n_test: int | None
+) -> rc.Comparison:
+    return rc.comparison(
+        task_bundle(task), database=maybe_load(database), quick=quick, n_test=n_test
+    )
+
+
+@run_function("rl-comparison.learner")
+def rl_learner_run(
+    *,
+    task: str,
+    label: str,
+    seed: int,
+    n_demonstrations: int,
+    database: DatabaseRef | None,
+    quick: bool,
+    n_test: int | None,
+    folder: str,
+) -> dict:
+    """A learner from demonstration of the RL comparison, its history saved in ``folder``."""
+    setup = _comparison(task, database, quick, n_test)
+    history = rc.run_learner(setup, label, seed, n_demonstrations)
+    path = Path(folder) / "histories" / f"{label}_seed{seed}"
+    history.save(path)
+    return {
+        "history": str(path),
+        **history.evaluation_summary(),
+        "cost": float(history.mean_eval_costs[-1]),
+    }
+
+
+@run_function("rl-comparison.rl")
+def rl_method_run(
+    *,
+    task: str,
+    method: str,
+    seed: int,
+    budget: int,
+    eval_every: int,
+    n_demonstrations: int,
+    n_envs: int,
+    database: DatabaseRef | None,
+    quick: bool,
+    n_test: int | None,
+    folder: str,
+) -> dict:
+    """An RL baseline of the comparison; continues from its checkpoint in ``folder``."""
+    setup = _comparison(task, database, quick, n_test)
+    history = rc.run_rl(
+        setup,
+        method,
+        seed,
+        budget=budget,
+        eval_every=eval_every,
+        n_demonstrations=n_demonstrations,
+        n_envs=n_envs,
+        quick=quick,
+        checkpoint=Path(folder) / "checkpoints" / f"{method}_seed{seed}",
+        resume=True,
+    )
+    path = Path(folder) / "histories" / f"{method}_seed{seed}"
+    history.save(path)
+    return {
+        "history": str(path),
+        **history.evaluation_summary(),
+        "cost": float(history.mean_eval_costs[-1]),
+    }
+
+
+def _builder(task: str) -> Any:
+    def builder(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+        name = f"rl-{task}"
+        bundle = task_bundle(task)
+        database = (
+            None
+            if bundle.database is None
+            else ensure_database(bundle, quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs)
+        )
+        folder = str(Path(out) / name)
+        n_demonstrations = 3 if quick else 10
+        common: dict[str, Any] = {
+            "task": task,
+            "n_demonstrations": n_demonstrations,
+            "database": database,
+            "quick": quick,
+            "n_test": None,
+            "folder": folder,
+        }
+        # One env per run (DummyVecEnv): the runner parallelises across runs, and a
+        # SubprocVecEnv cannot start its processes inside a joblib (loky) worker.
+        # Quick: two rollouts, evaluated after each. With 6 rollouts evaluated every 3,
+        # SAC alone took 81 s of the quick throwing run (a gradient step per env step);
+        # with 2 it takes 5 s.
+        rl_settings = {
+            "budget": 2 if quick else 1000,
+            "eval_every": 1 if quick else 100,
+            "n_envs": 1,
+        }
+        setup = _comparison(task, database, quick, None)
+        labels = list(setup.rl.learners)
+
+        def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
+            runs = [
+                RunSpec(label, s, rl_learner_run, {**common, "label": label, "seed": s})
+                for label in labels
+                for s in seeds
+            ]
+            runs += [
+                RunSpec(m, s, rl_method_run, {**common, **rl_settings, "method": m, "seed": s})
+                for m in rc.RL_METHODS
+                for s in seeds
+            ]
+            return runs
+
+        def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+            groups: dict[str, list[History]] = {}
+            for run in runs:
+                groups.setdefault(run["label"], []).append(History.load(run["result"]["history"]))
+            learned = {k: v for k, v in groups.items() if k in labels}
+            baselines = {k: v for k, v in groups.items() if k not in labels}
+            reference = rc.reference_cost(learned, n_demonstrations)
+            return {
+                "task": task,
+                "env_id": bundle.env_id,
+                "task_settings": learners.learner_settings(bundle, quick),
+                "n_test": len(setup.test_contexts),
+                **rl_settings,
+                "n_demonstrations": n_demonstrations,
+                "reference": reference,
+                "rollouts_to_match": {
+                    m: rc.rollouts_to_match(h, reference["cost"]) for m, h in baselines.items()
+                },
+                "curves": {
+                    label: dict(zip(("x", "mean_cost"), map(list, rc.mean_curve(h)), strict=True))
+                    for label, h in groups.items()
+                },
+                "cost_at_budget": {m: float(rc.mean_curve(h)[1][-1]) for m, h in baselines.items()},
+            }
+
+        settings = {
+            **{k: v for k, v in common.items() if k not in ("database", "folder")},
+            **rl_settings,
+            "database": None if database is None else database["digest"],
+        }
+        return Experiment(name, settings, [stage], summarise, figures.rl_comparison, quick)
+
+    return builder
+
+
+@per_task
+def rl_experiment(bundle: TaskBundle) -> ExperimentInfo | None:
+    """``rl-<task>`` for a task with RL settings (None for the others)."""
+    if bundle.rl is None:
+        return None
+    return ExperimentInfo(
+        f"rl-{bundle.name}",
+        "RL",
+        f"RL baselines vs learning from demonstration, {bundle.name}",
+        _builder(bundle.name),
+        seeds=3,
+        quick_seeds=1,
+        study=__name__,
+    )

@@ -1,0 +1,57 @@
+"""The throwing task for the experiments: ``lfd/PandaThrowing-v1``'s bundle (thesis chapter 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lfd_envs.bundle import DatabaseKind, LearnerSpec, RLSettings, TaskBundle
+from lfd_envs.database import DemonstrationDatabase
+from lfd_envs.domains.throwing.database import make_throwing_database, throwing_goals
+from lfd_envs.domains.throwing.task import CAN_COLUMNS, ThrowingTask, evaluation_goals
+
+
+def test_contexts(
+    n_test: int | None = None, database: DemonstrationDatabase | None = None
+) -> NDArray[np.float64]:
+    """The thesis's 5 x 5 goal grid; ``n_test`` of its goals evenly spread along it."""
+    goals = evaluation_goals()
+    if n_test:
+        goals = goals[np.linspace(0, len(goals) - 1, n_test).astype(int)]
+    return goals
+
+
+def build_database(quick: bool, n_jobs: int) -> DemonstrationDatabase:
+    """The thesis's 200 placing and 260 throwing demonstrations (quick: 10 and 10)."""
+    goals = throwing_goals(10, 10) if quick else None
+    return make_throwing_database(goals, n_jobs=n_jobs)
+
+
+#: The domain's tasks (registered by ``import lfd_envs``).
+TASKS = (
+    TaskBundle(
+        name="throwing",
+        env_id="lfd/PandaThrowing-v1",
+        entry_point="lfd_envs.domains.throwing:make_throwing",
+        # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
+        max_episode_steps=1200,
+        make_task=ThrowingTask,
+        test_contexts=test_contexts,
+        cost_unit="m",
+        description="put a can down on a floor goal, or throw it (chapter 5)",
+        # v2: the final-position rule (the can at T when it rests there) and the landing
+        # and resting positions.
+        database=DatabaseKind("throwing", 2, build_database, "200 placing, 260 throwing"),
+        rl=RLSettings(
+            learners={
+                "ActiveImitation": LearnerSpec(
+                    "active-imitation", quick={"n_evaluations": 15, "entropy_grid": 3}
+                )
+            },
+            n_basis=30,
+            basis="chapter5",
+            demonstration_stream=(1000, 5),
+        ),
+        object_columns=CAN_COLUMNS,
+    ),
+)

@@ -1,0 +1,66 @@
+"""The wiping task for the experiments: ``lfd/PandaWiping-v0``'s bundle (thesis chapter 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lfd_envs.bundle import LearnerSpec, RLSettings, TaskBundle
+from lfd_envs.database import DemonstrationDatabase
+from lfd_envs.domains.wiping.task import CONTACT_HEIGHT, WipingTask
+from lfd_envs.oracle import FixedDurationOracle, Oracle
+from lfd_envs.task import Task
+
+
+def wiping_starts() -> NDArray[np.float64]:
+    """Five start positions of the tcp (m) for the robot experiment (thesis 3.5.4).
+
+    Two over the demonstrated area, three outside it (beyond the board's edges or high
+    above it).
+    """
+    return np.array(
+        [
+            [0.50, 0.00, CONTACT_HEIGHT + 0.06],
+            [0.45, 0.10, CONTACT_HEIGHT + 0.10],
+            [0.64, -0.21, CONTACT_HEIGHT + 0.20],
+            [0.36, 0.21, CONTACT_HEIGHT + 0.25],
+            [0.62, 0.20, CONTACT_HEIGHT + 0.08],
+        ]
+    )
+
+
+def test_contexts(
+    n_test: int | None = None, database: DemonstrationDatabase | None = None
+) -> NDArray[np.float64]:
+    """The first ``n_test`` of :func:`wiping_starts` (all five by default)."""
+    return wiping_starts()[:n_test]
+
+
+def _episode_teacher(oracle: Oracle, task: Task) -> FixedDurationOracle:
+    """Wiping demonstrations one episode long (the episodic action's movements)."""
+    return FixedDurationOracle(oracle, task.episode_duration)
+
+
+#: The domain's tasks (registered by ``import lfd_envs``).
+TASKS = (
+    TaskBundle(
+        name="wiping",
+        env_id="lfd/PandaWiping-v0",
+        entry_point="lfd_envs.domains.wiping:make_wiping",
+        # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
+        max_episode_steps=400,
+        make_task=WipingTask,
+        test_contexts=test_contexts,
+        cost_unit="fraction of the ink left",
+        description="wipe ink off a whiteboard (chapter 3)",
+        rl=RLSettings(
+            # The FMP learns from one long demonstration (the oracle's 2 minutes).
+            learners={"FMP": LearnerSpec("fmp", quick={"demonstration_s": 30.0})},
+            n_basis=40,
+            basis="evenly_spread",
+            demonstration_stream=(0, 9),
+            clip_movements=False,
+            episodic_teacher=_episode_teacher,
+        ),
+    ),
+)
