@@ -67,13 +67,9 @@ class PandaIndices:
             return cached
 
         def find(kind: mujoco.mjtObj, name: str) -> int:
-            index = mujoco.mj_name2id(model, kind, name)
-            if index < 0:
-                raise ValueError(
-                    f"the model has no {kind.name.removeprefix('mjOBJ_').lower()} named "
-                    f"{name!r}; build scenes with lfd_envs.robot.make_panda_spec()"
-                )
-            return int(index)
+            return element_id(
+                model, kind, name, "; build scenes with lfd_envs.robot.make_panda_spec()"
+            )
 
         joints = [find(mujoco.mjtObj.mjOBJ_JOINT, name) for name in panda.ARM_JOINTS]
         actuators = np.array(
@@ -117,6 +113,26 @@ class PandaIndices:
 
 
 _INDEX_CACHE: weakref.WeakKeyDictionary[mujoco.MjModel, PandaIndices] = weakref.WeakKeyDictionary()
+
+
+def element_id(
+    model: mujoco.MjModel, kind: mujoco.mjtObj, element: int | str, hint: str = ""
+) -> int:
+    """The id of ``model``'s element ``element`` (a name, or an id returned as is) of ``kind``.
+
+    Raises
+    ------
+    ValueError
+        If the model has no element of that kind and name (the message ends with ``hint``).
+    """
+    if not isinstance(element, str):
+        return int(element)
+    index = mujoco.mj_name2id(model, kind, element)
+    if index < 0:
+        raise ValueError(
+            f"the model has no {kind.name.removeprefix('mjOBJ_').lower()} named {element!r}{hint}"
+        )
+    return int(index)
 
 
 def simulation_platform() -> dict[str, str]:
@@ -380,17 +396,7 @@ class Physics:
         return pose
 
     def _site_id(self, site: int | str) -> int:
-        if isinstance(site, str):
-            index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site)
-            if index < 0:
-                raise ValueError(f"the model has no site named {site!r}")
-            return int(index)
-        return int(site)
+        return element_id(self.model, mujoco.mjtObj.mjOBJ_SITE, site)
 
     def _body_id(self, body: int | str) -> int:
-        if isinstance(body, str):
-            index = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
-            if index < 0:
-                raise ValueError(f"the model has no body named {body!r}")
-            return int(index)
-        return int(body)
+        return element_id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)

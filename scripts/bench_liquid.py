@@ -61,15 +61,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
     steps = (0.004,) if args.quick else (0.002, 0.004)
     repeats = 1 if args.quick else args.repeats
-    rows = {f"{dt:g}": pour_timing(dt, repeats=repeats) for dt in steps}
-    for dt, row in rows.items():
+    results = {
+        "quick": args.quick,
+        "repeats": repeats,
+        "time_steps": {f"{dt:g}": pour_timing(dt, repeats=repeats) for dt in steps},
+        "versions": {"lfd_envs": lfd_envs.__version__},
+    }
+    for dt, row in results["time_steps"].items():
         print(
             f"dt={dt} s: {row['us_per_step']:.2f} us/step, {row['episode_ms']:.1f} ms per "
             f"7-s pour; in mug {row['in_mug']:.3f}, spilled {row['spilled']:.3f}, "
             f"left {row['left']:.3f} units"
         )
-    results = {"quick": args.quick, "repeats": repeats, "time_steps": rows}
-    results["versions"] = {"lfd_envs": lfd_envs.__version__}
     write_json(Path(args.out), results)
     return results
 

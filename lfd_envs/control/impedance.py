@@ -239,9 +239,10 @@ def cartesian_impedance_torques(
         if acc_desired is None
         else check_vector(acc_desired, 3, name="acc_desired", broadcast_scalar=True)
     )
-    return impedance_torques_unchecked(
-        model, data, robot, site_id, p_d, q_d / norm, twist_d, acc_d, gains
-    )
+    # Every term fresh: the stored terms of a new ImpedanceDynamics, refreshed here.
+    dynamics = ImpedanceDynamics()
+    dynamics.refresh(model, data, robot, site_id, gains)
+    return dynamics.torques(data, robot, site_id, p_d, q_d / norm, twist_d, acc_d, gains).copy()
 
 
 _EYE7 = np.eye(7)
@@ -511,26 +512,3 @@ def impedance_actuators(model: mujoco.MjModel, data: mujoco.MjData) -> Impedance
     if law is None or law.model is not model:
         law = _ACTUATORS[data] = ImpedanceActuators(model, data)
     return law
-
-
-def impedance_torques_unchecked(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    robot: PandaIndices,
-    site: int,
-    pos_desired: NDArray[np.float64],
-    quat_desired: NDArray[np.float64],
-    twist_desired: NDArray[np.float64],
-    acc_desired: NDArray[np.float64] | None,
-    gains: ImpedanceGains,
-) -> NDArray[np.float64]:
-    """:func:`cartesian_impedance_torques` without input checks, every term fresh.
-
-    ``quat_desired`` must be a unit quaternion and ``twist_desired`` the stacked (6,)
-    linear and angular velocity.
-    """
-    dynamics = ImpedanceDynamics()
-    dynamics.refresh(model, data, robot, site, gains)
-    return dynamics.torques(
-        data, robot, site, pos_desired, quat_desired, twist_desired, acc_desired, gains
-    ).copy()

@@ -104,18 +104,15 @@ def track(
     if int(substep_stride) != substep_stride or substep_stride < 1:
         raise ValueError(f"substep_stride must be a positive integer, found {substep_stride!r}")
     settings = ControllerSettings() if settings is None else settings
+    loop = _Loop(n_steps, settings, on_substep, int(substep_stride))
     if isinstance(reference, joint.ServoSchedule) or (
         isinstance(reference, Reference) and reference.space == "joint"
     ):
-        squared_error, samples = _track_joint(
-            physics, reference, n_steps, settings, on_substep, int(substep_stride)
-        )
+        squared_error, samples = _track_joint(physics, reference, loop)
     else:
         if isinstance(reference, SetpointSchedule) and reference.space == "joint":
             raise ValueError("joint-space set-points are tracked through a ServoSchedule")
-        squared_error, samples = _track_task(
-            physics, reference, n_steps, settings, on_substep, int(substep_stride)
-        )
+        squared_error, samples = _track_task(physics, reference, loop)
     # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
     # and a non-finite state stays non-finite.
     reason = physics.unstable_reason()
@@ -128,15 +125,20 @@ def track(
     return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(samples, 1))))
 
 
+class _Loop(NamedTuple):
+    """What every tracking loop of one :func:`track` call shares."""
+
+    n_steps: int
+    settings: ControllerSettings
+    on_substep: Callable[[Physics], None] | None
+    stride: int
+
+
 def _track_joint(
-    physics: Physics,
-    reference: Reference | joint.ServoSchedule,
-    n_steps: int,
-    settings: ControllerSettings,
-    on_substep: Callable[[Physics], None] | None,
-    stride: int,
+    physics: Physics, reference: Reference | joint.ServoSchedule, loop: _Loop
 ) -> tuple[float, int]:
     """The joint servos' loop; returns the summed squared set-point error and its samples."""
+    n_steps, settings = loop.n_steps, loop.settings
     data, robot = physics.data, physics.robot
     if isinstance(reference, joint.ServoSchedule):
         schedule = reference
@@ -155,24 +157,18 @@ def _track_joint(
         data.ctrl[arm] = schedule.ctrl[k]
         if schedule.gripper is not None:
             data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
-        _steps(physics, done, count, n_steps, on_substep, stride)
+        _steps(physics, done, count, loop)
         done += count
     return squared_error, samples
 
 
-def _steps(
-    physics: Physics,
-    first: int,
-    count: int,
-    n_steps: int,
-    on_substep: Callable[[Physics], None] | None,
-    stride: int,
-) -> None:
+def _steps(physics: Physics, first: int, count: int, loop: _Loop) -> None:
     """Physics steps ``first .. first + count - 1`` of ``n_steps`` in ``mj_step(nstep)`` calls.
 
     ``on_substep`` runs after every step whose number (from 1) is a multiple of ``stride``
     and after the last of the ``n_steps``.
     """
+    n_steps, _, on_substep, stride = loop
     if count <= 0:
         return
     if on_substep is None:
@@ -188,14 +184,10 @@ def _steps(
 
 
 def _track_task(
-    physics: Physics,
-    reference: Reference | SetpointSchedule,
-    n_steps: int,
-    settings: ControllerSettings,
-    on_substep: Callable[[Physics], None] | None,
-    stride: int,
+    physics: Physics, reference: Reference | SetpointSchedule, loop: _Loop
 ) -> tuple[float, int]:
     """The impedance loop; returns the summed squared set-point error and its samples."""
+    n_steps, settings, on_substep, stride = loop
     model, data, robot = physics.model, physics.data, physics.robot
     dt = model.opt.timestep
     if isinstance(reference, SetpointSchedule):
@@ -208,9 +200,7 @@ def _track_task(
     quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
     period = settings.dynamics_period
     if robot.impedance_actuators is None:
-        return _track_task_python(
-            physics, setpoints, twists, quats, n_steps, settings, on_substep, stride
-        )
+        return _track_task_python(physics, setpoints, twists, quats, loop)
     law = impedance.impedance_actuators(model, data)
     squared_error, samples, done = 0.0, 0, 0
     while done < n_steps:
@@ -236,7 +226,7 @@ def _track_task(
         mujoco.mj_step2(model, data)
         if on_substep is not None and ((done + 1) % stride == 0 or done + 1 == n_steps):
             on_substep(physics)
-        _steps(physics, done + 1, count - 1, n_steps, on_substep, stride)
+        _steps(physics, done + 1, count - 1, loop)
         done = end
     law.hold()
     return squared_error, samples
@@ -247,12 +237,10 @@ def _track_task_python(
     setpoints: Any,
     twists: NDArray[np.float64],
     quats: NDArray[np.float64],
-    n_steps: int,
-    settings: ControllerSettings,
-    on_substep: Callable[[Physics], None] | None,
-    stride: int,
+    loop: _Loop,
 ) -> tuple[float, int]:
     """The impedance law in Python at every physics step (models with torque motors)."""
+    n_steps, settings, on_substep, stride = loop
     model, data, robot = physics.model, physics.data, physics.robot
     dynamics = impedance.ImpedanceDynamics()
     squared_error = 0.0

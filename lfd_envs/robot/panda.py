@@ -355,23 +355,10 @@ def add_panda(
         for body in [*bodies[1:], hand, *fingers]:
             body.gravcomp = 1.0
     if impedance:
-        _add_impedance_motors(spec)
+        # The joints' actuatorfrcrange clamps the sum of motor, tendon and gravity torques.
+        _add_arm_motors(spec, None)
     elif joint_gains is None:
-        for joint_name, actuator_name, limit in zip(
-            ARM_JOINTS, ARM_ACTUATORS, TORQUE_LIMITS, strict=True
-        ):
-            spec.add_actuator(
-                name=actuator_name,
-                target=joint_name,
-                trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                gaintype=mujoco.mjtGain.mjGAIN_FIXED,
-                gainprm=[1.0] + [0.0] * 9,
-                biastype=mujoco.mjtBias.mjBIAS_NONE,
-                ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                ctrlrange=[-float(limit), float(limit)],
-                forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                forcerange=[-float(limit), float(limit)],
-            )
+        _add_arm_motors(spec, TORQUE_LIMITS)
     else:
         stiffness, damping = (np.broadcast_to(np.asarray(g, float), (7,)) for g in joint_gains)
         if np.any(~(stiffness > 0)) or np.any(damping < 0):
@@ -423,20 +410,28 @@ def add_panda(
     return PandaHandles()
 
 
-def _add_impedance_motors(spec: mujoco.MjSpec) -> None:
-    """Unlimited arm motors of the impedance law's feed-forward (see :func:`add_panda`)."""
-    for joint_name, actuator_name in zip(ARM_JOINTS, ARM_ACTUATORS, strict=True):
-        # The joints' actuatorfrcrange clamps the sum of motor, tendon and gravity torques.
-        spec.add_actuator(
+def _add_arm_motors(spec: mujoco.MjSpec, limits: NDArray[np.float64] | None) -> None:
+    """Torque motors on the arm joints (see :func:`add_panda`).
+
+    Their control and force limited to ``limits`` (N m, (7,)), or unlimited (None: the
+    impedance law's feed-forward, clamped by the joints' ``actuatorfrcrange``).
+    """
+    limited = (
+        mujoco.mjtLimited.mjLIMITED_FALSE if limits is None else mujoco.mjtLimited.mjLIMITED_TRUE
+    )
+    for k, (joint_name, actuator_name) in enumerate(zip(ARM_JOINTS, ARM_ACTUATORS, strict=True)):
+        motor = spec.add_actuator(
             name=actuator_name,
             target=joint_name,
             trntype=mujoco.mjtTrn.mjTRN_JOINT,
             gaintype=mujoco.mjtGain.mjGAIN_FIXED,
             gainprm=[1.0] + [0.0] * 9,
             biastype=mujoco.mjtBias.mjBIAS_NONE,
-            ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
-            forcelimited=mujoco.mjtLimited.mjLIMITED_FALSE,
+            ctrllimited=limited,
+            forcelimited=limited,
         )
+        if limits is not None:
+            motor.ctrlrange = motor.forcerange = [-float(limits[k]), float(limits[k])]
 
 
 def _add_impedance_tendons(spec: mujoco.MjSpec) -> None:

@@ -16,12 +16,14 @@
   geometry in :mod:`~lfd_envs.domains.pouring.free_surface` (the pitcher box cut by a
   plane) and its outflow in :mod:`~lfd_envs.domains.pouring.weir` (the weir law).
 
-The factories below are the entry points of ``lfd/PandaPouring{1,2,3}D-v0`` and ``-v1``;
-their docstrings are the environments' documentation.
+The factories ``make_pouring_{1,2,3}d`` and ``make_liquid_pouring_{1,2,3}d`` below are the
+entry points of ``lfd/PandaPouring{1,2,3}D-v0`` and ``-v1``; their docstrings are the
+environments' documentation.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from lfd_envs.domains.pouring.database import (
@@ -215,23 +217,6 @@ def make_liquid_pouring(context_dims: int, *, tau: float = 0.0, **env_kwargs: An
     )
 
 
-def make_liquid_pouring_1d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_liquid_pouring(1, **kwargs)
-
-
-def make_liquid_pouring_2d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_liquid_pouring(2, **kwargs)
-
-
-def make_liquid_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_liquid_pouring(3, **kwargs)
-
-
-make_liquid_pouring_1d.__doc__ = _document(1, version=1)
-make_liquid_pouring_2d.__doc__ = _document(2, version=1)
-make_liquid_pouring_3d.__doc__ = _document(3, version=1)
-
-
 def make_pouring(
     context_dims: int, *, ball_settings: BallSettings | None = None, **env_kwargs: Any
 ) -> LfdEnv:
@@ -240,21 +225,24 @@ def make_pouring(
     return LfdEnv(task, oracle=PouringOracle, **env_kwargs)
 
 
-def make_pouring_1d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_pouring(1, **kwargs)
+def _factory(dims: int, version: int) -> Callable[..., LfdEnv]:
+    """The entry point of ``lfd/PandaPouring{dims}D-v{version}`` (documented by ``_document``)."""
+    make = make_liquid_pouring if version else make_pouring
+
+    def factory(**kwargs: Any) -> LfdEnv:
+        return make(dims, **kwargs)
+
+    factory.__name__ = factory.__qualname__ = f"make_{'liquid_' if version else ''}pouring_{dims}d"
+    factory.__doc__ = _document(dims, version)
+    return factory
 
 
-def make_pouring_2d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_pouring(2, **kwargs)
-
-
-def make_pouring_3d(**kwargs: Any) -> LfdEnv:  # noqa: D103 (documented below)
-    return make_pouring(3, **kwargs)
-
-
-make_pouring_1d.__doc__ = _document(1, version=0)
-make_pouring_2d.__doc__ = _document(2, version=0)
-make_pouring_3d.__doc__ = _document(3, version=0)
+make_pouring_1d = _factory(1, version=0)
+make_pouring_2d = _factory(2, version=0)
+make_pouring_3d = _factory(3, version=0)
+make_liquid_pouring_1d = _factory(1, version=1)
+make_liquid_pouring_2d = _factory(2, version=1)
+make_liquid_pouring_3d = _factory(3, version=1)
 
 __all__ = [
     "DEMONSTRATION_SAMPLES",

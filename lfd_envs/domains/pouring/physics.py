@@ -35,12 +35,8 @@ MUG_RIM = MUG_FLOOR + MUG_HEIGHT
 class PouringPhysics(Physics):
     """A pouring scene's ``(model, data)`` with the pitcher and ball queries.
 
-    Parameters
-    ----------
-    model : mujoco.MjModel
-        A model built by a :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`.
-    data : mujoco.MjData, optional
-        Its data; a new one is created when omitted.
+    Constructed as :class:`~lfd_envs.physics.Physics` (``model``, optional ``data``), from a model
+    built by a :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None) -> None:

@@ -24,12 +24,8 @@ GOAL_SITE = "goal"
 class ThrowingPhysics(Physics):
     """A throwing scene's ``(model, data)`` with the can's queries.
 
-    Parameters
-    ----------
-    model : mujoco.MjModel
-        A model built by :class:`~lfd_envs.domains.throwing.task.ThrowingTask`.
-    data : mujoco.MjData, optional
-        Its data; a new one is created when omitted.
+    Constructed as :class:`~lfd_envs.physics.Physics` (``model``, optional ``data``), from a model
+    built by :class:`~lfd_envs.domains.throwing.task.ThrowingTask`.
 
     Attributes
     ----------

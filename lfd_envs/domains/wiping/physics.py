@@ -24,12 +24,8 @@ INK_BODY = "ink"  # the body of the visual ink tiles, one geom per cell
 class WipingPhysics(Physics):
     """A wiping scene's ``(model, data)`` with the eraser and ink queries.
 
-    Parameters
-    ----------
-    model : mujoco.MjModel
-        A model built by :class:`~lfd_envs.domains.wiping.task.WipingTask`.
-    data : mujoco.MjData, optional
-        Its data; a new one is created when omitted.
+    Constructed as :class:`~lfd_envs.physics.Physics` (``model``, optional ``data``), from a model
+    built by :class:`~lfd_envs.domains.wiping.task.WipingTask`.
 
     Attributes
     ----------
