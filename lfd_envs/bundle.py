@@ -38,6 +38,32 @@ from lfd_envs.task import MovementSpec, Task
 TestContexts = Callable[..., NDArray[np.float64]]
 
 
+def fixed_test_contexts(
+    contexts: Callable[[], NDArray[np.float64]], *, spread: bool = False
+) -> TestContexts:
+    """The ``test_contexts`` of a task that tests on a fixed set of contexts.
+
+    ``test_contexts(n_test)`` is the whole set (``n_test`` None), or ``n_test`` of its
+    contexts: the first ones, or (``spread``) ones evenly spread along the set.
+    """
+
+    def test_contexts(
+        n_test: int | None = None, database: DemonstrationDatabase | None = None
+    ) -> NDArray[np.float64]:
+        chosen = contexts()
+        if n_test is None:
+            return chosen
+        if spread:
+            return chosen[np.linspace(0, len(chosen) - 1, n_test).astype(int)]
+        return chosen[:n_test]
+
+    test_contexts.__doc__ = (
+        f"{'Evenly spread' if spread else 'The first'} ``n_test`` of ``{contexts.__name__}()``"
+        " (all by default)."
+    )
+    return test_contexts
+
+
 @dataclass(frozen=True)
 class DatabaseKind:
     """A demonstration database of a task, built by its oracle and cached by experiments.

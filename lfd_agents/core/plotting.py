@@ -22,6 +22,12 @@ from lfd_agents.core.history import History
 from lfd_envs.context_box import ContextBox
 from lfd_envs.storage import atomic_write
 
+#: What every figure function of an experiment reads: the run records as the runner
+#: stored them (JSON: lists, not arrays), in stage order. A figure function is
+#: ``plot(runs, summary, folder, quick) -> list of paths`` (``Experiment.plot``) and
+#: saves through :func:`save_figure`, which marks quick figures as such.
+Runs = list[dict[str, Any]]
+
 #: The mark on the figures and tables of quick variants.
 QUICK_MARK = "QUICK VARIANT: a small test of the pipeline, not the experiment's result"
 

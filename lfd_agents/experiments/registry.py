@@ -1,10 +1,11 @@
 """The registry of experiments: each study module registers its own (``lfd list``, ``lfd run``).
 
-A study decorates the builder of each of its experiments::
+A study decorates the builder of each of its experiments (the first line of the
+builder's docstring is the experiment's description in ``lfd list``)::
 
-    @experiment("fig-5.4", chapter="5", figure="Fig. 5.4", seeds=20, quick_seeds=2,
-                description="active imitation vs Random and Min-Lik")
-    def _fig_5_4(*, quick, seeds, out, n_jobs) -> Experiment: ...
+    @experiment("fig-5.4", chapter="5", figure="Fig. 5.4", seeds=20, quick_seeds=2)
+    def _fig_5_4(*, quick, seeds, out, n_jobs) -> Experiment:
+        '''Active imitation vs Random and Min-Lik (Fig. 5.4).'''
 
 or, for an experiment it makes for every task that supports it (the RL comparison's
 ``rl-<task>``), decorates a function of the task's bundle with :func:`per_task`: it
@@ -110,19 +111,30 @@ def experiment(
     name: str,
     *,
     chapter: str,
-    description: str,
     figure: str | None = None,
     seeds: int | None = None,
     quick_seeds: int | None = None,
+    description: str | None = None,
 ) -> Callable[[Builder], Builder]:
-    """Register the decorated builder as the experiment ``name`` (see :class:`ExperimentInfo`)."""
+    """Register the decorated builder as the experiment ``name`` (see :class:`ExperimentInfo`).
+
+    ``description`` defaults to the first line of the builder's docstring.
+
+    Raises
+    ------
+    ValueError
+        If the builder has neither a description nor a docstring.
+    """
 
     def decorate(builder: Builder) -> Builder:
+        text = description or (builder.__doc__ or "").strip().split("\n")[0].rstrip(".")
+        if not text:
+            raise ValueError(f"experiment {name!r}: give a description or a docstring")
         register(
             ExperimentInfo(
                 name=name,
                 chapter=chapter,
-                description=description,
+                description=text,
                 builder=builder,
                 figure=figure,
                 seeds=seeds,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lfd_agents import BaseAgent, History, Modality, run
-from lfd_agents.core.runner import evaluate
+from lfd_agents.core.runner import RunCallback, evaluate
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
 from tests.conftest import make_reach_env
 
@@ -145,6 +145,49 @@ def test_every_corruption_of_a_history_is_named(history_and_env, tmp_path, corru
     CORRUPTIONS[corruption](js, npz)
     with pytest.raises(ValueError, match=r"run\.(json|npz)"):
         History.load(tmp_path / "run")
+
+
+class Recorder(RunCallback):
+    """Records the hooks' order and what the agent knew at each; stops after ``stop`` results."""
+
+    def __init__(self, stop: int | None = None) -> None:
+        self.calls: list[tuple[str, int]] = []
+        self.stop = stop
+
+    def on_run_start(self, agent, history) -> None:
+        self.calls.append(("start", len(agent.results_)))
+
+    def on_query(self, agent, query) -> None:
+        assert query in agent.pending  # asked, not yet answered
+        self.calls.append(("query", len(agent.results_)))
+
+    def on_result(self, agent, result, history) -> bool:
+        assert agent.results_[-1] is result and history.results[-1].index == len(agent.results_) - 1
+        self.calls.append(("result", len(agent.results_)))
+        return self.stop is None or len(agent.results_) < self.stop
+
+    def on_run_end(self, agent, history) -> None:
+        self.calls.append(("end", len(history.results)))
+
+
+def test_a_callback_sees_every_query_before_its_answer_and_may_stop_the_run() -> None:
+    env = make_reach_env()
+    space = env.context_space
+
+    def go(callback: RunCallback | None) -> History:
+        agent = NearestDemoAgent(space.low, space.high, random_state=0)
+        return run(agent, env, env.oracle, budget=3, initial=2, seed=1, callback=callback)
+
+    recorder = Recorder()
+    watched = go(recorder)
+    expected = [("start", 2), ("query", 2), ("result", 3), ("query", 3), ("result", 4)]
+    assert recorder.calls == [*expected, ("query", 4), ("result", 5), ("end", 5)]
+    plain = go(None)  # watching changes nothing
+    assert [r.context.tolist() for r in watched.results] == [
+        r.context.tolist() for r in plain.results
+    ]
+    stopping = Recorder(stop=4)
+    assert len(go(stopping).results) == 4 and stopping.calls == [*expected, ("end", 4)]
 
 
 def test_run_validates_its_arguments() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from lfd_agents.core import provenance, sweep
 from lfd_agents.core.sweep import (
     Experiment,
     RunSpec,
@@ -299,3 +301,95 @@ def test_a_corrupt_run_file_is_named_never_reused(tmp_path: Path, corruption: st
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
     with pytest.raises(ValueError, match=re.escape(str(path))):
         load_runs(tmp_path / "toy")
+
+
+# ---------------------------------------------------------------- run ids, provenance
+
+
+def test_runs_are_named_by_their_function_id_not_its_module() -> None:
+    spec = RunSpec("a", 0, square, {"label": "a", "seed": 0})
+    assert spec.description()["function"] == "tests.square"
+    with pytest.raises(ValueError, match=r"names tests.agents.test_sweep:square already"):
+        run_function("tests.square")(fails)
+    with pytest.raises(ValueError, match="run_id must match"):
+        run_function("has space")
+
+    def anonymous(**kwargs: Any) -> dict[str, Any]:
+        return {}
+
+    with pytest.raises(ValueError, match=r"has no run id; name it with @run_function"):
+        RunSpec("a", 0, anonymous)
+
+
+def test_every_record_and_summary_carry_the_code_they_ran_with(tmp_path: Path) -> None:
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    record = json.loads((tmp_path / "toy" / "runs" / "a-seed0.json").read_text())
+    code = record["code"]
+    assert code == provenance.code_provenance()
+    files = code["sources"]["files"]
+    assert "lfd_agents/core/sweep.py" in files and "lfd_envs/assets/panda.xml" in files
+    sweep_file = Path(provenance.__file__).with_name("sweep.py")
+    assert (
+        files["lfd_agents/core/sweep.py"]
+        == hashlib.sha256(sweep_file.read_bytes()).hexdigest()[:16]
+    )
+    assert set(code["libraries"]) >= {"numpy", "scipy", "mujoco", "sklearn", "gymnasium"}
+    if code["git"] is not None:  # a checkout: the commit and whether it was dirty
+        assert len(code["git"]["commit"]) == 40 and isinstance(code["git"]["dirty"], bool)
+    summary = json.loads((tmp_path / "toy" / "summary.json").read_text())["experiment"]
+    assert summary["code"]["sources"] == code["sources"]["digest"]
+    assert summary["run_codes"] == [{**summary["code"], "runs": 2}]
+
+
+def test_resume_refuses_runs_of_other_code_unless_told_to_reuse_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    real = provenance.code_provenance()
+
+    def changed() -> dict[str, Any]:
+        files = {**real["sources"]["files"], "lfd_agents/core/sweep.py": "0" * 16}
+        files["lfd_agents/new_module.py"] = "1" * 16
+        return {**real, "sources": {"digest": "f" * 16, "files": files}}
+
+    monkeypatch.setattr(sweep, "code_provenance", changed)
+    expected = (
+        r"a-seed0 .* was made by other code \(changed: lfd_agents/core/sweep.py; added: "
+        r"lfd_agents/new_module.py\).*--reuse-other-code"
+    )
+    with pytest.raises(ValueError, match=expected):
+        run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    CALLS.clear()
+    reused = run_experiment(
+        experiment(range(1)), tmp_path, resume=True, reuse_other_code=True, progress=False
+    )
+    assert reused.reused == 2 and CALLS == []
+    codes = reused.summary["experiment"]["run_codes"]
+    assert [c["sources"] for c in codes] == [real["sources"]["digest"]]  # the runs' own code
+    assert reused.summary["experiment"]["code"]["sources"] == "f" * 16  # and the caller's
+
+
+def test_a_run_recorded_without_its_code_is_not_reused_silently(tmp_path: Path) -> None:
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    path = tmp_path / "toy" / "runs" / "b-seed0.json"
+    record = json.loads(path.read_text())
+    del record["code"], record["record_digest"]
+    record["record_digest"] = digest(record)
+    path.write_text(json.dumps(record))
+    with pytest.raises(ValueError, match="b-seed0 .* records no code"):
+        run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+
+
+def test_code_differences_name_files_and_commits() -> None:
+    old = {
+        "git": {"commit": "a" * 40, "dirty": False},
+        "sources": {"digest": "x", "files": {"a.py": "1", "b.py": "2", "c.py": "3"}},
+    }
+    new = {
+        "git": {"commit": "b" * 40, "dirty": True},
+        "sources": {"digest": "y", "files": {"a.py": "1", "b.py": "9", "d.py": "4"}},
+    }
+    words = provenance.code_differences(old, new)
+    assert words == "changed: b.py; added: d.py; removed: c.py; commit aaaaaaaaaa -> bbbbbbbbbb"
+    assert not provenance.same_code(old, new) and provenance.same_code(new, new)
+    assert not provenance.same_code(None, new)

@@ -55,6 +55,26 @@ def test_trajectory_select_resample_and_dict_round_trip() -> None:
     assert both.columns == ("x", "v_0", "v_1")
 
 
+def test_a_trajectory_declares_its_movement_columns() -> None:
+    time = np.linspace(0.0, 1.0, 5)
+    values = np.column_stack([time, 2 * time, -time])
+    recorded = Trajectory(time, values, ("tilt", "x", "y"), ("tilt",))
+    assert recorded.movement_columns == ("tilt",)
+    assert recorded.movement() == Trajectory(time, time, ("tilt",))
+    assert recorded.resample(np.linspace(0, 1, 3)).movement_columns == ("tilt",)
+    assert recorded.select(("x", "tilt")).movement_columns is None  # a plain selection
+    assert Trajectory.from_dict(recorded.to_dict()) == recorded
+    assert recorded != Trajectory(time, values, ("tilt", "x", "y"))  # the declaration counts
+    plain = Trajectory(time, values, ("tilt", "x", "y"))
+    assert plain.movement() == plain and "movement_columns" not in plain.to_dict()
+    with pytest.raises(ValueError, match=r"not columns: \['z'\]"):
+        Trajectory(time, values, ("tilt", "x", "y"), ("z",))
+    with pytest.raises(ValueError, match="must be distinct names"):
+        Trajectory(time, values, ("tilt", "x", "y"), ("x", "x"))
+    with pytest.raises(TypeError, match="movement_columns must be a sequence of names"):
+        Trajectory(time, values, ("tilt", "x", "y"), "tilt")
+
+
 def test_rollout_is_frozen() -> None:
     traj = Trajectory(np.arange(2.0), np.zeros((2, 1)), ("a",))
     rollout = Rollout(context=[0.1, 0.2], trajectory=traj, task_cost=1, info={"k": 1})

@@ -10,15 +10,20 @@ import re
 import subprocess
 import sys
 import warnings
+from types import SimpleNamespace
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env, env_render_passive_checker
 
+import lfd_envs
 from lfd_envs import execute
+from lfd_envs.bundle import TaskBundle
 from lfd_envs.control.reference import hold
 from lfd_envs.records import Trajectory
+from lfd_envs.registration import task_bundle
 from lfd_envs.rendering import display_available
 from tests.conftest import GENERIC_ENV_IDS
 
@@ -137,6 +142,31 @@ def test_model_and_data_are_exposed(env_id: str) -> None:
     for name in [f"joint{i}" for i in range(1, 8)]:
         assert mujoco.mj_name2id(env.unwrapped.model, mujoco.mjtObj.mjOBJ_JOINT, name) >= 0
     env.close()
+
+
+@pytest.mark.parametrize("env_id", lfd_envs.registered_ids())
+def test_the_bundle_describes_its_env(env_id: str) -> None:
+    """A task's bundle states the env's contexts, movement, time limit and test contexts."""
+    env = gym.make(env_id)
+    bundle = task_bundle(env_id)
+    space = env.unwrapped.context_space
+    np.testing.assert_array_equal(bundle.context_box.low, space.low)
+    np.testing.assert_array_equal(bundle.context_box.high, space.high)
+    spec = env.unwrapped.task.movement_spec
+    assert bundle.movement_spec.columns == spec.columns
+    assert gym.spec(env_id).max_episode_steps == bundle.max_episode_steps
+    test = bundle.test_contexts(None, _database(bundle))
+    assert test.ndim == 2 and len(test) >= 1 and bundle.context_box.contains(test).all()
+    env.close()
+
+
+def _database(bundle: TaskBundle) -> Any:
+    """A stand-in database of the bundle's kind where its test contexts need one."""
+    if bundle.database is None:
+        return None
+    box = bundle.context_box
+    contexts = box.grid(3)
+    return SimpleNamespace(contexts=contexts, env_id=bundle.env_id)
 
 
 def test_make_with_module_prefix_needs_no_prior_import() -> None:

@@ -1,9 +1,10 @@
-"""The figures (and markdown tables) of chapter 4's experiments, from their run records.
+"""Chapter 4's figures: databases, learning curves, entropy maps and the toys.
 
-Every function has the signature of :attr:`lfd_agents.core.sweep.Experiment.plot`:
-``plot(runs, summary, folder, quick) -> list of paths``, reads the runs as the runner
-stored them (JSON: lists, not arrays) and saves through
-:func:`lfd_agents.core.plotting.save_figure`, which marks quick figures as such.
+The databases (Fig. 4.6), the learning curves (Figs. 4.7-4.9), the entropy maps
+(Fig. 4.10) and the toys (Figs. 4.3, 4.4).
+
+Each is an :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
+:data:`lfd_agents.core.plotting.Runs`).
 """
 
 from __future__ import annotations
@@ -18,9 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lfd_agents.core.plotting import covariance_ellipse, save_figure  # noqa: E402
-
-Runs = list[dict[str, Any]]
+from lfd_agents.core.plotting import Runs, covariance_ellipse, save_figure  # noqa: E402
 
 
 def pouring_databases(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:

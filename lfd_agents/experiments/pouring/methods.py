@@ -37,12 +37,12 @@ from numpy.typing import NDArray
 
 from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, run
+from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, active_promp_agent
 from lfd_agents.learners.active import ActiveProMPAgent
 from lfd_agents.primitives.bayesian_promp import BayesianProMP
 from lfd_envs.bundle import TaskBundle
 from lfd_envs.database import DemonstrationDatabase
-from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.physics import simulation_platform
 
 #: The methods of thesis Figs. 4.7-4.9.
@@ -295,15 +295,7 @@ def entropy_maps(
     """
     setup = active_learning_setup(bundle, database=database)
     frames = _EntropyFrames(bundle.context_box.grid(resolution))
-    env = bundle.make_env()
-    run(
-        make_agent(setup, "active", seed),
-        env,
-        DatabaseOracle(database),
-        n_iterations,
-        initial=initial_contexts(setup, 2, seed),
-        seed=seed,
-        callback=frames,
-    )
-    env.close()
+    agent = make_agent(setup, "active", seed)
+    initial = initial_contexts(setup, 2, seed)
+    watch_requests(bundle, agent, database, n_iterations, initial, seed, frames)
     return frames.frames

@@ -41,6 +41,55 @@ def pouring_n_test(dims: int, version: int, quick: bool) -> int | None:
     return LIQUID_1D_TEST if version == 1 and dims == 1 else None
 
 
+# ------------------------------------------------------------ Figs. 4.3, 4.4
+
+
+@run_function("pouring.uncertainty-toys")
+def toys_run(*, n_query: int) -> dict:
+    """Figs. 4.3, 4.4 and the coin example of Section 4.5.1."""
+    x, y = uncertainty.toy_dataset()
+    query = np.linspace(-10.0, 10.0, n_query)
+    toy = uncertainty.toy_uncertainties(x, y, query)
+    gps = {str(noise): uncertainty.toy_gp(x, y, query, noise) for noise in (0.1, 1.0)}
+
+    def at(value: float) -> int:
+        return int(np.argmin(np.abs(query - value)))
+
+    coins = uncertainty.coin_entropies()
+    points = {
+        f"x={v}": {
+            k: float(toy[k][at(v)]) for k in toy if k.startswith(("entropy", "epist", "alea"))
+        }
+        for v in (-2.5, 3.5, 8.0)
+    }
+    return {
+        "x": x,
+        "y": y,
+        "query": query,
+        "toy": toy,
+        "gps": gps,
+        "coins": coins,
+        "points": points,
+        "gp_std_at_left_cluster": {n: float(g["std"][at(-2.5)]) for n, g in gps.items()},
+        "gp_std_at_right_cluster": {n: float(g["std"][at(3.5)]) for n, g in gps.items()},
+        "cost": coins["gold"],
+    }
+
+
+@experiment("toys-4.3-4.4", chapter="4", figure="Figs. 4.3, 4.4")
+def _toys(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Aleatoric vs epistemic uncertainty on toys (Figs. 4.3, 4.4)."""
+    settings = {"n_query": 41 if quick else 401}
+
+    def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
+        result = runs[0]["result"]
+        keys = ("coins", "points", "gp_std_at_left_cluster", "gp_std_at_right_cluster")
+        return {k: result[k] for k in keys}
+
+    stages = one_run("toys", toys_run, **settings)
+    return Experiment("toys-4.3-4.4", settings, stages, summarise, figures.toys, quick)
+
+
 # ---------------------------------------------------------------- databases
 
 
@@ -183,6 +232,42 @@ def _pouring(dims: int, version: int) -> Builder:
     return builder
 
 
+# -------------------------------------------------------------- registration
+
+
+def _register() -> None:
+    """The databases and active-learning experiments of both worlds, the thesis's first."""
+    for version, world in POURING_WORLDS.items():
+        label = "" if version == 0 else " in the liquid world (-v1)"
+        register(
+            ExperimentInfo(
+                f"{world}-databases",
+                "4",
+                f"The oracle's 1D, 2D pouring databases{label} (Fig. 4.6)",
+                _pouring_databases(version),
+                figure="Fig. 4.6",
+                study=__name__,
+            )
+        )
+        for dims in (1, 2, 3):
+            figure = f"Fig. {4.6 + dims / 10:.1f}"
+            register(
+                ExperimentInfo(
+                    f"{world}-{dims}d",
+                    "4",
+                    f"Active learning, {dims}D-context pouring{label} ({figure})",
+                    _pouring(dims, version),
+                    figure=figure,
+                    seeds=20,
+                    quick_seeds=2,
+                    study=__name__,
+                )
+            )
+
+
+_register()
+
+
 # ---------------------------------------------------------------- Fig. 4.10
 
 
@@ -198,13 +283,9 @@ def fig_4_10_run(*, database: DatabaseRef, seed: int, resolution: int) -> dict:
     return {"frames": frames, "resolution": resolution, "cost": float(frames[-1]["entropy"].mean())}
 
 
-@experiment(
-    "fig-4.10",
-    chapter="4",
-    figure="Fig. 4.10",
-    description="epistemic entropy over the 2D contexts (Fig. 4.10)",
-)
+@experiment("fig-4.10", chapter="4", figure="Fig. 4.10")
 def _fig_4_10(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Epistemic entropy over the 2D contexts (Fig. 4.10)."""
     database = ensure_database(
         task_bundle("pouring2d"), quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs
     )
@@ -232,92 +313,3 @@ def _fig_4_10(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experimen
         figures.fig_4_10,
         quick,
     )
-
-
-# ------------------------------------------------------------ Figs. 4.3, 4.4
-
-
-@run_function("pouring.uncertainty-toys")
-def toys_run(*, n_query: int) -> dict:
-    """Figs. 4.3, 4.4 and the coin example of Section 4.5.1."""
-    x, y = uncertainty.toy_dataset()
-    query = np.linspace(-10.0, 10.0, n_query)
-    toy = uncertainty.toy_uncertainties(x, y, query)
-    gps = {str(noise): uncertainty.toy_gp(x, y, query, noise) for noise in (0.1, 1.0)}
-
-    def at(value: float) -> int:
-        return int(np.argmin(np.abs(query - value)))
-
-    coins = uncertainty.coin_entropies()
-    points = {
-        f"x={v}": {
-            k: float(toy[k][at(v)]) for k in toy if k.startswith(("entropy", "epist", "alea"))
-        }
-        for v in (-2.5, 3.5, 8.0)
-    }
-    return {
-        "x": x,
-        "y": y,
-        "query": query,
-        "toy": toy,
-        "gps": gps,
-        "coins": coins,
-        "points": points,
-        "gp_std_at_left_cluster": {n: float(g["std"][at(-2.5)]) for n, g in gps.items()},
-        "gp_std_at_right_cluster": {n: float(g["std"][at(3.5)]) for n, g in gps.items()},
-        "cost": coins["gold"],
-    }
-
-
-@experiment(
-    "toys-4.3-4.4",
-    chapter="4",
-    figure="Figs. 4.3, 4.4",
-    description="aleatoric vs epistemic uncertainty on toys (Figs. 4.3, 4.4)",
-)
-def _toys(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
-    settings = {"n_query": 41 if quick else 401}
-
-    def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-        result = runs[0]["result"]
-        keys = ("coins", "points", "gp_std_at_left_cluster", "gp_std_at_right_cluster")
-        return {k: result[k] for k in keys}
-
-    stages = one_run("toys", toys_run, **settings)
-    return Experiment("toys-4.3-4.4", settings, stages, summarise, figures.toys, quick)
-
-
-# -------------------------------------------------------------- registration
-
-
-def _register() -> None:
-    """The databases and active-learning experiments of both worlds, the thesis's first."""
-    for version, world in POURING_WORLDS.items():
-        label = "" if version == 0 else " in the liquid world (-v1)"
-        register(
-            ExperimentInfo(
-                f"{world}-databases",
-                "4",
-                f"the oracle's 1D, 2D pouring databases{label} (Fig. 4.6)",
-                _pouring_databases(version),
-                figure="Fig. 4.6",
-                study=__name__,
-            )
-        )
-        for dims in (1, 2, 3):
-            figure = f"Fig. {4.6 + dims / 10:.1f}"
-            register(
-                ExperimentInfo(
-                    f"{world}-{dims}d",
-                    "4",
-                    f"active learning, {dims}D-context pouring{label} ({figure})",
-                    _pouring(dims, version),
-                    figure=figure,
-                    seeds=20,
-                    quick_seeds=2,
-                    study=__name__,
-                )
-            )
-
-
-_register()

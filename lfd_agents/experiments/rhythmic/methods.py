@@ -30,9 +30,9 @@ from lfd_agents.maths.metrics import (
 )
 from lfd_agents.primitives.fmp import FourierMP
 from lfd_agents.primitives.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
+from lfd_envs.domains.wiping.bundle import wiping_starts
 from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
 from lfd_envs.domains.wiping.oracle import RhythmicOracle
-from lfd_envs.domains.wiping.bundle import wiping_starts
 from lfd_envs.environment import unwrap
 from lfd_envs.oracle import FixedDurationOracle
 from lfd_envs.signals import cut_periods

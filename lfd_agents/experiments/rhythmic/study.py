@@ -28,15 +28,9 @@ def table_3_1_run(*, seed: int, duration: float | None, n_samples: int, heatmaps
     return row
 
 
-@experiment(
-    "table-3.1",
-    chapter="3",
-    figure="Table 3.1",
-    description="8-shape heat-map KL, FMP vs ProMP-VM-Mult (Table 3.1)",
-    seeds=5,
-    quick_seeds=2,
-)
+@experiment("table-3.1", chapter="3", figure="Table 3.1", seeds=5, quick_seeds=2)
 def _table_3_1(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """8-shape heat-map KL, FMP vs ProMP-VM-Mult (Table 3.1)."""
     kwargs = {"duration": 30.0 if quick else None, "n_samples": 2000 if quick else 10_000}
 
     def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
@@ -73,13 +67,9 @@ def fig_3_3_run(*, n_draws: int) -> dict:
     return result
 
 
-@experiment(
-    "fig-3.3",
-    chapter="3",
-    figure="Fig. 3.3",
-    description="non-aligned toys, symmetrised FMP vs RBF ProMP (Fig. 3.3)",
-)
+@experiment("fig-3.3", chapter="3", figure="Fig. 3.3")
 def _fig_3_3(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Non-aligned toys, symmetrised FMP vs RBF ProMP (Fig. 3.3)."""
     settings = {"n_draws": 2000 if quick else 10_000}
 
     def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -103,13 +93,9 @@ def limit_cycles_run(*, kind: str, seed: int, duration: float | None) -> dict:
     return {"kind": kind, **result, "demonstration": dataset.positions, "cost": max(fmp.values())}
 
 
-@experiment(
-    "limit-cycles",
-    chapter="3",
-    figure="Figs. 3.5-3.7, 3.10, 3.11",
-    description="limit cycles, long generations (Figs. 3.5-3.7, 3.10, 3.11)",
-)
+@experiment("limit-cycles", chapter="3", figure="Figs. 3.5-3.7, 3.10, 3.11")
 def _limit_cycles(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Limit cycles, long generations (Figs. 3.5-3.7, 3.10, 3.11)."""
     settings = {"duration": 30.0 if quick else None, "seed": 0}
 
     def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
@@ -142,13 +128,9 @@ def wiping_robot_run(*, mode: str, seed: int, duration: float | None) -> dict:
     return result
 
 
-@experiment(
-    "wiping-robot",
-    chapter="3",
-    figure="Section 3.5.4",
-    description="FMP wiping on the robot from five starts (3.5.4)",
-)
+@experiment("wiping-robot", chapter="3", figure="Section 3.5.4")
 def _wiping_robot(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """FMP wiping on the robot from five starts (3.5.4)."""
     settings = {"duration": 30.0 if quick else None, "seed": 0}
 
     def stage(finished: Mapping[str, Any]) -> list[RunSpec]:

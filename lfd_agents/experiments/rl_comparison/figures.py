@@ -1,9 +1,7 @@
-"""The figures (and markdown tables) of the RL comparison, from their run records.
+"""The RL comparison's figure: the learning curves of the learners and the RL methods.
 
-Every function has the signature of :attr:`lfd_agents.core.sweep.Experiment.plot`:
-``plot(runs, summary, folder, quick) -> list of paths``, reads the runs as the runner
-stored them (JSON: lists, not arrays) and saves through
-:func:`lfd_agents.core.plotting.save_figure`, which marks quick figures as such.
+An :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
+:data:`lfd_agents.core.plotting.Runs`).
 """
 
 from __future__ import annotations
@@ -19,12 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lfd_agents.core.plotting import (  # noqa: E402
+    Runs,
     markdown_table,
     save_figure,
     write_markdown,
 )
-
-Runs = list[dict[str, Any]]
 
 
 def rl_comparison(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:

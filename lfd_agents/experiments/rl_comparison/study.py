@@ -31,6 +31,17 @@ def _comparison(
     )
 
 
+def _saved(history: History, folder: str, label: str, seed: int) -> dict[str, Any]:
+    """Save a run's history under ``<folder>/histories``; the run's result points to it."""
+    path = Path(folder) / "histories" / f"{label}_seed{seed}"
+    history.save(path)
+    return {
+        "history": str(path),
+        **history.evaluation_summary(),
+        "cost": float(history.mean_eval_costs[-1]),
+    }
+
+
 @run_function("rl-comparison.learner")
 def rl_learner_run(
     *,
@@ -45,14 +56,7 @@ def rl_learner_run(
 ) -> dict:
     """A learner from demonstration of the RL comparison, its history saved in ``folder``."""
     setup = _comparison(task, database, quick, n_test)
-    history = rc.run_learner(setup, label, seed, n_demonstrations)
-    path = Path(folder) / "histories" / f"{label}_seed{seed}"
-    history.save(path)
-    return {
-        "history": str(path),
-        **history.evaluation_summary(),
-        "cost": float(history.mean_eval_costs[-1]),
-    }
+    return _saved(rc.run_learner(setup, label, seed, n_demonstrations), folder, label, seed)
 
 
 @run_function("rl-comparison.rl")
@@ -84,13 +88,7 @@ def rl_method_run(
         checkpoint=Path(folder) / "checkpoints" / f"{method}_seed{seed}",
         resume=True,
     )
-    path = Path(folder) / "histories" / f"{method}_seed{seed}"
-    history.save(path)
-    return {
-        "history": str(path),
-        **history.evaluation_summary(),
-        "cost": float(history.mean_eval_costs[-1]),
-    }
+    return _saved(history, folder, method, seed)
 
 
 def _builder(task: str) -> Any:
@@ -181,7 +179,7 @@ def rl_experiment(bundle: TaskBundle) -> ExperimentInfo | None:
     return ExperimentInfo(
         f"rl-{bundle.name}",
         "RL",
-        f"RL baselines vs learning from demonstration, {bundle.name}",
+        f"RL baselines vs learning from demonstration on {bundle.name} ({bundle.env_id})",
         _builder(bundle.name),
         seeds=3,
         quick_seeds=1,

@@ -1,9 +1,10 @@
-"""The figures (and markdown tables) of chapter 5's experiments, from their run records.
+"""Chapter 5's figures: the database, goal selection and the learning curves.
 
-Every function has the signature of :attr:`lfd_agents.core.sweep.Experiment.plot`:
-``plot(runs, summary, folder, quick) -> list of paths``, reads the runs as the runner
-stored them (JSON: lists, not arrays) and saves through
-:func:`lfd_agents.core.plotting.save_figure`, which marks quick figures as such.
+The database (Figs. 5.1, 5.2), goal selection (Fig. 5.3) and the learning curves
+(Figs. 5.4-5.8).
+
+Each is an :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
+:data:`lfd_agents.core.plotting.Runs`).
 """
 
 from __future__ import annotations
@@ -18,11 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lfd_agents.core.plotting import box_rectangle, covariance_ellipse, save_figure  # noqa: E402
+from lfd_agents.core.plotting import Runs, box_rectangle, covariance_ellipse, save_figure  # noqa: E402
 from lfd_envs.context_box import ContextBox  # noqa: E402
 from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW  # noqa: E402
 
-Runs = list[dict[str, Any]]
 #: The goal space G.
 GOAL_SPACE = ContextBox(GOAL_LOW, GOAL_HIGH, name="goal")
 

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, evaluate, run
+from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, skill_agent
 from lfd_agents.experiments.statistics import compare
 from lfd_agents.learners.arbitration import SkillAgent
@@ -182,17 +183,9 @@ def goal_selection(
     the next goal and the goal marginal's components (means, 2 x 2 scales, weights).
     """
     frames = _GoalFrames()
-    env = task_bundle(TASK).make_env()
-    run(
-        make_agent("imitation", seed, n_evaluations=n_evaluations),
-        env,
-        DatabaseOracle(database),
-        n_requests,
-        initial=initial_goals(database, 2, seed),
-        seed=seed,
-        callback=frames,
-    )
-    env.close()
+    agent = make_agent("imitation", seed, n_evaluations=n_evaluations)
+    initial = initial_goals(database, 2, seed)
+    watch_requests(task_bundle(TASK), agent, database, n_requests, initial, seed, frames)
     return frames.frames
 
 

@@ -75,13 +75,9 @@ def throwing_database_run(*, database: DatabaseRef) -> dict:
     }
 
 
-@experiment(
-    "throwing-database",
-    chapter="5",
-    figure="Figs. 5.1, 5.2",
-    description="the throwing oracle's database (Figs. 5.1, 5.2)",
-)
+@experiment("throwing-database", chapter="5", figure="Figs. 5.1, 5.2")
 def _throwing_database(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """The throwing oracle's database (Figs. 5.1, 5.2)."""
     database = _database(quick, out, n_jobs)
 
     def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -197,13 +193,9 @@ def _curves(figure: str, quick: bool, out: Path, n_jobs: int, stages: Any) -> Ex
     )
 
 
-@experiment(
-    "fig-5.3",
-    chapter="5",
-    figure="Fig. 5.3",
-    description="goal selection of active imitation (Fig. 5.3)",
-)
+@experiment("fig-5.3", chapter="5", figure="Fig. 5.3")
 def _fig_5_3(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Goal selection of active imitation (Fig. 5.3)."""
     database, common = _common(quick, out, n_jobs)
     kwargs = {"database": database, "n_evaluations": common["agent_kwargs"]["n_evaluations"]}
     return Experiment(
@@ -216,15 +208,10 @@ def _fig_5_3(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment
     )
 
 
-@experiment(
-    "fig-5.4",
-    chapter="5",
-    figure="Fig. 5.4",
-    description="active imitation vs Random and Min-Lik (Fig. 5.4)",
-    seeds=20,
-    quick_seeds=2,
-)
+@experiment("fig-5.4", chapter="5", figure="Fig. 5.4", seeds=20, quick_seeds=2)
 def _fig_5_4(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Active imitation vs Random and Min-Lik (Fig. 5.4)."""
+
     def stages(common: Mapping[str, Any]) -> list[Stage]:
         return [
             lambda finished: [
@@ -237,15 +224,10 @@ def _fig_5_4(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment
     return _curves("5.4", quick, out, n_jobs, stages)
 
 
-@experiment(
-    "fig-5.5",
-    chapter="5",
-    figure="Fig. 5.5",
-    description="intrinsic motivation vs random demonstrations (Fig. 5.5)",
-    seeds=20,
-    quick_seeds=2,
-)
+@experiment("fig-5.5", chapter="5", figure="Fig. 5.5", seeds=20, quick_seeds=2)
 def _fig_5_5(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Intrinsic motivation vs random demonstrations (Fig. 5.5)."""
+
     def stages(common: Mapping[str, Any]) -> list[Stage]:
         n_more = common["budget"]
         random_only = {**common, "budget": 0, "eval_at": [0]}
@@ -273,15 +255,10 @@ def _fig_5_5(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment
     return _curves("5.5", quick, out, n_jobs, stages)
 
 
-@experiment(
-    "fig-5.6",
-    chapter="5",
-    figure="Fig. 5.6",
-    description="active vs random intrinsic motivation (Fig. 5.6)",
-    seeds=20,
-    quick_seeds=2,
-)
+@experiment("fig-5.6", chapter="5", figure="Fig. 5.6", seeds=20, quick_seeds=2)
 def _fig_5_6(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Active vs random intrinsic motivation (Fig. 5.6)."""
+
     def stages(common: Mapping[str, Any]) -> list[Stage]:
         return [
             lambda finished: [
@@ -302,15 +279,10 @@ def _fig_5_6(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment
     return _curves("5.6", quick, out, n_jobs, stages)
 
 
-@experiment(
-    "fig-5.8",
-    chapter="5",
-    figure="Figs. 5.7, 5.8",
-    description="arbitration, imitation vs intrinsic (Figs. 5.7, 5.8)",
-    seeds=20,
-    quick_seeds=2,
-)
+@experiment("fig-5.8", chapter="5", figure="Figs. 5.7, 5.8", seeds=20, quick_seeds=2)
 def _fig_5_8(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Arbitration, imitation vs intrinsic (Figs. 5.7, 5.8)."""
+
     def stages(common: Mapping[str, Any]) -> list[Stage]:
         def baselines(finished: Mapping[str, Any]) -> list[RunSpec]:
             active = [finished[RunSpec("active", s, throwing_run).key] for s in seeds]

@@ -24,7 +24,7 @@ from lfd_envs.context_box import ContextBox
 from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.pouring.database import database_contexts, make_pouring_database
 from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
-from lfd_envs.domains.pouring.task import PouringTask
+from lfd_envs.domains.pouring.task import GranularPouringTask
 
 #: Seed of the 3D test contexts (used by nothing else).
 TEST_SEED_3D = 20_240_406
@@ -42,7 +42,9 @@ def quick_database_contexts(dims: int) -> NDArray[np.float64]:
 
 
 def _make_task(dims: int, version: int) -> Callable[[], Any]:
-    return (lambda: PouringTask(dims)) if version == 0 else (lambda: LiquidPouringTask(dims))
+    return (
+        (lambda: GranularPouringTask(dims)) if version == 0 else (lambda: LiquidPouringTask(dims))
+    )
 
 
 def _test_contexts(dims: int, make_task: Callable[[], Any]) -> Callable[..., NDArray[np.float64]]:

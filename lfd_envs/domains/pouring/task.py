@@ -231,8 +231,3 @@ class GranularPouringTask(PitcherTask):
         }
 
     record_columns = (*PitcherTask.record_columns, *COUNT_KEYS)
-
-
-#: The former name of :class:`GranularPouringTask`, kept only while
-#: ``lfd_envs/domains/pouring/bundle.py`` (written in parallel) still imports it.
-PouringTask = GranularPouringTask

@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
-from lfd_envs.bundle import DatabaseKind, LearnerSpec, RLSettings, TaskBundle
+from lfd_envs.bundle import (
+    DatabaseKind,
+    LearnerSpec,
+    RLSettings,
+    TaskBundle,
+    fixed_test_contexts,
+)
 from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.throwing.database import make_throwing_database, throwing_goals
 from lfd_envs.domains.throwing.task import CAN_COLUMNS, ThrowingTask, evaluation_goals
-
-
-def test_contexts(
-    n_test: int | None = None, database: DemonstrationDatabase | None = None
-) -> NDArray[np.float64]:
-    """The thesis's 5 x 5 goal grid; ``n_test`` of its goals evenly spread along it."""
-    goals = evaluation_goals()
-    if n_test:
-        goals = goals[np.linspace(0, len(goals) - 1, n_test).astype(int)]
-    return goals
 
 
 def build_database(quick: bool, n_jobs: int) -> DemonstrationDatabase:
@@ -36,7 +29,8 @@ TASKS = (
         # At most 5 s at 240 Hz: the 2.66 s movement, then the can's flight and roll.
         max_episode_steps=1200,
         make_task=ThrowingTask,
-        test_contexts=test_contexts,
+        # The thesis's 5 x 5 goal grid (n_test: goals evenly spread along it).
+        test_contexts=fixed_test_contexts(evaluation_goals, spread=True),
         cost_unit="m",
         description="put a can down on a floor goal, or throw it (chapter 5)",
         # v2: the final-position rule (the can at T when it rests there) and the landing

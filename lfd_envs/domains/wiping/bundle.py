@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from lfd_envs.bundle import LearnerSpec, RLSettings, TaskBundle
-from lfd_envs.database import DemonstrationDatabase
+from lfd_envs.bundle import LearnerSpec, RLSettings, TaskBundle, fixed_test_contexts
 from lfd_envs.domains.wiping.task import CONTACT_HEIGHT, WipingTask
 from lfd_envs.oracle import FixedDurationOracle, Oracle
 from lfd_envs.task import Task
@@ -29,13 +28,6 @@ def wiping_starts() -> NDArray[np.float64]:
     )
 
 
-def test_contexts(
-    n_test: int | None = None, database: DemonstrationDatabase | None = None
-) -> NDArray[np.float64]:
-    """The first ``n_test`` of :func:`wiping_starts` (all five by default)."""
-    return wiping_starts()[:n_test]
-
-
 def _episode_teacher(oracle: Oracle, task: Task) -> FixedDurationOracle:
     """Wiping demonstrations one episode long (the episodic action's movements)."""
     return FixedDurationOracle(oracle, task.episode_duration)
@@ -50,7 +42,7 @@ TASKS = (
         # 20 s at 20 Hz; execute() and oracles may lengthen an episode through reset options.
         max_episode_steps=400,
         make_task=WipingTask,
-        test_contexts=test_contexts,
+        test_contexts=fixed_test_contexts(wiping_starts),
         cost_unit="fraction of the ink left",
         description="wipe ink off a whiteboard (chapter 3)",
         rl=RLSettings(
