@@ -47,8 +47,6 @@ from lfd_envs.control import performance
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.records import Trajectory
 
-#: Goals closer than this to the robot's base are reached by placing (the oracle's rule, m).
-PLACE_RADIUS = 0.70
 PANDA_GYM_IDS = ("PandaReach-v3", "PandaPush-v3")
 #: Simulated seconds per panda-gym step (timestep 0.002 s x 20 substeps).
 PANDA_GYM_DT = 0.04
@@ -127,14 +125,9 @@ def throwing_evaluation(quick: bool) -> dict[str, Any]:
     side = 3 if quick else 5
     axes = [np.linspace(lo, hi, side) for lo, hi in zip(space.low, space.high, strict=True)]
     goals = np.column_stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")])
-    movements = {}
-    for goal in goals:
-        radius, azimuth = float(np.hypot(*goal)), float(np.arctan2(goal[1], goal[0]))
-        movements[tuple(goal)] = (
-            oracle.place_movement(goal)
-            if radius <= PLACE_RADIUS
-            else oracle.throw_movement(oracle.ballistic_speed(radius), azimuth)
-        )
+    if not hasattr(oracle, "first_movement"):  # a checkout older than the method
+        return {"goals": len(goals), "skipped": "the throwing oracle has no first_movement"}
+    movements = {tuple(goal): oracle.first_movement(goal) for goal in goals}
 
     def movement_at(goal: np.ndarray) -> Trajectory:
         return movements[tuple(np.asarray(goal, dtype=np.float64))]
@@ -256,16 +249,20 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"{raw_rate:9.0f} {ratio:9.3f} {over.get(env_id, float('nan')):9.2f}"
         )
     evaluation = results["throwing_evaluation"]
-    line = (
-        f"{evaluation['goals']}-goal throwing evaluation: "
-        f"sequential {evaluation['sequential_s']:.2f} s"
-    )
-    if evaluation["threaded_available"]:
-        line += (
-            f", threaded {evaluation['threaded_s']:.2f} s (x{evaluation['threaded_speedup']:.1f},"
-            f" largest cost difference {evaluation['max_cost_difference_m']:.2e} m)"
+    if "skipped" in evaluation:
+        print(f"throwing evaluation skipped: {evaluation['skipped']}")
+    else:
+        line = (
+            f"{evaluation['goals']}-goal throwing evaluation: "
+            f"sequential {evaluation['sequential_s']:.2f} s"
         )
-    print(line)
+        if evaluation["threaded_available"]:
+            line += (
+                f", threaded {evaluation['threaded_s']:.2f} s "
+                f"(x{evaluation['threaded_speedup']:.1f}, largest cost difference "
+                f"{evaluation['max_cost_difference_m']:.2e} m)"
+            )
+        print(line)
     pour = results["pouring_v0_full_pitcher"]
     print(f"pouring v0, full pitcher, 7-s episode: real-time factor {pour['real_time_factor']:.2f}")
     if "pouring_v1_full_pitcher" in results:

@@ -117,6 +117,15 @@ def test_oracle_places_to_a_millimetre_and_throws_to_a_centimetre(env) -> None:
     assert np.median(thrown) < 0.01 and np.mean(thrown <= 0.10) >= 0.9
 
 
+def test_the_first_movement_places_within_reach_and_throws_beyond(env) -> None:
+    oracle = env.unwrapped.oracle
+    near, far = np.array([0.5, 0.1]), np.array([1.2, -0.2])
+    assert np.hypot(*near) <= PLACE_RADIUS < np.hypot(*far)
+    assert oracle.first_movement(near) == oracle.place_movement(near)
+    speed = oracle.ballistic_speed(float(np.hypot(*far)))
+    assert oracle.first_movement(far) == oracle.throw_movement(speed, float(np.arctan2(-0.2, 1.2)))
+
+
 @pytest.mark.slow
 def test_oracle_property_over_the_whole_database(env) -> None:
     """200 placements median < 1 mm; 260 throws median < 1 cm, <= 10 cm on >= 95 %."""

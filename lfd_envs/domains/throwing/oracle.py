@@ -219,6 +219,19 @@ class ThrowingOracle:
         time = movement_time()
         return Trajectory(time, quintic_path(knots, time), JOINT_COLUMNS)
 
+    def first_movement(self, goal: ArrayLike) -> Trajectory:
+        """The movement the teacher tries first at ``goal``, without simulating it.
+
+        Its placing movement within :data:`~lfd_envs.domains.throwing.task.PLACE_RADIUS` of
+        the base, else its drag-free ballistic throw toward the goal (:meth:`demonstrate`
+        then corrects the throw's speed by trial shots).
+        """
+        goal = np.asarray(goal, dtype=np.float64)
+        radius, azimuth = float(np.hypot(*goal)), float(np.arctan2(goal[1], goal[0]))
+        if radius <= PLACE_RADIUS:
+            return self.place_movement(goal)
+        return self.throw_movement(self.ballistic_speed(radius), azimuth)
+
     # -------------------------------------------------------------- teacher
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """A recorded placing or throwing movement to the goal ``context``.
