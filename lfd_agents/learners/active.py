@@ -44,8 +44,12 @@ from lfd_agents._validation import check_fitted, seed_from
 from lfd_agents.core.protocol import BaseAgent, Modality, Result
 from lfd_agents.maths.mixtures import condition_gaussian_mixture, gmm_log_pdf
 from lfd_agents.maths.search import Method, SearchSpace, maximise
-from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
-from lfd_agents.primitives.bayesian_promp import BayesianProMP
+from lfd_agents.primitives.basis import (
+    evenly_spread_rbf_basis,
+    ridge_weights,
+    trajectories_from_weights,
+)
+from lfd_agents.primitives.bayesian_promp import BayesianProMP, joint_covariance_prior
 from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
 from lfd_envs.validation import check_int, check_positive
@@ -224,13 +228,11 @@ class Conkey19(Strategy):
         self.n_context_, self.shape_ = C.shape[1], (T, D)
         self.basis_ = evenly_spread_rbf_basis(T, self.n_basis)
         joint = np.hstack([C, ridge_weights(self.basis_, Y, self.ridge)])
-        prior = np.diag(
-            np.concatenate(
-                [
-                    np.full(self.n_context_, self.context_prior_std**2),
-                    np.full(joint.shape[1] - self.n_context_, self.weight_prior_std**2),
-                ]
-            )
+        prior = joint_covariance_prior(
+            self.n_context_,
+            joint.shape[1] - self.n_context_,
+            self.context_prior_std,
+            self.weight_prior_std,
         )
         means: list[NDArray[np.float64]] = []
         covs: list[NDArray[np.float64]] = []
@@ -290,9 +292,7 @@ class Conkey19(Strategy):
         density = gmm_log_pdf(
             block, weights, block, covs[:, dc:, dc:] + 1e-12 * np.eye(block.shape[1])
         )
-        w = block[int(np.argmax(density))]
-        T, D = self.shape_
-        return (w.reshape(D, self.n_basis) @ self.basis_.T).T
+        return trajectories_from_weights(self.basis_, block[int(np.argmax(density))])
 
     def score(self, contexts: NDArray[np.float64]) -> NDArray[np.float64]:  # noqa: D102
         check_fitted(self, "means_")

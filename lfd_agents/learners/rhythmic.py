@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import clone
 
-from lfd_agents._validation import check_fitted
+from lfd_agents._validation import check_fitted, seed_from
 from lfd_agents.core.protocol import BaseAgent, Modality, Result
 from lfd_agents.primitives.fmp import FourierMP
 from lfd_agents.primitives.promp import ProMP, promp_vm_mixture
@@ -29,8 +29,9 @@ class RhythmicAgent(BaseAgent):
 
     Parameters
     ----------
-    estimator : FourierMP or ProMP
-        Cloned and fitted on the windows of every demonstration received.
+    estimator : FourierMP or ProMP, optional
+        Cloned and fitted on the windows of every demonstration received; by default
+        the subclass's (:meth:`_default_estimator`).
     window, stride : int
         Windowing of the demonstrations (samples), thesis 3.5.1.
     columns : sequence of str
@@ -52,7 +53,7 @@ class RhythmicAgent(BaseAgent):
 
     def __init__(
         self,
-        estimator: FourierMP | ProMP,
+        estimator: FourierMP | ProMP | None = None,
         *,
         window: int = WINDOW_LENGTH,
         stride: int = WINDOW_STRIDE,
@@ -61,11 +62,16 @@ class RhythmicAgent(BaseAgent):
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         super().__init__(random_state=random_state)
-        self.estimator = estimator
+        self.estimator = self._default_estimator() if estimator is None else estimator
         self.window = window
         self.stride = stride
         self.columns = tuple(columns)
         self.n_steps = n_steps
+
+    @classmethod
+    def _default_estimator(cls) -> FourierMP | ProMP:
+        """The estimator used when none is given (each subclass names its own)."""
+        raise TypeError(f"{cls.__name__} needs an estimator: a FourierMP or a ProMP")
 
     def _propose(self) -> tuple[Modality, None, None, Mapping[str, Any]]:
         return Modality.DEMONSTRATION, None, None, {"strategy": "one long demonstration"}
@@ -85,7 +91,7 @@ class RhythmicAgent(BaseAgent):
         self.dt_ = float(np.median(periods))
         estimator = clone(self.estimator)
         if getattr(estimator, "random_state", None) is None:
-            estimator.set_params(random_state=int(self.rng_.integers(2**31 - 1)))
+            estimator.set_params(random_state=seed_from(self.rng_))
         self.model_ = estimator.fit(self.windows_)
 
     def predict(self, context: ArrayLike, *, extrapolate: bool = False) -> Trajectory:
@@ -119,7 +125,7 @@ class FMPAgent(RhythmicAgent):
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         super().__init__(
-            FourierMP() if estimator is None else estimator,
+            estimator,
             window=window,
             stride=stride,
             columns=columns,
@@ -127,6 +133,10 @@ class FMPAgent(RhythmicAgent):
             random_state=random_state,
         )
         self.mode = mode
+
+    @classmethod
+    def _default_estimator(cls) -> FourierMP:
+        return FourierMP()
 
     def _generate(self, start: NDArray[np.float64]) -> NDArray[np.float64]:
         # predict() must not change the agent: a fixed seed per call for sample mode.
@@ -137,21 +147,6 @@ class FMPAgent(RhythmicAgent):
 class ProMPAgent(RhythmicAgent):
     """ProMP agent; by default ProMP-VM with 10 Gaussians on the windows (``f = 3``)."""
 
-    def __init__(
-        self,
-        estimator: ProMP | None = None,
-        *,
-        window: int = WINDOW_LENGTH,
-        stride: int = WINDOW_STRIDE,
-        columns: Sequence[str] = TCP_POSITION_COLUMNS,
-        n_steps: int = 400,
-        random_state: int | np.random.Generator | None = None,
-    ) -> None:
-        super().__init__(
-            promp_vm_mixture() if estimator is None else estimator,
-            window=window,
-            stride=stride,
-            columns=columns,
-            n_steps=n_steps,
-            random_state=random_state,
-        )
+    @classmethod
+    def _default_estimator(cls) -> ProMP:
+        return promp_vm_mixture()

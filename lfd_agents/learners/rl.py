@@ -33,7 +33,12 @@ from gymnasium.wrappers import RescaleObservation
 from gymnasium.wrappers.utils import rescale_box
 from numpy.typing import ArrayLike, NDArray
 
-from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_agents._validation import seed_from
+from lfd_agents.primitives.basis import (
+    evenly_spread_rbf_basis,
+    ridge_weights,
+    trajectories_from_weights,
+)
 from lfd_envs.context_box import ContextBox
 from lfd_envs.control.reference import Reference
 from lfd_envs.environment import LfdEnv, unwrap
@@ -241,8 +246,7 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def movement(self, action: ArrayLike) -> Trajectory:
         """The movement an action encodes: ``Phi w`` per column, clipped to the bounds."""
-        w = self.weights(action).reshape(len(self.columns), self.n_basis)
-        values = (w @ self.basis.T).T
+        values = trajectories_from_weights(self.basis, self.weights(action))
         if self.movement_low is not None or self.movement_high is not None:
             values = np.clip(values, self.movement_low, self.movement_high)
         return Trajectory(self.time, values, self.columns)
@@ -262,7 +266,7 @@ class EpisodicEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self.context = self.context_box.validate(options["context"])
         else:
             self.context = self.context_box.sample(self.np_random)
-        self._seed = int(self.np_random.integers(2**31 - 1))
+        self._seed = seed_from(self.np_random)
         return self.observe(self.context), {"context": self.context.copy()}
 
     def step(

@@ -27,16 +27,44 @@ def gaussian_log_pdf(x: ArrayLike, mean: ArrayLike, cov: ArrayLike) -> NDArray[n
     -------
     ndarray of shape (n,) (or a scalar array for a single point)
     """
-    x = np.asarray(x, dtype=np.float64)
-    single = x.ndim == 1
-    x = np.atleast_2d(x)
+    rows, single = as_points(x)
     mean = np.asarray(mean, dtype=np.float64)
     chol = np.linalg.cholesky(np.asarray(cov, dtype=np.float64))
-    z = solve_triangular(chol, (x - mean).T, lower=True)
-    log_det = 2.0 * np.sum(np.log(np.diag(chol)))
     d = mean.size
-    out = -0.5 * (np.sum(z**2, axis=0) + log_det + d * np.log(2 * np.pi))
+    out = -0.5 * (
+        squared_mahalanobis(rows, mean, chol) + cholesky_log_det(chol) + d * np.log(2 * np.pi)
+    )
     return out[0] if single else out
+
+
+def as_points(x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+    """Points as rows: ``x`` (n, d) as it is, a single point (d,) as (1, d).
+
+    Returns
+    -------
+    rows : ndarray of shape (n, d)
+    single : bool
+        Whether ``x`` was one point (a density then returns a scalar array).
+    """
+    array = np.asarray(x, dtype=np.float64)
+    return np.atleast_2d(array), array.ndim == 1
+
+
+def squared_mahalanobis(
+    rows: NDArray[np.float64], mean: NDArray[np.float64], chol: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``(x - m)^T S^-1 (x - m)`` at every row ``x`` (n, d), from ``S``'s Cholesky factor.
+
+    ``mean`` (d,); ``chol`` (d, d) the lower-triangular ``L`` of ``S = L L^T``. Returns (n,).
+    """
+    z = solve_triangular(chol, (rows - mean).T, lower=True)
+    return np.sum(z**2, axis=0)
+
+
+def cholesky_log_det(chol: ArrayLike) -> NDArray[np.float64]:
+    """``log |S| = 2 sum_i log L_ii`` from the Cholesky factors ``L`` (..., d, d); shape (...)."""
+    factor = np.asarray(chol, dtype=np.float64)
+    return 2.0 * np.sum(np.log(np.diagonal(factor, axis1=-2, axis2=-1)), axis=-1)
 
 
 def gmm_log_pdf(
@@ -54,6 +82,42 @@ def gmm_log_pdf(
         ]
     )
     return logsumexp(per_component, axis=0)
+
+
+def sample_gaussian_mixture(
+    weights: ArrayLike,
+    means: ArrayLike,
+    covariances: ArrayLike,
+    n: int,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    """``n`` draws from a Gaussian mixture: a component per draw, then its Gaussian.
+
+    Parameters
+    ----------
+    weights : array-like of shape (K,)
+    means : array-like of shape (K, d)
+    covariances : array-like of shape (K, d, d)
+    n : int
+    rng : numpy Generator
+        Draws the components first (one ``choice``), then each component's samples in
+        the order of the components (Cholesky factorisation).
+
+    Returns
+    -------
+    ndarray of shape (n, d)
+    """
+    weights = np.asarray(weights, dtype=np.float64)
+    means = np.asarray(means, dtype=np.float64)
+    covs = np.asarray(covariances, dtype=np.float64)
+    components = rng.choice(weights.size, size=n, p=weights)
+    out = np.empty((n, means.shape[1]))
+    for k in np.unique(components):
+        rows = components == k
+        out[rows] = rng.multivariate_normal(
+            means[k], covs[k], size=int(rows.sum()), method="cholesky"
+        )
+    return out
 
 
 def condition_gaussian_mixture(
@@ -106,7 +170,7 @@ def condition_gaussian_mixture(
         new_means[k] = means[k] + gain_t.T @ residual
         new_covs[k] = covs[k] - s_ht @ gain_t
         new_covs[k] = 0.5 * (new_covs[k] + new_covs[k].T)
-        log_det = 2.0 * np.sum(np.log(np.diag(factor[0])))
+        log_det = cholesky_log_det(factor[0])
         log_weights[k] = np.log(weights[k]) - 0.5 * (
             residual @ cho_solve(factor, residual) + log_det + y.size * np.log(2 * np.pi)
         )
@@ -118,8 +182,7 @@ def gaussian_entropy(covariances: ArrayLike) -> NDArray[np.float64]:
     """Differential entropy ``1/2 log |2 pi e S|`` of Gaussians with covariances (..., d, d)."""
     covs = np.asarray(covariances, dtype=np.float64)
     d = covs.shape[-1]
-    chol = np.linalg.cholesky(covs)
-    log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
+    log_det = cholesky_log_det(np.linalg.cholesky(covs))
     return 0.5 * (d * (1.0 + np.log(2 * np.pi)) + log_det)
 
 
@@ -162,14 +225,13 @@ def gmm_entropy_lower_bound(
             f"{covs.shape}; expected (..., K), (..., K, d), (..., K, d, d)"
         )
     d = mu.shape[-1]
-    chol = np.linalg.cholesky(covs)
-    log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)  # (..., K)
+    log_det = cholesky_log_det(np.linalg.cholesky(covs))  # (..., K)
     # Pairwise Chernoff distances (..., K_i, K_j).
     pair_cov = (1.0 - alpha) * covs[..., :, None, :, :] + alpha * covs[..., None, :, :, :]
     pair_chol = np.linalg.cholesky(pair_cov)
     delta = mu[..., :, None, :] - mu[..., None, :, :]
     z = np.linalg.solve(pair_chol, delta[..., None])[..., 0]
-    pair_log_det = 2.0 * np.sum(np.log(np.diagonal(pair_chol, axis1=-2, axis2=-1)), axis=-1)
+    pair_log_det = cholesky_log_det(pair_chol)
     chernoff = 0.5 * (1.0 - alpha) * alpha * np.sum(z**2, axis=-1) + 0.5 * (
         pair_log_det - (1.0 - alpha) * log_det[..., :, None] - alpha * log_det[..., None, :]
     )
@@ -211,7 +273,7 @@ class ScaledGaussianMixtureEntropy:
         self.alpha = float(alpha)
         self.n_components, self.n_features = s.shape[0], s.shape[1]
         chol = np.linalg.cholesky(0.5 * (s + np.swapaxes(s, 1, 2)))
-        self.log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1)
+        self.log_det = cholesky_log_det(chol)
         K, d = self.n_components, self.n_features
         self.eigenvalues = np.ones((K, K, d))
         self.projections = np.zeros((K, K, d, d))

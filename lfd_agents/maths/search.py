@@ -23,6 +23,7 @@ import numpy as np
 from hyperopt import STATUS_OK, Trials, fmin, hp, tpe
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_agents._validation import seed_from
 from lfd_envs.context_box import ContextBox
 from lfd_envs.validation import check_int, check_matrix
 
@@ -168,7 +169,7 @@ def _tpe(
         algo=tpe.suggest,
         max_evals=n_evaluations,
         trials=trials,
-        rstate=np.random.default_rng(int(rng.integers(2**31 - 1))),
+        rstate=np.random.default_rng(seed_from(rng)),
         show_progressbar=False,
     )
     point = np.array([best[f"x{i}"] for i in range(space.dims)], dtype=np.float64)

@@ -35,6 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import cho_factor, cho_solve, solve_triangular
 from scipy.special import gammaln, logsumexp
 
+from lfd_agents.maths.mixtures import as_points, cholesky_log_det, squared_mahalanobis
+
 
 def _cholesky(matrix: NDArray[np.float64], name: str) -> NDArray[np.float64]:
     try:
@@ -59,19 +61,16 @@ def student_t_log_pdf(
     -------
     ndarray of shape (n,) (or a scalar array for a single point)
     """
-    x = np.asarray(x, dtype=np.float64)
-    single = x.ndim == 1
-    x = np.atleast_2d(x)
+    rows, single = as_points(x)
     mean = np.asarray(mean, dtype=np.float64)
     d = mean.size
-    if x.shape[1] != d:
-        raise ValueError(f"x has {x.shape[1]} columns, expected {d} (the size of mean)")
+    if rows.shape[1] != d:
+        raise ValueError(f"x has {rows.shape[1]} columns, expected {d} (the size of mean)")
     if not dof > 0:
         raise ValueError(f"dof must be > 0, found {dof}")
     chol = _cholesky(np.asarray(scale, dtype=np.float64), "scale")
-    z = solve_triangular(chol, (x - mean).T, lower=True)
-    mahalanobis = np.sum(z**2, axis=0)
-    log_det = 2.0 * np.sum(np.log(np.diag(chol)))
+    mahalanobis = squared_mahalanobis(rows, mean, chol)
+    log_det = cholesky_log_det(chol)
     out = (
         gammaln((dof + d) / 2)
         - gammaln(dof / 2)

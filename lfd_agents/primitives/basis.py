@@ -217,6 +217,32 @@ def ridge_weights(basis: ArrayLike, Y: ArrayLike, ridge: float) -> NDArray[np.fl
     return np.einsum("bt,ntd->ndb", projector, data).reshape(data.shape[0], -1)
 
 
+def trajectories_from_weights(basis: ArrayLike, w: ArrayLike) -> NDArray[np.float64]:
+    """``y_d = Phi w_d`` for every dimension ``d``: the signals of dimension-major weights.
+
+    Parameters
+    ----------
+    basis : array-like of shape (n_times, N)
+        ``Phi`` at the sample times.
+    w : array-like of shape (..., N D)
+        Weights laid out as :func:`ridge_weights` returns them (dimension 0's ``N`` first).
+
+    Returns
+    -------
+    ndarray of shape (..., n_times, D)
+    """
+    phi = np.asarray(basis, dtype=np.float64)
+    weights = np.asarray(w, dtype=np.float64)
+    n = phi.shape[1]
+    if weights.shape[-1] % n:
+        raise ValueError(
+            f"w has {weights.shape[-1]} values in its last axis, not a multiple of the "
+            f"{n} basis functions"
+        )
+    signals = weights.reshape(*weights.shape[:-1], weights.shape[-1] // n, n) @ phi.T
+    return np.swapaxes(signals, -1, -2)
+
+
 def von_mises_basis(
     T: int,
     n_basis: int = 20,

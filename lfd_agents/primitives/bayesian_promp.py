@@ -55,7 +55,11 @@ from sklearn.mixture import BayesianGaussianMixture
 from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
 from lfd_agents.maths.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.maths.student_t import ConditionalTMixture, TMixture
-from lfd_agents.primitives.basis import evenly_spread_rbf_basis, ridge_weights
+from lfd_agents.primitives.basis import (
+    evenly_spread_rbf_basis,
+    ridge_weights,
+    trajectories_from_weights,
+)
 from lfd_envs.validation import as_float_array, check_matrix
 
 
@@ -95,6 +99,21 @@ def t_mixture_from_bgmm(
     return TMixture(
         weights, bgmm.means_[kept], 0.5 * (scales + np.swapaxes(scales, 1, 2)), dof
     ), kept
+
+
+def joint_covariance_prior(
+    n_context: int, n_weights: int, context_prior_std: float, weight_prior_std: float
+) -> NDArray[np.float64]:
+    """The diagonal covariance prior over ``w~ = [c, w]`` (thesis 4.6), shape (d, d).
+
+    ``context_prior_std^2`` on the ``n_context`` context dimensions, ``weight_prior_std^2``
+    on the ``n_weights`` ProMP weights (``d = n_context + n_weights``).
+    """
+    return np.diag(
+        np.concatenate(
+            [np.full(n_context, context_prior_std**2), np.full(n_weights, weight_prior_std**2)]
+        )
+    )
 
 
 class BayesianProMP(BaseEstimator):
@@ -178,26 +197,21 @@ class BayesianProMP(BaseEstimator):
             raise ValueError(
                 f"C has {contexts.shape[0]} rows but Y has {data.shape[0]} demonstrations"
             )
-        if self.n_basis < 1 or self.max_components < 1:
-            raise ValueError(
-                f"n_basis and max_components must be >= 1, found {self.n_basis}, "
-                f"{self.max_components}"
-            )
         n, T, D = data.shape
         self.n_context_, self.n_samples_, self.n_dims_ = contexts.shape[1], T, D
         self.basis_ = evenly_spread_rbf_basis(T, self.n_basis)
         self.training_contexts_ = contexts
         self.training_weights_ = ridge_weights(self.basis_, data, self.ridge)
         joint = np.hstack([contexts, self.training_weights_])
-        prior = np.concatenate(
-            [
-                np.full(self.n_context_, self.context_prior_std**2),
-                np.full(self.training_weights_.shape[1], self.weight_prior_std**2),
-            ]
+        prior = joint_covariance_prior(
+            self.n_context_,
+            self.training_weights_.shape[1],
+            self.context_prior_std,
+            self.weight_prior_std,
         )
         params: dict[str, Any] = {
             "n_components": min(self.max_components, n - 1),
-            "covariance_prior": np.diag(prior),
+            "covariance_prior": prior,
             "random_state": seed_from(self.random_state),
             **(self.bgmm_params or {}),
             "covariance_type": "full",
@@ -241,8 +255,7 @@ class BayesianProMP(BaseEstimator):
                 f"w has {w.shape[-1]} values in its last axis, expected "
                 f"{self.n_basis * self.n_dims_}"
             )
-        signals = w.reshape(*w.shape[:-1], self.n_dims_, self.n_basis) @ self.basis_.T
-        return np.swapaxes(signals, -1, -2)
+        return trajectories_from_weights(self.basis_, w)
 
     def map_weights(self, context: ArrayLike) -> NDArray[np.float64]:
         """The conditional mixture's mode among its component locations, (n_basis D,)."""

@@ -30,17 +30,14 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.base import BaseEstimator
-from sklearn.mixture import GaussianMixture
 
-from lfd_agents._validation import (
-    check_fitted,
-    check_params,
-    check_positions,
-    check_trajectories,
-    seed_from,
+from lfd_agents._validation import check_fitted, check_params, check_positions, check_trajectories
+from lfd_agents.primitives._weight_mixture import WeightMixtureMP
+from lfd_agents.primitives.basis import (
+    fourier_weights,
+    real_fourier_basis,
+    trajectories_from_weights,
 )
-from lfd_agents.primitives.basis import fourier_weights, real_fourier_basis
 
 Mode = Literal["mean", "sample"]
 
@@ -60,7 +57,7 @@ class TrackResult(NamedTuple):
     weights: NDArray[np.float64]
 
 
-class FourierMP(BaseEstimator):
+class FourierMP(WeightMixtureMP):
     """Fourier movement primitive with a Gaussian-mixture weight distribution.
 
     Parameters
@@ -144,15 +141,11 @@ class FourierMP(BaseEstimator):
         )
         if not 0 < self.tracking_rate <= 1:
             raise ValueError(f"tracking_rate must be in (0, 1], found {self.tracking_rate}")
-        if not self.lam > 0:
-            raise ValueError(f"lam must be > 0, found {self.lam}")
         data = check_trajectories(Y, owner="FourierMP", min_demos=max(self.n_components, 2))
         if self.symmetrize:
             data = np.concatenate([data, data[:, ::-1]], axis=1)
         n_demos, T, D = data.shape
-        spread = float(np.std(data))
-        self.scale_ = spread if spread > 0 else 1.0
-        data = data / self.scale_
+        data = data / self._fit_scale(data)
         if not 1 <= self.remap_samples < T:
             raise ValueError(
                 f"FourierMP.fit: Y has T = {T} samples per trajectory, so remap_samples must be "
@@ -162,20 +155,8 @@ class FourierMP(BaseEstimator):
         self.n_dims_ = D
         self.basis_ = real_fourier_basis(T)
         self.training_weights_ = fourier_weights(data.transpose(0, 2, 1)).reshape(n_demos, D * T)
-        mixture = GaussianMixture(
-            n_components=self.n_components,
-            covariance_type="full",
-            reg_covar=self.reg_covar,
-            max_iter=self.max_iter,
-            init_params="kmeans",
-            random_state=seed_from(self.random_state),
-        )
-        mixture.fit(self.training_weights_)
-        self.mixture_weights_ = mixture.weights_
-        self.means_ = mixture.means_
-        self.covariances_ = mixture.covariances_
+        mixture = self._fit_mixture(self.training_weights_)
         self.precisions_ = mixture.precisions_
-        self.converged_ = bool(mixture.converged_)
         self.lower_bound_ = float(mixture.lower_bound_)
         return self
 
@@ -202,23 +183,14 @@ class FourierMP(BaseEstimator):
         T, D = self.n_samples_, self.n_dims_
         if w.shape[-1] != T * D:
             raise ValueError(f"w has {w.shape[-1]} values in its last axis, expected T D = {T * D}")
-        signals = w.reshape(*w.shape[:-1], D, T) @ self.basis_.T  # (..., D, T)
-        return self.scale_ * np.swapaxes(signals, -1, -2)[..., : self.output_length, :]
+        signals = trajectories_from_weights(self.basis_, w)  # (..., T, D)
+        return self.scale_ * signals[..., : self.output_length, :]
 
     def sample(
         self, n: int = 1, random_state: int | np.random.Generator | None = None
     ) -> NDArray[np.float64]:
         """``n`` trajectories drawn from the learned distribution, shape (n, output_length, D)."""
-        check_fitted(self, "basis_")
-        rng = np.random.default_rng(random_state)
-        components = rng.choice(self.n_components, size=n, p=self.mixture_weights_)
-        weights = np.empty((n, self.means_.shape[1]))
-        for k in np.unique(components):
-            rows = components == k
-            weights[rows] = rng.multivariate_normal(
-                self.means_[k], self.covariances_[k], size=rows.sum(), method="cholesky"
-            )
-        return self.trajectory_from_weights(weights)
+        return self.trajectory_from_weights(self._sample_weights(n, random_state))
 
     # --------------------------------------------------------- partial map
     def _observation_rows(self, indices: NDArray[np.intp]) -> NDArray[np.float64]:

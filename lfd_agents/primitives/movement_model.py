@@ -37,7 +37,7 @@ from sklearn.mixture import BayesianGaussianMixture
 from lfd_agents._validation import check_fitted, check_params, check_trajectories, seed_from
 from lfd_agents.maths.mixtures import ScaledGaussianMixtureEntropy
 from lfd_agents.maths.student_t import ConditionalTMixture, LinearConditioner, TMixture
-from lfd_agents.primitives.basis import rbf_basis, ridge_weights
+from lfd_agents.primitives.basis import rbf_basis, ridge_weights, trajectories_from_weights
 from lfd_agents.primitives.bayesian_promp import t_mixture_from_bgmm
 from lfd_envs.validation import check_matrix
 
@@ -264,9 +264,7 @@ class RobotObjectProMP(BaseEstimator):
         w = np.asarray(w, dtype=np.float64)
         if w.shape[-1] % self.n_basis:
             raise ValueError(f"w has {w.shape[-1]} values, not a multiple of {self.n_basis}")
-        dims = w.shape[-1] // self.n_basis
-        signals = w.reshape(*w.shape[:-1], dims, self.n_basis) @ self.basis_.T
-        return np.swapaxes(signals, -1, -2)
+        return trajectories_from_weights(self.basis_, w)
 
     def weights(self, Y: ArrayLike) -> NDArray[np.float64]:
         """Ridge weights of trajectories (n, T, D) in this model's basis."""

@@ -25,28 +25,22 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.base import BaseEstimator
-from sklearn.mixture import GaussianMixture
 
-from lfd_agents._validation import (
-    check_fitted,
-    check_params,
-    check_positions,
-    check_trajectories,
-    seed_from,
-)
+from lfd_agents._validation import check_fitted, check_params, check_positions, check_trajectories
 from lfd_agents.maths.mixtures import condition_gaussian_mixture
+from lfd_agents.primitives._weight_mixture import WeightMixtureMP
 from lfd_agents.primitives.basis import (
     multi_frequency_von_mises_basis,
     rbf_basis,
     ridge_weights,
+    trajectories_from_weights,
     von_mises_basis,
 )
 
 BasisName = Literal["rbf", "von_mises", "von_mises_multi"]
 
 
-class ProMP(BaseEstimator):
+class ProMP(WeightMixtureMP):
     """ProMP with a Gaussian or Gaussian-mixture weight distribution.
 
     Parameters
@@ -162,8 +156,7 @@ class ProMP(BaseEstimator):
         )
         data = check_trajectories(Y, owner="ProMP", min_demos=max(self.n_components, 2))
         _, T, D = data.shape
-        spread = float(np.std(data))
-        self.scale_ = spread if spread > 0 else 1.0
+        self._fit_scale(data)
         self.n_samples_, self.n_dims_ = T, D
         self.basis_ = self._basis(T)
         self.training_weights_ = self.weights(data)
@@ -176,18 +169,7 @@ class ProMP(BaseEstimator):
             self.covariances_ = cov[None]
             self.converged_ = True
         else:
-            mixture = GaussianMixture(
-                n_components=self.n_components,
-                covariance_type="full",
-                reg_covar=self.reg_covar,
-                max_iter=self.max_iter,
-                init_params="kmeans",
-                random_state=seed_from(self.random_state),
-            ).fit(self.training_weights_)
-            self.mixture_weights_ = mixture.weights_
-            self.means_ = mixture.means_
-            self.covariances_ = mixture.covariances_
-            self.converged_ = bool(mixture.converged_)
+            self._fit_mixture(self.training_weights_)
         return self
 
     # ---------------------------------------------------------- trajectories
@@ -203,23 +185,13 @@ class ProMP(BaseEstimator):
                 f"w has {w.shape[-1]} values in its last axis, expected {n * self.n_dims_}"
             )
         phi = self.basis_ if times is None else self.basis_at(times)
-        signals = w.reshape(*w.shape[:-1], self.n_dims_, n) @ phi.T
-        return self.scale_ * np.swapaxes(signals, -1, -2)
+        return self.scale_ * trajectories_from_weights(phi, w)
 
     def sample(
         self, n: int = 1, random_state: int | np.random.Generator | None = None
     ) -> NDArray[np.float64]:
         """``n`` trajectories drawn from the learned distribution, shape (n, T, D)."""
-        check_fitted(self, "basis_")
-        rng = np.random.default_rng(random_state)
-        components = rng.choice(self.mixture_weights_.size, size=n, p=self.mixture_weights_)
-        weights = np.empty((n, self.means_.shape[1]))
-        for k in np.unique(components):
-            rows = components == k
-            weights[rows] = rng.multivariate_normal(
-                self.means_[k], self.covariances_[k], size=int(rows.sum()), method="cholesky"
-            )
-        return self.trajectory_from_weights(weights)
+        return self.trajectory_from_weights(self._sample_weights(n, random_state))
 
     def condition(
         self, y_partial: ArrayLike, indices: ArrayLike

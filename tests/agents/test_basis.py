@@ -106,3 +106,17 @@ def test_basis_errors() -> None:
         basis.rbf_basis(10, 3, width=0.0)
     with pytest.raises(ValueError, match="margin must be one of"):
         basis.rbf_basis(10, 3, margin="2h")
+
+
+def test_trajectories_from_weights_inverts_ridge_weights_in_the_basis_span() -> None:
+    """Signals in the span of the basis (dimension-major weights) come back from their weights."""
+    rng = np.random.default_rng(0)
+    phi = basis.evenly_spread_rbf_basis(50, 8)
+    w = rng.normal(size=(3, 8 * 2))
+    Y = basis.trajectories_from_weights(phi, w)
+    assert Y.shape == (3, 50, 2)
+    np.testing.assert_allclose(Y[1, :, 1], phi @ w[1, 8:], rtol=1e-12)
+    np.testing.assert_allclose(basis.ridge_weights(phi, Y, 0.0), w, atol=1e-8)
+    np.testing.assert_array_equal(basis.trajectories_from_weights(phi, w[0]), Y[0])
+    with pytest.raises(ValueError, match="w has 7 values"):
+        basis.trajectories_from_weights(phi, np.zeros(7))

@@ -7,7 +7,13 @@ import pytest
 from sklearn.exceptions import NotFittedError
 
 from lfd_agents import FourierMP, ProMP
-from lfd_agents.maths.mixtures import condition_gaussian_mixture, gaussian_log_pdf, gmm_log_pdf
+from lfd_agents.maths.mixtures import (
+    cholesky_log_det,
+    condition_gaussian_mixture,
+    gaussian_log_pdf,
+    gmm_log_pdf,
+    sample_gaussian_mixture,
+)
 
 
 def rhythmic_windows(n: int = 60, T: int = 60, seed: int = 0) -> np.ndarray:
@@ -206,3 +212,25 @@ def test_promp_bases_reconstruct_smooth_demonstrations() -> None:
         ProMP(n_components=3).fit(demos[:2])
     with pytest.raises(ValueError, match="basis must be"):
         ProMP(basis="fourier").fit(demos)  # type: ignore[arg-type]
+
+
+def test_gaussian_mixture_samples_match_the_mixture_moments() -> None:
+    """Monte Carlo: 200k draws give the mixture's mean and covariance within 1 %."""
+    weights = np.array([0.3, 0.7])
+    means = np.array([[0.0, 1.0], [2.0, -1.0]])
+    covs = np.array([[[1.0, 0.3], [0.3, 0.5]], [[0.2, 0.0], [0.0, 0.4]]])
+    draws = sample_gaussian_mixture(weights, means, covs, 200_000, np.random.default_rng(0))
+    mean = weights @ means
+    spread = means - mean
+    cov = np.einsum("k,kij->ij", weights, covs) + np.einsum("k,ki,kj->ij", weights, spread, spread)
+    np.testing.assert_allclose(draws.mean(axis=0), mean, atol=0.01)
+    np.testing.assert_allclose(np.cov(draws, rowvar=False), cov, atol=0.01 * np.abs(cov).max())
+
+
+def test_cholesky_log_det_is_the_log_determinant_and_batches() -> None:
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(3, 4, 4))
+    s = a @ np.swapaxes(a, 1, 2) + np.eye(4)
+    log_det = cholesky_log_det(np.linalg.cholesky(s))
+    assert log_det.shape == (3,)
+    np.testing.assert_allclose(log_det, np.linalg.slogdet(s)[1], rtol=1e-12)

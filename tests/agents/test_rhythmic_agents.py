@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lfd_agents import FMPAgent, FourierMP, Modality, ProMPAgent, Result
+from lfd_agents import FMPAgent, FourierMP, Modality, ProMP, ProMPAgent, Result
+from lfd_agents.primitives.promp import promp_vm_mixture
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 from lfd_envs.records import TCP_POSITION_COLUMNS, Rollout
 
@@ -56,3 +57,17 @@ def test_predict_before_learning_fails_clearly() -> None:
 
     with pytest.raises(NotFittedError):
         FMPAgent().predict([0.5, 0.0, 0.1])
+
+
+def test_each_agent_brings_its_default_estimator_and_the_base_needs_one() -> None:
+    from lfd_agents.learners.rhythmic import RhythmicAgent
+
+    fmp_default, promp_default = FMPAgent().estimator, ProMPAgent().estimator
+    assert (
+        isinstance(fmp_default, FourierMP) and fmp_default.get_params() == FourierMP().get_params()
+    )
+    assert promp_default.get_params() == promp_vm_mixture().get_params()
+    custom = ProMP(n_basis=7)
+    assert ProMPAgent(custom, window=60).estimator is custom
+    with pytest.raises(TypeError, match="RhythmicAgent needs an estimator"):
+        RhythmicAgent()
