@@ -1,8 +1,9 @@
-"""Helpers shared by the scripts: arguments, output folders, JSON, step rates."""
+"""Helpers shared by the scripts: arguments, output folders, JSON, run summaries, step rates."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -54,6 +55,20 @@ def write_json(path: Path, payload: Any, quiet: bool = False) -> None:
     storage.write_json(path, payload)
     if not quiet:
         print(f"wrote {path}")
+
+
+def full_run_experiment(path: Path, *, n_seeds: int = 20) -> dict[str, Any] | None:
+    """The ``"experiment"`` entry of the ``lfd run`` summary at ``path``, if a full run's.
+
+    Full: not a quick variant, and ``n_seeds`` seeds. None when there is no summary at
+    ``path`` or it records a quick or partial run.
+    """
+    if not path.exists():
+        return None
+    experiment: dict[str, Any] = json.loads(path.read_text())["experiment"]
+    if experiment.get("quick") or len(experiment.get("seeds", [])) != n_seeds:
+        return None
+    return experiment
 
 
 def random_step_rate(env: Any, seconds: float, seed: int = 0) -> float:

@@ -22,7 +22,6 @@ not on the physics. One BLAS thread; best of ``--repeats``. Writes
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -32,7 +31,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from _common import output_dir, script_parser, write_json  # noqa: E402
+from _common import full_run_experiment, output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import ActiveProMPAgent, Result  # noqa: E402
 from lfd_agents.learners.active import make_strategy  # noqa: E402
@@ -122,17 +121,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"(target 5 s: {5 / seconds:.1f}x)"
     )
 
-    record = Path(args.record)
-    if record.exists():
-        experiment = json.loads(record.read_text())["experiment"]
-        if not experiment.get("quick") and len(experiment.get("seeds", [])) == 20:
-            minutes, how = figure_minutes(experiment)
-            results["full_2d_figure_min"] = minutes
-            results["full_2d_figure_how"] = how
-            print(
-                f"full 2D figure ({experiment['n_jobs']} workers, {how}): "
-                f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
-            )
+    experiment = full_run_experiment(Path(args.record))
+    if experiment is not None:
+        minutes, how = figure_minutes(experiment)
+        results["full_2d_figure_min"] = minutes
+        results["full_2d_figure_how"] = how
+        print(
+            f"full 2D figure ({experiment['n_jobs']} workers, {how}): "
+            f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
+        )
     write_json(output_dir(args.out) / "bench_active.json", results)
 
     return results

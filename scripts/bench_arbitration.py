@@ -14,7 +14,6 @@ call. Writes ``<out>/bench_arbitration.json``.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from _common import output_dir, script_parser, write_json  # noqa: E402
+from _common import full_run_experiment, output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import Result  # noqa: E402
 from lfd_agents.experiments.databases import ensure_database, load_database  # noqa: E402
@@ -71,17 +70,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         target = TARGETS[label]
         ratio = f" (target {target:.0f} s: {target / seconds:.1f}x)" if target else ""
         print(f"{label}: ask() {seconds:.2f} s with 10 demonstrations{ratio}")
-    record = Path(args.out) / "fig-5.8" / "summary.json"
-    if record.exists():
-        experiment = json.loads(record.read_text())["experiment"]
-        full_run = len(experiment["seeds"]) == 20 and experiment["reused_runs"] == 0
-        if not experiment["quick"] and full_run:
-            hours = experiment["call_wall_s"] / 3600
-            results["full_fig_5_8_h"] = hours
-            print(
-                f"full Fig. 5.8 ({experiment['n_jobs']} workers, measured by lfd run): "
-                f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
-            )
+    experiment = full_run_experiment(Path(args.out) / "fig-5.8" / "summary.json")
+    if experiment is not None and experiment["reused_runs"] == 0:  # measured in one call
+        hours = experiment["call_wall_s"] / 3600
+        results["full_fig_5_8_h"] = hours
+        print(
+            f"full Fig. 5.8 ({experiment['n_jobs']} workers, measured by lfd run): "
+            f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
+        )
     write_json(output_dir(args.out) / "bench_arbitration.json", results)
 
     return results
