@@ -15,37 +15,19 @@ from lfd_agents.learners.arbitration import (
     IntrinsicallyMotivatedAgent,
 )
 from lfd_agents.maths.student_t import TMixture
-from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs.domains.throwing.task import final_position
 from lfd_envs.records import Rollout, Trajectory
+from tests._toy_skill import GOAL_HIGH, GOAL_LOW, skill_agent, skill_demonstration
 
 TIME = np.linspace(0.0, 1.0, 60)
-COLUMNS = ("q1", "q2", "obj_x", "obj_y")
-GOAL_LOW, GOAL_HIGH = np.array([0.0, -1.0]), np.array([2.0, 1.0])
 
 
 def demonstration(goal: np.ndarray, query=None) -> Result:
-    """A toy skill: two 'joints' whose swing sets where the 'object' ends."""
-    s = np.sin(np.pi * TIME / 2) ** 2
-    q1 = 0.8 * goal[0] * s
-    q2 = 0.5 * goal[1] * s
-    obj = np.outer(s, goal)
-    values = np.column_stack([q1, q2, obj])
-    return Result(query, Rollout(goal, Trajectory(TIME, values, COLUMNS), 0.0))
+    return skill_demonstration(goal, TIME, query)
 
 
 def agent(cls=ActiveImitationAgent, **kwargs):
-    return cls(
-        goal_low=GOAL_LOW,
-        goal_high=GOAL_HIGH,
-        columns=COLUMNS,
-        n_robot_dims=2,
-        time=TIME,
-        model=RobotObjectProMP(n_robot_dims=2, n_basis=10),
-        n_evaluations=25,
-        random_state=0,
-        **kwargs,
-    )
+    return skill_agent(cls, TIME, n_basis=10, n_evaluations=25, **kwargs)
 
 
 # ------------------------------------------------------------------- maths

@@ -47,6 +47,8 @@ from lfd_agents.learners.rhythmic import FMPAgent, ProMPAgent
 from lfd_agents.primitives.movement_model import RobotObjectProMP
 from lfd_envs import execute
 from lfd_envs.records import Rollout, Trajectory
+from tests._toy_skill import skill_agent
+from tests._toy_skill import skill_demonstration as _toy_throw
 
 Draw = Callable[[st.SearchStrategy[Any]], Any]
 
@@ -174,15 +176,11 @@ def env_ids() -> list[str]:
 
 
 TIME = np.linspace(0.0, 1.0, 30)
-SKILL_COLUMNS = ("q1", "q2", "obj_x", "obj_y")
-GOAL_LOW, GOAL_HIGH = np.array([0.0, -1.0]), np.array([2.0, 1.0])
 
 
 def skill_demonstration(goal: np.ndarray, query: Query | None = None) -> Result:
-    """A toy throw: two 'joints' whose swing sets where the 'object' ends."""
-    s = np.sin(np.pi * TIME / 2) ** 2
-    values = np.column_stack([0.8 * goal[0] * s, 0.5 * goal[1] * s, np.outer(s, goal)])
-    return Result(query, Rollout(goal, Trajectory(TIME, values, SKILL_COLUMNS), 0.0))
+    """A toy throw (:mod:`tests._toy_skill`) sampled at :data:`TIME`."""
+    return _toy_throw(goal, TIME, query)
 
 
 def tilt_demonstration(context: np.ndarray, query: Query | None = None) -> Result:
@@ -201,16 +199,7 @@ def rhythmic_demonstration(context: np.ndarray) -> Result:
 
 
 def _skill_agent(cls: type[BaseAgent]) -> BaseAgent:
-    return cls(
-        goal_low=GOAL_LOW,
-        goal_high=GOAL_HIGH,
-        columns=SKILL_COLUMNS,
-        n_robot_dims=2,
-        time=TIME,
-        model=RobotObjectProMP(n_robot_dims=2, n_basis=8),
-        n_evaluations=5,
-        random_state=0,
-    )
+    return skill_agent(cls, TIME, n_basis=8, n_evaluations=5)
 
 
 def _agent_makers() -> dict[str, tuple[Callable[[], BaseAgent], Callable[..., Result], int]]:
