@@ -28,7 +28,7 @@ import abc
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -51,13 +51,22 @@ class DemonstrationDatabase(abc.ABC):
     file_kind: ClassVar[str] = ""
     _kinds: ClassVar[dict[str, type[DemonstrationDatabase]]] = {}
 
-    # What every subclass provides, as dataclass fields or properties (annotated here only:
-    # a property in this base would shadow a subclass's field).
-    contexts: NDArray[np.float64]
-    time: NDArray[np.float64]
-    columns: tuple[str, ...]
-    movements: NDArray[np.float64]
-    task_costs: NDArray[np.float64]
+    if TYPE_CHECKING:  # what every subclass provides, as dataclass fields or properties
+
+        @property
+        def contexts(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+        @property
+        def time(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+        @property
+        def columns(self) -> tuple[str, ...]: ...  # noqa: D102
+
+        @property
+        def movements(self) -> NDArray[np.float64]: ...  # noqa: D102
+
+        @property
+        def task_costs(self) -> NDArray[np.float64]: ...  # noqa: D102
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -139,7 +148,7 @@ class DemonstrationDatabase(abc.ABC):
     def _freeze(self, names: Iterable[str], dtype: type = np.float64) -> None:
         """Make the attributes ``names`` read-only arrays of ``dtype`` (in ``__post_init__``)."""
         for name in names:
-            array = np.array(getattr(self, name), dtype=dtype)
+            array: NDArray[Any] = np.array(getattr(self, name), dtype=dtype)
             array.setflags(write=False)
             object.__setattr__(self, name, array)
 

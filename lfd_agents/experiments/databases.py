@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
+from typing import TypeVar
 
 from lfd_envs.bundle import TaskBundle
 from lfd_envs.database import DemonstrationDatabase
@@ -20,6 +21,7 @@ from lfd_envs.database import load_database as read_database
 from lfd_envs.registration import task_bundle
 from lfd_envs.storage import dataset_digest
 
+_Database = TypeVar("_Database", bound=DemonstrationDatabase)
 #: What a run receives of a database: ``{"path": ..., "digest": ...}``.
 DatabaseRef = dict[str, str]
 
@@ -50,13 +52,21 @@ def ensure_database(
 
 
 @functools.lru_cache(maxsize=4)
-def load_database(path: str, digest: str) -> DemonstrationDatabase:
+def load_database(
+    path: str,
+    digest: str,
+    expected: type[_Database] = DemonstrationDatabase,  # type: ignore[assignment]
+) -> _Database:
     """The database in ``path``, checked against ``digest`` (cached per process).
+
+    ``expected``: the class it must be (e.g. ``ThrowingDatabase``).
 
     Raises
     ------
     RuntimeError
         If the file's content is not the one the experiment was set up with.
+    TypeError
+        If it holds another class of database.
     """
     found = dataset_digest(path)
     if found != digest:
@@ -64,7 +74,10 @@ def load_database(path: str, digest: str) -> DemonstrationDatabase:
             f"{path} changed since the experiment was set up (digest {found}, expected "
             f"{digest}): remove the experiment's folder or restore the database"
         )
-    return read_database(path)
+    database = read_database(path)
+    if not isinstance(database, expected):
+        raise TypeError(f"{path} holds a {type(database).__name__}, expected {expected.__name__}")
+    return database
 
 
 def maybe_load(reference: DatabaseRef | None) -> DemonstrationDatabase | None:

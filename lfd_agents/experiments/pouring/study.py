@@ -22,6 +22,7 @@ from lfd_agents.experiments.databases import DatabaseRef, ensure_database, load_
 from lfd_agents.experiments.pouring import figures, methods, uncertainty
 from lfd_agents.experiments.registry import Builder, ExperimentInfo, experiment, register
 from lfd_agents.experiments.statistics import compare
+from lfd_envs.domains.pouring import PouringDatabase
 from lfd_envs.registration import task_bundle
 
 #: The two pouring worlds by version: the thesis's granular one and the liquid; ``lfd
@@ -98,7 +99,7 @@ def pouring_databases_run(*, databases: dict[str, DatabaseRef]) -> dict:
     """Statistics of the 1D and 2D pouring databases and the curves of Fig. 4.6."""
     out: dict[str, Any] = {}
     for dims, entry in databases.items():
-        database = load_database(entry["path"], entry["digest"])
+        database = load_database(entry["path"], entry["digest"], PouringDatabase)
         costs, feasible = database.task_costs, database.feasible()
         order = np.linspace(0, len(database) - 1, min(len(database), 25)).astype(int)
         outcomes = database.outcomes

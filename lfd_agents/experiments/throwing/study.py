@@ -34,7 +34,7 @@ def _database(quick: bool, out: Path, n_jobs: int) -> DatabaseRef:
 @run_function("throwing.database")
 def throwing_database_run(*, database: DatabaseRef) -> dict:
     """The throwing database's errors, Figs. 5.1 and 5.2, and a rollout's real-time factor."""
-    db: ThrowingDatabase = load_database(database["path"], database["digest"])
+    db = load_database(database["path"], database["digest"], ThrowingDatabase)
 
     def errors(costs: np.ndarray) -> dict[str, float]:
         return {
@@ -111,7 +111,7 @@ def throwing_run(
 ) -> dict:
     """One run of chapter 5 (:func:`methods.run_agent`)."""
     result = methods.run_agent(
-        load_database(database["path"], database["digest"]),
+        load_database(database["path"], database["digest"], ThrowingDatabase),
         kind,
         seed,
         n_initial=n_initial,
@@ -130,7 +130,8 @@ def throwing_run(
 def fig_5_3_run(*, database: DatabaseRef, n_evaluations: int) -> dict:
     """Fig. 5.3: the goals active imitation requests over its first 6 requests."""
     frames = methods.goal_selection(
-        load_database(database["path"], database["digest"]), n_evaluations=n_evaluations
+        load_database(database["path"], database["digest"], ThrowingDatabase),
+        n_evaluations=n_evaluations,
     )
     return {"frames": frames, "cost": float(len(frames))}
 

@@ -283,20 +283,16 @@ def box_plane_volume_np(n, s, lengths, lo=(0.0, 0.0, 0.0)) -> np.ndarray:
 # ============================================================ the pitcher's free surface
 def rotation_rows(R: ArrayLike) -> list[float]:
     """A rotation (3x3, nested rows or flat 9) as its 9 entries row by row, floats."""
-    if isinstance(R, np.ndarray):
-        return R.ravel().tolist()
-    if len(R) == 9:
-        return [float(v) for v in R]
-    return [float(v) for row in R for v in row]
+    rows: list[float] = np.asarray(R, dtype=np.float64).ravel().tolist()
+    return rows
 
 
 def point_list(v: ArrayLike | None) -> list[float]:
     """A point (3,) as a list of 3 floats; None: the origin."""
     if v is None:
         return [0.0, 0.0, 0.0]
-    if isinstance(v, np.ndarray):
-        return v.ravel().tolist()
-    return [float(v[0]), float(v[1]), float(v[2])]
+    point: list[float] = np.asarray(v, dtype=np.float64).ravel()[:3].tolist()
+    return point
 
 
 def free_surface_height(volume_m3: float, R, p) -> float:

@@ -317,7 +317,7 @@ class PitcherOracle:
         """The start times (s) of an episode's control periods, and two more."""
         base = unwrap(self.env)
         n = int(round(base.episode_duration / base.task.control_dt)) + 2
-        return base.task.control_dt * np.arange(n)
+        return np.asarray(base.task.control_dt * np.arange(n), dtype=np.float64)
 
     def _pour(
         self, make_pourer: Callable[[], CommandStream], context: ArrayLike, info: dict[str, Any]

@@ -58,27 +58,27 @@ class RhythmicDataset(DemonstrationDatabase):
         object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
 
     @property
-    def contexts(self) -> NDArray[np.float64]:  # type: ignore[override]
+    def contexts(self) -> NDArray[np.float64]:
         """The demonstration's start (its context), shape (1, 3)."""
         return np.array([self.metadata["start"]], dtype=np.float64)
 
     @property
-    def time(self) -> NDArray[np.float64]:  # type: ignore[override]
+    def time(self) -> NDArray[np.float64]:
         """Sample times of the recording (s)."""
         return self.recording.time
 
     @property
-    def columns(self) -> tuple[str, ...]:  # type: ignore[override]
+    def columns(self) -> tuple[str, ...]:
         """Columns of the recording."""
         return self.recording.columns
 
     @property
-    def movements(self) -> NDArray[np.float64]:  # type: ignore[override]
+    def movements(self) -> NDArray[np.float64]:
         """The recording, shape (1, n_samples, n_columns)."""
         return self.recording.values[None]
 
     @property
-    def task_costs(self) -> NDArray[np.float64]:  # type: ignore[override]
+    def task_costs(self) -> NDArray[np.float64]:
         """The demonstration's task cost (ink left), shape (1,)."""
         return np.array([self.metadata["task_cost"]], dtype=np.float64)
 
