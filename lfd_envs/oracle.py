@@ -50,9 +50,7 @@ class FixedDurationOracle:
 
     def demonstrate(self, context: ArrayLike, rng: np.random.Generator) -> Demonstration:
         """The teacher's demonstration at ``context``, ``duration`` seconds long."""
-        demonstration: Demonstration = self.oracle.demonstrate(
-            context, rng, duration=self.duration
-        )
+        demonstration: Demonstration = self.oracle.demonstrate(context, rng, duration=self.duration)
         return demonstration
 
 
