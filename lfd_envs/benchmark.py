@@ -54,20 +54,14 @@ PANDA_GYM_DT = 0.04
 Block = Callable[[float], tuple[int, float]]
 
 
-def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
-    """A block runner of random actions on ``env_id``: (steps, simulated s) per call."""
-    if env_id in PANDA_GYM_IDS:
-        import panda_gym  # noqa: F401 (registers the ids)
+def random_action_block(env: gym.Env[Any, Any], seed: int = 0) -> Block:
+    """A block runner of random actions on ``env`` (reset when an episode ends).
 
-        env = gym.make(env_id)
-        dt, substeps = PANDA_GYM_DT, 20
-    else:
-        env = gym.make(env_id)
-        base: Any = env.unwrapped
-        dt, substeps = float(base.task.control_dt), int(base.n_substeps)
+    The actions are drawn before the clock starts (256 of them, cycled), for every env
+    alike: the rate is the env's, not that of ``Box.sample``.
+    """
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    # Drawn before the clock starts, for every env alike: the env's rate, not Box.sample's.
     actions = [env.action_space.sample() for _ in range(256)]
 
     def block(seconds: float) -> tuple[int, float]:
@@ -79,6 +73,21 @@ def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
                 env.reset()
         return steps, time.perf_counter() - start
 
+    return block
+
+
+def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
+    """A block runner of random actions on ``env_id``: (steps, simulated s) per call."""
+    if env_id in PANDA_GYM_IDS:
+        import panda_gym  # noqa: F401 (registers the ids)
+
+        env = gym.make(env_id)
+        dt, substeps = PANDA_GYM_DT, 20
+    else:
+        env = gym.make(env_id)
+        base: Any = env.unwrapped
+        dt, substeps = float(base.task.control_dt), int(base.n_substeps)
+    block = random_action_block(env, seed)
     return block, {"control_dt_s": dt, "physics_steps_per_env_step": substeps}
 
 

@@ -105,6 +105,31 @@ class MovementSpec:
         return np.asarray(values)
 
 
+#: One block of an observation: its bounds ``(low, high)`` (arrays of one length), or
+#: ``(low, high, n)`` for ``n`` entries with the same scalar bounds.
+ObservationBlock = tuple[ArrayLike, ArrayLike] | tuple[float, float, int]
+
+
+def observation_box(*blocks: ObservationBlock) -> spaces.Box:
+    """A float32 observation space declared block by block, in the observation's order.
+
+    ``observation_box((joint_low, joint_high), (-5.0, 5.0, 3))`` is the joint angles
+    followed by three values in [-5, 5].
+    """
+    lows: list[NDArray[np.float64]] = []
+    highs: list[NDArray[np.float64]] = []
+    for block in blocks:
+        if len(block) == 3:
+            n = int(block[2])
+            lows.append(np.full(n, float(block[0])))
+            highs.append(np.full(n, float(block[1])))
+        else:
+            lows.append(np.atleast_1d(np.asarray(block[0], dtype=np.float64)))
+            highs.append(np.atleast_1d(np.asarray(block[1], dtype=np.float64)))
+    low_array, high_array = np.concatenate(lows), np.concatenate(highs)
+    return spaces.Box(low_array.astype(np.float32), high_array.astype(np.float32), dtype=np.float32)
+
+
 class OpenLoopEpisode(NamedTuple):
     """An episode's controls ahead of time, for MuJoCo's threaded rollouts.
 

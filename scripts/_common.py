@@ -4,16 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import matplotlib
 
 matplotlib.use("Agg")
 
 
-from lfd_envs import storage
+from lfd_envs import benchmark, storage
+
+_Payload = TypeVar("_Payload")
 
 
 def script_parser(
@@ -50,11 +51,15 @@ def output_dir(path: str | Path) -> Path:
     return out
 
 
-def write_json(path: Path, payload: Any, quiet: bool = False) -> None:
-    """Write ``payload`` as JSON, atomically (:func:`lfd_envs.storage.write_json`)."""
+def write_json(path: Path, payload: _Payload, quiet: bool = False) -> _Payload:
+    """Write ``payload`` as JSON, atomically (:func:`lfd_envs.storage.write_json`).
+
+    Returns ``payload``, so that a script's ``main`` ends with ``return write_json(...)``.
+    """
     storage.write_json(path, payload)
     if not quiet:
         print(f"wrote {path}")
+    return payload
 
 
 def full_run_experiment(path: Path, *, n_seeds: int = 20) -> dict[str, Any] | None:
@@ -72,18 +77,10 @@ def full_run_experiment(path: Path, *, n_seeds: int = 20) -> dict[str, Any] | No
 
 
 def random_step_rate(env: Any, seconds: float, seed: int = 0) -> float:
-    """Steps per second of ``env`` with random actions for ``seconds``, reset when done.
+    """Steps per second of ``env`` with random actions for ``seconds``.
 
-    The actions are drawn before the clock starts (256 of them, cycled), for every env
-    alike: the rate is the env's, not that of ``Box.sample``.
+    The block of :func:`lfd_envs.benchmark.random_action_block` (actions drawn before the
+    clock starts), run once.
     """
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    actions = [env.action_space.sample() for _ in range(256)]
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        _, _, terminated, truncated, _ = env.step(actions[steps % 256])
-        steps += 1
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+    steps, wall = benchmark.random_action_block(env, seed)(seconds)
+    return steps / wall

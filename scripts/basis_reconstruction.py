@@ -68,8 +68,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 f"{name}, {basis}: RMSE {e['relative_rmse']:.2e}, max {e['relative_max']:.2e} "
                 "of the data's spread"
             )
-    write_json(output_dir(args.out) / "basis_reconstruction.json", results)
-    return results
+    return write_json(output_dir(args.out) / "basis_reconstruction.json", results)
 
 
 if __name__ == "__main__":

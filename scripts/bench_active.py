@@ -130,9 +130,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"full 2D figure ({experiment['n_jobs']} workers, {how}): "
             f"{minutes:.1f} min (target 60 min: {60 / minutes:.2f}x)"
         )
-    write_json(output_dir(args.out) / "bench_active.json", results)
-
-    return results
+    return write_json(output_dir(args.out) / "bench_active.json", results)
 
 
 if __name__ == "__main__":

@@ -78,9 +78,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"full Fig. 5.8 ({experiment['n_jobs']} workers, measured by lfd run): "
             f"{hours:.2f} h (target 2 h: {2 / hours:.2f}x)"
         )
-    write_json(output_dir(args.out) / "bench_arbitration.json", results)
-
-    return results
+    return write_json(output_dir(args.out) / "bench_arbitration.json", results)
 
 
 if __name__ == "__main__":

@@ -110,8 +110,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         )
     results = {"quick": args.quick, "wiping_duration_s": duration, "periods": rows}
     results["versions"] = {"lfd_envs": lfd_envs.__version__}
-    write_json(Path(args.out), results)
-    return results
+    return write_json(Path(args.out), results)
 
 
 if __name__ == "__main__":

@@ -73,8 +73,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"7-s pour; in mug {row['in_mug']:.3f}, spilled {row['spilled']:.3f}, "
             f"left {row['left']:.3f} units"
         )
-    write_json(Path(args.out), results)
-    return results
+    return write_json(Path(args.out), results)
 
 
 if __name__ == "__main__":

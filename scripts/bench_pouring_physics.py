@@ -191,8 +191,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     errors = [row["replay"] - row["demonstration"] for row in results["replays"]]
     results["replay_errors"] = errors
     print("open-loop replay of oracle demonstrations, replay - demonstration:", errors)
-    write_json(output_dir(args.out) / "bench_pouring_physics.json", results)
-    return results
+    return write_json(output_dir(args.out) / "bench_pouring_physics.json", results)
 
 
 if __name__ == "__main__":

@@ -263,8 +263,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
     else:
         print(f"no result file ({results if folder else 'none with --quick'}): no per-method part")
-    write_json(out / f"diagnose_{prefix}_{args.dims}d.json", payload)
-    return payload
+    return write_json(out / f"diagnose_{prefix}_{args.dims}d.json", payload)
 
 
 if __name__ == "__main__":

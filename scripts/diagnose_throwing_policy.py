@@ -123,8 +123,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"{t['landing_to_prediction_median']:.3f} m from the predicted landing point"
         )
     payload = {"quick": args.quick, "rows": rows, "trials": trials}
-    write_json(output_dir(args.out) / "diagnose_policy.json", payload)
-    return payload
+    return write_json(output_dir(args.out) / "diagnose_policy.json", payload)
 
 
 if __name__ == "__main__":

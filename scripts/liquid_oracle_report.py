@@ -145,8 +145,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"{r['perturbation_change_max']:.2e} (all)"
         )
     payload = {"quick": args.quick, "predicted_back_rate": rate, "worlds": results}
-    write_json(output_dir(args.out) / "liquid_oracle.json", payload)
-    return payload
+    return write_json(output_dir(args.out) / "liquid_oracle.json", payload)
 
 
 if __name__ == "__main__":

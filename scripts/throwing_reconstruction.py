@@ -189,8 +189,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "stops": stops,
         "reconstruction": results,
     }
-    write_json(output_dir(args.out) / "throwing_reconstruction.json", payload)
-    return payload
+    return write_json(output_dir(args.out) / "throwing_reconstruction.json", payload)
 
 
 if __name__ == "__main__":

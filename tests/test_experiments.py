@@ -82,6 +82,9 @@ def _check_fig_5_8(summary: dict[str, Any], folder: Path) -> None:
 
 def _check_rl(summary: dict[str, Any], folder: Path) -> None:
     assert set(summary["rollouts_to_match"]) == {"PPO", "SAC", "PPO-episodic"}
+    # Histories and checkpoints stay in the quick variant's own folder.
+    assert all(Path(r["result"]["history"]).parent.parent == folder for r in load_runs(folder))
+    assert (folder / "checkpoints").is_dir()
     for curve in summary["curves"].values():
         assert np.all(np.isfinite(curve["mean_cost"]))
     assert summary["reference"]["cost"] >= 0

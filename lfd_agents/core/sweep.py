@@ -162,6 +162,11 @@ class RunSpec:
 Stage = Callable[[Mapping[str, dict[str, Any]]], Sequence[RunSpec]]
 
 
+def experiment_folder(name: str, quick: bool) -> str:
+    """The folder of the experiment ``name`` under ``out``: ``<name>`` or ``<name>-quick``."""
+    return f"{name}-quick" if quick else name
+
+
 @dataclass(frozen=True)
 class Experiment:
     """A named set of independent runs, their summary and their figures.
@@ -196,7 +201,7 @@ class Experiment:
     @property
     def folder_name(self) -> str:
         """``<name>``, or ``<name>-quick`` for the quick variant (never mixed with the full)."""
-        return f"{self.name}-quick" if self.quick else self.name
+        return experiment_folder(self.name, self.quick)
 
     def __post_init__(self) -> None:
         if not _KEY.match(self.name):

@@ -1,4 +1,4 @@
-"""The statistics of the experiments' claims: one place for chapters 4 and 5."""
+"""The statistics of the experiments' curves and claims: one place for chapters 4 and 5."""
 
 from __future__ import annotations
 
@@ -6,6 +6,19 @@ from typing import Any
 
 import numpy as np
 from scipy.stats import mannwhitneyu, wilcoxon
+
+
+def quartiles(values: Any, suffix: str = "") -> dict[str, Any]:
+    """Median and quartiles over the seeds (axis 0) of per-seed values (seeds, ...).
+
+    Keys ``median``, ``q25``, ``q75``, each followed by ``suffix`` (``"_cost"``).
+    """
+    array = np.asarray(values)
+    return {
+        f"median{suffix}": np.median(array, axis=0),
+        f"q25{suffix}": np.percentile(array, 25, axis=0),
+        f"q75{suffix}": np.percentile(array, 75, axis=0),
+    }
 
 
 def compare(

@@ -2,9 +2,6 @@
 
 The databases (Fig. 4.6), the learning curves (Figs. 4.7-4.9), the entropy maps
 (Fig. 4.10) and the toys (Figs. 4.3, 4.4).
-
-Each is an :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
-:data:`lfd_agents.core.plotting.Runs`).
 """
 
 from __future__ import annotations
@@ -12,14 +9,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from lfd_agents.core.plotting import Runs, covariance_ellipse, save_figure  # noqa: E402
+from lfd_agents.core.plotting import Runs, covariance_ellipse, save_figure
 
 
 def pouring_databases(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:

@@ -39,6 +39,7 @@ from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, run
 from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, active_promp_agent
+from lfd_agents.experiments.statistics import quartiles
 from lfd_agents.learners.active import ActiveProMPAgent
 from lfd_agents.primitives.bayesian_promp import BayesianProMP
 from lfd_envs.bundle import TaskBundle
@@ -230,13 +231,9 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "eval_at": runs[0]["eval_at"],
             "seeds": [int(r["seed"]) for r in runs],
             "seed_costs": costs,
-            "median_cost": np.median(costs, axis=0),
-            "q25_cost": np.percentile(costs, 25, axis=0),
-            "q75_cost": np.percentile(costs, 75, axis=0),
+            **quartiles(costs, "_cost"),
             "seed_entropy": entropy,
-            "median_entropy": np.median(entropy, axis=0),
-            "q25_entropy": np.percentile(entropy, 25, axis=0),
-            "q75_entropy": np.percentile(entropy, 75, axis=0),
+            **quartiles(entropy, "_entropy"),
             "wall_s": float(np.sum([r["wall_s"] for r in runs])),
         }
     return out

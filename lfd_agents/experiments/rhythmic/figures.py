@@ -1,22 +1,14 @@
-"""Chapter 3's figures: Fig. 3.9's heat-maps and Table 3.1, Fig. 3.3, the limit cycles, the robot.
-
-Each is an :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
-:data:`lfd_agents.core.plotting.Runs`).
-"""
+"""Chapter 3's figures: heat-maps and Table 3.1, Fig. 3.3, the limit cycles, the robot."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from lfd_agents.core.plotting import (  # noqa: E402
+from lfd_agents.core.plotting import (
     Runs,
     markdown_table,
     save_figure,

@@ -1,22 +1,14 @@
-"""The RL comparison's figure: the learning curves of the learners and the RL methods.
-
-An :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
-:data:`lfd_agents.core.plotting.Runs`).
-"""
+"""The RL comparison's figure: the learning curves of the learners and the RL methods."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from lfd_agents.core.plotting import (  # noqa: E402
+from lfd_agents.core.plotting import (
     Runs,
     markdown_table,
     save_figure,

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from lfd_agents.core.history import History
-from lfd_agents.core.sweep import Experiment, RunSpec, run_function
+from lfd_agents.core.sweep import Experiment, RunSpec, experiment_folder, run_function
 from lfd_agents.experiments import learners
 from lfd_agents.experiments.databases import DatabaseRef, ensure_database, maybe_load
 from lfd_agents.experiments.registry import ExperimentInfo, per_task
@@ -42,8 +42,8 @@ def _saved(history: History, folder: str, label: str, seed: int) -> dict[str, An
     }
 
 
-@run_function("rl-comparison.learner")
-def rl_learner_run(
+@run_function("rl-comparison.method")
+def comparison_run(
     *,
     task: str,
     label: str,
@@ -53,42 +53,31 @@ def rl_learner_run(
     quick: bool,
     n_test: int | None,
     folder: str,
+    rl: dict[str, int] | None = None,
 ) -> dict:
-    """A learner from demonstration of the RL comparison, its history saved in ``folder``."""
-    setup = _comparison(task, database, quick, n_test)
-    return _saved(rc.run_learner(setup, label, seed, n_demonstrations), folder, label, seed)
+    """One method of the comparison on one seed, its history saved in ``folder``.
 
-
-@run_function("rl-comparison.rl")
-def rl_method_run(
-    *,
-    task: str,
-    method: str,
-    seed: int,
-    budget: int,
-    eval_every: int,
-    n_demonstrations: int,
-    n_envs: int,
-    database: DatabaseRef | None,
-    quick: bool,
-    n_test: int | None,
-    folder: str,
-) -> dict:
-    """An RL baseline of the comparison; continues from its checkpoint in ``folder``."""
+    ``label`` is a learner from demonstration of the task (``rl`` None), or one of
+    :data:`~.methods.RL_METHODS` trained with ``rl`` (``budget``, ``eval_every``,
+    ``n_envs``), continuing from its checkpoint in ``folder``.
+    """
     setup = _comparison(task, database, quick, n_test)
-    history = rc.run_rl(
-        setup,
-        method,
-        seed,
-        budget=budget,
-        eval_every=eval_every,
-        n_demonstrations=n_demonstrations,
-        n_envs=n_envs,
-        quick=quick,
-        checkpoint=Path(folder) / "checkpoints" / f"{method}_seed{seed}",
-        resume=True,
-    )
-    return _saved(history, folder, method, seed)
+    if rl is None:
+        history = rc.run_learner(setup, label, seed, n_demonstrations)
+    else:
+        history = rc.run_rl(
+            setup,
+            label,
+            seed,
+            budget=rl["budget"],
+            eval_every=rl["eval_every"],
+            n_envs=rl["n_envs"],
+            n_demonstrations=n_demonstrations,
+            quick=quick,
+            checkpoint=Path(folder) / "checkpoints" / f"{label}_seed{seed}",
+            resume=True,
+        )
+    return _saved(history, folder, label, seed)
 
 
 def _builder(task: str) -> Any:
@@ -100,7 +89,9 @@ def _builder(task: str) -> Any:
             if bundle.database is None
             else ensure_database(bundle, quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs)
         )
-        folder = str(Path(out) / name)
+        # The runs' histories and checkpoints live in the experiment's own folder (the quick
+        # variant's apart from the full one's, whose runs would resume from them).
+        folder = str(Path(out) / experiment_folder(name, quick))
         n_demonstrations = 3 if quick else 10
         common: dict[str, Any] = {
             "task": task,
@@ -125,12 +116,12 @@ def _builder(task: str) -> Any:
 
         def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
             runs = [
-                RunSpec(label, s, rl_learner_run, {**common, "label": label, "seed": s})
+                RunSpec(label, s, comparison_run, {**common, "label": label, "seed": s})
                 for label in labels
                 for s in seeds
             ]
             runs += [
-                RunSpec(m, s, rl_method_run, {**common, **rl_settings, "method": m, "seed": s})
+                RunSpec(m, s, comparison_run, {**common, "label": m, "seed": s, "rl": rl_settings})
                 for m in rc.RL_METHODS
                 for s in seeds
             ]

@@ -2,9 +2,6 @@
 
 The database (Figs. 5.1, 5.2), goal selection (Fig. 5.3) and the learning curves
 (Figs. 5.4-5.8).
-
-Each is an :attr:`Experiment.plot <lfd_agents.core.sweep.Experiment>` (see
-:data:`lfd_agents.core.plotting.Runs`).
 """
 
 from __future__ import annotations
@@ -12,16 +9,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from lfd_agents.core.plotting import Runs, box_rectangle, covariance_ellipse, save_figure  # noqa: E402
-from lfd_envs.context_box import ContextBox  # noqa: E402
-from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW  # noqa: E402
+from lfd_agents.core.plotting import Runs, box_rectangle, covariance_ellipse, save_figure
+from lfd_envs.context_box import ContextBox
+from lfd_envs.domains.throwing.task import GOAL_HIGH, GOAL_LOW
 
 #: The goal space G.
 GOAL_SPACE = ContextBox(GOAL_LOW, GOAL_HIGH, name="goal")

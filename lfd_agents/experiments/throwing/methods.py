@@ -34,7 +34,7 @@ from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, evaluate, run
 from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, skill_agent
-from lfd_agents.experiments.statistics import compare
+from lfd_agents.experiments.statistics import compare, quartiles
 from lfd_agents.learners.arbitration import SkillAgent
 from lfd_envs.domains.throwing import ThrowingDatabase, evaluation_goals
 from lfd_envs.execution import evaluate_movements
@@ -253,9 +253,7 @@ def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "eval_at": chosen[0]["eval_at"],
             "seeds": [int(r["seed"]) for r in chosen],
             "seed_costs": costs,
-            "median": np.median(costs, axis=0),
-            "q25": np.percentile(costs, 25, axis=0),
-            "q75": np.percentile(costs, 75, axis=0),
+            **quartiles(costs),
             "mean_demonstrations": np.mean([r["n_demonstrations"] for r in chosen], axis=0),
             "wall_s": float(np.sum([r["wall_s"] for r in chosen])),
         }

@@ -57,7 +57,7 @@ from lfd_envs.rotations import (
     matrix_to_euler,
     nearest_euler,
 )
-from lfd_envs.task import Context, MovementSpec, ResetOptions, Task
+from lfd_envs.task import Context, MovementSpec, ResetOptions, Task, observation_box
 
 #: ``|cos(pitch)|`` below which the recorded roll / yaw split follows the previous row's
 #: (:meth:`PitcherTask.recorded_euler`): within 0.57 degrees of gimbal lock, where a sample
@@ -168,27 +168,15 @@ class PitcherTask(Task):
 
     @property
     def observation_space(self) -> spaces.Box:  # noqa: D102
-        low = np.concatenate(
-            [
-                [-1.5] * 3,
-                [-np.pi] * 3,
-                [-5.0] * 3,
-                JOINT_LIMITS[:, 0],
-                [0.0] * 4,
-                self.context_space.low,
-            ]
+        context = self.context_space
+        return observation_box(
+            (-1.5, 1.5, 3),
+            (-np.pi, np.pi, 3),
+            (-5.0, 5.0, 3),
+            (JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]),
+            ([0.0] * 4, [2.0, 1.0, 1.0, 1.0]),
+            (context.low, context.high),
         )
-        high = np.concatenate(
-            [
-                [1.5] * 3,
-                [np.pi] * 3,
-                [5.0] * 3,
-                JOINT_LIMITS[:, 1],
-                [2.0, 1.0, 1.0, 1.0],
-                self.context_space.high,
-            ]
-        )
-        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     @property
     def action_space(self) -> spaces.Box:  # noqa: D102

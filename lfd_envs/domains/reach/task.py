@@ -17,7 +17,7 @@ from lfd_envs.control.reference import Reference, Setpoints
 from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, straight_down_quat
-from lfd_envs.task import Context, ResetOptions, Task
+from lfd_envs.task import Context, ResetOptions, Task, observation_box
 
 TARGET_LOW = np.array([0.35, -0.25, 0.15])  # (m) world
 TARGET_HIGH = np.array([0.65, 0.25, 0.55])  # (m) world
@@ -66,19 +66,13 @@ class ReachTask(Task):
 
     @property
     def observation_space(self) -> spaces.Box:  # noqa: D102
-        low = np.concatenate(
-            [
-                -2 * np.ones(3),
-                -10 * np.ones(3),
-                TARGET_LOW,
-                JOINT_LIMITS[:, 0],
-                -3 * VELOCITY_LIMITS,
-            ]
+        return observation_box(
+            (-2.0, 2.0, 3),
+            (-10.0, 10.0, 3),
+            (TARGET_LOW, TARGET_HIGH),
+            (JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]),
+            (-3 * VELOCITY_LIMITS, 3 * VELOCITY_LIMITS),
         )
-        high = np.concatenate(
-            [2 * np.ones(3), 10 * np.ones(3), TARGET_HIGH, JOINT_LIMITS[:, 1], 3 * VELOCITY_LIMITS]
-        )
-        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     @property
     def action_space(self) -> spaces.Box:  # noqa: D102

@@ -37,7 +37,14 @@ from lfd_envs.physics import Physics
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
 from lfd_envs.robot import JOINT_LIMITS, VELOCITY_LIMITS, panda
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.task import Context, MovementSpec, OpenLoopEpisode, ResetOptions, Task
+from lfd_envs.task import (
+    Context,
+    MovementSpec,
+    OpenLoopEpisode,
+    ResetOptions,
+    Task,
+    observation_box,
+)
 
 CONTROL_RATE = 240.0  # (Hz) of the movement, as the thesis's database
 N_MOVEMENT = 639  # samples of a movement (thesis T)
@@ -115,27 +122,14 @@ class ThrowingTask(Task):
 
     @property
     def observation_space(self) -> spaces.Box:  # noqa: D102
-        low = np.concatenate(
-            [
-                JOINT_LIMITS[:, 0],
-                -3 * VELOCITY_LIMITS,
-                [-3.0, -3.0, -0.5],
-                [-20.0] * 3,
-                GOAL_LOW,
-                [0.0, 0.0],
-            ]
+        return observation_box(
+            (JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]),
+            (-3 * VELOCITY_LIMITS, 3 * VELOCITY_LIMITS),
+            ([-3.0, -3.0, -0.5], [3.0, 3.0, 3.0]),
+            (-20.0, 20.0, 3),
+            (GOAL_LOW, GOAL_HIGH),
+            ([0.0, 0.0], [EPISODE_DURATION / MOVEMENT_DURATION, 1.0]),
         )
-        high = np.concatenate(
-            [
-                JOINT_LIMITS[:, 1],
-                3 * VELOCITY_LIMITS,
-                [3.0, 3.0, 3.0],
-                [20.0] * 3,
-                GOAL_HIGH,
-                [EPISODE_DURATION / MOVEMENT_DURATION, 1.0],
-            ]
-        )
-        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     @property
     def action_space(self) -> spaces.Box:  # noqa: D102

@@ -32,7 +32,7 @@ from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
 from lfd_envs.robot.panda import PandaHandles
-from lfd_envs.task import Context, ResetOptions, Task
+from lfd_envs.task import Context, ResetOptions, Task, observation_box
 from lfd_envs.validation import as_float_array
 
 BOARD_CENTER = np.array([0.5, 0.0])  # (m) world x, y of the board centre
@@ -212,25 +212,13 @@ class WipingTask(Task):
     @property
     def observation_space(self) -> spaces.Box:  # noqa: D102
         n_blocks = COARSE_SHAPE[0] * COARSE_SHAPE[1]
-        low = np.concatenate(
-            [
-                -1.5 * np.ones(3),
-                -5 * np.ones(3),
-                JOINT_LIMITS[:, 0],
-                -3 * VELOCITY_LIMITS,
-                np.zeros(1 + n_blocks),
-            ]
+        return observation_box(
+            (-1.5, 1.5, 3),
+            (-5.0, 5.0, 3),
+            (JOINT_LIMITS[:, 0], JOINT_LIMITS[:, 1]),
+            (-3 * VELOCITY_LIMITS, 3 * VELOCITY_LIMITS),
+            (0.0, 1.0, 1 + n_blocks),
         )
-        high = np.concatenate(
-            [
-                1.5 * np.ones(3),
-                5 * np.ones(3),
-                JOINT_LIMITS[:, 1],
-                3 * VELOCITY_LIMITS,
-                np.ones(1 + n_blocks),
-            ]
-        )
-        return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     @property
     def action_space(self) -> spaces.Box:  # noqa: D102
