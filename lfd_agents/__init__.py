@@ -1,4 +1,13 @@
-"""Learners from demonstration behind one ask/tell interface, and their baselines."""
+"""Learners from demonstration behind one ask/tell interface, and their baselines.
+
+The packages, from the bottom up: :mod:`~lfd_agents.core` (the ask/tell protocol, the
+runner, histories, the experiment sweep and provenance), :mod:`~lfd_agents.maths` (pure
+functions), :mod:`~lfd_agents.primitives` (movement primitives as estimators),
+:mod:`~lfd_agents.learners` (the agents of thesis chapters 3-5 and the RL adapters),
+:mod:`~lfd_agents.experiments` (the thesis's experiments, registered by their studies)
+and :mod:`~lfd_agents.cli` (the ``lfd`` command). The names below are the ones most
+users need.
+"""
 
 from lfd_agents.core.history import History, ResultRecord
 from lfd_agents.core.protocol import Agent, BaseAgent, Modality, Query, Result

@@ -1,6 +1,6 @@
 """A toy throwing skill: two 'joints' whose swing sets where the 'object' ends.
 
-The chapter-5 agents learn it in their tests (``tests/agents/test_arbitration.py``) and in the fuzz
+The chapter-5 agents learn it in their tests (``tests/agents/learners/test_arbitration.py``) and in the fuzz
 cases (``tests/fuzz/cases.py``), each at its own number of samples and model size.
 """
 

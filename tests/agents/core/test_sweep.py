@@ -225,11 +225,11 @@ def test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker(tmp_path:
     script = (
         "import sys; sys.path.insert(0, sys.argv[1]);"
         "from pathlib import Path;"
-        "from tests.agents.test_sweep import slow_experiment;"
+        "from tests.agents.core.test_sweep import slow_experiment;"
         "from lfd_agents.core.sweep import run_experiment;"
         "run_experiment(slow_experiment(Path(sys.argv[2])), sys.argv[3], n_jobs=2, progress=False)"
     )
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     process = subprocess.Popen(
         [sys.executable, "-c", script, str(root), str(pids), str(tmp_path / "killed")]
     )
@@ -309,7 +309,7 @@ def test_a_corrupt_run_file_is_named_never_reused(tmp_path: Path, corruption: st
 def test_runs_are_named_by_their_function_id_not_its_module() -> None:
     spec = RunSpec("a", 0, square, {"label": "a", "seed": 0})
     assert spec.description()["function"] == "tests.square"
-    with pytest.raises(ValueError, match=r"names tests.agents.test_sweep:square already"):
+    with pytest.raises(ValueError, match=r"names tests.agents.core.test_sweep:square already"):
         run_function("tests.square")(fails)
     with pytest.raises(ValueError, match="run_id must match"):
         run_function("has space")
