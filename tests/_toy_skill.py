@@ -1,7 +1,8 @@
 """A toy throwing skill: two 'joints' whose swing sets where the 'object' ends.
 
-The chapter-5 agents learn it in their tests (``tests/agents/learners/test_arbitration.py``) and in the fuzz
-cases (``tests/fuzz/cases.py``), each at its own number of samples and model size.
+The chapter-5 agents learn it in their tests (``tests/agents/learners/test_arbitration.py``)
+and in the fuzz cases (``tests/fuzz/cases.py``), each at its own number of samples and
+model size.
 """
 
 from __future__ import annotations
