@@ -98,6 +98,7 @@ GROUPS: dict[str, Group] = {
             "tests/envs/test_records_and_reference.py",
             "tests/envs/test_controllers.py",
             "tests/envs/test_liquid.py",
+            "tests/envs/test_weir_law.py",
             "tests/envs/test_liquid_env.py",
         ),
     ),

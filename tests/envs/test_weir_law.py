@@ -1,0 +1,87 @@
+"""The simulated flow is the weir law, and the jet leaves at Torricelli's speed.
+
+``PouringLiquid.step`` is held at a pose for a vanishing step and its measured flow rate
+and jet speed are compared with the law integrated independently over the notch: a
+midpoint quadrature of ``Cd sqrt(2 g eta) dA_h`` over the notch rectangle (``eta`` the
+depth below the free surface, ``dA_h`` the area projected on the vertical plane), not the
+closed form the simulation uses. A wrong coefficient, a dropped submerged term, a wrong
+chord under roll or a jet speed that is not the momentum-flux mean of ``sqrt(2 g eta)``
+fails here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lfd_envs.domains.pouring.free_surface import lip_tilt, tilt_rotation
+from lfd_envs.domains.pouring.liquid import UNIT_M3, PouringLiquid
+from lfd_envs.domains.pouring.weir import CD, D_NOTCH, W_NOTCH, G, notch_geometry, weir_discharge
+
+N = 600  # quadrature points per side of the notch rectangle
+
+
+def _held(units: float, beyond_lip: float, roll: float) -> tuple[PouringLiquid, np.ndarray]:
+    liquid = PouringLiquid((5.0, 5.0), 0.0)  # a mug far away: the flow is what matters
+    liquid.reset(units)
+    rotation = tilt_rotation(lip_tilt(units * UNIT_M3) + beyond_lip, 0.0, roll)
+    liquid.step(1e-7, rotation, np.zeros(3))
+    return liquid, rotation
+
+
+def _quadrature(head: float, rotation: np.ndarray) -> tuple[float, float]:
+    """Discharge (m^3/s) and momentum-flux mean speed (m/s) integrated over the notch."""
+    _, M, r, _ = notch_geometry(rotation, np.zeros(3))
+    a = (np.arange(N) + 0.5) / N
+    heights = a[:, None] * M + a[None, :] * r  # above the lip, over the rectangle
+    depth = np.clip(head - heights, 0.0, None)
+    horizontal = math.hypot(rotation[2, 0], rotation[2, 1])  # of the notch's unit normal
+    area = W_NOTCH * D_NOTCH * horizontal
+    flux = np.sqrt(depth).mean()
+    discharge = CD * math.sqrt(2 * G) * area * flux
+    speed = math.sqrt(2 * G) * depth.mean() / flux  # mean of sqrt(2 g eta), weighted by flow
+    return discharge, speed
+
+
+@pytest.mark.parametrize(
+    ("units", "beyond_lip", "roll", "regime"),
+    [
+        (60.0, 0.05, 0.0, "free weir, held tilt"),
+        (60.0, 0.05, 0.3, "free weir, rolled"),
+        (100.0, 0.6, 0.0, "submerged notch"),
+        (150.0, 0.9, 0.2, "submerged, rolled"),
+    ],
+)
+def test_the_simulated_flow_and_jet_are_the_weir_law_and_torricelli(
+    units: float, beyond_lip: float, roll: float, regime: str
+) -> None:
+    liquid, rotation = _held(units, beyond_lip, roll)
+    head = liquid.head
+    _, M, r, _ = notch_geometry(rotation, np.zeros(3))
+    assert head > 0 and (head > M + r) == regime.startswith("submerged")
+    discharge, speed = _quadrature(head, rotation)
+    assert liquid.flow_rate * UNIT_M3 == pytest.approx(discharge, rel=2e-3)
+    assert np.linalg.norm(liquid.jet_velocity) == pytest.approx(speed, rel=2e-3)
+
+
+def test_the_closed_forms_of_the_limits() -> None:
+    """A free weir of a held tilt passes ``Cd (2/3) w sqrt(2g) h^1.5`` at ``(3/4) sqrt(2 g h)``."""
+    liquid, rotation = _held(60.0, 0.05, 0.0)
+    h = liquid.head
+    _, M, r, _ = notch_geometry(rotation, np.zeros(3))
+    assert r == 0.0 and h < M
+    width = W_NOTCH * D_NOTCH * math.hypot(rotation[2, 0], rotation[2, 1]) / M
+    expected = CD * (2 / 3) * width * math.sqrt(2 * G) * h**1.5
+    assert liquid.flow_rate * UNIT_M3 == pytest.approx(expected, rel=1e-12)
+    assert np.linalg.norm(liquid.jet_velocity) == pytest.approx(0.75 * math.sqrt(2 * G * h))
+    # Deeply submerged, the jet tends to Torricelli's speed at the notch's centre, and the
+    # discharge to the orifice's Cd A sqrt(2 g h_centre), with errors of order (M / h)^2.
+    M, area = 0.04, 0.04 * 0.05
+    for ratio in (5.0, 20.0):
+        head = ratio * M
+        q, v = weir_discharge(head, M, 0.0, area / M)
+        centre = math.sqrt(2 * G * (head - M / 2))
+        assert v == pytest.approx(centre, rel=1 / ratio**2)
+        assert q == pytest.approx(CD * area * centre, rel=1 / ratio**2)
