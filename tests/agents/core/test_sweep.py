@@ -328,11 +328,9 @@ def test_every_record_and_summary_carry_the_code_they_ran_with(tmp_path: Path) -
     assert code == provenance.code_provenance()
     files = code["sources"]["files"]
     assert "lfd_agents/core/sweep.py" in files and "lfd_envs/assets/panda.xml" in files
-    sweep_file = Path(provenance.__file__).with_name("sweep.py")
-    assert (
-        files["lfd_agents/core/sweep.py"]
-        == hashlib.sha256(sweep_file.read_bytes()).hexdigest()[:16]
-    )
+    sweep_file = provenance._root() / "lfd_agents" / "core" / "sweep.py"  # the digested file
+    digest16 = hashlib.sha256(sweep_file.read_bytes()).hexdigest()[:16]
+    assert files["lfd_agents/core/sweep.py"] == digest16
     assert set(code["libraries"]) >= {"numpy", "scipy", "mujoco", "sklearn", "gymnasium"}
     if code["git"] is not None:  # a checkout: the commit and whether it was dirty
         assert len(code["git"]["commit"]) == 40 and isinstance(code["git"]["dirty"], bool)
