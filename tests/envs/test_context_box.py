@@ -88,3 +88,33 @@ def test_movement_spec_names_the_column_and_its_range() -> None:
         spec.check(bad, "owner")
     with pytest.raises(ValueError, match=r"lacks columns \['tilt'\]"):
         spec.check(Trajectory(time, np.zeros((5, 1)), ("x",)), "owner")
+
+
+@pytest.mark.parametrize("side", ["low", "high"])
+def test_the_boundary_is_exact_and_the_tolerance_is_honoured(side: str) -> None:
+    """Every face of the box, on each path (one context, a batch, contains).
+
+    A bound widened or narrowed by any amount above 1e-9, or a tolerance applied
+    twice or not at all, fails here.
+    """
+    box = ContextBox([0.0, -1.0, 2.0], [1.0, 0.5, 3.0])
+    for dim in range(3):
+        edge = (box.low if side == "low" else box.high).copy()
+        outward = -1.0 if side == "low" else 1.0
+        inside = (box.low + box.high) / 2
+        at, beyond, far = inside.copy(), inside.copy(), inside.copy()
+        at[dim] = edge[dim]
+        beyond[dim] = edge[dim] + outward * 1e-9
+        far[dim] = edge[dim] + outward * 2e-3
+        np.testing.assert_array_equal(box.validate(at), at)  # the face itself is inside
+        with pytest.raises(ValueError, match="outside the valid range"):
+            box.validate(beyond)
+        with pytest.raises(ValueError, match="1 rows outside the context box"):
+            box.validate_many([inside, beyond])
+        assert box.contains(np.array([at, beyond])).tolist() == [True, False]
+        np.testing.assert_array_equal(box.validate(far, tolerance=2e-3 + 1e-12), far)
+        with pytest.raises(ValueError, match="outside the valid range"):
+            box.validate(far, tolerance=2e-3 - 1e-9)
+        assert box.validate_many([far], tolerance=2.001e-3).shape == (1, 3)
+        assert box.contains(far[None], tolerance=1.999e-3).tolist() == [False]
+        np.testing.assert_array_equal(box.validate(far, inside=False), far)
