@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -67,8 +68,16 @@ def test_bench_quick_prints_the_table_and_writes_its_record(tmp_path: Path) -> N
     record = cli.main(["bench", "--quick", "--out", str(out)])
     assert json.loads(out.read_text())["envs"].keys() == record["envs"].keys()
     for env_id in lfd_envs.registered_ids():
+        # The figures are measured; how they combine is not: a wrong ratio or unit fails.
         row = record["envs"][env_id]
-        assert row["env_steps_per_s"] > 0 and 0 < row["env_over_raw"] < 1.5
+        task = gym.make(env_id).unwrapped.task
+        assert row["control_dt_s"] == task.control_dt
+        assert row["physics_steps_per_env_step"] == round(task.control_dt / task.physics_dt)
+        assert row["env_steps_per_s"] > 0 and row["raw_mj_step_per_s"] > 0
+        assert row["env_over_raw"] == pytest.approx(
+            row["env_steps_per_s"] * row["physics_steps_per_env_step"] / row["raw_mj_step_per_s"]
+        )
+        assert row["real_time_factor"] == pytest.approx(row["env_steps_per_s"] * task.control_dt)
     evaluation = record["throwing_evaluation"]
     assert evaluation["threaded_available"] and evaluation["max_cost_difference_m"] < 1e-9
 

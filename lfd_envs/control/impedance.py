@@ -135,6 +135,18 @@ def _task_space_inertia(
     return lam, lam_sqrt
 
 
+def impedance_damping(
+    lam_sqrt: NDArray[np.float64], k_sqrt: NDArray[np.float64], ratio: float
+) -> NDArray[np.float64]:
+    """The damping of the impedance law: ``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)``.
+
+    For a task-space inertia ``Lambda`` and a stiffness ``K`` that share their axes, the
+    closed loop ``Lambda x'' + D x' + K x = 0`` has damping ratio ``zeta`` along each
+    (``D = 2 zeta sqrt(k m)`` per axis); shape (6, 6) like its inputs.
+    """
+    return ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+
+
 def _factor(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(F, s)`` with ``matrix = F^T diag(s) F`` for a symmetric (6, 6) matrix.
 
@@ -291,7 +303,7 @@ class ImpedanceDynamics:
         k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
         self.jac = jac
         self.lam = lam
-        self.damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+        self.damping = impedance_damping(lam_sqrt, k_sqrt, gains.damping_ratio)
         self.projector = nullspace_projector(jac)
         k_null = gains.nullspace_stiffness
         jt = jac.T
@@ -447,7 +459,7 @@ class ImpedanceActuators:
         jac = self._jac_full[:, self._arm_v]
         lam, lam_sqrt = _task_space_inertia(jac, self._minv_full[:, self._arm_v].T)
         k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
-        damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+        damping = impedance_damping(lam_sqrt, k_sqrt, gains.damping_ratio)
         self.jac, self.lam, self.damping = jac, lam, damping
         coef, root = self._coef, gains._root  # type: ignore[attr-defined]
         np.dot(root, jac, out=coef[0:6])

@@ -11,6 +11,7 @@ from lfd_envs.control.impedance import (
     ImpedanceGains,
     _task_space_inertia,
     cartesian_impedance_torques,
+    impedance_damping,
 )
 from lfd_envs.control.joint import clip_torques, joint_pd_torques
 from lfd_envs.control.performance import step_response, track_circle
@@ -127,9 +128,35 @@ def test_damping_design_is_critical_for_a_scalar_system() -> None:
     lam, lam_sqrt = _task_space_inertia(jac, np.linalg.solve(mass, jac.T), min_eig=0.0)
     np.testing.assert_allclose(lam, np.linalg.inv(jac @ np.linalg.inv(mass) @ jac.T), rtol=1e-8)
     np.testing.assert_allclose(lam_sqrt @ lam_sqrt, lam, rtol=1e-8, atol=1e-10)
-    # 1-D: zeta (sqrt(m) sqrt(k) + sqrt(k) sqrt(m)) = 2 zeta sqrt(k m).
-    m, k = 3.0, 200.0
-    assert np.sqrt(m) * np.sqrt(k) + np.sqrt(k) * np.sqrt(m) == pytest.approx(2 * np.sqrt(k * m))
+
+
+@pytest.mark.parametrize("zeta", [1.0, 0.5, 0.2])
+def test_the_damping_design_gives_the_requested_damping_ratio_on_every_axis(zeta: float) -> None:
+    """Inertia and stiffness sharing random axes: the closed loop's modes have ratio zeta.
+
+    A damping with a wrong factor (one square root term, no ``zeta``, ``K`` for ``K^1/2``)
+    gives other eigenvalues of ``[[0, I], [-L^-1 K, -L^-1 D]]``.
+    """
+    rng = np.random.default_rng(int(10 * zeta))
+    axes, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    masses, stiffnesses = rng.uniform(0.5, 5.0, 6), rng.uniform(50.0, 3000.0, 6)
+
+    def along(values: np.ndarray) -> np.ndarray:
+        return axes @ np.diag(values) @ axes.T
+
+    inertia = along(masses)
+    damping = impedance_damping(along(np.sqrt(masses)), along(np.sqrt(stiffnesses)), zeta)
+    solve = np.linalg.solve
+    closed = np.block(
+        [
+            [np.zeros((6, 6)), np.eye(6)],
+            [-solve(inertia, along(stiffnesses)), -solve(inertia, damping)],
+        ]
+    )
+    eigenvalues = np.linalg.eigvals(closed)
+    natural = np.sort(np.repeat(np.sqrt(stiffnesses / masses), 2))
+    np.testing.assert_allclose(np.sort(np.abs(eigenvalues)), natural, rtol=1e-5)
+    np.testing.assert_allclose(-eigenvalues.real / np.abs(eigenvalues), zeta, rtol=1e-4)
 
 
 def test_ik_reaches_poses_of_random_configurations_without_touching_data(physics: Physics) -> None:

@@ -338,7 +338,19 @@ def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -
     checkpoint = tmp_path / "checkpoints" / "SAC_seed0"
     first = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **common)
     np.testing.assert_array_equal(first.eval_n_executions, [0, 1])
+    # Mark the checkpoint so that a resume can be told from a retrain (which would give
+    # the same numbers: the training is deterministic): a model that has counted a million
+    # steps, and a history whose first evaluation says 123.
+    model = sb3.SAC.load(checkpoint / "model.zip")
+    model.num_timesteps = 1_000_000
+    model.save(checkpoint / "model.zip")
+    saved = History.load(checkpoint / "history")
+    saved.eval_costs = saved.eval_costs.copy()
+    saved.eval_costs[0] = 123.0
+    saved.save(checkpoint / "history")
     after = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **{**common, "budget": 2})
     np.testing.assert_array_equal(after.eval_n_executions, [0, 1, 2])
-    # The first evaluations are the checkpoint's, not recomputed.
-    np.testing.assert_array_equal(after.eval_costs[:2], first.eval_costs)
+    # The first evaluations are the checkpoint's, not recomputed; the model is the saved one.
+    assert np.all(after.eval_costs[0] == 123.0)
+    np.testing.assert_array_equal(after.eval_costs[1], first.eval_costs[1])
+    assert after.metadata["num_timesteps"] > 1_000_000
