@@ -90,7 +90,99 @@ def _check_rl(summary: dict[str, Any], folder: Path) -> None:
     assert summary["reference"]["cost"] >= 0
 
 
+def _check_table_3_1(summary: dict[str, Any], folder: Path) -> None:
+    rows = summary["per_seed"]
+    assert [r["seed"] for r in rows] == [0, 1]
+    keys = ("fmp_forward", "fmp_reverse", "mult_forward", "mult_reverse")
+    for key in keys:  # the mean and the ratios are the seeds', recomputed here
+        assert summary["mean"][key] == pytest.approx(np.mean([r[key] for r in rows]))
+        assert all(np.isfinite(r[key]) and r[key] >= 0 for r in rows)
+    assert summary["ratios"]["forward"] == pytest.approx(
+        summary["mean"]["fmp_forward"] / summary["mean"]["mult_forward"]
+    )
+    # The FMP models the 8-shape better than ProMP-VM-Mult, even at 30 s (the table's point).
+    assert summary["ratios"]["forward"] < 1 and summary["ratios"]["reverse"] < 1
+
+
+def _check_fig_3_3(summary: dict[str, Any], folder: Path) -> None:
+    for model in ("fmp", "rbf_promp"):
+        assert all(0 <= v < 1 for v in summary[model].values())
+    assert 0 <= summary["rbf_reconstruction_rmse"] < 0.01  # the RBF ProMP fits its data
+
+
+def _check_limit_cycles(summary: dict[str, Any], folder: Path) -> None:
+    for kind in ("polishing", "eight"):
+        assert summary[kind]["period"] > 10
+        fmp = summary[kind]["distances"]["FMP"]
+        # The FMP returns to its cycle from every start (within 1 cm), inside or outside.
+        assert len(fmp) == 4 and max(fmp.values()) < 0.01
+    assert set(summary["fig_3_11"]) == {"mean", "sample"}
+
+
+def _check_wiping_robot(summary: dict[str, Any], folder: Path) -> None:
+    for mode in ("mean", "sample"):
+        erased = np.array(summary[mode]["ink_erased"])
+        assert erased.shape == (5,) and np.all((0 <= erased) & (erased <= 1))
+        assert summary[mode]["demonstration_ink_erased"] > 0.9  # the teacher wipes the board
+        assert np.median(erased) > 0.5  # the learned wiping erases most of it too
+
+
+def _check_databases(summary: dict[str, Any], folder: Path) -> None:
+    unit = "units" if folder.name.startswith("liquid") else "balls"
+    for dims, n in (("1d", 10), ("2d", 16)):  # the quick databases' sizes
+        entry = summary[dims]
+        assert entry["n"] == n and entry["unit"] == unit and 0 < entry["n_feasible"] <= n
+        assert entry["env_id"].endswith("-v1" if unit == "units" else "-v0")
+        assert 0 <= entry["feasible_mean_cost"] <= entry["feasible_max_cost"]
+        assert entry["median_cost"] >= 0 and entry["mean_cost"] >= entry["feasible_mean_cost"] / 2
+
+
+def _check_throwing_database(summary: dict[str, Any], folder: Path) -> None:
+    assert (summary["all"]["n"], summary["placing"]["n"], summary["throwing"]["n"]) == (20, 10, 10)
+    for part in ("all", "placing", "throwing"):
+        entry = summary[part]
+        assert 0 <= entry["median_m"] <= entry["p95_m"] <= entry["max_m"]
+        assert 0 <= entry["share_at_most_10cm"] <= 1
+    assert summary["placing"]["median_m"] < 0.001  # the teacher places to a millimetre
+    assert summary["throwing"]["share_at_most_10cm"] >= 0.9
+    assert all(r["real_time_factor"] > 1 for r in summary["rollout"].values())
+
+
+def _check_fig_5_3(summary: dict[str, Any], folder: Path) -> None:
+    frames = summary["frames"]
+    assert len(frames) == 6
+    for k, frame in enumerate(frames):
+        assert len(frame["demonstrated"]) == 2 + k  # one more demonstration per request
+        assert 0.3 <= frame["next"][0] <= 1.3 and -0.35 <= frame["next"][1] <= 0.35  # in G
+        assert sum(frame["weights"]) == pytest.approx(1.0)
+
+
+def _check_curves(summary: dict[str, Any], folder: Path) -> None:
+    """Chapter 5's learning curves: the statistics are their seeds', in metres on G's scale."""
+    labels = {
+        "5.4": {"active", "random", "min-lik"},
+        "5.5": {"10 random demos", "13 random demos", "20 random demos", "active IM from 10"},
+        "5.6": {f"{s} IM from {n}" for s in ("active", "random") for n in (5, 10)},
+    }[summary["figure"]]
+    assert set(summary["summary"]) == labels
+    for label, stats in summary["summary"].items():
+        costs = np.array(summary["seed_costs"][label])
+        assert stats["seeds"] == [0, 1] and costs.shape == (2, len(stats["eval_at"]))
+        np.testing.assert_allclose(stats["median"], np.median(costs, axis=0))
+        assert np.all(np.array(stats["q25"]) <= stats["median"])
+        assert np.all((costs >= 0) & (costs < 1.5))  # distances on a 1 m x 0.7 m goal space
+
+
 CHECKS = {
+    "table-3.1": _check_table_3_1,
+    "fig-3.3": _check_fig_3_3,
+    "limit-cycles": _check_limit_cycles,
+    "wiping-robot": _check_wiping_robot,
+    "pouring-databases": _check_databases,
+    "liquid-databases": _check_databases,
+    "throwing-database": _check_throwing_database,
+    "fig-5.3": _check_fig_5_3,
+    **{f"fig-{f}": _check_curves for f in ("5.4", "5.5", "5.6")},
     "pouring-1d": _check_pouring,
     "pouring-2d": _check_pouring,
     "pouring-3d": _check_pouring,
@@ -110,7 +202,7 @@ def test_quick_variant_runs_and_says_quick(name: str, out: Path) -> None:
     assert any(p.suffix == ".png" and p.stat().st_size > 5_000 for p in figures), figures
     for table in (p for p in figures if p.suffix == ".md"):
         assert QUICK_MARK in table.read_text()
-    CHECKS.get(name, lambda summary, folder: None)(summary, folder)
+    CHECKS[name](summary, folder)
     # Run again with --resume: every run is reused and the summary is unchanged.
     again = cli.main(["run", name, "--quick", "--out", str(out), "--no-progress", "--resume"])
     resumed = json.loads((folder / "summary.json").read_text())

@@ -111,10 +111,14 @@ def _oracle_costs(env, n_place: int, n_throw: int) -> tuple[np.ndarray, np.ndarr
 
 
 def test_oracle_places_to_a_millimetre_and_throws_to_a_centimetre(env) -> None:
-    """The database's property on a sample: placements median < 1 mm, throws < 1 cm."""
-    placed, thrown = _oracle_costs(env, 8, 12)
+    """The database's property on a stated sample (goals of seed 123: 8 placements, 20 throws).
+
+    Placements median < 1 mm; throws median < 1 cm and <= 10 cm on >= 95 % (at least
+    19 of the 20), the claim the full database is held to under ``-m slow``.
+    """
+    placed, thrown = _oracle_costs(env, 8, 20)
     assert np.median(placed) < 0.001
-    assert np.median(thrown) < 0.01 and np.mean(thrown <= 0.10) >= 0.9
+    assert np.median(thrown) < 0.01 and np.mean(thrown <= 0.10) >= 0.95
 
 
 def test_the_first_movement_places_within_reach_and_throws_beyond(env) -> None:
