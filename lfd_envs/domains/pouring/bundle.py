@@ -76,7 +76,11 @@ def _database(dims: int, version: int) -> DatabaseKind | None:
         return make_pouring_database(dims, version=version, contexts=contexts, n_jobs=n_jobs)
 
     size = "100 fills" if dims == 1 else "a 20 x 20 grid of fills and targets"
-    return DatabaseKind(f"{WORLDS[version][0]}{dims}d", 1, build, f"the oracle at {size}")
+    # Granular v2: the teacher's stop rule fitted by scripts/fit_pouring_stops.py.
+    kind_version = 2 if version == 0 else 1
+    return DatabaseKind(
+        f"{WORLDS[version][0]}{dims}d", kind_version, build, f"the oracle at {size}"
+    )
 
 
 #: The RL comparison on the granular world: Bayesian ProMPs with active and random contexts.

@@ -34,8 +34,11 @@ from __future__ import annotations
 
 import abc
 import dataclasses
-from collections.abc import Callable
+import functools
+import json
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar, cast
 
 import gymnasium as gym
@@ -138,6 +141,45 @@ class CommandStream(abc.ABC):
         return Trajectory(times, np.array([v for _, v in self.commands]), columns)
 
 
+def fit_stop_rule(stops: Sequence[Mapping[str, float]]) -> dict[str, float]:
+    """Least squares ``extra = a flow + b left + c`` over measured stops.
+
+    Parameters
+    ----------
+    stops : sequence of mappings
+        Each with ``flow`` (balls/s when the pourer tilted back), ``left`` (balls in the
+        pitcher then) and ``extra`` (balls that left it afterwards), as
+        ``scripts/fit_pouring_stops.py`` measures them.
+
+    Returns
+    -------
+    dict
+        ``flow`` (a), ``left`` (b), ``constant`` (c) and ``residual_rms`` (balls).
+    """
+    if len(stops) < 3:
+        raise ValueError(f"fitting three coefficients needs at least 3 stops, found {len(stops)}")
+    design = np.array([[s["flow"], s["left"], 1.0] for s in stops], dtype=np.float64)
+    extra = np.array([s["extra"] for s in stops], dtype=np.float64)
+    coefficients, *_ = np.linalg.lstsq(design, extra, rcond=None)
+    residual = extra - design @ coefficients
+    return {
+        "flow": float(coefficients[0]),
+        "left": float(coefficients[1]),
+        "constant": float(coefficients[2]),
+        "residual_rms": float(np.sqrt(np.mean(residual**2))),
+    }
+
+
+#: The measured stops the teacher's stop rule is fitted to (``scripts/fit_pouring_stops.py``).
+STOPS_FILE = Path(__file__).with_name("pouring_stops.json")
+
+
+@functools.lru_cache(maxsize=1)
+def stop_rule() -> dict[str, float]:
+    """:func:`fit_stop_rule` of the stops in :data:`STOPS_FILE` (computed once)."""
+    return fit_stop_rule(json.loads(STOPS_FILE.read_text())["stops"])
+
+
 class _Pourer(CommandStream):
     """The closed-loop policy of one demonstration (see the module docstring)."""
 
@@ -184,10 +226,12 @@ class _Pourer(CommandStream):
     def extra_after_stop(flow: float, left: int) -> float:
         """Balls that still leave after the tilt back, from the flow (balls/s) and the balls left.
 
-        A least-squares fit of 19 measured stops (fills 0.5-1, stops after 10-40 balls):
-        ``0.128 flow + 0.026 left + 0.97``, residual RMS 1.6 balls.
+        ``a flow + b left + c``, a least-squares fit (:func:`fit_stop_rule`) of the stops
+        measured by ``scripts/fit_pouring_stops.py`` and shipped beside this module
+        (``pouring_stops.json``: 20 stops, fills 0.5-1, after 10-40 balls).
         """
-        return 0.128 * flow + 0.026 * left + 0.97
+        fit = stop_rule()
+        return fit["flow"] * flow + fit["left"] * left + fit["constant"]
 
     @staticmethod
     def predicted_flow_angle(n_balls: int) -> float:
