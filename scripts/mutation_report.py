@@ -14,12 +14,14 @@ timeouts, equivalent, score, and the surviving mutants' names) and ``summary.md`
 prints the table. ``mutmut show <name>`` in a group's folder shows a mutant's diff.
 
 ``--quick`` mutates one small module (``lfd_envs/context_box.py``) against its tests: a
-check of the pipeline that takes about a minute. The full report takes about an hour on
-2 cores; it is not part of the test run (the ``dev`` extra installs ``mutmut``).
+check of the pipeline that takes about a minute. The full report takes a few hours on
+2 cores (``--modules`` runs some modules only); it is not part of the test run (the
+``dev`` extra installs ``mutmut``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -105,20 +107,21 @@ GROUPS: dict[str, Group] = {
 }
 #: The ``--quick`` group.
 QUICK = Group("lfd_envs", ("lfd_envs/context_box.py",), ("tests/envs/test_context_box.py",))
-#: Mutants no test can tell from the original (a ``mutmut`` name -> why), kept out of the
-#: scores. A name follows its function's code: an edit of the function renumbers them,
-#: and the report then lists the names it no longer finds.
-EQUIVALENTS_FILE = ROOT / "scripts" / "mutation_equivalents.json"
+#: Mutants no test can tell from the original, kept out of the scores: one JSON file per
+#: module (``lfd_envs.context_box.json``: a ``mutmut`` name -> why). A name follows its
+#: function's code: an edit of the function renumbers them, and the report then lists the
+#: names it no longer finds.
+EQUIVALENTS = ROOT / "scripts" / "mutation_equivalents"
 #: Outcome of each ``mutmut`` exit code (mutmut 3's ``status_by_exit_code``).
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "not covered", 33: "not covered"}
 TIMEOUTS = {36, -24, 24, 152, 255}
 
 
 def equivalents() -> dict[str, str]:
-    """The justified equivalent mutants (:data:`EQUIVALENTS_FILE`)."""
-    if not EQUIVALENTS_FILE.exists():
-        return {}
-    found: dict[str, str] = json.loads(EQUIVALENTS_FILE.read_text())
+    """The justified equivalent mutants of every module (:data:`EQUIVALENTS`)."""
+    found: dict[str, str] = {}
+    for path in sorted(EQUIVALENTS.glob("*.json")):
+        found.update(json.loads(path.read_text()))
     return found
 
 
@@ -127,12 +130,13 @@ def _config(group: Group) -> str:
         return "\n".join(f"    {v}" for v in values)
 
     args = (*PYTEST_ARGS, *(f"--deselect={d}" for d in group.deselect))
+    tests = tuple(t for t in group.tests if (ROOT / t).exists())  # (an older checkout)
     return (
         "[mutmut]\n"
         f"source_paths={group.package}/\n"
         f"only_mutate=\n{lines(group.modules)}\n"
         f"pytest_add_cli_args=\n{lines(args)}\n"
-        f"pytest_add_cli_args_test_selection=\n{lines(group.tests)}\n"
+        f"pytest_add_cli_args_test_selection=\n{lines(tests)}\n"
     )
 
 
@@ -214,9 +218,21 @@ def table(modules: dict[str, dict[str, Any]]) -> str:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(__doc__, out="lfd-output", quick="one small module", jobs=2, seed=None)
     parser.add_argument("--groups", nargs="*", default=list(GROUPS), choices=list(GROUPS))
+    parser.add_argument(
+        "--modules", nargs="*", default=None, help="only these modules of the groups (paths)"
+    )
     args = parser.parse_args(argv)
     out = output_dir(Path(args.out) / "mutation")
     chosen = {"quick": QUICK} if args.quick else {name: GROUPS[name] for name in args.groups}
+    if args.modules:
+        unknown = sorted(set(args.modules) - {m for g in GROUPS.values() for m in g.modules})
+        if unknown:
+            parser.error(f"--modules: not core modules of a group: {unknown}")
+        chosen = {
+            name: dataclasses.replace(g, modules=tuple(m for m in g.modules if m in args.modules))
+            for name, g in chosen.items()
+            if any(m in args.modules for m in g.modules)
+        }
     justified = equivalents()
     modules: dict[str, dict[str, Any]] = {}
     names: set[str] = set()

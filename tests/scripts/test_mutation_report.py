@@ -1,0 +1,25 @@
+"""``scripts/mutation_report.py``: its quick variant mutates one module and scores it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests._scripts import run_script
+
+pytest.importorskip("mutmut")
+
+
+def test_the_quick_mutation_report_scores_the_context_box(tmp_path: Path) -> None:
+    run_script("mutation_report.py", "--quick", "--out", str(tmp_path), "--jobs", "2")
+    summary = json.loads((tmp_path / "mutation" / "summary.json").read_text())
+    (module,) = summary["modules"]
+    entry = summary["modules"][module]
+    assert module == "lfd_envs/context_box.py" and entry["mutants"] > 100
+    counted = entry["mutants"] - entry["equivalent"]
+    assert entry["killed"] + entry["timeout"] + entry["survived"] + entry["not covered"] == counted
+    assert entry["score"] == pytest.approx((entry["killed"] + entry["timeout"]) / counted)
+    assert len(entry["surviving"]) == entry["survived"] + entry["not covered"]
+    assert "| `lfd_envs/context_box.py` |" in (tmp_path / "mutation" / "summary.md").read_text()
