@@ -19,7 +19,8 @@ def test_the_quick_mutation_report_scores_the_context_box(tmp_path: Path) -> Non
     entry = summary["modules"][module]
     assert module == "lfd_envs/context_box.py" and entry["mutants"] > 100
     counted = entry["mutants"] - entry["equivalent"]
-    assert entry["killed"] + entry["timeout"] + entry["survived"] + entry["not covered"] == counted
+    outcomes = ("killed", "timeout", "survived", "not covered", "suspicious")
+    assert sum(entry[k] for k in outcomes) == counted
     assert entry["score"] == pytest.approx((entry["killed"] + entry["timeout"]) / counted)
-    assert len(entry["surviving"]) == entry["survived"] + entry["not covered"]
+    assert len(entry["surviving"]) == entry["survived"] + entry["not covered"] + entry["suspicious"]
     assert "| `lfd_envs/context_box.py` |" in (tmp_path / "mutation" / "summary.md").read_text()
