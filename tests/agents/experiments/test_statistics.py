@@ -148,3 +148,64 @@ def test_the_claim_maps_of_chapters_4_and_5_test_what_the_thesis_claims() -> Non
         else:
             assert all(c["significant"] for c in found), (figure, found)
     assert claims("4.7", {}) == []
+
+
+def test_quartiles_are_the_order_statistics_over_the_seeds() -> None:
+    """Five seeds (rows): the quartiles are the 2nd, 3rd and 4th smallest of each column.
+
+    With ``n = 5`` the linear-interpolation quantile at ``p`` sits at rank ``4 p``, so the
+    25th, 50th and 75th percentiles are order statistics, read off by hand; a quantile
+    taken over the wrong axis, over the flattened array or at another level fails.
+    """
+    from lfd_agents.experiments.statistics import quartiles
+
+    values = [[5.0, 10.0], [1.0, 30.0], [4.0, 20.0], [2.0, 50.0], [3.0, 40.0]]
+    found = quartiles(values)
+    assert sorted(found) == ["median", "q25", "q75"]
+    np.testing.assert_array_equal(found["median"], [3.0, 30.0])
+    np.testing.assert_array_equal(found["q25"], [2.0, 20.0])
+    np.testing.assert_array_equal(found["q75"], [4.0, 40.0])
+    named = quartiles(np.array(values), suffix="_cost")
+    assert sorted(named) == ["median_cost", "q25_cost", "q75_cost"]
+    np.testing.assert_array_equal(named["q75_cost"], [4.0, 40.0])
+    # One evaluation point: a vector of per-seed values gives scalars.
+    assert quartiles([7.0, 1.0, 3.0, 9.0, 5.0]) == {"median": 5.0, "q25": 3.0, "q75": 7.0}
+
+
+def test_significance_is_strictly_below_five_percent() -> None:
+    """Three seeds each, every ``a`` below every ``b``: the exact one-sided p is 1/C(6, 3).
+
+    Only one of the 20 equally likely rank splits puts all of ``a`` lowest, so p is exactly
+    0.05: the thesis's ``p < 0.05`` is not met (a ``<=`` would call it significant).
+    """
+    from math import comb
+
+    from lfd_agents.experiments.statistics import compare
+
+    summary = {
+        "a": {"eval_at": [0], "seed_costs": np.array([[1.0], [2.0], [3.0]])},
+        "b": {"eval_at": [0], "seed_costs": np.array([[4.0], [5.0], [6.0]])},
+    }
+    result = compare(summary, "a", 0, "b", 0)
+    assert result["p_value"] == pytest.approx(1 / comb(6, 3), rel=1e-12)
+    assert result["significant"] is False
+    summary["b"]["seed_costs"] = np.array([[4.0], [5.0], [6.0], [7.0]])  # p = 1/C(7, 3)
+    assert compare(summary, "a", 0, "b", 0)["significant"] is True
+
+
+@pytest.mark.parametrize("n_seeds", [1, 30])
+def test_equal_paired_costs_are_no_evidence(n_seeds: int) -> None:
+    """Every common seed with the same cost: no paired test is run, ``p_wilcoxon`` is 1.
+
+    scipy's Wilcoxon test on all-zero differences is no answer here (it refuses one pair
+    and returns NaN for 30): running it anyway would fail.
+    """
+    from lfd_agents.experiments.statistics import compare
+
+    costs = np.random.default_rng(4).normal(5.0, 1.0, (n_seeds, 1))
+    summary = {
+        "a": {"eval_at": [0], "seed_costs": costs},
+        "b": {"eval_at": [0], "seed_costs": costs.copy()},
+    }
+    result = compare(summary, "a", 0, "b", 0)
+    assert result["n_pairs"] == n_seeds and result["p_wilcoxon"] == 1.0
