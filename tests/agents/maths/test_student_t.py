@@ -9,11 +9,13 @@ factor, e.g. ``/ nu``, fails by a factor of 1.5 here).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import stats
 
-from lfd_agents.maths.student_t import TMixture
+from lfd_agents.maths.student_t import TMixture, student_t_log_pdf
 
 MEAN = np.array([0.4, -1.0, 2.0])  # (c, w1, w2)
 SCALE = np.array([[0.5, 0.2, -0.1], [0.2, 0.9, 0.3], [-0.1, 0.3, 0.7]])
@@ -58,3 +60,155 @@ def test_moment_matching_needs_more_than_two_conditional_degrees_of_freedom() ->
     assert conditional.dofs[0] == 2.0
     with pytest.raises(ValueError, match="conditional dof > 2"):
         conditional.epistemic_factors()
+
+
+# ------------------------------------------------------------ densities, errors
+
+
+def test_log_pdf_of_one_point_is_a_scalar_and_the_mixture_density_matches_scipy() -> None:
+    x = np.array([[0.1, -0.5, 2.4], [1.0, 0.0, 1.0], [-0.7, -1.3, 2.9]])
+    single = student_t_log_pdf(x[2], MEAN, SCALE, 4.5)
+    assert np.ndim(single) == 0  # not an array of shape (1,)
+    expected = stats.multivariate_t(MEAN, SCALE, df=4.5).logpdf(x[2])
+    assert float(single) == pytest.approx(expected, rel=1e-12)
+    # Two components, three points: the log-sum-exp runs over the components.
+    mixture = TMixture([0.25, 0.75], [MEAN, -MEAN], [SCALE, 2 * SCALE], [4.5, 9.0])
+    density = 0.25 * stats.multivariate_t(MEAN, SCALE, df=4.5).pdf(x) + 0.75 * stats.multivariate_t(
+        -MEAN, 2 * SCALE, df=9.0
+    ).pdf(x)
+    np.testing.assert_allclose(mixture.log_pdf(x), np.log(density), rtol=1e-12)
+
+
+def test_a_component_of_zero_weight_drops_out_silently() -> None:
+    """``log 0 = -inf`` is expected there: no RuntimeWarning (the test run makes it an error)."""
+    mixture = TMixture([0.0, 1.0], [MEAN, -MEAN], [SCALE, SCALE], [4.0, 6.0])
+    x = np.array([[0.0, 0.0, 0.0], [1.0, -1.0, 0.5]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        log_pdf = mixture.log_pdf(x)
+    np.testing.assert_allclose(log_pdf, student_t_log_pdf(x, -MEAN, SCALE, 6.0), rtol=1e-12)
+
+
+def test_float32_scale_is_factorised_in_float64() -> None:
+    """A float32 Cholesky factor would miss the float64 density by about 1e-7 relative."""
+    x = np.array([[0.1, -0.5, 2.4]])
+    scale32 = SCALE.astype(np.float32)
+    np.testing.assert_allclose(
+        student_t_log_pdf(x, MEAN, scale32, 3.0),
+        student_t_log_pdf(x, MEAN, scale32.astype(np.float64), 3.0),
+        rtol=1e-12,
+    )
+
+
+def test_student_t_log_pdf_names_its_bad_arguments() -> None:
+    with pytest.raises(ValueError, match=r"^x has 2 columns, expected 3 \(the size of mean\)$"):
+        student_t_log_pdf(np.zeros((4, 2)), MEAN, SCALE, 3.0)
+    with pytest.raises(ValueError, match=r"^dof must be > 0, found 0$"):
+        student_t_log_pdf(MEAN, MEAN, SCALE, 0)
+    with pytest.raises(ValueError, match=r"^scale must be symmetric positive definite$"):
+        student_t_log_pdf(MEAN, MEAN, -SCALE, 3.0)
+
+
+# ----------------------------------------------------------- covariance, mode
+
+
+def test_covariance_is_nu_over_nu_minus_2_times_the_scale_and_needs_nu_above_2() -> None:
+    mixture = TMixture([0.5, 0.5], [MEAN, MEAN], [SCALE, SCALE], [2.5, 12.0])
+    np.testing.assert_allclose(mixture.covariances(), [5 * SCALE, 1.2 * SCALE], rtol=1e-12)
+    at_two = TMixture([1.0], [MEAN], [SCALE], [2.0])
+    with pytest.raises(
+        ValueError, match=r"^a Student-t has a covariance only for dof > 2, found \[2\.\]$"
+    ):
+        at_two.covariances()
+
+
+def test_mode_is_the_component_location_of_highest_mixture_density() -> None:
+    """Brute force with scipy: the second location is the denser one (a narrow, heavy peak)."""
+    means = np.array([[0.0, 0.0], [3.0, 1.0]])
+    scales = np.array([np.eye(2), 0.05 * np.eye(2)])
+    mixture = TMixture([0.6, 0.4], means, scales, [5.0, 5.0])
+    densities = [
+        sum(
+            w * stats.multivariate_t(m, s, df=5.0).pdf(point)
+            for w, m, s in zip([0.6, 0.4], means, scales, strict=True)
+        )
+        for point in means
+    ]
+    assert int(np.argmax(densities)) == 1
+    np.testing.assert_array_equal(mixture.mode(), means[1])
+
+
+# ------------------------------------------------------------------ sampling
+
+
+def test_sampling_follows_the_documented_construction() -> None:
+    """``m + chol(L) z / sqrt(u / nu)``: components by one ``choice``, then ``z``, then ``u``.
+
+    The stream is pinned (seeded experiments reproduce their numbers); one draw and a
+    few draws are both checked (a component that draws exactly one sample is sampled too).
+    """
+    mixture = TMixture([1.0], [[2.0]], [[[0.25]]], [5.0])
+    for n in (1, 4):
+        draws = mixture.sample(n, np.random.default_rng(11))
+        rng = np.random.default_rng(11)
+        rng.choice(1, size=n, p=[1.0])
+        z = 0.5 * rng.standard_normal((n, 1))
+        u = rng.chisquare(5.0, size=n)
+        np.testing.assert_allclose(draws, 2.0 + z / np.sqrt(u / 5.0)[:, None], rtol=1e-12)
+
+
+def test_sampling_skips_components_that_draw_nothing() -> None:
+    """Monte Carlo: with the first weight 0 every draw comes from the second component."""
+    mixture = TMixture([0.0, 1.0], [[-4.0], [5.0]], [[[1.0]], [[0.5]]], [6.0, 6.0])
+    draws = mixture.sample(20_000, np.random.default_rng(0))
+    variance = 0.5 * 6.0 / 4.0
+    assert draws.mean() == pytest.approx(5.0, abs=5 * np.sqrt(variance / 20_000))
+    assert draws.var() == pytest.approx(variance, rel=0.1)
+
+
+def test_sampling_a_scale_that_is_not_positive_definite_names_it() -> None:
+    mixture = TMixture([1.0], [[0.0, 0.0]], [[[1.0, 2.0], [2.0, 1.0]]], [5.0])
+    with pytest.raises(ValueError, match=r"^scales must be symmetric positive definite$"):
+        mixture.sample(3, np.random.default_rng(0))
+
+
+# ------------------------------------------------------------ the linear map
+
+
+def test_linear_map_is_the_distribution_of_h_x() -> None:
+    """A selection gives the marginal; a general ``H`` the moments of mapped samples."""
+    mixture = TMixture([0.3, 0.7], [MEAN, -MEAN], [SCALE, 0.5 * SCALE], [6.0, 9.0])
+    selected = mixture.linear_map([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    marginal = mixture.marginal([2, 0])
+    for name in ("weights", "means", "scales", "dofs"):
+        np.testing.assert_allclose(getattr(selected, name), getattr(marginal, name), rtol=1e-12)
+    h = np.array([[1.0, -2.0, 0.5]])
+    mapped = mixture.linear_map(h)
+    samples = mixture.sample(100_000, np.random.default_rng(1)) @ h.T
+    mean = mapped.weights @ mapped.means
+    second = np.einsum("k,kij->ij", mapped.weights, mapped.covariances()) + np.einsum(
+        "k,ki,kj->ij", mapped.weights, mapped.means, mapped.means
+    )
+    assert samples.mean() == pytest.approx(mean[0], abs=0.03)
+    assert samples.var() == pytest.approx((second - np.outer(mean, mean))[0, 0], rel=0.05)
+    with pytest.raises(ValueError, match=r"^observation has shape \(1, 2\), expected \(p, 3\)$"):
+        mixture.linear_map([[1.0, 0.0]])
+
+
+# --------------------------------------------------------------- epistemic part
+
+
+def test_epistemic_factors_accept_three_conditional_degrees_of_freedom() -> None:
+    """``nu' = 3 > 2``: ``s = Delta^2 / (nu' - 2) = Delta^2``; ``nu' = 2`` is refused in full."""
+    conditional = TMixture(np.ones(1), MEAN[None], SCALE[None], np.array([2.0])).condition(
+        [0], [1.4]
+    )
+    delta2 = (1.4 - MEAN[0]) ** 2 / SCALE[0, 0]
+    np.testing.assert_allclose(conditional.epistemic_factors(), [[delta2]], rtol=1e-12)
+    low = TMixture(np.ones(1), MEAN[None], SCALE[None], np.array([1.0])).condition([0], [1.0])
+    with pytest.raises(
+        ValueError,
+        match=r"^moment matching needs conditional dof > 2, found \[2\.\]: components with "
+        r"almost no data have too few degrees of freedom$",
+    ):
+        low.epistemic_factors()

@@ -120,3 +120,79 @@ def test_trajectories_from_weights_inverts_ridge_weights_in_the_basis_span() -> 
     np.testing.assert_array_equal(basis.trajectories_from_weights(phi, w[0]), Y[0])
     with pytest.raises(ValueError, match="w has 7 values"):
         basis.trajectories_from_weights(phi, np.zeros(7))
+
+
+def von_mises_closed_form(times: np.ndarray, T: int, n: int, f: float, h: float) -> np.ndarray:
+    """Eq. (3.22) written out: ``exp(cos(2 pi f (t / T - i / n)) / h)`` normalised over ``i``."""
+    z = np.asarray(times, dtype=np.float64)[:, None] / T
+    raw = np.exp(np.cos(2 * np.pi * f * (z - np.arange(n) / n)) / h)
+    return raw / raw.sum(axis=1, keepdims=True)
+
+
+def test_von_mises_defaults_and_other_frequencies() -> None:
+    """Defaults 20 bases, h = 1; ``f`` multiplies the phase (f = 1 cannot tell it from 1/f)."""
+    T = 36
+    np.testing.assert_allclose(
+        basis.von_mises_basis(T), von_mises_closed_form(np.arange(T), T, 20, 1.0, 1.0), rtol=1e-12
+    )
+    times = np.array([0.0, 5.5, 40.25])
+    np.testing.assert_allclose(
+        basis.von_mises_basis(T, 7, frequency=3.0, width=0.4, times=times),
+        von_mises_closed_form(times, T, 7, 3.0, 0.4),
+        rtol=1e-12,
+    )
+    # float32 times are evaluated in float64 (a float32 phase is off by about 1e-7).
+    times32 = np.array([3.3, 17.9], dtype=np.float32)
+    np.testing.assert_allclose(
+        basis.von_mises_basis(T, 7, times=times32),
+        von_mises_closed_form(times32.astype(np.float64), T, 7, 1.0, 1.0),
+        rtol=1e-12,
+    )
+    with pytest.raises(ValueError, match=r"^width must be > 0, found 0$"):
+        basis.von_mises_basis(T, 7, width=0)
+
+
+def test_narrow_von_mises_bases_tend_to_the_nearest_centres_without_overflow() -> None:
+    """As ``h -> 0`` a basis row is one-hot at a centre and 1/2-1/2 midway between two.
+
+    ``cos / h`` reaches 1e5 here: the exponent must be shifted by each row's own maximum
+    (shifting by the global one underflows the rows midway to 0 / 0; adding it overflows).
+    """
+    T, n = 40, 20  # the centres i / 20 fall on the even samples
+    with np.errstate(over="raise", invalid="raise"):
+        phi = basis.von_mises_basis(T, n, width=1e-5)
+    np.testing.assert_allclose(phi[::2], np.eye(n), atol=1e-12)
+    midway = 0.5 * (np.eye(n) + np.roll(np.eye(n), 1, axis=1))
+    np.testing.assert_allclose(phi[1::2], midway, atol=1e-12)
+
+
+def test_multi_frequency_bases_are_the_single_frequency_sets_side_by_side() -> None:
+    T = 36
+    default = basis.multi_frequency_von_mises_basis(T, (1, 2))  # 20 offsets, h = 1
+    expected = np.hstack([von_mises_closed_form(np.arange(T), T, 20, f, 1.0) for f in (1, 2)])
+    np.testing.assert_allclose(default, expected, rtol=1e-12)
+    times = np.array([1.5, 9.0, 50.0])
+    chosen = basis.multi_frequency_von_mises_basis(T, (1, 3), 8, width=0.5, times=times)
+    expected = np.hstack([von_mises_closed_form(times, T, 8, f, 0.5) for f in (1, 3)])
+    np.testing.assert_allclose(chosen, expected, rtol=1e-12)
+
+
+def test_the_independent_half_of_any_batch_shape() -> None:
+    """Round trips for one vector and a (2, 3) batch; integers come back as floats."""
+    T = 7
+    v = np.random.default_rng(2).normal(size=(2, 3, T))
+    w = basis.independent_to_full(v, T)
+    np.testing.assert_allclose(basis.full_to_independent(w, T), v, rtol=1e-12)
+    np.testing.assert_allclose(basis.full_to_independent(w[1, 2], T), v[1, 2], rtol=1e-12)
+    integers = basis.full_to_independent(np.arange(2 * T), T)
+    assert integers.dtype == np.float64
+    np.testing.assert_array_equal(integers, [0, 1, 2, 3, 8, 9, 10])
+    with pytest.raises(ValueError, match=r"^w has 5 values in its last axis, expected 2T = 8$"):
+        basis.full_to_independent(np.zeros((2, 3, 5)), 4)
+
+
+def test_fourier_weights_of_float32_signals_are_computed_in_float64() -> None:
+    """A float32 FFT (numpy keeps the input's precision) would be off by about 1e-7."""
+    y = np.random.default_rng(3).normal(size=(2, 12)).astype(np.float32)
+    B = basis.real_fourier_basis(12)
+    np.testing.assert_allclose(basis.fourier_weights(y) @ B.T, y.astype(np.float64), atol=1e-12)
