@@ -41,9 +41,15 @@ class WeightMixtureMP(BaseEstimator):
     random_state: int | np.random.Generator | None
 
     def _fit_scale(self, data: NDArray[np.float64]) -> float:
-        """Set and return ``scale_``: the standard deviation of all samples (1 if constant)."""
+        """Set and return ``scale_``: the standard deviation of all samples (1 if constant).
+
+        "Constant" is judged against rounding: the standard deviation of a constant array
+        of 0.7 is 1e-16, not 0, and dividing by it would blow the weights up by 1e16.
+        """
+        data = np.asarray(data, dtype=float)
         spread = float(np.std(data))
-        self.scale_ = spread if spread > 0 else 1.0
+        rounding = 64 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(data), initial=0.0)))
+        self.scale_ = spread if spread > rounding else 1.0
         return self.scale_
 
     def _fit_mixture(self, weights: NDArray[np.float64]) -> GaussianMixture:

@@ -362,3 +362,42 @@ def test_check_trajectories_shapes_counts_and_magnitudes() -> None:
         "ProMP.fit: Y holds values up to 1e+151; |Y| must stay below 1e+150 (squares of the"
         " values must be finite)"
     )
+
+
+def test_a_box_needs_one_dimensional_finite_bounds_with_low_below_high() -> None:
+    """Every refusal of the constructor, with the owner that ``from_space`` passes on."""
+    owner = "lfd/Box-v0"
+    shapes = [([0.0, 0.0], [1.0, 1.0, 1.0]), ([[0.0, 0.0]], [[1.0, 1.0]]), ([], [])]
+    for low, high in shapes:
+        found = f"{np.shape(low)} and {np.shape(high)}"
+        with pytest.raises(ValueError) as error:
+            ContextBox(low, high, owner)
+        assert str(error.value) == (
+            f"{owner}: the context box needs 1-D low and high of one shape, found {found}"
+        )
+    for low, high in (([0.0, 1.0], [1.0, 1.0]), ([0.0], [np.inf]), ([np.nan], [1.0])):
+        with pytest.raises(ValueError) as error:
+            ContextBox(low, high, owner)
+        assert str(error.value) == (
+            f"{owner}: the context box needs finite bounds: low {low} must be below high "
+            f"{high} in every dimension"
+        )
+    with pytest.raises(TypeError, match=r"^lfd/Box-v0: low must be numbers"):
+        ContextBox("0", [1.0], owner)
+    with pytest.raises(TypeError, match=r"^lfd/Box-v0: high must be numbers"):
+        ContextBox([0.0], "1", owner)
+    with pytest.raises(ValueError, match=r"^context must be finite, found \[nan\] for lfd/Box-v0$"):
+        ContextBox([0.0], [1.0], owner).validate([np.nan])
+
+
+def test_the_space_shortcut_names_its_owner() -> None:
+    from gymnasium import spaces
+
+    from lfd_envs.context_box import validate_context
+
+    space = spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 1.0], np.float32))
+    box = ContextBox.from_space(space, "lfd/Box-v0")
+    assert box.owner == "lfd/Box-v0" and box.low.dtype == np.float64
+    assert validate_context([0.5, 0.0], space, "lfd/Box-v0").tolist() == [0.5, 0.0]
+    with pytest.raises(ValueError, match=r"outside the valid range .* for lfd/Box-v0$"):
+        validate_context([0.5, 2.0], space, "lfd/Box-v0")

@@ -652,3 +652,99 @@ def test_units_helpers_and_reset_checks():
         liq.reset(200.0)
     with pytest.raises(ValueError):
         flow_start_tilt(2.0)
+
+
+# ================================================== free surface: the remaining pieces
+@pytest.mark.parametrize("normal", [(0.9, 0.6, 0.3), (0.9, 0.6, 0.32), (0.5, 0.45, 0.2)])
+def test_offset_on_the_cubic_piece_near_b_plus_c_equal_a(normal):
+    """Extents with ``b + c`` at or just beyond ``a``: the inverse lands on the cubic piece.
+
+    The offset of each fraction, integrated independently (slice reference), holds that
+    fraction. A root finder started from a wrong bracket value there converges elsewhere.
+    """
+    L = (1.0, 1.0, 1.0)
+    for frac in np.linspace(0.01, 0.99, 99):
+        s = box_plane_offset(normal, frac, L)
+        assert slice_volume(normal, s, L) == pytest.approx(frac, abs=1e-12)
+
+
+def test_box_and_normal_are_checked():
+    for L in ((0.0, 1.0, 1.0), (1.0, 0.0, 1.0), (1.0, 1.0, 0.0), (1.0, -1.0, 1.0)):
+        with pytest.raises(ValueError, match="^box lengths must be positive$"):
+            box_plane_volume((0.3, 0.2, 0.1), 0.1, L)
+        with pytest.raises(ValueError, match="^box lengths must be positive$"):
+            box_plane_offset((0.3, 0.2, 0.1), 0.1, L)
+    with pytest.raises(ValueError, match="^normal must be non-zero$"):
+        box_plane_volume((0.0, -0.0, 0.0), 0.1, (1.0, 1.0, 1.0))
+
+
+def test_numpy_reference_on_any_batch_shape_and_at_the_breakpoints():
+    """One normal (3,), a (2, 2, 3) batch, and planes through the pieces' breakpoints.
+
+    At ``s - s_min`` in ``{0, c, b, b + c, S/2, S}`` of normals with zero components the
+    pieces meet (and some divide 0 by 0): the reference must pick the defined one, as the
+    scalar does, and return floats.
+    """
+    L = (1.0, 2.0, 0.5)
+    one = box_plane_volume_np(np.array([0.3, -0.5, 0.8]), 0.1, L)
+    assert one.shape == () and one == pytest.approx(box_plane_volume((0.3, -0.5, 0.8), 0.1, L))
+    rng = np.random.default_rng(9)
+    batch = rng.normal(size=(2, 2, 3))
+    s = rng.uniform(-0.5, 0.5, size=(2, 2))
+    vec = box_plane_volume_np(batch, s, L, (0.1, -0.2, 0.3))
+    assert vec.shape == (2, 2) and vec.dtype == np.float64
+    for i in range(2):
+        for j in range(2):
+            scalar = box_plane_volume(batch[i, j], s[i, j], L, (0.1, -0.2, 0.3))
+            assert vec[i, j] == pytest.approx(scalar, rel=1e-14)
+    unit = (1.0, 1.0, 1.0)
+    for normal in (
+        (1.0, 1.0, 0.0),
+        (2.0, 1.0, 0.0),
+        (1.0, 0.0, 0.0),
+        (2.0, 1.0, 1.0),
+        (1.0, 1.0, 1.0),
+    ):
+        a, b, c = sorted(normal, reverse=True)
+        S = a + b + c
+        for s in sorted({0.0, c, b, b + c, S / 2, S - b, S - c, S}):
+            vec = box_plane_volume_np(np.array(normal), s, unit)
+            assert vec.dtype == np.float64
+            assert float(vec) == pytest.approx(slice_volume(normal, s, unit), abs=1e-15)
+
+
+def test_points_and_rotation_rows():
+    from lfd_envs.domains.pouring.free_surface import point_list, rotation_rows
+
+    assert point_list(None) == [0.0, 0.0, 0.0]
+    assert point_list(np.arange(7)) == [0.0, 1.0, 2.0]  # a position followed by a quaternion
+    assert rotation_rows(np.eye(3)) == [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    R = tilt_rotation(1.1, roll=0.2)
+    assert free_surface_height(3e-4, R, None) == free_surface_height(3e-4, R, np.zeros(3))
+    assert notch_geometry(R, None) == notch_geometry(R, np.zeros(3))
+
+
+def test_tilt_rotation_composes_yaw_about_world_z_and_roll_about_the_spout_axis():
+    """Against scipy's rotations: ``R(tilt, yaw, roll) = Rz(yaw) R(tilt) Ry(roll)``."""
+    from scipy.spatial.transform import Rotation
+
+    for tilt, yaw, roll in ((0.7, 0.4, -0.3), (1.9, -2.0, 1.1), (0.0, 1.0, 0.5)):
+        R = tilt_rotation(tilt, yaw, roll)
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-15)
+        assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-15)
+        yawed = Rotation.from_rotvec([0.0, 0.0, yaw]).as_matrix()
+        rolled = Rotation.from_rotvec([0.0, roll, 0.0]).as_matrix()
+        np.testing.assert_allclose(R, yawed @ tilt_rotation(tilt) @ rolled, atol=1e-15)
+
+
+def test_lip_tilt_needs_a_volume_inside_the_pitcher():
+    from lfd_envs.domains.pouring.free_surface import lip_tilt
+
+    for bad in (0.0, -1e-6, BOX_VOLUME, 2 * BOX_VOLUME):
+        message = (
+            rf"^volume_m3 must be in \(0, 0\.00105\d+\) m\^3 \(the pitcher's\), found {bad!r}$"
+        )
+        with pytest.raises(ValueError, match=message):
+            lip_tilt(bad)
+    # Half the box: the surface through the lip edge is the box's diagonal plane.
+    assert lip_tilt(BOX_VOLUME / 2) == pytest.approx(math.atan(H_IN / (2 * A_HALF)), rel=1e-14)

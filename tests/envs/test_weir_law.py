@@ -85,3 +85,48 @@ def test_the_closed_forms_of_the_limits() -> None:
         centre = math.sqrt(2 * G * (head - M / 2))
         assert v == pytest.approx(centre, rel=1 / ratio**2)
         assert q == pytest.approx(CD * area * centre, rel=1 / ratio**2)
+
+
+def test_the_notch_geometry_is_that_of_its_corners() -> None:
+    """The lip, the extents and the chord from the notch's four corners in world space.
+
+    The notch is ``|x| <= w/2, a - d <= y <= a`` in the lid plane ``z = H`` of the pitcher
+    frame; its corners' world heights, sorted ``z1 <= z2 <= z3 <= z4``, give the lip
+    ``z1``, ``r = z2 - z1`` and ``M = z3 - z1``, and the chord of the plateau is the area
+    ``w d`` times the horizontal part of the lid's unit normal, over ``M``. Random
+    rotations tilt the spout edge above or below the inner edge, roll either way: a
+    sign slip in one edge's contribution or extents taken in the wrong order fail.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from lfd_envs.domains.pouring.free_surface import A_HALF, H_IN
+
+    corners = np.array(
+        [[x, y, H_IN] for x in (-W_NOTCH / 2, W_NOTCH / 2) for y in (A_HALF - D_NOTCH, A_HALF)]
+    )
+    rng = np.random.default_rng(11)
+    for rotation in Rotation.random(200, random_state=12).as_matrix():
+        origin = rng.normal(size=3)
+        heights = np.sort(origin[2] + corners @ rotation[2])
+        z1, M, r, bmax = notch_geometry(rotation, origin)
+        assert z1 == pytest.approx(heights[0], abs=1e-14)
+        assert r == pytest.approx(heights[1] - heights[0], abs=1e-14)
+        assert M == pytest.approx(heights[2] - heights[0], abs=1e-14)
+        horizontal = math.sqrt(max(1.0 - rotation[2, 2] ** 2, 0.0))
+        assert bmax == pytest.approx(W_NOTCH * D_NOTCH * horizontal / M, rel=1e-9)
+    # Upright, the lid is level: no vertical extent, no chord, the lip at the lid's height.
+    z1, M, r, bmax = notch_geometry(tilt_rotation(0.0), np.array([0.0, 0.0, 0.2]))
+    assert (M, r, bmax) == (0.0, 0.0, 0.0) and z1 == pytest.approx(0.2 + H_IN, abs=1e-15)
+
+
+def test_a_head_equal_to_the_notch_depth_is_the_free_weir() -> None:
+    """``h = M`` without roll: the surface just reaches the notch's top edge.
+
+    The strip law integrated over ``[0, h]`` gives ``Q = Cd (2/3) b sqrt(2 g) h^1.5`` and the
+    momentum-flux mean speed ``(3/4) sqrt(2 g h)``; the submerged term vanishes at exactly
+    zero, where a division by the roll ``r = 0`` would fail.
+    """
+    M, b = 0.03, 0.05
+    q, v = weir_discharge(M, M, 0.0, b)
+    assert q == pytest.approx(CD * (2 / 3) * b * math.sqrt(2 * G) * M**1.5, rel=1e-12)
+    assert v == pytest.approx(0.75 * math.sqrt(2 * G * M), rel=1e-12)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from lfd_agents.maths.mixtures import condition_gaussian_mixture
 from lfd_agents.maths.student_t import TMixture, student_t_log_pdf
 
 MEAN = np.array([0.4, -1.0, 2.0])  # (c, w1, w2)
@@ -212,3 +213,80 @@ def test_epistemic_factors_accept_three_conditional_degrees_of_freedom() -> None
         r"almost no data have too few degrees of freedom$",
     ):
         low.epistemic_factors()
+
+
+# ------------------------------------------------------------- conditioning
+
+
+def test_conditional_weights_are_the_prior_times_the_observation_density() -> None:
+    """Eq. 4.5 by scipy: ``pi_k' ~ pi_k t(y | H m_k, H L_k H^T, nu_k)``, unequal dofs.
+
+    With one dof per component the normalising constants (``Gamma``, ``(nu pi)^(p/2)``)
+    differ between components and do not cancel.
+    """
+    means = np.array([MEAN, MEAN + [0.5, -0.4, 0.3]])
+    scales = np.array([SCALE, 1.5 * SCALE])
+    dofs = np.array([2.5, 30.0])
+    mixture = TMixture([0.4, 0.6], means, scales, dofs)
+    h = np.array([[1.0, 0.0, 0.0], [0.3, 1.0, -0.5]])
+    y = np.array([[0.9, -1.5], [0.2, 0.4]])
+    conditional = mixture.condition_linear(h, y)
+    for j in range(2):
+        prior = [
+            w * stats.multivariate_t(h @ m, h @ s @ h.T, df=nu).pdf(y[j])
+            for w, m, s, nu in zip([0.4, 0.6], means, scales, dofs, strict=True)
+        ]
+        np.testing.assert_allclose(conditional.weights[j], prior / np.sum(prior), rtol=1e-10)
+
+
+def test_a_full_noise_matrix_tends_to_the_gaussian_rule_with_the_same_noise() -> None:
+    """A correlated ``R``, not only its diagonal, enters the conditioning (nu -> inf)."""
+    means, scales = np.array([MEAN, -MEAN]), np.array([SCALE, 0.7 * SCALE])
+    h = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.0]])
+    y, noise = np.array([0.2, -0.3]), np.array([[0.3, 0.2], [0.2, 0.4]])
+    g_weights, g_means, g_covs = condition_gaussian_mixture([0.5, 0.5], means, scales, h, y, noise)
+    conditional = TMixture([0.5, 0.5], means, scales, [1e9, 1e9]).condition_linear(h, y, noise)
+    np.testing.assert_allclose(conditional.weights[0], g_weights, rtol=1e-6)
+    np.testing.assert_allclose(conditional.means[0], g_means, atol=1e-9)
+    np.testing.assert_allclose(conditional.scales()[0], g_covs, rtol=1e-6, atol=1e-9)
+
+
+def test_conditioning_with_a_component_of_zero_weight_is_silent() -> None:
+    mixture = TMixture([0.0, 1.0], [MEAN, -MEAN], [SCALE, SCALE], [4.0, 6.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        conditional = mixture.condition([0], [[0.3], [-0.2]])
+    np.testing.assert_allclose(conditional.weights, [[0.0, 1.0], [0.0, 1.0]])
+
+
+def test_indices_select_dimensions_and_bad_ones_are_named() -> None:
+    mixture = TMixture([1.0], [MEAN], [SCALE], [5.0])
+    # Indices in a float array with integer values select the same dimensions.
+    as_floats = mixture.marginal(np.array([2.0, 0.0]))
+    np.testing.assert_array_equal(as_floats.means, mixture.marginal([2, 0]).means)
+    np.testing.assert_array_equal(as_floats.means, [[MEAN[2], MEAN[0]]])
+    for bad in ([-1], [[0, 1]], [3]):
+        with pytest.raises(ValueError, match=r"^indices must be in \[0, 3\), found "):
+            mixture.marginal(bad)
+    with pytest.raises(ValueError, match=r"^indices must be distinct, found \[0 0\]$"):
+        mixture.marginal([0, 0])
+    with pytest.raises(ValueError, match=r"^cannot condition on every dimension$"):
+        mixture.condition([0, 1, 2], [0.0, 0.0, 0.0])
+
+
+def test_conditioning_names_its_bad_arguments() -> None:
+    mixture = TMixture([1.0], [MEAN], [SCALE], [5.0])
+    with pytest.raises(ValueError, match=r"^observation has shape \(1, 3, 3\), expected \(p, 3\)$"):
+        mixture.condition_linear(np.ones((1, 3, 3)), [0.0])
+    with pytest.raises(ValueError, match=r"^observation has shape \(1, 2\), expected \(p, 3\)$"):
+        mixture.condition_linear([[1.0, 0.0]], [0.0])
+    with pytest.raises(
+        ValueError, match=r"^noise has shape \(3, 3\), expected \(2, 2\) or a float$"
+    ):
+        mixture.condition_linear(np.eye(3)[:2], [0.0, 0.0], np.eye(3))
+    with pytest.raises(
+        ValueError, match=r"^values has shape \(4, 2\), expected \(1,\) or \(m, 1\)$"
+    ):
+        mixture.condition([0], np.zeros((4, 2)))
+    with pytest.raises(ValueError, match=r"^values contains NaN or inf$"):
+        mixture.condition([0], [np.inf])

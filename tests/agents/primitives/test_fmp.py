@@ -128,23 +128,29 @@ def test_sampled_targets_are_seeded_cholesky_draws_of_the_component(jumper: Four
 # ---------------------------------------------------------------- map_partial
 
 
-def test_map_partial_solves_equation_3_15_and_minimises_equation_3_14() -> None:
-    """A large ``lam`` (0.5), so the prior term matters: the direct solve, the brute-force cost."""
-    model = FourierMP(n_components=2, lam=0.5, random_state=0).fit(windows())
-    y, indices = windows(n=1, seed=5)[0, [0, 4, 9]], [0, 4, 9]
-    w, component = model.map_partial(y, indices)
-    rows = np.kron(np.eye(D), model.basis_[indices])
+@pytest.mark.parametrize("between", [0.0, 0.5])
+def test_map_partial_solves_equation_3_15_and_minimises_equation_3_14(between: float) -> None:
+    """A large ``lam`` (1), so that every term of the cost matters: brute force per component.
+
+    The start is on component 0's mean path (``between = 0``) or half-way to component 1's;
+    each component's weights come from Eq. (3.15) solved directly (explicit precision), its
+    cost from Eq. (3.14) (misfit, ``- lam log pi_j``, the prior term), the choice from the
+    lowest cost. Here a misfit written ``y + B w`` or a ``+ lam log pi_j`` choose the other.
+    """
+    model = FourierMP(n_components=2, lam=1.0, random_state=0).fit(windows())
+    paths = model.trajectory_from_weights(model.means_)
+    y = (1 - between) * paths[0, :1] + between * paths[1, :1]
+    w, component = model.map_partial(y, [0])
+    rows = np.kron(np.eye(D), model.basis_[[0]])
     target = y.T.reshape(-1) / model.scale_
     costs, solutions = [], []
     for j in range(2):
         precision = np.linalg.inv(model.covariances_[j])
-        lhs = rows.T @ rows + 0.5 * precision
-        solution = np.linalg.solve(lhs, rows.T @ target + 0.5 * precision @ model.means_[j])
+        lhs = rows.T @ rows + precision
+        solution = np.linalg.solve(lhs, rows.T @ target + precision @ model.means_[j])
         misfit, deviation = target - rows @ solution, solution - model.means_[j]
         costs.append(
-            misfit @ misfit
-            - 0.5 * np.log(model.mixture_weights_[j])
-            + 0.5 * deviation @ precision @ deviation
+            misfit @ misfit - np.log(model.mixture_weights_[j]) + deviation @ precision @ deviation
         )
         solutions.append(solution)
     assert component == int(np.argmin(costs))
