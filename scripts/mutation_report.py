@@ -13,6 +13,11 @@ mutant that survives or that no test reaches counts against it, one listed in
 timeouts, equivalent, score, and the surviving mutants' names) and ``summary.md``, and
 prints the table. ``mutmut show <name>`` in a group's folder shows a mutant's diff.
 
+``--again`` updates the folders of an earlier run instead of starting afresh: ``mutmut``
+re-tests only the mutants the changes can alter (edited functions, survivors that new or
+edited tests reach). It is for checking tests while writing them; publish scores from a
+fresh run.
+
 ``--quick`` mutates one small module (``lfd_envs/context_box.py``) against its tests: a
 check of the pipeline that takes about a minute. The full report takes a few hours on
 2 cores (``--modules`` runs some modules only); it is not part of the test run (the
@@ -140,16 +145,26 @@ def _config(group: Group) -> str:
     )
 
 
-def prepare(group: Group, folder: Path) -> None:
-    """A fresh copy of the working tree in ``folder`` with the group's configuration."""
-    if folder.exists():
+def prepare(group: Group, folder: Path, again: bool = False) -> None:
+    """A copy of the working tree in ``folder`` with the group's configuration.
+
+    A fresh copy, or with ``again`` the working tree copied over an earlier run's folder:
+    ``mutmut`` then keeps the verdicts the changes cannot alter and re-tests the mutants
+    of edited functions and the survivors that new or edited tests reach.
+    """
+    if folder.exists() and not again:
         shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+    folder.mkdir(parents=True, exist_ok=True)
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", "lfd-output")
     for name in ("lfd_envs", "lfd_agents", "tests", "scripts"):
+        if (folder / name).exists():
+            shutil.rmtree(folder / name)
         shutil.copytree(ROOT / name, folder / name, ignore=ignore)
     shutil.copyfile(ROOT / "pyproject.toml", folder / "pyproject.toml")
-    (folder / "setup.cfg").write_text(_config(group))
+    config = folder / "setup.cfg"
+    # (an unchanged configuration keeps mutmut's cache: it invalidates all on a change)
+    if not config.exists() or config.read_text() != _config(group):
+        config.write_text(_config(group))
 
 
 def outcomes(group: Group, folder: Path) -> dict[str, dict[str, int]]:
@@ -185,9 +200,11 @@ def score(codes: dict[str, int], justified: dict[str, str]) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def run_group(group: Group, folder: Path, jobs: int) -> dict[str, dict[str, int]]:
+def run_group(
+    group: Group, folder: Path, jobs: int, again: bool = False
+) -> dict[str, dict[str, int]]:
     """Run ``mutmut`` on ``group`` in ``folder``; the outcomes by module."""
-    prepare(group, folder)
+    prepare(group, folder, again)
     log = folder / "mutmut.log"
     with log.open("w") as handle:
         done = subprocess.run(
@@ -221,6 +238,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument(
         "--modules", nargs="*", default=None, help="only these modules of the groups (paths)"
     )
+    parser.add_argument(
+        "--again",
+        action="store_true",
+        help="update an earlier run's folder and re-test only what the changes can alter "
+        "(a check while writing tests; publish scores from a fresh run)",
+    )
     args = parser.parse_args(argv)
     out = output_dir(Path(args.out) / "mutation")
     chosen = {"quick": QUICK} if args.quick else {name: GROUPS[name] for name in args.groups}
@@ -238,7 +261,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     names: set[str] = set()
     for name, group in chosen.items():
         print(f"mutating the {name} group ({len(group.modules)} modules)", flush=True)
-        for module, codes in run_group(group, out / name, args.jobs).items():
+        for module, codes in run_group(group, out / name, args.jobs, args.again).items():
             modules[module] = score(codes, justified)
             names |= set(codes)
     # Justifications of the modules run whose mutant no longer exists (its code changed).
@@ -246,7 +269,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     text = table(modules)
     (out / "summary.md").write_text(text)
     print(text)
-    payload = {"quick": args.quick, "modules": modules, "stale_equivalents": stale}
+    payload = {
+        "quick": args.quick,
+        "again": args.again,
+        "modules": modules,
+        "stale_equivalents": stale,
+    }
     return write_json(out / "summary.json", payload)
 
 

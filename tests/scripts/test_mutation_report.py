@@ -24,3 +24,8 @@ def test_the_quick_mutation_report_scores_the_context_box(tmp_path: Path) -> Non
     assert entry["score"] == pytest.approx((entry["killed"] + entry["timeout"]) / counted)
     assert len(entry["surviving"]) == entry["survived"] + entry["not covered"] + entry["suspicious"]
     assert "| `lfd_envs/context_box.py` |" in (tmp_path / "mutation" / "summary.md").read_text()
+    # Again on an unchanged tree: mutmut keeps every verdict (a wrong copy or a changed
+    # configuration would re-test or lose them).
+    run_script("mutation_report.py", "--quick", "--again", "--out", str(tmp_path), "--jobs", "2")
+    again = json.loads((tmp_path / "mutation" / "summary.json").read_text())
+    assert again["again"] is True and again["modules"] == summary["modules"]
