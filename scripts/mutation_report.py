@@ -107,6 +107,10 @@ GROUPS: dict[str, Group] = {
             "tests/envs/test_liquid.py",
             "tests/envs/test_weir_law.py",
             "tests/envs/test_liquid_env.py",
+            "tests/envs/test_validation.py",
+            "tests/envs/test_joint.py",
+            "tests/envs/test_impedance.py",
+            "tests/envs/test_liquid_oracle.py",
         ),
     ),
 }
