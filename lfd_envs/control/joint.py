@@ -112,6 +112,9 @@ def arm_inertia_times(
 class JointFeedforward:
     """``M(q) qdd + c(q, qd)`` on the arm joints at reference states, by MuJoCo's RNE.
 
+    ``M`` is MuJoCo's inertia, armature (rotor inertia) included: RNE leaves it out, so
+    ``armature * qdd`` is added to its result.
+
     Computed on a scratch ``MjData`` whose other degrees of freedom (fingers, objects) stay
     at ``base_qpos`` (an episode's initial configuration), so that the feed-forward of a
     movement is a function of the movement alone: the sequential and the threaded
@@ -130,6 +133,8 @@ class JointFeedforward:
         self.robot = PandaIndices.of(model)
         self._gravity = np.zeros(model.nv)
         self._full = np.zeros(model.nv)
+        # RNE leaves out the rotor inertia that MuJoCo adds to M (armature): added here.
+        self._armature = model.dof_armature[self.robot.arm_dof].copy()
 
     def set_base(self, qpos: ArrayLike) -> None:
         """The configuration (nq,) of every degree of freedom but the arm's."""
@@ -151,7 +156,7 @@ class JointFeedforward:
         data.qacc[robot.arm_dof] = qdd
         mujoco.mj_comVel(model, data)
         mujoco.mj_rne(model, data, 1, self._full)
-        return (self._full - self._gravity)[robot.arm_dof]
+        return (self._full - self._gravity)[robot.arm_dof] + self._armature * qdd
 
     def batch(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
@@ -164,7 +169,7 @@ class JointFeedforward:
         model, data = self.model, self.data
         arm_q, arm_v = self.robot.arm_qpos, self.robot.arm_dof
         qpos, qvel, qacc = data.qpos, data.qvel, data.qacc
-        gravity, full = self._gravity, self._full
+        gravity, full, armature = self._gravity, self._full, self._armature
         kinematics, com_pos, com_vel, rne = (
             mujoco.mj_kinematics,
             mujoco.mj_comPos,
@@ -184,7 +189,7 @@ class JointFeedforward:
             qacc[arm_v] = qdd[k]
             com_vel(model, data)
             rne(model, data, 1, full)
-            out[k] = (full - gravity)[arm_v]
+            out[k] = (full - gravity)[arm_v] + armature * qdd[k]
         return out
 
 
