@@ -11,13 +11,36 @@ import mujoco
 import numpy as np
 import pytest
 
-from lfd_envs.control.joint import JointFeedforward
+from lfd_envs.control.joint import (
+    DEFAULT_JOINT_DAMPING,
+    DEFAULT_JOINT_STIFFNESS,
+    JointFeedforward,
+    ServoSchedule,
+    arm_inertia_times,
+    clip_torques,
+    feedforward_of,
+    joint_pd_torques,
+    servo_ctrl,
+)
+from lfd_envs.control.reference import Reference, hold
+from lfd_envs.control.scratch import scratch
 from lfd_envs.physics import Physics, full_mass_matrix
-from lfd_envs.robot import HOME_QPOS, build_panda_model
+from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, Trajectory
+from lfd_envs.robot import HOME_QPOS, TORQUE_LIMITS, build_panda_model
 
 #: Distinct gains per joint, so that a gain applied to the wrong joint shows.
 KP = np.array([300.0, 500.0, 400.0, 350.0, 120.0, 90.0, 40.0])
 KD = np.array([30.0, 45.0, 25.0, 35.0, 12.0, 8.0, 4.0])
+
+
+@pytest.fixture(scope="module")
+def torque_physics() -> Physics:
+    """The torque-motor Panda away from home, moving, fingers half open (bias current)."""
+    physics = Physics(build_panda_model())
+    rng = np.random.default_rng(11)
+    physics.data.qpos[physics.robot.finger_qpos] = 0.02
+    physics.set_arm_qpos(HOME_QPOS + rng.uniform(-0.4, 0.4, 7), rng.normal(0.0, 0.6, 7))
+    return physics
 
 
 @pytest.fixture(scope="module")
@@ -48,6 +71,141 @@ def reference_feedforward(
     mass = full_mass_matrix(model, physics.data)[np.ix_(arm, arm)]
     physics.set_arm_qpos(q, qd)
     return mass @ qdd + physics.data.qfrc_bias[arm] - gravity
+
+
+def test_clip_torques_saturates_each_joint_at_its_own_limit_in_both_directions() -> None:
+    """87 N m on joints 1-4, 12 N m on 5-7, symmetric; values inside pass unchanged.
+
+    A clip with one bound only, or the bounds swapped, fails on the negative entries.
+    """
+    tau = np.array([-500.0, 500.0, -40.0, 86.0, -12.5, 11.0, -1e6])
+    expected = np.array([-87.0, 87.0, -40.0, 86.0, -12.0, 11.0, -12.0])
+    np.testing.assert_array_equal(clip_torques(tau), expected)
+    np.testing.assert_array_equal(clip_torques(-TORQUE_LIMITS * 3), -TORQUE_LIMITS)
+
+
+def test_joint_pd_gains_act_per_joint_on_the_position_and_velocity_errors(
+    torque_physics: Physics,
+) -> None:
+    """At the measured state the law is the bias force; each error adds gain times error.
+
+    The derivative of the torque along one joint's position (velocity) error must be that
+    joint's stiffness (damping) on that joint only: a gain on the wrong sign, joint or
+    error fails, and so does a law that ignores ``qd_desired`` or the bias forces.
+    """
+    model, data = torque_physics.model, torque_physics.data
+    q, qd = torque_physics.arm_qpos(), torque_physics.arm_qvel()
+    bias = data.qfrc_bias[torque_physics.robot.arm_dof]
+    at_state = joint_pd_torques(model, data, q, qd, stiffness=KP, damping=KD)
+    np.testing.assert_allclose(at_state, clip_torques(bias), atol=1e-12)
+    assert np.all(np.abs(bias) < TORQUE_LIMITS)  # the state is inside the limits
+    delta = 1e-3
+    for joint in range(7):
+        step = delta * np.eye(7)[joint]
+        position = joint_pd_torques(model, data, q + step, qd, stiffness=KP, damping=KD)
+        velocity = joint_pd_torques(model, data, q, qd + step, stiffness=KP, damping=KD)
+        np.testing.assert_allclose((position - at_state) / delta, KP * np.eye(7)[joint], atol=1e-6)
+        np.testing.assert_allclose((velocity - at_state) / delta, KD * np.eye(7)[joint], atol=1e-6)
+
+
+def test_joint_pd_defaults_are_franka_gains_and_no_reference_velocity(
+    torque_physics: Physics,
+) -> None:
+    """Omitted gains are the documented defaults, an omitted ``qd_desired`` is zero.
+
+    The measured velocity is then damped with the default damping: ``-D qd``.
+    """
+    model, data = torque_physics.model, torque_physics.data
+    q, qd = torque_physics.arm_qpos(), torque_physics.arm_qvel()
+    bias = data.qfrc_bias[torque_physics.robot.arm_dof]
+    offset = np.linspace(-0.01, 0.01, 7)
+    tau = joint_pd_torques(model, data, q + offset)
+    np.testing.assert_allclose(
+        tau, clip_torques(DEFAULT_JOINT_STIFFNESS * offset - DEFAULT_JOINT_DAMPING * qd + bias)
+    )
+    explicit = joint_pd_torques(
+        model,
+        data,
+        q + offset,
+        np.zeros(7),
+        stiffness=DEFAULT_JOINT_STIFFNESS,
+        damping=DEFAULT_JOINT_DAMPING,
+    )
+    np.testing.assert_array_equal(tau, explicit)
+
+
+def test_joint_pd_scalar_gains_and_set_points_broadcast(torque_physics: Physics) -> None:
+    """A scalar gain or set-point means the same value on every joint."""
+    model, data = torque_physics.model, torque_physics.data
+    scalar = joint_pd_torques(model, data, 0.1, 0.2, 0.3, stiffness=5.0, damping=2.0)
+    full = joint_pd_torques(
+        model, data, np.full(7, 0.1), np.full(7, 0.2), np.full(7, 0.3), stiffness=[5.0] * 7,
+        damping=[2.0] * 7,
+    )  # fmt: skip
+    np.testing.assert_array_equal(scalar, full)
+
+
+def test_joint_pd_feeds_the_acceleration_forward_through_the_arm_inertia(
+    torque_physics: Physics,
+) -> None:
+    """``qdd_desired`` adds ``M qdd`` with ``M`` the arm block of MuJoCo's dense inertia."""
+    model, data = torque_physics.model, torque_physics.data
+    q, qd = torque_physics.arm_qpos(), torque_physics.arm_qvel()
+    arm = torque_physics.robot.arm_dof
+    qdd = np.array([2.0, -1.0, 1.5, -2.0, 3.0, -3.0, 4.0])
+    without = joint_pd_torques(model, data, q, qd)
+    with_acc = joint_pd_torques(model, data, q, qd, qdd)
+    mass = full_mass_matrix(model, data)[np.ix_(arm, arm)]
+    assert np.all(np.abs(with_acc) < TORQUE_LIMITS)  # not clipped
+    np.testing.assert_allclose(with_acc - without, mass @ qdd, rtol=1e-10, atol=1e-12)
+
+
+def test_joint_pd_torques_saturate_at_the_limits(torque_physics: Physics) -> None:
+    """A far target gives the limit torque, with the sign of the error, on every joint."""
+    model, data = torque_physics.model, torque_physics.data
+    signs = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+    tau = joint_pd_torques(model, data, torque_physics.arm_qpos() + 3.0 * signs)
+    np.testing.assert_array_equal(tau, signs * TORQUE_LIMITS)
+
+
+@pytest.mark.parametrize("argument", ["q_desired", "qd_desired", "qdd_desired"])
+def test_joint_pd_rejects_set_points_of_the_wrong_length_by_name(
+    torque_physics: Physics, argument: str
+) -> None:
+    """Every set-point is checked under its own name (the project's error contract)."""
+    values = {"q_desired": np.zeros(7), "qd_desired": np.zeros(7), "qdd_desired": np.zeros(7)}
+    values[argument] = np.zeros(5)
+    with pytest.raises(ValueError, match=rf"{argument} has shape \(5,\), expected \(7,\)"):
+        joint_pd_torques(torque_physics.model, torque_physics.data, **values)
+
+
+@pytest.mark.parametrize("argument", ["stiffness", "damping"])
+def test_joint_pd_rejects_gains_of_the_wrong_length_by_name(
+    torque_physics: Physics, argument: str
+) -> None:
+    """Gains of the wrong shape name the gain."""
+    with pytest.raises(ValueError, match=rf"{argument} has shape \(3,\), expected \(7,\)"):
+        joint_pd_torques(
+            torque_physics.model, torque_physics.data, np.zeros(7), **{argument: np.ones(3)}
+        )
+
+
+def test_arm_inertia_times_is_the_arm_block_of_the_dense_inertia(torque_physics: Physics) -> None:
+    """``M qdd`` for an arm acceleration, the fingers at rest, whatever the scratch holds.
+
+    The scratch arrays are shared per model: a product that kept another user's values in
+    the finger entries of its input vector would add the arm-finger coupling of those.
+    """
+    model, data = torque_physics.model, torque_physics.data
+    robot = torque_physics.robot
+    mass = full_mass_matrix(model, data)
+    assert np.any(mass[np.ix_(robot.arm_dof, robot.finger_dof)] != 0.0)  # coupled
+    qdd = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0, -0.5])
+    scratch(model).vector[:] = 7.0  # another user's leftovers
+    product = arm_inertia_times(model, data, robot, qdd)
+    np.testing.assert_allclose(
+        product, mass[np.ix_(robot.arm_dof, robot.arm_dof)] @ qdd, rtol=1e-12, atol=1e-12
+    )
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +243,170 @@ def test_feedforward_is_inertia_and_coriolis_without_gravity(
     # At rest the feed-forward is exactly zero: gravity is the servos' business.
     np.testing.assert_allclose(feedforward(q[0], np.zeros(7), np.zeros(7)), 0.0, atol=1e-12)
     assert np.max(np.abs(expected)) > 1.0  # the samples exercise the terms
+
+
+def test_feedforward_of_a_scene_is_made_once_based_at_its_state_then() -> None:
+    """One feed-forward per scene, based at the scene's state of its first use."""
+    physics = Physics(build_panda_model(joint_gains=(KP, KD)))
+    physics.data.qpos[physics.robot.finger_qpos] = 0.03
+    first = feedforward_of(physics)
+    physics.data.qpos[physics.robot.finger_qpos] = 0.01
+    assert feedforward_of(physics) is first
+    np.testing.assert_array_equal(first.data.qpos[physics.robot.finger_qpos], 0.03)
+    other = Physics(physics.model)
+    assert feedforward_of(other) is not first
+
+
+def test_servo_ctrl_makes_mujocos_servos_apply_the_pd_law_with_feedforward(
+    servo_physics: Physics,
+) -> None:
+    """``kp ctrl - kp q - kd qd`` as MuJoCo applies it equals ``kp e + kd ed + ff``.
+
+    Independent evidence: MuJoCo's actuator force for the set-point at a moving state. A
+    set-point without the velocity term, with ``kd`` and ``kp`` swapped or the
+    feed-forward unscaled, gives another force.
+    """
+    model = servo_physics.model
+    physics = Physics(model)
+    rng = np.random.default_rng(2)
+    q, qd = HOME_QPOS + rng.uniform(-0.3, 0.3, 7), rng.normal(0.0, 0.5, 7)
+    physics.set_arm_qpos(q, qd)
+    q_d = q + rng.uniform(-0.02, 0.02, 7)
+    qd_d = qd + rng.normal(0.0, 0.3, 7)
+    ff = rng.normal(0.0, 2.0, 7)
+    physics.data.ctrl[physics.robot.arm_actuators] = servo_ctrl(physics.robot, q_d, qd_d, ff)
+    mujoco.mj_fwdActuation(model, physics.data)
+    force = physics.data.actuator_force[physics.robot.arm_actuators]
+    np.testing.assert_allclose(force, KP * (q_d - q) + KD * (qd_d - qd) + ff, rtol=1e-10)
+    # Broadcast over set-points (n, 7): row by row the same.
+    rows = servo_ctrl(physics.robot, np.stack([q_d, q]), np.stack([qd_d, qd]), np.stack([ff, ff]))
+    np.testing.assert_array_equal(rows[0], servo_ctrl(physics.robot, q_d, qd_d, ff))
+
+
+def test_servo_ctrl_needs_joint_servos(torque_physics: Physics) -> None:
+    """Torque motors have no set-point: a RuntimeError says how to build the model."""
+    with pytest.raises(RuntimeError, match=r"make_panda_spec\(joint_gains=\.\.\.\)"):
+        servo_ctrl(torque_physics.robot, np.zeros(7), np.zeros(7), np.zeros(7))
+
+
+def _joint_reference(
+    time: np.ndarray, positions: np.ndarray, gripper: np.ndarray | None = None, **kwargs: object
+) -> Reference:
+    columns: tuple[str, ...] = JOINT_COLUMNS
+    values = positions
+    if gripper is not None:
+        columns = columns + (GRIPPER_COLUMN,)
+        values = np.column_stack([positions, gripper])
+    return Reference(Trajectory(time, values, columns), **kwargs)  # type: ignore[arg-type]
+
+
+def test_servo_schedule_samples_the_reference_at_the_middle_of_each_period(
+    servo_physics: Physics,
+) -> None:
+    """A linear joint ramp: the set-point of period ``k`` is the ramp at its middle.
+
+    Period ``k`` starts at ``start + k steps dt``; its middle is ``(steps - 1) dt / 2``
+    later. The gripper follows the same instants; after the reference ends the last
+    set-point holds at rest (its ``ctrl`` is the position itself).
+    """
+    dt = servo_physics.timestep
+    goal = HOME_QPOS + np.linspace(-0.2, 0.2, 7)
+    reference = _joint_reference(
+        np.array([0.0, 0.1]),
+        np.stack([HOME_QPOS, goal]),
+        gripper=np.array([0.0, 0.04]),
+        interpolation="linear",
+    )
+    start, steps, n = 0.01, 4, 15
+    schedule = ServoSchedule.build(servo_physics, reference, start, n, steps)
+    assert len(schedule) == n and schedule.steps == steps and schedule.start_time == start
+    assert schedule.period == pytest.approx(steps * dt)
+    middles = start + steps * dt * np.arange(n) + (steps - 1) * dt / 2
+    fraction = np.minimum(middles / 0.1, 1.0)
+    np.testing.assert_allclose(
+        schedule.position, HOME_QPOS + fraction[:, None] * (goal - HOME_QPOS), atol=1e-12
+    )
+    assert schedule.gripper is not None
+    np.testing.assert_allclose(schedule.gripper, 0.04 * fraction, atol=1e-12)
+    resting = middles > 0.1
+    assert resting.any() and not resting.all()
+    np.testing.assert_array_equal(schedule.ctrl[resting], schedule.position[resting])
+    assert np.all(schedule.ctrl[~resting] != schedule.position[~resting])
+
+
+def test_servo_schedule_ctrl_applies_the_feedforward_at_the_set_point(
+    servo_physics: Physics,
+) -> None:
+    """On the set-point's own state the servos' force is the feed-forward alone.
+
+    With ``q = q_d`` and ``qd = qd_d`` the PD terms vanish and MuJoCo's actuator force for
+    the scheduled ``ctrl`` must be ``M qdd + c`` of the reference there (a linear ramp:
+    Coriolis only; a cubic one: inertia too). A schedule that drops the feed-forward of
+    samples that move with zero acceleration, or of all of them, fails.
+    """
+    model = servo_physics.model
+    base = servo_physics.data.qpos.copy()
+    physics = Physics(model)
+    physics.data.qpos[:] = base
+    time = np.array([0.0, 0.05, 0.1])
+    goal = HOME_QPOS + np.array([0.5, -0.4, 0.4, 0.5, -0.6, 0.6, -0.8])
+    positions = np.stack([HOME_QPOS, 0.5 * (HOME_QPOS + goal) + 0.05, goal])
+    for interpolation in ("linear", "cubic"):
+        reference = _joint_reference(time, positions, interpolation=interpolation)
+        schedule = ServoSchedule.build(physics, reference, 0.0, 10, 5)
+        assert schedule.gripper is None
+        period = schedule.period
+        for k in (1, 7):
+            middle = k * period + (schedule.steps - 1) * physics.timestep / 2
+            setpoints = reference(middle)
+            q, qd, qdd = setpoints.position[0], setpoints.velocity[0], setpoints.acceleration[0]
+            physics.set_arm_qpos(q, qd)
+            physics.data.ctrl[physics.robot.arm_actuators] = schedule.ctrl[k]
+            mujoco.mj_fwdActuation(model, physics.data)
+            force = physics.data.actuator_force[physics.robot.arm_actuators]
+            expected = reference_feedforward(model, base, q, qd, qdd)
+            assert np.max(np.abs(expected)) > 0.05
+            np.testing.assert_allclose(force, expected, rtol=1e-7, atol=1e-7)
+
+
+def test_servo_schedule_of_a_held_set_point_is_the_set_point(servo_physics: Physics) -> None:
+    """A reference at rest needs no feed-forward: ``ctrl`` equals the set-point exactly."""
+    target = HOME_QPOS + 0.1
+    schedule = ServoSchedule.build(servo_physics, hold("joint", target), 0.0, 3, 4)
+    np.testing.assert_array_equal(schedule.ctrl, np.tile(target, (3, 1)))
+    assert schedule.gripper is None
+
+
+def test_servo_schedule_needs_a_joint_space_reference(servo_physics: Physics) -> None:
+    """A task-space reference is refused, naming what it found."""
+    reference = hold("task", [0.4, 0.0, 0.4], quat=[0.0, 1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="needs a joint-space reference, found task"):
+        ServoSchedule.build(servo_physics, reference, 0.0, 3, 4)
+
+
+def test_servo_schedule_periods_of_times_round_and_clamp(servo_physics: Physics) -> None:
+    """``index`` and ``indices`` give the nearest period start, clamped to the schedule.
+
+    The set-point of a time is the position of its period, at rest, with its gripper.
+    """
+    reference = _joint_reference(
+        np.array([0.0, 1.0]),
+        np.stack([HOME_QPOS, HOME_QPOS + 0.3]),
+        gripper=np.array([0.0, 0.04]),
+        interpolation="linear",
+    )
+    schedule = ServoSchedule.build(servo_physics, reference, 0.5, 6, 10)
+    period = schedule.period  # 0.02 s
+    times = 0.5 + period * np.array([-3.0, -0.6, -0.4, 0.0, 1.4, 1.6, 2.0, 5.0, 5.4, 9.0])
+    expected = np.array([0, 0, 0, 0, 1, 2, 2, 5, 5, 5])
+    np.testing.assert_array_equal(schedule.indices(times), expected)
+    assert [schedule.index(float(t)) for t in times] == list(expected)
+    setpoint = schedule.setpoint(0.5 + 2 * period)
+    assert setpoint.space == "joint" and setpoint.quat is None and setpoint.angvel is None
+    np.testing.assert_array_equal(setpoint.position, schedule.position[2][None])
+    np.testing.assert_array_equal(setpoint.velocity, np.zeros((1, 7)))
+    np.testing.assert_array_equal(setpoint.acceleration, np.zeros((1, 7)))
+    assert setpoint.gripper is not None
+    np.testing.assert_array_equal(setpoint.gripper, schedule.gripper[2:3])  # type: ignore[index]
+    held = ServoSchedule.build(servo_physics, hold("joint", HOME_QPOS), 0.0, 2, 4)
+    assert held.setpoint(0.0).gripper is None
