@@ -86,3 +86,138 @@ def test_recorded_pitcher_angles_stay_continuous_past_a_quarter_turn(version: in
         standard = np.array(row)
         standard[1] = np.clip(standard[1], -np.pi, np.pi)
         assert np.allclose(euler_to_matrix(*row), euler_to_matrix(*standard), atol=1e-12)
+
+
+# ============================================ the task's pieces (no rollout: one world)
+@pytest.fixture(scope="module")
+def world_2d():
+    """A 2D liquid world (each test resets it)."""
+    return gym.make("lfd/PandaPouring2D-v1").unwrapped
+
+
+def test_the_context_gives_the_fill_and_the_target() -> None:
+    """``100 c_0`` units in the pitcher; the target ``50 c_1`` (2D, 3D) or a full mug (1D).
+    Reading the wrong component, or the 1D target for 2D, fails."""
+    from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask, context_amounts
+
+    assert context_amounts([0.3]) == (30.0, 50.0)
+    assert context_amounts(0.7) == (70.0, 50.0)
+    assert context_amounts([0.6, 0.2]) == (60.0, 10.0)
+    assert context_amounts([0.6, 0.2, 0.9]) == (60.0, 10.0)
+    task = LiquidPouringTask(2, tau=0.05)
+    assert task.target == 50.0 and task.liquid.tau == 0.05  # before any episode: a full mug
+    assert LiquidPouringTask(1).liquid.tau == 0.0
+
+
+def test_the_reset_fills_the_pitcher_and_sets_the_target(world_2d) -> None:
+    """After a reset at ``(0.6, 0.2)``: 60 units in the pitcher, none elsewhere, target 10;
+    the pitcher's liquid drawn as a box of that volume, the mug's as an empty cylinder,
+    no stream."""
+    from lfd_envs.domains.pouring.liquid import UNIT_M3
+
+    world_2d.reset(options={"context": [0.6, 0.2]})
+    task, model = world_2d.task, world_2d.physics.model
+    liquid = task.liquid
+    assert (liquid.initial, liquid.left, liquid.in_mug, liquid.spilled) == (60.0, 60.0, 0, 0)
+    assert task.target == 10.0
+    box, cylinder, jet = world_2d.physics.liquid_geoms
+    assert 8 * np.prod(model.geom_size[box]) == pytest.approx(60 * UNIT_M3, rel=1e-12)
+    assert model.geom_size[cylinder, 1] == 1e-4  # (the smallest drawn size)
+    assert model.geom_pos[jet].tolist() == [0.0, 0.0, -1.0]
+
+
+def test_the_liquid_pours_into_the_scene_s_mug(world_2d) -> None:
+    """The liquid model's mug is the scene's: centred on the mug body, its floor the top of
+    the mug's bottom plate (a floor off by the plate, or the stand's height, fails)."""
+    world_2d.reset(options={"context": [0.6, 0.2]})
+    physics, liquid = world_2d.physics, world_2d.task.liquid
+    model, data = physics.model, physics.data
+    plate = model.geom("mug_bottom").id
+    assert liquid.mug_center == pytest.approx(tuple(data.xpos[model.body("mug").id][:2]))
+    assert liquid.mug_floor_z == pytest.approx(data.geom_xpos[plate][2] + model.geom_size[plate][1])
+
+
+def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -> None:
+    """After a control period the pitcher's box holds the liquid left, the mug's cylinder
+    the liquid in the mug (volumes of the drawn geoms, m^3); a flowing stream is drawn from
+    the pouring edge to where it lands. A wrong area, height or a hidden stream fails."""
+    from lfd_envs.domains.pouring.liquid import UNIT_M3, edge_pose
+
+    world_2d.reset(options={"context": [0.6, 0.2]})
+    task, physics = world_2d.task, world_2d.physics
+    model, liquid = physics.model, task.liquid
+    liquid.reset(35.0, 25.0)
+    edge = np.array([liquid.mug_center[0] + 0.05, 0.0, liquid.brim_z + 0.03])
+    liquid.step(0.004, *edge_pose(2.0, 0.0, edge))
+    assert liquid.stream_on
+    task.after_period(physics)
+    box, cylinder, jet = physics.liquid_geoms
+    assert 8 * np.prod(model.geom_size[box]) == pytest.approx(liquid.left * UNIT_M3, rel=1e-12)
+    radius, half_height = model.geom_size[cylinder, :2]
+    volume = np.pi * radius**2 * 2 * half_height
+    assert volume == pytest.approx(liquid.in_mug * UNIT_M3, rel=1e-12)
+    points = liquid.stream_points(16)
+    np.testing.assert_allclose(model.geom_pos[jet], (points[0] + points[-1]) / 2, atol=1e-12)
+    length = np.linalg.norm(points[-1] - points[0])
+    assert 2 * model.geom_size[jet, 1] == pytest.approx(length, rel=1e-12) and length > 0.02
+
+
+def test_the_liquid_is_stepped_with_the_pitcher_s_measured_motion(world_2d) -> None:
+    """Every physics step gives the liquid the physics step, the pitcher's world rotation and
+    frame origin, the origin's linear and the pitcher's angular velocity (world): checked
+    against finite differences of the poses given while the arm tilts (a velocity of the
+    centre of mass, in the body's frame, or the two swapped, fails)."""
+    world_2d.reset(options={"context": [0.6, 0.2]})
+    liquid = world_2d.task.liquid
+    calls = []
+    step = liquid.step
+
+    def recorded(dt, rotation, origin, velocity, omega):
+        calls.append(
+            (
+                dt,
+                np.reshape(rotation, (3, 3)).copy(),
+                np.array(origin),
+                velocity.copy(),
+                omega.copy(),
+            )
+        )
+        return step(dt, rotation, origin, velocity, omega)
+
+    liquid.step = recorded
+    try:
+        for _ in range(8):
+            world_2d.step(np.array([1.0]))  # tilt toward the largest tilt, rate-limited
+    finally:
+        del liquid.step
+    assert len(calls) == 80 and all(c[0] == 0.004 for c in calls)
+    for (_, r0, p0, v0, w0), (_, r1, p1, v1, w1) in zip(calls[40:-1], calls[41:], strict=True):
+        np.testing.assert_allclose((p1 - p0) / 0.004, (v0 + v1) / 2, atol=2e-3)
+        spin = (r1 - r0) / 0.004 @ ((r0 + r1) / 2).T  # skew(omega)
+        np.testing.assert_allclose([spin[2, 1], spin[0, 2], spin[1, 0]], (w0 + w1) / 2, atol=5e-3)
+    assert np.linalg.norm(calls[-1][4]) > 0.5 and np.linalg.norm(calls[-1][3]) > 0.01
+
+
+@pytest.mark.parametrize(("in_mug", "success"), [(9.0, True), (11.0, True), (8.75, False)])
+def test_the_outcome_reports_the_amounts_and_success_within_one_unit(
+    world_2d, in_mug: float, success: bool
+) -> None:
+    """``info``: the amounts, the target, the shortfall, success within 1 unit inclusive
+    (target 10), and the record's last columns in the mug, left and spilled."""
+    world_2d.reset(options={"context": [0.6, 0.2]})
+    task, physics = world_2d.task, world_2d.physics
+    task.liquid.reset(60.0 - in_mug, in_mug)
+    info = task.outcome(physics)
+    assert info == {
+        "liquid_in_mug": in_mug,
+        "liquid_spilled": 0.0,
+        "liquid_left": 60.0 - in_mug,
+        "liquid_initial": 60.0,
+        "target": 10.0,
+        "shortfall": 0.0,
+        "is_success": success,
+    }
+    assert task.record(physics)[-3:].tolist() == [in_mug, 60.0 - in_mug, 0.0]
+    assert task.record_columns[-3:] == ("liquid_in_mug", "liquid_left", "liquid_spilled")
+    world_2d.reset(options={"context": [0.1, 0.9]})
+    assert task.outcome(physics)["shortfall"] == pytest.approx(35.0)

@@ -17,10 +17,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from lfd_envs.domains.pouring import liquid_oracle
 from lfd_envs.domains.pouring.liquid import H_MUG, PouringLiquid, edge_pose, flow_start_tilt
 from lfd_envs.domains.pouring.liquid_oracle import _LiquidPourer, drain_after_tilt_back
 from lfd_envs.domains.pouring.oracle import TeleoperationVariability
-from lfd_envs.domains.pouring.scene import MAX_TILT
+from lfd_envs.domains.pouring.scene import MAX_TILT, measured_tilt
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.records import Demonstration
 
@@ -171,6 +172,10 @@ def test_the_pourer_tilts_fast_then_slowly_before_the_flow_starts(env2d: LfdEnv)
     env2d.task.liquid.stream_on = True
     pourer(env2d)
     assert pourer.phase == "pour"
+    pourer = pourer_at(env2d, [FILL, 0.5], speed)
+    pourer.tilt = switch  # from 0.15 rad before the flow-start tilt on: slowly
+    pourer(env2d)
+    assert pourer.tilt == pytest.approx(switch + 0.5 * speed * 0.04, abs=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -188,8 +193,9 @@ def test_the_pourer_tilts_further_only_while_the_flow_is_below_the_desired_flow(
 ) -> None:
     """While pouring (target 25 units) the tilt grows by 0.5 rad/s times the speed while the
     outflow is under the desired flow, 1.5 units/s per unit still to pour within [3, 25]
-    units/s, and holds otherwise. A wrong gain, bound, speed scaling or comparison fails."""
-    for flow, rises in ((0.99 * desired, True), (1.01 * desired, False)):
+    units/s (times the speed), and holds otherwise, at the desired flow too. A wrong
+    gain, bound, speed scaling or comparison fails."""
+    for flow, rises in ((0.99 * desired, True), (desired, False), (1.01 * desired, False)):
         pourer = pourer_at(env2d, [FILL, 0.5], speed)
         pourer.phase, pourer.tilt = "pour", 1.2
         set_liquid(env2d, in_mug, flow)
@@ -223,7 +229,8 @@ def test_the_stop_rule_counts_the_mug_and_the_coming_period(
 def test_the_stop_rule_waits_for_a_stream_and_a_feasible_target(env2d: LfdEnv) -> None:
     """A full mug stops the pour only while something flows (a stream starting while
     tilting is checked at once), and never when the pitcher holds less than the target
-    (20 units for 25: it pours everything)."""
+    (20 units for 25: it pours everything); a pitcher holding the target exactly is
+    feasible."""
     pourer = pourer_at(env2d, [FILL, 0.5])
     set_liquid(env2d, 25.0, 0.0, stream=False)
     pourer(env2d)
@@ -236,6 +243,47 @@ def test_the_stop_rule_waits_for_a_stream_and_a_feasible_target(env2d: LfdEnv) -
     set_liquid(env2d, 20.0, 200.0, stream=True)
     pourer(env2d)
     assert pourer.phase == "pour"
+    pourer = pourer_at(env2d, [0.5, 1.0])  # 50 units for 50: feasible, just
+    pourer.phase, pourer.tilt = "pour", 1.5
+    set_liquid(env2d, 50.0, 0.0, stream=True)
+    pourer(env2d)
+    assert pourer.phase == "back"
+
+
+def test_the_stop_rule_adds_the_drain_predicted_from_the_intended_tilt(
+    env2d: LfdEnv, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The drain is predicted from the pitcher's measured pose (its frame, its measured
+    tilt), turning back from the measured tilt minus the last command's tremor (the
+    intended tilt) at :attr:`_LiquidPourer.PREDICTED_BACK_RATE` to the stop tilt, and is
+    added to the mug and the coming period: 24 + 0.4 + 0.5 < 25 goes on, + 0.7 stops.
+    Without a tremor the turn starts at the measured tilt."""
+    calls = []
+    for extra, phase in ((0.5, "pour"), (0.7, "back")):
+
+        def predicted(*args: object, extra: float = extra, **kwargs: object) -> float:
+            calls.append((args, kwargs))
+            return extra
+
+        monkeypatch.setattr(liquid_oracle, "drain_after_tilt_back", predicted)
+        pourer = pourer_at(env2d, [FILL, 0.5])
+        pourer.phase, pourer.tilt, pourer.last_tremor = "pour", 1.2, 0.01
+        set_liquid(env2d, 24.0, 10.0, stream=True)
+        pourer(env2d)
+        assert pourer.phase == phase
+    (liquid, rotation, origin, tilt, stop, rate), kwargs = calls[-1]
+    frame_origin, frame_rotation = env2d.physics.pitcher_frame()
+    assert liquid is env2d.task.liquid
+    np.testing.assert_array_equal(rotation, frame_rotation)
+    np.testing.assert_array_equal(origin, frame_origin)
+    assert tilt == measured_tilt(frame_rotation)
+    assert stop == flow_start_tilt(FILL) - 0.3 and rate == _LiquidPourer.PREDICTED_BACK_RATE
+    assert kwargs == {"start_tilt": tilt - 0.01}
+    pourer = pourer_at(env2d, [FILL, 0.5])  # no tremor yet (none at all in 2D)
+    pourer.phase = "pour"
+    set_liquid(env2d, 24.0, 10.0, stream=True)
+    pourer(env2d)
+    assert len(calls) == 3 and calls[-1][1] == {"start_tilt": tilt}
 
 
 def test_the_tilt_back_goes_at_2_5_rad_s_to_below_the_flow_start_and_holds(
