@@ -295,6 +295,46 @@ def test_prop_scale_and_permutation_invariance(n, L, u, k, perm):
     )
 
 
+@pytest.mark.parametrize(
+    ("normal", "scale", "lengths"),
+    [((1.0, 1.0, 0.0), 1e-170, (1.0, 1.0, 1.0)), ((3.0, -2.0, 1.0), 1e-200, L_TEST)],
+)
+def test_a_tiny_normal_gives_the_results_of_its_direction(
+    normal: tuple[float, float, float], scale: float, lengths: tuple[float, float, float]
+) -> None:
+    """``(n, s) -> (k n, k s)`` leaves the volume unchanged, for tiny ``k`` too.
+
+    The extents' products (``a b`` of the pieces) underflowed to zero for such normals and
+    the volume and its inverse divided by it (``ZeroDivisionError``).  Reference: the
+    results of the unscaled normal, scaled.
+    """
+    tiny = [scale * v for v in normal]
+    vol = lengths[0] * lengths[1] * lengths[2]
+    lo, hi = s_range(normal, lengths)
+    for frac in (0.1, 0.5, 0.9):
+        s = box_plane_offset(normal, frac * vol, lengths)
+        assert box_plane_offset(tiny, frac * vol, lengths) == pytest.approx(s * scale, rel=1e-12)
+        u = lo + frac * (hi - lo)
+        assert box_plane_volume(tiny, u * scale, lengths) == pytest.approx(
+            box_plane_volume(normal, u, lengths), rel=1e-12
+        )
+
+
+def test_a_subnormal_component_is_a_zero_one() -> None:
+    """``n = (0, 5e-324, 1)`` (found by hypothesis): the box ``1 x 1 x 1/16`` cut at half height.
+
+    The subnormal component moves ``n . x`` on the box by less than ``5e-324``, so volume
+    and offset are those of ``n = (0, 0, 1)``: half the box below ``s = 1/32``.  Its extent
+    times the others underflowed to zero and the pieces divided by it.
+    """
+    normal, lengths = (0.0, 5e-324, 1.0), (1.0, 1.0, 0.0625)
+    assert box_plane_offset(normal, 0.5 * 0.0625, lengths) == pytest.approx(1 / 32, rel=1e-15)
+    assert box_plane_volume(normal, 1 / 32, lengths) == pytest.approx(0.5 * 0.0625, rel=1e-15)
+    assert box_plane_volume(normal, 5e-324, lengths) == pytest.approx(0.0, abs=1e-300)
+    # a normal whose extents all underflow: the box is a plane at its lowest vertex
+    assert box_plane_offset((5e-324, 0.0, 0.0), 0.5 * 0.01, (0.01, 1.0, 1.0)) == 0.0
+
+
 def test_free_surface_height_holds_the_volume():
     """World z_s from an arbitrary pose: the exact slice reference in the pitcher frame
     (box shifted to the origin) recovers the volume."""

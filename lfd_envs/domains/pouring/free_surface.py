@@ -95,9 +95,12 @@ def fraction_below(sp: float, e0: float, e1: float, e2: float) -> float:
         return 0.0
     if sp >= S:
         return 1.0
+    # f depends on the ratios only: in units of the largest extent the pieces' products
+    # (a b) cannot underflow to zero for tiny extents
+    sp, e1, e2, S = sp / e0, e1 / e0, e2 / e0, S / e0
     if sp + sp > S:
-        return 1.0 - _fraction_low(S - sp, e0, e1, e2)
-    return _fraction_low(sp, e0, e1, e2)
+        return 1.0 - _fraction_low(S - sp, 1.0, e1, e2)
+    return _fraction_low(sp, 1.0, e1, e2)
 
 
 def _offset_low(phi: float, a: float, b: float, c: float) -> float:
@@ -166,13 +169,14 @@ def fraction_offset(phi: float, e0: float, e1: float, e2: float) -> float:
     """
     e0, e1, e2 = _descending(e0, e1, e2)
     S = e0 + e1 + e2
-    if phi <= 0.0:
+    if phi <= 0.0 or e0 <= 0.0:  # no extent: the whole box lies at its lowest vertex
         return 0.0
     if phi >= 1.0:
         return S
+    # solved in units of the largest extent (see fraction_below)
     if phi > 0.5:
-        return S - _offset_low(1.0 - phi, e0, e1, e2)
-    return _offset_low(phi, e0, e1, e2)
+        return S - e0 * _offset_low(1.0 - phi, 1.0, e1 / e0, e2 / e0)
+    return e0 * _offset_low(phi, 1.0, e1 / e0, e2 / e0)
 
 
 def _box_setup(n: Sequence[float], lengths: Sequence[float], lo: Sequence[float]):
