@@ -89,24 +89,29 @@ def test_recorded_pitcher_angles_stay_continuous_past_a_quarter_turn(version: in
 
 
 # ============================================ the task's pieces (no rollout: one world)
-@pytest.fixture(scope="module")
+@pytest.fixture
 def world_2d():
-    """A 2D liquid world (each test resets it)."""
+    """A new 2D liquid world (its construction is part of what the tests check)."""
     return gym.make("lfd/PandaPouring2D-v1").unwrapped
 
 
 def test_the_context_gives_the_fill_and_the_target() -> None:
     """``100 c_0`` units in the pitcher; the target ``50 c_1`` (2D, 3D) or a full mug (1D).
-    Reading the wrong component, or the 1D target for 2D, fails."""
+    Reading the wrong component, the 1D target for 2D, or rounding a float32 context to
+    float32 fails. The task's defaults: 1D, no lag, a full mug before any episode."""
     from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask, context_amounts
 
     assert context_amounts([0.3]) == (30.0, 50.0)
     assert context_amounts(0.7) == (70.0, 50.0)
     assert context_amounts([0.6, 0.2]) == (60.0, 10.0)
     assert context_amounts([0.6, 0.2, 0.9]) == (60.0, 10.0)
+    # a float32 context (an agent's) in double precision: 100 c_0 and 50 c_1 of its values
+    single = np.array([0.3, 0.7], dtype=np.float32)
+    assert context_amounts(single) == (100 * float(single[0]), 50 * float(single[1]))
     task = LiquidPouringTask(2, tau=0.05)
     assert task.target == 50.0 and task.liquid.tau == 0.05  # before any episode: a full mug
-    assert LiquidPouringTask(1).liquid.tau == 0.0
+    default = LiquidPouringTask()  # 1D, no lag
+    assert default.config.context_dims == 1 and default.liquid.tau == 0.0
 
 
 def test_the_reset_fills_the_pitcher_and_sets_the_target(world_2d) -> None:

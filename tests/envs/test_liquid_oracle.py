@@ -2,9 +2,9 @@
 
 The drain prediction is checked against stepping the liquid itself through the poses it
 describes; the pourer's phases and rates one control period at a time on a reset
-environment whose liquid is set by hand (nothing is simulated); three shared
-demonstrations (1D with the teleoperation variability, 2D feasible and infeasible) give
-the stop rule's accuracy, the deadline and the variability. The full accuracy report is
+environment whose liquid is set by hand (nothing is simulated); three demonstrations
+(1D with the teleoperation variability, 2D feasible and infeasible) give the stop rule's
+accuracy, the deadline and the variability. The full accuracy report is
 ``scripts/liquid_oracle_report.py`` (``tests/scripts/test_liquid_oracle_report.py``).
 """
 
@@ -83,14 +83,19 @@ def test_the_drain_is_what_enters_the_mug_while_the_pitcher_tilts_back(
 
 def test_a_drain_that_holds_the_tilt_pours_for_the_settling_time(flowing: PouringLiquid) -> None:
     """With ``stop`` at the current tilt nothing turns: the drain is 0.3 s (75 steps of 4 ms)
-    of pouring at that tilt, or ``settle`` s when given (0.6 s: 150 steps). A drain that
-    stopped while the stream still flows, or held for another time, fails."""
+    of pouring at that tilt, or ``settle`` s when given (0.6 s: 150 steps; 8 ms: 2). A
+    drain that stopped while the stream still flows, or held for another time (one step
+    more or less), fails."""
     rotation, origin = edge_frame(POUR_TILT)
     drain = drain_after_tilt_back(flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0)
     assert drain == pytest.approx(stepped(flowing, [POUR_TILT] * 75), abs=1e-9)
     longer = drain_after_tilt_back(flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0, settle=0.6)
     assert longer == pytest.approx(stepped(flowing, [POUR_TILT] * 150), abs=1e-9)
     assert longer > 1.5 * drain  # (the flow falls as the pitcher empties)
+    two_steps = drain_after_tilt_back(
+        flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0, settle=2 * DT
+    )
+    assert two_steps == pytest.approx(stepped(flowing, [POUR_TILT] * 2), abs=1e-12)
 
 
 def test_the_drain_starts_from_start_tilt_in_the_measured_frame(flowing: PouringLiquid) -> None:
@@ -348,6 +353,7 @@ def test_the_3d_pourer_first_carries_the_pitcher_without_tilting() -> None:
     pourer = _LiquidPourer(env.task, 1.0, None)
     pourer(env)
     assert pourer.phase == "approach" and pourer.tilt == 0.0
+    assert [t for t, _ in pourer.commands] == [0.0, 0.04]  # the period's time stamps
     env.physics.data.time = 1.46  # the last approach period
     pourer(env)
     assert pourer.phase == "tilt" and pourer.tilt == 0.0
@@ -355,48 +361,58 @@ def test_the_3d_pourer_first_carries_the_pitcher_without_tilting() -> None:
     assert pourer.tilt == pytest.approx(0.08)
 
 
-# ============================================================== three demonstrations
-SEED_1D = 7
+# ======================================================== three demonstrations
+# (each test makes its own: a test that reused another's would not be credited with the
+# teacher's code it exercises, as mutmut attributes the calls of a shared fixture to the
+# first test using it)
+def demonstrate(dims: int, context: list[float], seed: int) -> Demonstration:
+    """The teacher's demonstration at ``context`` in the ``dims``-D liquid world."""
+    env = gym.make(f"lfd/PandaPouring{dims}D-v1")
+    return unwrap(env).oracle.demonstrate(context, np.random.default_rng(seed))
 
 
-@pytest.fixture(scope="module")
-def demo_1d() -> tuple[Demonstration, np.ndarray]:
-    """A 1D pour (fill 0.8 for a full mug) with the variability, and its control times."""
+def test_a_1d_demonstration_pours_a_full_mug_with_the_seeded_variability() -> None:
+    """1D (fill 0.8 for a full mug): within 0.5 unit of the 50 units (the report's
+    accuracy: a stop rule that ignored the drain after the tilt back, or what flows in the
+    coming period, overshoots). The speed factor is the seed's first uniform draw in
+    [0.8, 1.2] (it scales the fast tilt), and the commanded tilt is the pourer's plus the
+    seed's tremor series (drawn next, at the control times): held at the stop tilt, 0.3
+    rad below the flow-start tilt, the command is that tilt plus the tremor."""
+    seed = 7
     env = gym.make("lfd/PandaPouring1D-v1")
     oracle = unwrap(env).oracle
-    return oracle.demonstrate([FILL], np.random.default_rng(SEED_1D)), oracle._control_times()
+    demo = oracle.demonstrate([FILL], np.random.default_rng(seed))
+    info = demo.info
+    assert info["target"] == 50.0 and info["shortfall"] == 0.0
+    assert abs(info["liquid_in_mug"] - 50.0) <= 0.5
+    assert demo.task_cost == pytest.approx(abs(info["liquid_in_mug"] - 50.0))
+    assert info["liquid_left"] > 20.0  # it stopped: a good part is still in the pitcher
+    rng = np.random.default_rng(seed)
+    speed = rng.uniform(0.8, 1.2)
+    tremor = TeleoperationVariability().tremor_series(rng, oracle._control_times())
+    assert info["oracle_speed"] == speed
+    commanded = demo.commanded.values[1:, 0]  # period k's command (after the start value)
+    steady = commanded - tremor[: len(commanded)]
+    np.testing.assert_allclose(steady[-20:], flow_start_tilt(FILL) - 0.3, atol=1e-12)
+    np.testing.assert_allclose(np.diff(steady[:8]), 2.0 * speed * 0.04, atol=1e-12)
 
 
-@pytest.fixture(scope="module")
-def demos_2d() -> dict[str, Demonstration]:
-    """2D pours: 25 units out of 80 (feasible) and 45 out of 30 (infeasible)."""
-    oracle = unwrap(gym.make("lfd/PandaPouring2D-v1")).oracle
-    rng = np.random.default_rng(0)
-    return {
-        "feasible": oracle.demonstrate([FILL, 0.5], rng),
-        "infeasible": oracle.demonstrate([0.3, 0.9], rng),
-    }
+def test_a_2d_demonstration_pours_its_target_without_variability() -> None:
+    """2D (25 units out of 80): within 0.5 unit of the target, at speed 1 and without
+    tremor: the tilt held exactly 0.3 rad below the flow-start tilt at the end."""
+    demo = demonstrate(2, [FILL, 0.5], 0)
+    info = demo.info
+    assert info["target"] == 25.0 and info["shortfall"] == 0.0
+    assert abs(info["liquid_in_mug"] - 25.0) <= 0.5
+    assert info["liquid_left"] > 20.0
+    assert info["oracle_speed"] == 1.0
+    np.testing.assert_array_equal(demo.commanded.values[-20:, 0], flow_start_tilt(FILL) - 0.3)
 
 
-def test_feasible_pours_end_within_half_a_unit_of_their_target(
-    demo_1d: tuple[Demonstration, np.ndarray], demos_2d: dict[str, Demonstration]
-) -> None:
-    """The stop rule's accuracy (the report's criterion, 0.5 unit): a rule that ignored the
-    drain after the tilt back, or what flows in the coming period, overshoots."""
-    for demo, target in ((demo_1d[0], 50.0), (demos_2d["feasible"], 25.0)):
-        info = demo.info
-        assert info["target"] == target and info["shortfall"] == 0.0
-        assert abs(info["liquid_in_mug"] - target) <= 0.5
-        assert demo.task_cost == pytest.approx(abs(info["liquid_in_mug"] - target))
-        assert info["liquid_left"] > 20.0  # it stopped: a good part is still in the pitcher
-
-
-def test_an_infeasible_pour_empties_the_pitcher_then_tilts_back_at_the_deadline(
-    demos_2d: dict[str, Demonstration],
-) -> None:
+def test_an_infeasible_pour_empties_the_pitcher_then_tilts_back_at_the_deadline() -> None:
     """30 units for a target of 45: everything is poured (the pitcher tilted to its largest
     tilt), until 5.7 s; then back at 2.5 rad/s to 0.3 rad below the flow-start tilt."""
-    demo = demos_2d["infeasible"]
+    demo = demonstrate(2, [0.3, 0.9], 0)
     info = demo.info
     assert info["shortfall"] == pytest.approx(15.0)
     assert info["liquid_left"] < 1e-6
@@ -407,24 +423,3 @@ def test_an_infeasible_pour_empties_the_pitcher_then_tilts_back_at_the_deadline(
     stop = flow_start_tilt(0.3) - 0.3
     np.testing.assert_allclose(np.diff(tilt[after])[:3], -0.1, atol=1e-9)
     assert tilt[-1] == pytest.approx(stop) and np.all(np.diff(tilt[after]) <= 0.0)
-
-
-def test_a_1d_demonstration_carries_the_seeded_teleoperation_variability(
-    demo_1d: tuple[Demonstration, np.ndarray], demos_2d: dict[str, Demonstration]
-) -> None:
-    """1D: the speed factor is the seed's first uniform draw in [0.8, 1.2] (it scales the
-    fast tilt), and the commanded tilt is the pourer's plus the seed's tremor series
-    (drawn next, at the control times): held at the stop tilt the command is that tilt
-    plus the tremor. 2D pours have speed 1 and no tremor."""
-    demo, times = demo_1d
-    rng = np.random.default_rng(SEED_1D)
-    speed = rng.uniform(0.8, 1.2)
-    tremor = TeleoperationVariability().tremor_series(rng, times)
-    assert demo.info["oracle_speed"] == speed
-    commanded = demo.commanded.values[1:, 0]  # period k's command (after the start value)
-    steady = commanded - tremor[: len(commanded)]
-    np.testing.assert_allclose(steady[-20:], flow_start_tilt(FILL) - 0.3, atol=1e-12)
-    np.testing.assert_allclose(np.diff(steady[:8]), 2.0 * speed * 0.04, atol=1e-12)
-    flat = demos_2d["feasible"]
-    assert flat.info["oracle_speed"] == 1.0
-    np.testing.assert_array_equal(flat.commanded.values[-20:, 0], flow_start_tilt(FILL) - 0.3)
