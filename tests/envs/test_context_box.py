@@ -322,6 +322,51 @@ def test_check_positive_refuses_zero_unless_allowed_and_every_non_number() -> No
             check_positive(bad, name="dt", owner="est")
 
 
+def test_check_positive_accepts_every_positive_number_however_small() -> None:
+    """Zero is the only bound: numbers in (0, 1) pass unchanged, down to the smallest subnormal.
+
+    A check against the wrong bound (``> 1``, ``>= 1``) would refuse the small time steps
+    and gains that these are.
+    """
+    from lfd_envs.validation import check_positive
+
+    for small in (5e-324, 1e-9, 0.002, 0.5, 1.0 - 2**-53):
+        assert check_positive(small, name="dt") == small
+        assert check_positive(small, name="dt", allow_zero=True) == small
+
+
+def test_check_vector_names_the_argument_and_owner_of_non_numbers() -> None:
+    """A string or mapping given as a vector is a ``TypeError`` naming ``owner: name``.
+
+    A check that lost either (passing no name or no owner on) would say ``None`` or omit
+    the owner.
+    """
+    for bad in ("fast", {"k": 1.0}):
+        with pytest.raises(TypeError, match=r"^JointController: gains must be numbers"):
+            check_vector(bad, 3, name="gains", owner="JointController")
+    with pytest.raises(TypeError, match=r"^gains must be numbers"):
+        check_vector(None, 3, name="gains")
+
+
+def test_as_float_array_returns_a_float64_array_as_it_is() -> None:
+    """No copy of an array that is already float64 (the checks that must copy, copy once).
+
+    Like ``np.asarray``: a large demonstration set passes ``check_trajectories`` as a view
+    of the caller's data, not a duplicate; other dtypes give a new float64 array. An
+    implementation that always copied would double the memory of every fit.
+    """
+    from lfd_envs.validation import check_trajectories
+
+    data = np.arange(12.0).reshape(2, 3, 2)
+    assert as_float_array(data, name="Y") is data
+    assert np.shares_memory(check_trajectories(data, owner="ProMP"), data)
+    assert np.shares_memory(check_trajectories(data[..., 0], owner="ProMP"), data)
+    single = data.astype(np.float32)
+    converted = as_float_array(single, name="Y")
+    assert converted.dtype == np.float64 and not np.shares_memory(converted, single)
+    np.testing.assert_array_equal(converted, data)
+
+
 def test_check_trajectories_shapes_counts_and_magnitudes() -> None:
     """Y (n_demos, T, D): every refusal names the estimator and what to change."""
     from lfd_envs.validation import MAX_MAGNITUDE, check_trajectories
