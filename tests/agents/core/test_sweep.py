@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -9,10 +10,13 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
+import types
 from pathlib import Path
 from typing import Any
 
+import joblib
 import numpy as np
 import pytest
 
@@ -26,6 +30,8 @@ from lfd_agents.core.sweep import (
     run_function,
     run_key,
 )
+from lfd_envs.physics import simulation_platform
+from lfd_envs.storage import to_jsonable
 
 CALLS: list[tuple[str, int]] = []
 
@@ -88,7 +94,9 @@ def test_every_run_is_checkpointed_and_the_summary_sees_json(tmp_path: Path) -> 
 def test_resume_reuses_finished_runs_and_more_seeds_run_only_the_new_ones(tmp_path: Path) -> None:
     first = run_experiment(experiment(range(2)), tmp_path, progress=False)
     CALLS.clear()
-    with pytest.raises(ValueError, match="already holds 4 finished runs"):
+    with pytest.raises(
+        ValueError, match=r"already holds 4 finished runs .*: pass resume=True \(--resume\)"
+    ):
         run_experiment(experiment(range(2)), tmp_path, progress=False)
     again = run_experiment(experiment(range(2)), tmp_path, resume=True, progress=False)
     assert CALLS == [] and again.reused == 4
@@ -104,6 +112,7 @@ def test_resume_refuses_other_settings_and_changed_runs(tmp_path: Path) -> None:
     # A run file whose arguments differ from the run asked for now is refused by name.
     path = tmp_path / "toy" / "runs" / "a-seed0.json"
     record = json.loads(path.read_text())
+    asked = json.loads(path.read_text())["run"]  # the run asked for again below
     record["run"]["kwargs"]["scale"] = 3.0
     record["digest"] = digest(record["run"])
     del record["record_digest"]
@@ -111,6 +120,16 @@ def test_resume_refuses_other_settings_and_changed_runs(tmp_path: Path) -> None:
     path.write_text(json.dumps(record))
     with pytest.raises(ValueError, match=r"a-seed0 .* other arguments \(differing: kwargs.scale\)"):
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    # Its identity digest differs from its own arguments' (hand-edited): the digest is named;
+    # an identity that is not an object at all differs as a whole. Either way the remedy.
+    for run, named in [(asked, "the digest"), ("x", "(value)")]:
+        record.update(run=run, digest="0" * 16)
+        del record["record_digest"]
+        record["record_digest"] = digest(record)
+        path.write_text(json.dumps(record))
+        message = rf"a-seed0 .*\(differing: {re.escape(named)}\): remove it to run it again"
+        with pytest.raises(ValueError, match=message):
+            run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
 
 
 def test_a_failing_run_leaves_the_finished_ones_for_resume(tmp_path: Path) -> None:
@@ -147,7 +166,7 @@ def test_quick_experiments_get_their_own_folder_and_cannot_be_published(tmp_path
     run_experiment(experiment(range(1), quick=True), tmp_path, progress=False)
     assert (tmp_path / "toy-quick" / "summary.json").exists()
     run_experiment(experiment(range(1)), tmp_path, progress=False)  # the full one: no clash
-    with pytest.raises(ValueError, match="cannot be published"):
+    with pytest.raises(ValueError, match="^a quick experiment cannot be published"):
         run_experiment(experiment(quick=True), tmp_path / "p", publish=tmp_path / "docs")
 
 
@@ -297,9 +316,18 @@ def test_a_corrupt_run_file_is_named_never_reused(tmp_path: Path, corruption: st
         path.write_text(json.dumps(record))
     else:
         path.write_text("[1, 2]")
-    with pytest.raises(ValueError, match=re.escape(str(path))):
+    # The file, what is wrong with it and the remedy (never a silent rerun or reuse).
+    reason = {
+        "edited result": "was changed after it was written",
+        "deleted entry": "lacks the entries ['platform']",
+        "truncated": "truncated or not JSON",
+        "no record digest": "lacks the entries ['record_digest']",
+        "not a record": "is not a run record",
+    }[corruption]
+    message = rf"{re.escape(str(path))} .*{re.escape(reason)}.*remove it to run"
+    with pytest.raises(ValueError, match=message):
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
-    with pytest.raises(ValueError, match=re.escape(str(path))):
+    with pytest.raises(ValueError, match=message):
         load_runs(tmp_path / "toy")
 
 
@@ -353,7 +381,8 @@ def test_resume_refuses_runs_of_other_code_unless_told_to_reuse_them(
     monkeypatch.setattr(sweep, "code_provenance", changed)
     expected = (
         r"a-seed0 .* was made by other code \(changed: lfd_agents/core/sweep.py; added: "
-        r"lfd_agents/new_module.py\).*--reuse-other-code"
+        r"lfd_agents/new_module.py\): remove it to run it again, or pass reuse_other_code=True "
+        r"\(--reuse-other-code\) if the change cannot alter its result"
     )
     with pytest.raises(ValueError, match=expected):
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
@@ -391,3 +420,376 @@ def test_code_differences_name_files_and_commits() -> None:
     assert words == "changed: b.py; added: d.py; removed: c.py; commit aaaaaaaaaa -> bbbbbbbbbb"
     assert not provenance.same_code(old, new) and provenance.same_code(new, new)
     assert not provenance.same_code(None, new)
+
+
+# ------------------------------------------------- in-process contracts of the runner
+# The process, Ray and kill tests above are too slow for the mutation runs; these check
+# the same functions in this process (Ray and the process calls replaced where needed).
+
+
+def test_keys_keep_safe_characters_and_digests_are_canonical_json() -> None:
+    """A key keeps letters of both cases, digits and ``_.+-`` and turns the rest into ``_``;
+    a digest is the first 16 hex digits of SHA-256 of the JSON with sorted keys (written
+    out here by hand), NaN included, so the order of a mapping's entries cannot change it.
+    """
+    assert run_key("5.5: IM from 10/a+b", np.int64(3)) == "5.5__IM_from_10_a+b-seed3"
+    canonical = '{"a": [1, 2.5], "b": NaN}'
+    expected = hashlib.sha256(canonical.encode()).hexdigest()[:16]
+    assert digest({"b": float("nan"), "a": (1, 2.5)}) == expected
+    assert digest({"a": (1, 2.5), "b": float("nan")}) == expected
+
+
+def test_a_run_id_names_one_function(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The registry maps an id to its function; the same function (or its reloaded copy,
+    same module and name) may take its id again, another function may not."""
+    monkeypatch.setattr(sweep, "RUN_FUNCTIONS", {})
+
+    def first(**kwargs: Any) -> dict[str, Any]:
+        return {}
+
+    def second(**kwargs: Any) -> dict[str, Any]:
+        return {}
+
+    assert run_function("tests.first")(first) is first
+    assert sweep.RUN_FUNCTIONS == {"tests.first": first}
+    assert first.run_id == "tests.first"  # type: ignore[attr-defined]
+    assert RunSpec("a", 0, first).description() == {"function": "tests.first", "kwargs": {}}
+    reloaded = types.FunctionType(first.__code__, first.__globals__, "first")
+    assert run_function("tests.first")(reloaded) is reloaded
+    assert sweep.RUN_FUNCTIONS["tests.first"] is reloaded
+    with pytest.raises(ValueError, match=r"run id 'tests.first' names .*<locals>.first already"):
+        run_function("tests.first")(second)
+    with pytest.raises(ValueError, match="run_id must match"):
+        run_function(3)  # type: ignore[arg-type]
+
+
+@run_function("tests.not-a-dict")
+def listed(*, label: str, seed: int) -> list[int]:
+    """A broken run function: returns a list."""
+    return [seed]
+
+
+@run_function("tests.diverges")
+def diverges(*, label: str, seed: int) -> dict[str, Any]:
+    """A run whose cost is NaN (a diverged rollout), which a record must still hold."""
+    return {"cost": float("nan"), "seed": seed}
+
+
+def test_runs_of_nan_costs_are_kept_and_a_non_dict_result_is_named(tmp_path: Path) -> None:
+    """A NaN cost is checkpointed and reused (JSON digests with NaN); a run returning
+    something else than a dict is a TypeError naming the run, its id and the type."""
+
+    def stage(finished: dict[str, Any]) -> list[RunSpec]:
+        return [RunSpec("a", s, diverges, {"label": "a", "seed": s}) for s in range(2)]
+
+    nan = Experiment("nan", {}, [stage], lambda runs: {"n": len(runs)})
+    run_experiment(nan, tmp_path, progress=False)
+    again = run_experiment(nan, tmp_path, resume=True, progress=False)
+    assert again.reused == 2 and all(np.isnan(r["result"]["cost"]) for r in again.runs)
+    broken = [lambda finished: [RunSpec("a", 0, listed, {"label": "a", "seed": 0})]]
+    with pytest.raises(TypeError, match=r"run a-seed0: tests.not-a-dict returned list, not a dict"):
+        run_experiment(Experiment("broken", {}, broken, lambda runs: {}), tmp_path, progress=False)
+
+
+def test_the_summary_the_figures_and_the_result_describe_the_call(tmp_path: Path) -> None:
+    """The plot gets the runs read back, the summary and the folder; the summary's
+    ``experiment`` entry names the call (times bounded by the call's own wall time, the
+    platform of this machine); publishing copies into a new nested folder, and again."""
+    seen: list[tuple[Any, ...]] = []
+
+    def plot(runs: list, summary: dict, folder: Path, quick: bool) -> list[Path]:
+        seen.append((runs, summary, folder, quick))
+        path = folder / "figure.png"
+        path.write_bytes(b"png")
+        return [path]
+
+    plotted = dataclasses.replace(experiment(), plot=plot)
+    docs = tmp_path / "docs" / "results" / "toy"  # its parents do not exist yet
+    before = time.perf_counter()
+    result = run_experiment(plotted, tmp_path / "out", publish=docs, progress=False)
+    elapsed = time.perf_counter() - before
+    folder = tmp_path / "out" / "toy"
+    assert result.folder == folder and result.figures == [folder / "figure.png"]
+    [(runs, summary, where, quick)] = seen
+    assert runs == result.runs and summary == result.summary and where == folder
+    assert quick is False
+    assert json.loads((folder / "summary.json").read_text()) == summary
+    block = summary["experiment"]
+    timing = {"run_wall_s", "call_wall_s", "code", "run_codes"}
+    assert {k: v for k, v in block.items() if k not in timing} == {
+        "name": "toy",
+        "quick": False,
+        "settings": {"scale": 1.0},
+        "runs": 6,
+        "seeds": [0, 1, 2],
+        "backend": "joblib",
+        "n_jobs": 1,
+        "reused_runs": 0,
+        "platforms": [{"platform": to_jsonable(simulation_platform()), "runs": 6}],
+    }
+    walls = [run["wall_s"] for run in runs]
+    assert min(walls) > 0 and block["run_wall_s"] == pytest.approx(sum(walls))
+    assert block["run_wall_s"] <= block["call_wall_s"] <= result.wall_s <= elapsed
+    assert sorted(p.name for p in docs.iterdir()) == ["figure.png", "summary.json"]
+    resumed = run_experiment(plotted, tmp_path / "out", resume=True, publish=docs, progress=False)
+    assert json.loads((docs / "summary.json").read_text()) == resumed.summary
+    assert resumed.summary["experiment"]["reused_runs"] == 6
+
+
+def test_platforms_count_the_runs_of_each_machine() -> None:
+    """Runs group by their platform whatever the order of its entries, in order of first
+    appearance; a record without one counts as ``"unrecorded"``."""
+    here, there = {"mujoco": "3.1", "cpu": "x"}, {"mujoco": "3.2", "cpu": "y"}
+    runs = [
+        {"platform": here},
+        {"platform": {"cpu": "x", "mujoco": "3.1"}},
+        {"platform": there},
+        {},
+        {"platform": here},
+    ]
+    assert sweep.platforms(runs) == [
+        {"platform": here, "runs": 3},
+        {"platform": there, "runs": 1},
+        {"platform": "unrecorded", "runs": 1},
+    ]
+
+
+def test_the_folder_header_is_checked_before_any_run(tmp_path: Path) -> None:
+    """``experiment.json`` holds the header and its digest; a folder of another experiment,
+    a digest that does not match, a header missing, runs without a header are refused by
+    folder, what differs and the remedy; a folder whose runs were all removed runs again."""
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    folder = tmp_path / "toy"
+    header_path = folder / "experiment.json"
+    header = {"name": "toy", "quick": False, "settings": {"scale": 1.0}}
+    written = header_path.read_text()
+    assert json.loads(written) == {"digest": digest(header), "header": header}
+    cases = [
+        ({"digest": "0" * 16, "header": {**header, "name": "other"}}, "'other'", "name"),
+        ({"digest": "0" * 16, "header": header}, "'toy'", "the digest"),
+        ({"digest": "0" * 16}, "None", "name, quick, settings"),
+    ]
+    for content, name, differing in cases:
+        header_path.write_text(json.dumps(content))
+        message = (
+            f"{folder} holds experiment {name} with other settings (differing: {differing}): "
+            "choose another out folder or remove it"
+        )
+        with pytest.raises(ValueError, match=re.escape(message)):
+            run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    header_path.unlink()
+    with pytest.raises(ValueError, match=re.escape(f"{folder} has runs but no experiment.json")):
+        run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    header_path.write_text(written)
+    for path in (folder / "runs").glob("*.json"):
+        path.unlink()
+    again = run_experiment(experiment(range(1)), tmp_path, progress=False)  # no resume needed
+    assert again.reused == 0 and len(again.runs) == 2
+
+
+def test_more_argument_errors_name_the_argument(tmp_path: Path) -> None:
+    """A fractional ``n_jobs``, an experiment without stages, a key repeated by a later
+    stage, and a folder of no runs (``load_runs``) are refused by name."""
+    with pytest.raises(ValueError, match=r"n_jobs must be a positive integer, found 1.5"):
+        run_experiment(experiment(), tmp_path, n_jobs=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="experiment 'none' has no stages"):
+        Experiment("none", {}, [], lambda runs: {})
+    once = experiment(range(1)).stages[0]
+    with pytest.raises(ValueError, match=r"repeats run keys \['a-seed0', 'b-seed0'\]"):
+        run_experiment(
+            Experiment("twice", {}, [once, once], lambda runs: {}), tmp_path, progress=False
+        )
+    with pytest.raises(
+        FileNotFoundError, match=re.escape(f"no runs in {tmp_path / 'none' / 'runs'}")
+    ):
+        load_runs(tmp_path / "none")
+
+
+def test_the_progress_bar_counts_the_runs_of_every_stage(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two stages (2 + 1 runs): the bar ends at 3/3 runs with the experiment's name and the
+    latest run's cost; ``progress=False`` writes nothing. A bar counting only the last
+    stage, counting runs twice or losing the cost fails."""
+
+    def first(finished: dict[str, Any]) -> list[RunSpec]:
+        return [RunSpec("first", s, square, {"label": "first", "seed": s}) for s in range(2)]
+
+    def second(finished: dict[str, Any]) -> list[RunSpec]:
+        return [RunSpec("second", 3, square, {"label": "second", "seed": 3, "scale": 1.5})]
+
+    staged = Experiment("staged", {}, [first, second], lambda runs: {})
+    run_experiment(staged, tmp_path / "shown")
+    final = capsys.readouterr().err.split("\r")[-1]  # the bar as it was left
+    assert final.startswith("staged: ") and " 3/3 " in final, final
+    assert re.search(r"(\drun/s|s/run), second-seed3: cost 4.5\]", final), final  # unit: runs
+    run_experiment(staged, tmp_path / "hidden", progress=False)
+    assert capsys.readouterr().err == ""
+
+
+BARRIER = threading.Barrier(2, timeout=5)
+
+
+@run_function("tests.together")
+def together(*, label: str, seed: int) -> dict[str, Any]:
+    """A run that ends only once a second run is under way too (two at once)."""
+    BARRIER.wait()
+    return {"cost": float(seed)}
+
+
+def test_n_jobs_runs_run_at_once_and_each_watches_the_caller(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """joblib's thread backend stands in for its processes: with ``n_jobs=2`` two runs run
+    at once (each waits for the other: one at a time breaks the barrier) and each is given
+    the caller's pid to watch (what lets a worker end with a killed caller)."""
+    parents: list[int | None] = []
+    execute = sweep._execute
+
+    def recorded(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
+        parents.append(parent)
+        return execute(spec, parent)
+
+    monkeypatch.setattr(sweep, "_execute", recorded)
+    BARRIER.reset()
+
+    def stage(finished: dict[str, Any]) -> list[RunSpec]:
+        return [RunSpec(label, 0, together, {"label": label, "seed": 0}) for label in "ab"]
+
+    with joblib.parallel_config(backend="threading"):
+        result = run_experiment(
+            Experiment("together", {}, [stage], lambda runs: {}), tmp_path, n_jobs=2, progress=False
+        )
+    assert [r["key"] for r in result.runs] == ["a-seed0", "b-seed0"]
+    assert parents == [os.getpid(), os.getpid()]
+    assert result.summary["experiment"]["n_jobs"] == 2
+
+
+def test_a_worker_ends_itself_once_the_caller_is_gone(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A run given its parent's pid starts one daemon watchdog thread (named, so it shows in
+    a thread dump) that polls faster than once a second and exits with status 1 when the
+    worker is re-parented; given a pid that is not its parent (a Ray worker), or no pid,
+    or the same parent again, it starts none. The process calls are replaced here."""
+    parent = 4242
+    state = {"ppid": parent}
+    sleeps: list[float] = []
+    exits: list[int] = []
+    threads: list[dict[str, Any]] = []
+
+    def sleep(seconds: float) -> None:
+        sleeps.append(seconds)
+        if len(sleeps) == 2:
+            state["ppid"] = 1  # the caller was killed: the worker now belongs to init
+
+    class Thread:
+        def __init__(self, **kwargs: Any) -> None:
+            threads.append(kwargs)
+
+        def start(self) -> None:
+            threads[-1]["target"]()  # the watchdog's loop, run to its end here
+
+    fake_os = types.SimpleNamespace(getppid=lambda: state["ppid"], _exit=exits.append)
+    monkeypatch.setattr(sweep, "os", fake_os)
+    monkeypatch.setattr(
+        sweep, "time", types.SimpleNamespace(sleep=sleep, perf_counter=time.perf_counter)
+    )
+    monkeypatch.setattr(sweep, "threading", types.SimpleNamespace(Thread=Thread))
+    monkeypatch.setattr(sweep, "_WATCHED_PARENT", None)
+    spec = RunSpec("a", 0, square, {"label": "a", "seed": 0})
+    record = sweep._execute(spec, parent)
+    assert record["key"] == "a-seed0" and record["result"]["cost"] == 0.0
+    assert [(t["name"], t["daemon"]) for t in threads] == [("lfd-parent-watchdog", True)]
+    assert len(sleeps) == 2 and all(0 < s < 1 for s in sleeps) and exits == [1]
+    state["ppid"] = parent
+    sweep._execute(spec, parent)  # a second run in the same worker: one watchdog is enough
+    sweep._execute(spec, None)
+    monkeypatch.setattr(sweep, "_WATCHED_PARENT", None)
+    sweep._execute(spec, 999)  # not this process's parent
+    assert len(threads) == 1 and exits == [1]
+
+
+class FakeRay:
+    """Ray's API as the runner uses it, in this process: a task runs when submitted and
+    ``wait`` hands back the latest one first (tasks finishing out of order)."""
+
+    def __init__(self, initialized: bool = False) -> None:
+        self.initialized = initialized
+        self.inits: list[dict[str, Any]] = []
+        self.submitted: list[tuple[Any, ...]] = []
+        self.shutdowns = 0
+
+    def is_initialized(self) -> bool:
+        return self.initialized
+
+    def init(self, **kwargs: Any) -> None:
+        self.inits.append(kwargs)
+        self.initialized = True
+
+    def shutdown(self) -> None:
+        self.shutdowns += 1
+        self.initialized = False
+
+    def remote(self, function: Any) -> Any:
+        submitted = self.submitted
+
+        class Task:
+            @staticmethod
+            def remote(*args: Any) -> list[Any]:
+                submitted.append(args)
+                return [function(*args)]  # an object ref: a box holding the result
+
+        return Task()
+
+    def wait(self, pending: list[Any], *, num_returns: int = 1) -> tuple[list, list]:
+        return pending[-num_returns:], pending[:-num_returns]
+
+    def get(self, ref: list[Any]) -> Any:
+        return ref[0]
+
+
+def test_the_ray_backend_starts_collects_and_stops_its_instance(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """backend="ray": one task per run (just the run: a Ray worker has no parent to watch),
+    collected as they finish (here last first) into the same runs as joblib's, in stage
+    order; a local instance gets ``n_jobs`` CPUs, no dashboard and no worker logs, and is
+    shut down after; an address joins that cluster; an instance already running is left
+    running; a failing run still shuts down the instance it started; no Ray installed is a
+    RuntimeError saying what to install."""
+    reference = run_experiment(experiment(range(2)), tmp_path / "joblib", progress=False)
+    ray = FakeRay()
+    monkeypatch.setitem(sys.modules, "ray", ray)
+    local = run_experiment(
+        experiment(range(2)), tmp_path / "local", backend="ray", n_jobs=2, progress=False
+    )
+    assert [r["key"] for r in local.runs] == [r["key"] for r in reference.runs]
+    assert [r["result"] for r in local.runs] == [r["result"] for r in reference.runs]
+    assert local.summary["experiment"]["backend"] == "ray"
+    assert [args for args in ray.submitted] == [(s,) for s in experiment(range(2)).stages[0]({})]
+    assert ray.inits == [{"num_cpus": 2, "include_dashboard": False, "log_to_driver": False}]
+    assert ray.shutdowns == 1 and not ray.initialized
+
+    ray = FakeRay()
+    monkeypatch.setitem(sys.modules, "ray", ray)
+    run_experiment(
+        experiment(range(1)), tmp_path / "cluster", backend="ray", address="HOST:6379",
+        progress=False,
+    )  # fmt: skip
+    assert ray.inits == [{"address": "HOST:6379", "log_to_driver": False}] and ray.shutdowns == 1
+
+    ray = FakeRay(initialized=True)
+    monkeypatch.setitem(sys.modules, "ray", ray)
+    run_experiment(experiment(range(1)), tmp_path / "running", backend="ray", progress=False)
+    assert ray.inits == [] and ray.shutdowns == 0 and len(ray.submitted) == 2
+
+    ray = FakeRay()
+    monkeypatch.setitem(sys.modules, "ray", ray)
+    with pytest.raises(RuntimeError, match="run 2 breaks"):
+        run_experiment(experiment(function=fails), tmp_path / "fails", backend="ray")
+    assert ray.shutdowns == 1
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray: ImportError
+    with pytest.raises(
+        RuntimeError, match=r'backend="ray" needs Ray: pip install "lfd-panda\[ray\]"'
+    ):
+        run_experiment(experiment(range(1)), tmp_path / "none", backend="ray", progress=False)
