@@ -25,6 +25,9 @@ def where(name: str, owner: str | None = None) -> str:
 def as_float_array(value: Any, *, name: str, owner: str | None = None) -> NDArray[np.float64]:
     """``value`` as a float64 array; a clear ``TypeError`` for strings, dicts, ragged lists.
 
+    A float64 array is returned as it is (no copy: validating a large dataset does not
+    double its memory); anything else is converted into a new array.
+
     Raises
     ------
     TypeError
