@@ -7,6 +7,9 @@ Gaussian limit of the Student-t, and the algebraic properties of Fig. 4.3.
 
 from __future__ import annotations
 
+import copy
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -29,7 +32,7 @@ from lfd_agents.maths.mixtures import (
     gmm_log_pdf,
 )
 from lfd_agents.maths.student_t import TMixture, student_t_log_pdf
-from lfd_agents.primitives.bayesian_promp import t_mixture_from_bgmm
+from lfd_agents.primitives.bayesian_promp import joint_covariance_prior, t_mixture_from_bgmm
 
 
 def random_spd(rng: np.random.Generator, d: int, scale: float = 1.0) -> np.ndarray:
@@ -340,3 +343,290 @@ def test_bayesian_promp_validation() -> None:
         model.epistemic_entropy(np.zeros((2, 3)))
     with pytest.raises(ValueError, match="predict takes one context"):
         model.predict([[0.1], [0.2]])
+
+
+# ------------------------------------------- BayesianProMP: interface and messages
+
+
+def two_by_two_demonstrations(n: int = 8, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Contexts in 2-D, trajectories of 30 samples in 2-D (both sizes differ from 1)."""
+    rng = np.random.default_rng(seed)
+    contexts = rng.uniform(0.0, 1.0, (n, 2))
+    t = np.linspace(0.0, 1.0, 30)
+    first = (1.0 + contexts[:, :1]) * np.sin(np.pi * t)
+    second = contexts[:, 1:] * np.cos(np.pi * t)
+    noise = 0.005 * rng.normal(size=(n, 30, 2))
+    return contexts, np.stack([first, second], axis=-1) + noise
+
+
+@pytest.fixture(scope="module")
+def planar() -> BayesianProMP:
+    """D^c = 2, D = 2, N = 5: an error that mixes up the two sizes or the rows shows."""
+    contexts, trajectories = two_by_two_demonstrations()
+    return BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
+
+
+def test_bayesian_promp_defaults_are_the_documented_ones_and_parameters_are_stored() -> None:
+    """The class docstring's defaults; every parameter is stored unchanged (sklearn)."""
+    assert BayesianProMP().get_params() == {
+        "n_basis": 20,
+        "max_components": 5,
+        "context_prior_std": 0.1,
+        "weight_prior_std": 1.0,
+        "ridge": 1e-6,
+        "min_component_mass": 0.5,
+        "bgmm_params": None,
+        "random_state": None,
+    }
+    chosen = {
+        "n_basis": 7,
+        "max_components": 3,
+        "context_prior_std": 0.2,
+        "weight_prior_std": 2.0,
+        "ridge": 1e-3,
+        "min_component_mass": 1.5,
+        "bgmm_params": {"max_iter": 9},
+        "random_state": 5,
+    }
+    assert BayesianProMP(**chosen).get_params() == chosen
+
+
+def test_bayesian_promp_parameters_are_checked_at_fit_and_named() -> None:
+    """The project's rule: a ValueError naming the estimator, the parameter and the range."""
+    contexts, trajectories = two_by_two_demonstrations(n=4)
+    cases = [
+        ({"n_basis": 0}, r"^BayesianProMP: n_basis must be >= 1, found 0$"),
+        ({"max_components": 0}, r"^BayesianProMP: max_components must be >= 1, found 0$"),
+        ({"context_prior_std": 0.0}, r"^BayesianProMP: context_prior_std must be a finite "),
+        ({"weight_prior_std": -1.0}, r"^BayesianProMP: weight_prior_std must be a finite "),
+        ({"ridge": -1e-3}, r"^BayesianProMP: ridge must be a finite number >= 0"),
+        ({"min_component_mass": -0.5}, r"^BayesianProMP: min_component_mass must be a finite "),
+    ]
+    for params, message in cases:
+        with pytest.raises(ValueError, match=message):
+            BayesianProMP(**params).fit(contexts, trajectories)
+    with pytest.raises(ValueError, match=r"^BayesianProMP\.fit: Y contains NaN or inf$"):
+        BayesianProMP().fit(contexts, np.full((4, 30, 2), np.nan))
+    with pytest.raises(TypeError, match=r"^BayesianProMP: C must be numbers"):
+        BayesianProMP().fit("contexts", trajectories)
+
+
+def test_queries_read_a_vector_of_one_context_dimension_as_rows() -> None:
+    """With ``D^c = 1`` a vector (m,) is m contexts and a scalar one context.
+
+    A check that ignored ``D^c`` would read the vector as one context of m dimensions
+    (and refuse the scalar).
+    """
+    contexts, trajectories = linear_demonstrations(6)
+    model = BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
+    grid = np.array([0.2, 0.5, 0.9])
+    as_rows, as_vector = model.condition(grid[:, None]), model.condition(grid)
+    np.testing.assert_array_equal(as_vector.weights, as_rows.weights)
+    np.testing.assert_array_equal(as_vector.means, as_rows.means)
+    np.testing.assert_array_equal(
+        model.context_log_density(grid), model.context_log_density(grid[:, None])
+    )
+    np.testing.assert_array_equal(model.predict(0.5), model.predict([0.5]))
+
+
+def test_queries_name_the_contexts_they_refuse(planar: BayesianProMP) -> None:
+    """Three values for two context dimensions: refused by the query's own check."""
+    with pytest.raises(ValueError, match=r"^contexts has shape \(3,\), expected \(n, 2\)"):
+        planar.condition([0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match=r"^contexts has shape \(3,\), expected \(n, 2\)"):
+        planar.context_log_density([0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match=r"^context has shape \(3,\), expected \(n, 2\)"):
+        planar.predict([0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match=r"^predict takes one context, found 3$"):
+        planar.predict(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match=r"^w has 7 values in its last axis, expected 10$"):
+        planar.trajectory_from_weights(np.zeros((2, 3, 7)))
+    # n_basis D = 10 values are accepted, any batch shape in front.
+    assert planar.trajectory_from_weights(np.zeros((2, 3, 10))).shape == (2, 3, 30, 2)
+
+
+def test_epistemic_entropy_uses_the_alpha_it_is_given(planar: BayesianProMP) -> None:
+    """Eq. 4.14's Chernoff alpha is passed on, also after another alpha was cached.
+
+    Reference: the explicit bound of the conditional's moment-matched mixture; the two
+    alphas give different values here, so a bound built with the default alpha fails.
+    """
+    grid = np.array([[0.1, 0.9], [0.5, 0.5], [1.4, -0.3]])
+    gmm = planar.condition(grid).epistemic_gmm()
+    half, fifth = gmm_entropy_lower_bound(*gmm, alpha=0.5), gmm_entropy_lower_bound(*gmm, alpha=0.2)
+    assert np.max(np.abs(half - fifth)) > 1e-3
+    np.testing.assert_allclose(planar.epistemic_entropy(grid), half, rtol=1e-10)
+    np.testing.assert_allclose(planar.epistemic_entropy(grid, alpha=0.2), fifth, rtol=1e-10)
+    np.testing.assert_allclose(planar.epistemic_entropy(grid, alpha=0.5), half, rtol=1e-10)
+
+
+# ------------------------------------------- the BGMM predictive: kept components
+
+
+@pytest.fixture(scope="module")
+def two_clusters() -> tuple[np.ndarray, BayesianGaussianMixture]:
+    """10 points at 0 and 5 points at 1000 (2-D), three components: one holds no data."""
+    rng = np.random.default_rng(0)
+    data = np.vstack([rng.normal(size=(10, 2)), 1e3 + rng.normal(size=(5, 2))])
+    return data, BayesianGaussianMixture(n_components=3, random_state=0).fit(data)
+
+
+def test_components_are_kept_by_their_number_of_effective_demonstrations(
+    two_clusters: tuple[np.ndarray, BayesianGaussianMixture],
+) -> None:
+    """The component of the 10 points holds ~10 demonstrations, that of the 5 points ~5.
+
+    Evidence: the labels sklearn predicts for the data (not the stored precisions). By
+    default (0) every component is kept, the empty one too; 6 keeps the big cluster only
+    (a mass counting the prior ``beta_0`` twice, 5 + 2, would keep both); above every
+    mass the largest component is kept alone rather than none.
+    """
+    data, bgmm = two_clusters
+    labels = bgmm.predict(data)
+    big, small = labels[0], labels[-1]
+    assert np.bincount(labels, minlength=3)[[big, small]].tolist() == [10, 5]
+    mixture, kept = t_mixture_from_bgmm(bgmm)
+    assert kept.tolist() == [0, 1, 2] and mixture.n_components == 3
+    _, kept = t_mixture_from_bgmm(bgmm, min_component_mass=0.5)
+    assert sorted(kept.tolist()) == sorted([big, small])
+    only_big, kept = t_mixture_from_bgmm(bgmm, min_component_mass=6.0)
+    assert kept.tolist() == [big]
+    np.testing.assert_allclose(only_big.weights, [1.0])
+    np.testing.assert_array_equal(only_big.means[0], bgmm.means_[big])
+    fallback, kept = t_mixture_from_bgmm(bgmm, min_component_mass=100.0)
+    assert kept.tolist() == [big]
+    np.testing.assert_array_equal(fallback.means, only_big.means)
+
+
+def test_a_component_with_exactly_the_minimum_mass_is_kept(
+    two_clusters: tuple[np.ndarray, BayesianGaussianMixture],
+) -> None:
+    """Only components with *fewer* effective demonstrations are dropped (the docstring).
+
+    The masses are set to whole numbers (they are 10, 5 and ~0 up to sklearn's
+    regularisation) so that one equals the threshold exactly.
+    """
+    _, fitted = two_clusters
+    bgmm = copy.deepcopy(fitted)
+    labels = bgmm.predict(two_clusters[0])
+    masses = np.full(3, 0.25)
+    masses[labels[0]], masses[labels[-1]] = 10.0, 5.0
+    bgmm.mean_precision_ = bgmm.mean_precision_prior_ + masses
+    _, kept = t_mixture_from_bgmm(bgmm, min_component_mass=5.0)
+    assert sorted(kept.tolist()) == sorted([labels[0], labels[-1]])
+
+
+def test_predictive_degrees_of_freedom_follow_the_prior_and_must_be_positive(
+    two_clusters: tuple[np.ndarray, BayesianGaussianMixture],
+) -> None:
+    """Eq. 4.3: ``nu^ = nu_0 + N_k + 1 - d``; sklearn's smallest prior leaves 0.5 for the
+    empty component, which is valid (> 0); a posterior with ``nu^ = 0`` is refused.
+    """
+    data, fitted = two_clusters
+    bgmm = BayesianGaussianMixture(
+        n_components=3, degrees_of_freedom_prior=1.5, random_state=0
+    ).fit(data)
+    mixture, _ = t_mixture_from_bgmm(bgmm)
+    counts = np.bincount(bgmm.predict(data), minlength=3)
+    # N_k are the label counts up to the little mass the empty component takes (< 0.05).
+    np.testing.assert_allclose(mixture.dofs, 1.5 + counts + 1 - 2, atol=0.05)
+    assert mixture.dofs.min() < 1.0
+    broken = copy.deepcopy(fitted)
+    broken.degrees_of_freedom_ = np.full(3, 1.0)  # nu = d - 1: nu^ = 0
+    with pytest.raises(
+        ValueError,
+        match=r"^predictive degrees of freedom must be > 0, found \[0\. 0\. 0\.\]: "
+        r"degrees_of_freedom_prior must be > n_features - 1$",
+    ):
+        t_mixture_from_bgmm(broken)
+
+
+def test_only_full_covariances_are_supported_and_scales_are_exactly_symmetric(
+    two_clusters: tuple[np.ndarray, BayesianGaussianMixture],
+) -> None:
+    """sklearn's covariances are symmetric only to rounding; the predictive's scales exactly
+    (the TMixture contract: symmetric positive definite).
+    """
+    data, bgmm = two_clusters
+    mixture, _ = t_mixture_from_bgmm(bgmm)
+    np.testing.assert_array_equal(mixture.scales, np.swapaxes(mixture.scales, 1, 2))
+    diagonal = BayesianGaussianMixture(n_components=2, covariance_type="diag").fit(data)
+    with pytest.raises(ValueError, match=r"^covariance_type must be 'full', found 'diag'$"):
+        t_mixture_from_bgmm(diagonal)
+
+
+def test_joint_covariance_prior_is_the_squared_standard_deviations() -> None:
+    """Thesis 4.6: ``std^2`` on the diagonal, contexts first; a cube or a root fails."""
+    np.testing.assert_allclose(
+        joint_covariance_prior(2, 3, 0.1, 2.0), np.diag([0.01, 0.01, 4.0, 4.0, 4.0])
+    )
+
+
+# ------------------------------------------------ BayesianProMP.fit: what it hands on
+
+
+def test_fit_is_sklearns_bgmm_of_the_joint_vector_with_the_given_seed() -> None:
+    """Reference: sklearn's BGMM fitted by hand on ``[c, ridge weights]`` with the prior of
+    thesis 4.6 and the same seed. Two EM iterations on structureless data: the result
+    depends on the K-means initialisation, so an ignored seed gives other means.
+    """
+    rng = np.random.default_rng(1)
+    contexts, trajectories = rng.uniform(0.0, 1.0, (20, 1)), rng.normal(size=(20, 30, 1))
+    model = BayesianProMP(
+        n_basis=4, weight_prior_std=2.0, random_state=3, bgmm_params={"max_iter": 2}
+    ).fit(contexts, trajectories)
+    basis = np.exp(-((np.arange(30)[:, None] - np.linspace(0, 29, 4)) ** 2) / (2 * (29 / 4) ** 2))
+    basis /= basis.sum(axis=1, keepdims=True)
+    weights = np.linalg.solve(basis.T @ basis + 1e-6 * np.eye(4), basis.T @ trajectories[..., 0].T)
+    prior = np.diag([0.1**2] + [2.0**2] * 4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # two iterations do not converge
+        reference = BayesianGaussianMixture(
+            n_components=5, covariance_prior=prior, random_state=3, max_iter=2
+        ).fit(np.hstack([contexts, weights.T]))
+    np.testing.assert_allclose(model.bgmm_.covariance_prior, prior)
+    np.testing.assert_allclose(model.bgmm_.means_, reference.means_, rtol=1e-6, atol=1e-9)
+    np.testing.assert_array_equal(model.training_contexts_, contexts)
+    other = BayesianProMP(n_basis=4, random_state=4, bgmm_params={"max_iter": 2})
+    assert not np.allclose(other.fit(contexts, trajectories).bgmm_.means_, reference.means_)
+
+
+def test_fit_silences_only_the_convergence_warning_and_reports_convergence() -> None:
+    """Two EM iterations do not converge: sklearn warns, fit does not, ``converged_`` is
+    False; the default fit converges and says so (a plain bool).
+    """
+    contexts, trajectories = linear_demonstrations(8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        short = BayesianProMP(n_basis=5, random_state=0, bgmm_params={"max_iter": 2})
+        assert short.fit(contexts, trajectories).converged_ is False
+        full = BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
+    assert full.converged_ is True
+
+
+def test_fit_drops_the_components_that_hold_no_demonstration() -> None:
+    """``min_component_mass`` reaches the predictive: the kept components are the ones the
+    training demonstrations are assigned to (sklearn's labels), 0 keeps all five.
+    """
+    contexts, trajectories = linear_demonstrations(12)
+    model = BayesianProMP(random_state=0).fit(contexts, trajectories)
+    joint = np.hstack([model.training_contexts_, model.training_weights_])
+    assigned = np.unique(model.bgmm_.predict(joint))
+    assert assigned.size < 5
+    np.testing.assert_array_equal(model.components_, assigned)
+    assert model.mixture_.n_components == assigned.size
+    keep_all = BayesianProMP(random_state=0, min_component_mass=0.0).fit(contexts, trajectories)
+    np.testing.assert_array_equal(keep_all.components_, np.arange(5))
+
+
+def test_a_vector_of_contexts_is_one_context_dimension() -> None:
+    """``C`` of shape (n,) is read as (n, 1): the same fit, not a refused shape."""
+    contexts, trajectories = linear_demonstrations(6)
+    as_vector = BayesianProMP(n_basis=5, random_state=0).fit(contexts[:, 0], trajectories)
+    as_column = BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
+    assert as_vector.n_context_ == 1
+    np.testing.assert_array_equal(as_vector.mixture_.means, as_column.mixture_.means)
+    with pytest.raises(ValueError, match=r"^BayesianProMP: C contains NaN or inf"):
+        BayesianProMP().fit(np.full((6, 1), np.nan), trajectories)
+    with pytest.raises(ValueError, match=r"^BayesianProMP: C has shape \(6, 1, 1\), expected"):
+        BayesianProMP().fit(np.zeros((6, 1, 1)), trajectories)
