@@ -290,3 +290,60 @@ def test_conditioning_names_its_bad_arguments() -> None:
         mixture.condition([0], np.zeros((4, 2)))
     with pytest.raises(ValueError, match=r"^values contains NaN or inf$"):
         mixture.condition([0], [np.inf])
+
+
+# ------------------------------------------------------------- the mixture itself
+
+
+def test_a_mixture_holds_read_only_float64_arrays_whatever_it_is_given() -> None:
+    """Integer lists and float32 arrays become float64 (the annotations), frozen in place.
+
+    A mixture that kept float32 would compute its log-gammas, log-weights and Cholesky
+    factors in single precision: its density would then miss the float64 one of the
+    same values by about 1e-7 relative, far above the 1e-12 checked here.
+    """
+    integers = TMixture([1], [[0, 1]], [[[2, 1], [1, 3]]], [5])
+    for name in ("weights", "means", "scales", "dofs"):
+        array = getattr(integers, name)
+        assert array.dtype == np.float64, name
+        assert not array.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            array[...] = 0.0
+    parts32 = (
+        np.array([0.3, 0.7], dtype=np.float32),
+        np.array([MEAN, -MEAN], dtype=np.float32),
+        np.array([SCALE, 0.6 * SCALE], dtype=np.float32),
+        np.array([4.7, 9.3], dtype=np.float32),
+    )
+    single = TMixture(*parts32)
+    double = TMixture(*(part.astype(np.float64) for part in parts32))
+    x = np.array([[0.1, -0.5, 2.4], [1.0, 0.0, 1.0]])
+    np.testing.assert_allclose(single.log_pdf(x), double.log_pdf(x), rtol=1e-12)
+    conditional32, conditional64 = single.condition([0], [0.9]), double.condition([0], [0.9])
+    np.testing.assert_allclose(conditional32.weights, conditional64.weights, rtol=1e-12)
+    np.testing.assert_allclose(conditional32.scales(), conditional64.scales(), rtol=1e-12)
+    draws32 = single.sample(5, np.random.default_rng(2))
+    np.testing.assert_allclose(draws32, double.sample(5, np.random.default_rng(2)), rtol=1e-12)
+
+
+def test_each_inconsistent_shape_is_refused_with_the_expected_shapes() -> None:
+    """Two components in 3-D; one of weights, dofs or scales of the wrong size at a time."""
+    good = {"weights": [0.5, 0.5], "means": [MEAN, -MEAN], "scales": [SCALE, SCALE]}
+    good["dofs"] = [4.0, 6.0]
+    bad = {"weights": [0.25, 0.25, 0.5], "dofs": [4.0], "scales": [SCALE]}
+    for name, value in bad.items():
+        with pytest.raises(
+            ValueError,
+            match=r"^inconsistent shapes: .*; expected \(K,\), \(K, d\), \(K, d, d\), \(K,\)$",
+        ):
+            TMixture(**{**good, name: value})
+
+
+def test_weights_must_be_a_distribution_and_parameters_finite() -> None:
+    """Weights summing to 1 with a negative one are refused; NaN or inf are named."""
+    with pytest.raises(ValueError, match=r"^weights must be >= 0 and sum to 1, found "):
+        TMixture([1.5, -0.5], [MEAN, -MEAN], [SCALE, SCALE], [4.0, 6.0])
+    with pytest.raises(ValueError, match=r"^means contains NaN or inf$"):
+        TMixture([1.0], [[0.0, np.nan, 1.0]], [SCALE], [4.0])
+    with pytest.raises(ValueError, match=r"^scales contains NaN or inf$"):
+        TMixture([1.0], [MEAN], [np.where(np.eye(3) > 0, np.inf, 0.0)], [4.0])

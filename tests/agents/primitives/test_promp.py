@@ -170,6 +170,24 @@ def test_generate_starts_at_the_start_position() -> None:
     assert model.generate(start, 1).shape == (1, 2)
 
 
+def test_generate_follows_the_most_probable_component_given_the_start() -> None:
+    """Two kinds of strokes, rising from 0 and falling from 2: the start picks the kind.
+
+    From either start the generated trajectory is the mean stroke of that kind; one of the
+    two kinds is not the mixture's component 0, so always taking the first component (or
+    the least probable one) draws the other kind's shape through the start and fails.
+    """
+    rng = np.random.default_rng(0)
+    t = np.linspace(0.0, 1.0, T)[None, :, None]
+    rising = np.sin(np.pi * t) + 0.02 * rng.normal(size=(6, T, 1))
+    falling = 2.0 - np.sin(np.pi * t) + 0.02 * rng.normal(size=(6, T, 1))
+    model = ProMP(n_basis=8, n_components=2, random_state=0).fit(np.vstack([rising, falling]))
+    for start, kind in ((0.0, rising), (2.0, falling)):
+        trajectory = model.generate([start], T)
+        # The strokes' noise is 0.02; the other kind is up to 2 away.
+        np.testing.assert_allclose(trajectory, kind.mean(axis=0), atol=0.05)
+
+
 # ------------------------------------------------------------------- errors
 
 
