@@ -311,6 +311,10 @@ def test_the_tilt_back_goes_at_2_5_rad_s_to_below_the_flow_start_and_holds(
         pourer(env2d)
         assert pourer.phase == "hold" and pourer.tilt == stop
         assert pourer.commands[-1][1].tolist() == [stop]
+    # landing within its 1e-9 rad rounding tolerance above the stop tilt is arriving
+    pourer.phase, pourer.tilt = "back", (stop + 1e-9) + 0.1
+    pourer(env2d)
+    assert pourer.tilt == stop + 1e-9 and pourer.phase == "hold"
 
 
 @pytest.mark.parametrize(("time", "phase"), [(5.66, "tilt"), (5.7, "back")])
@@ -327,7 +331,7 @@ def test_nothing_is_poured_after_5_7_s(env2d: LfdEnv, time: float, phase: str) -
 
 def test_the_tremor_is_added_to_the_commanded_tilt_within_its_range(env2d: LfdEnv) -> None:
     """Period k commands the tilt plus tremor k (the last one once the series ends), clipped
-    to [0, the largest tilt]; the tilt itself has no tremor."""
+    to [0, the largest tilt]; the tilt itself has no tremor and is clipped alike."""
     tremor = np.array([-0.02, 0.01, 0.03])
     pourer = pourer_at(env2d, [FILL, 0.5], tremor=tremor)
     commanded = []
@@ -344,6 +348,9 @@ def test_the_tremor_is_added_to_the_commanded_tilt_within_its_range(env2d: LfdEn
     pourer.tilt, pourer.tremor = MAX_TILT, np.array([0.02])
     pourer(env2d)
     assert pourer.commands[-1][1][0] == MAX_TILT
+    pourer.tilt, pourer.tremor = -0.05, None  # the tilt itself is kept within range too
+    pourer(env2d)
+    assert pourer.tilt == 0.0 and pourer.commands[-1][1][0] == 0.0
 
 
 def test_the_3d_pourer_first_carries_the_pitcher_without_tilting() -> None:
