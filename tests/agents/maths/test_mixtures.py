@@ -17,6 +17,8 @@ from scipy import stats
 
 from lfd_agents.maths.mixtures import (
     ScaledGaussianMixtureEntropy,
+    as_points,
+    cholesky_log_det,
     condition_gaussian_mixture,
     gaussian_entropy,
     gaussian_log_pdf,
@@ -112,6 +114,27 @@ def test_float32_inputs_are_computed_in_float64() -> None:
         *widened(w32[None], means32, factors32)
     )
     np.testing.assert_allclose(bound32, bound64, rtol=1e-12)
+
+
+def test_the_shared_helpers_return_float64_points_and_log_determinants() -> None:
+    """``as_points`` and ``cholesky_log_det`` (also used by the Student-t) work in float64.
+
+    Points come back as float64 rows whatever the input (an int or float32 array kept as
+    it is would make every caller's arithmetic follow its dtype), and the log-determinant
+    of a float32 factor is the float64 one of its values: a float32 logarithm misses it
+    by about 1e-8 relative, far above the 1e-12 allowed.
+    """
+    rows, single = as_points([1, 2, 3])
+    assert rows.dtype == np.float64 and rows.shape == (1, 3) and single
+    rows, single = as_points(np.array([[0.1, 0.2], [0.3, 0.4]], dtype=np.float32))
+    assert rows.dtype == np.float64 and not single
+    np.testing.assert_array_equal(rows, np.array([[0.1, 0.2], [0.3, 0.4]], dtype=np.float32))
+    (c32,) = as_float32(np.linalg.cholesky(COVS))
+    (c64,) = widened(c32)
+    log_det = cholesky_log_det(c32)
+    assert log_det.dtype == np.float64
+    expected = [np.linalg.slogdet(c @ c.T)[1] for c in c64]
+    np.testing.assert_allclose(log_det, expected, rtol=1e-12)
 
 
 # ------------------------------------------------------------------- sampling

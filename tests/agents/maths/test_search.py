@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pytest
 
@@ -83,9 +85,14 @@ def test_uniform_points_of_a_space_fill_its_box() -> None:
 
 
 def test_tpe_runs_the_default_hundred_evaluations_silently(
-    capsys: pytest.CaptureFixture[str],
+    capsys: pytest.CaptureFixture[str], caplog: pytest.LogCaptureFixture
 ) -> None:
-    """100 evaluations by default (the thesis's budget), and no progress bar on stderr."""
+    """100 evaluations by default (the thesis's budget), no progress bar, no logged warning.
+
+    hyperopt warns ("TPE is being used as the default algorithm", on stderr outside
+    pytest) when it is not told its algorithm; a search that leaves it out fails here.
+    """
+    caplog.set_level(logging.WARNING)
     calls = []
 
     def counted(points: np.ndarray) -> np.ndarray:
@@ -97,6 +104,7 @@ def test_tpe_runs_the_default_hundred_evaluations_silently(
     assert calls == [1] * 100
     captured = capsys.readouterr()
     assert captured.err == "" and captured.out == ""
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
 
 
 def test_search_spaces_and_dimensions_name_what_is_wrong() -> None:

@@ -196,3 +196,97 @@ def test_fourier_weights_of_float32_signals_are_computed_in_float64() -> None:
     y = np.random.default_rng(3).normal(size=(2, 12)).astype(np.float32)
     B = basis.real_fourier_basis(12)
     np.testing.assert_allclose(basis.fourier_weights(y) @ B.T, y.astype(np.float64), atol=1e-12)
+
+
+def test_evenly_spread_rbfs_are_centred_on_the_window_with_the_default_width() -> None:
+    """Thesis 4.6: N Gaussians with centres evenly from sample 0 to T - 1, ``h = ((T-1)/N)^2``.
+
+    Written out from the thesis (``exp(-(t - c_m)^2 / 2h)``, normalised over ``m``); the
+    chapter-5 centres (a margin beyond both ends) put the first centre at -2 sqrt(h)
+    instead, and a basis whose first function peaks before the window fails here.
+    """
+    T, N = 50, 8
+    h = ((T - 1) / N) ** 2
+    t = np.arange(T)[:, None]
+    raw = np.exp(-((t - np.linspace(0.0, T - 1.0, N)) ** 2) / (2 * h))
+    phi = basis.evenly_spread_rbf_basis(T, N)
+    np.testing.assert_allclose(phi, raw / raw.sum(axis=1, keepdims=True), rtol=1e-12)
+
+
+def test_a_wrong_number_of_independent_values_is_named_with_t() -> None:
+    """The message counts the values of the last axis (5), not of another axis (3)."""
+    with pytest.raises(ValueError, match=r"^v has 5 values in its last axis, expected T = 4$"):
+        basis.independent_to_full(np.zeros((2, 3, 5)), 4)
+
+
+def test_one_rbf_is_the_constant_1_and_a_narrow_width_is_allowed() -> None:
+    """``n_basis = 1`` is valid (a single normalised function is 1 everywhere); ``h < 1`` too.
+
+    Checked against Gaussians written out at ``h = 0.5``: a check that rejects widths
+    below one sample squared, or a single basis function, fails here.
+    """
+    np.testing.assert_allclose(basis.rbf_basis(10, 1), np.ones((10, 1)), rtol=1e-15)
+    centres = np.array([1.0, 4.0, 8.0])
+    raw = np.exp(-((np.arange(10)[:, None] - centres) ** 2) / (2 * 0.5))
+    np.testing.assert_allclose(
+        basis.rbf_basis(10, 3, width=0.5, centres=centres),
+        raw / raw.sum(axis=1, keepdims=True),
+        rtol=1e-12,
+    )
+
+
+def test_narrow_rbfs_tend_to_the_nearest_centres_without_underflow() -> None:
+    """As ``h -> 0`` a row is one-hot at a centre and 1/2-1/2 midway between two centres.
+
+    Midway the exponents are -5000 (``h = 1e-4``): shifting by each row's own maximum
+    keeps them; shifting by the global maximum, or adding the maximum, underflows the
+    row to 0 / 0.
+    """
+    centres = np.arange(0.0, 9.0, 2.0)  # the even samples of T = 9
+    with np.errstate(under="ignore", invalid="raise", divide="raise"):
+        phi = basis.rbf_basis(9, 5, width=1e-4, centres=centres)
+    np.testing.assert_allclose(phi[::2], np.eye(5), atol=1e-12)
+    midway = 0.5 * (np.eye(5)[:-1] + np.eye(5)[1:])
+    np.testing.assert_allclose(phi[1::2], midway, atol=1e-12)
+
+
+def test_rbf_and_ridge_errors_name_the_argument_and_the_expected_shape() -> None:
+    with pytest.raises(ValueError, match=r"^n_basis must be >= 1, found 0$"):
+        basis.rbf_basis(10, 0)
+    with pytest.raises(ValueError, match=r"^centres has shape \(2,\), expected \(3,\)$"):
+        basis.rbf_basis(10, 3, centres=[1.0, 2.0])
+    phi = basis.evenly_spread_rbf_basis(50, 8)
+    # A 2-D Y whose second axis has the right length, and a 3-D Y of the wrong length.
+    for shape in ((3, 50), (2, 49, 1)):
+        shown = str(shape).replace("(", r"\(").replace(")", r"\)")
+        with pytest.raises(ValueError, match=rf"^Y has shape {shown}, expected \(n, 50, D\)$"):
+            basis.ridge_weights(phi, np.zeros(shape), 0.0)
+
+
+def test_ridge_weights_are_the_augmented_least_squares_solution() -> None:
+    """``min |Phi w - y|^2 + ridge |w|^2`` is least squares of ``[Phi; sqrt(ridge) I]``.
+
+    Solved by ``np.linalg.lstsq`` on the stacked system (a ridge of the wrong sign, or
+    none, fails at ``ridge = 2``). A float32 basis gives the weights of its float64
+    values (a float32 Gram matrix is off by about 1e-6).
+    """
+    rng = np.random.default_rng(4)
+    phi = basis.evenly_spread_rbf_basis(30, 6)
+    Y = rng.normal(size=(2, 30, 3))
+    ridge = 2.0
+    stacked = np.vstack([phi, np.sqrt(ridge) * np.eye(6)])
+    expected = np.empty((2, 3, 6))
+    for n in range(2):
+        for d in range(3):
+            target = np.concatenate([Y[n, :, d], np.zeros(6)])
+            expected[n, d] = np.linalg.lstsq(stacked, target, rcond=None)[0]
+    np.testing.assert_allclose(
+        basis.ridge_weights(phi, Y, ridge), expected.reshape(2, 18), rtol=1e-10, atol=1e-12
+    )
+    phi32 = phi.astype(np.float32)
+    np.testing.assert_allclose(
+        basis.ridge_weights(phi32, Y, 1e-6),
+        basis.ridge_weights(phi32.astype(np.float64), Y, 1e-6),
+        rtol=1e-10,
+        atol=1e-12,
+    )

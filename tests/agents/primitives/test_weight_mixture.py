@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from sklearn.exceptions import ConvergenceWarning
@@ -37,3 +39,31 @@ def test_em_runs_at_most_max_iter_iterations() -> None:
         fmp.fit(Y)
     assert fmp.converged_ is False
     assert FourierMP(n_components=2, remap_samples=3, random_state=0).fit(Y).converged_ is True
+
+
+def test_constant_demonstrations_far_from_zero_have_scale_1() -> None:
+    """Rounding grows with the magnitude: 512.3 mm held still has a spread of 1e-13, not 0.
+
+    ``np.std`` of a constant array of 512.3 is 1.1e-13 (half an ulp of the value). A
+    tolerance that does not grow with the data's magnitude (or shrinks with it) takes
+    that for a real spread and divides the weights by 1e-13; the scale must be 1 and the
+    mean trajectory the constant itself.
+    """
+    constant = np.full((3, 16, 1), 512.3)
+    assert np.std(constant) > 0  # the premise: rounding, not an exact zero
+    for model in (ProMP(n_basis=4), FourierMP(n_components=1, remap_samples=3)):
+        model.fit(constant)
+        assert model.scale_ == 1.0
+        np.testing.assert_allclose(model.trajectory_from_weights(model.means_[0]), 512.3, rtol=1e-4)
+
+
+def test_fitting_emits_no_warning() -> None:
+    """A well-posed fit is silent: no deprecated numpy or scikit-learn call, no EM warning.
+
+    (``np.finfo(None)``, for example, warns since numpy 1.25 and is to become an error.)
+    """
+    Y = strokes()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ProMP(n_basis=4, n_components=2, random_state=0).fit(Y)
+        FourierMP(n_components=2, remap_samples=3, random_state=0).fit(Y)
