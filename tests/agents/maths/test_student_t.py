@@ -347,3 +347,21 @@ def test_weights_must_be_a_distribution_and_parameters_finite() -> None:
         TMixture([1.0], [[0.0, np.nan, 1.0]], [SCALE], [4.0])
     with pytest.raises(ValueError, match=r"^scales contains NaN or inf$"):
         TMixture([1.0], [MEAN], [np.where(np.eye(3) > 0, np.inf, 0.0)], [4.0])
+
+
+def test_a_conditioner_factorised_once_serves_every_value() -> None:
+    """Reusing a conditioner equals conditioning afresh at each value, one or several at a
+    time; it keeps ``H`` as given, in float64 (integer ``H`` too).
+    """
+    mixture = TMixture([0.3, 0.7], [MEAN, -MEAN], [SCALE, 0.5 * SCALE], [6.0, 9.0])
+    h = [[1, 0, 2], [0, 1, -1]]
+    conditioner = mixture.conditioner(h, 0.1, keep=[0, 2])
+    assert conditioner.observation.dtype == np.float64
+    np.testing.assert_array_equal(conditioner.observation, h)
+    values = np.array([[0.2, -0.4], [1.5, 0.3], [-2.0, 1.0]])
+    together = conditioner(values)
+    for j, value in enumerate(values):
+        alone = mixture.condition_linear(np.array(h, dtype=float), value, 0.1, keep=[0, 2])
+        np.testing.assert_allclose(together.weights[j], alone.weights[0], rtol=1e-12)
+        np.testing.assert_allclose(together.means[j], alone.means[0], rtol=1e-12)
+        np.testing.assert_allclose(together.at(j).scales, alone.at(0).scales, rtol=1e-12)
