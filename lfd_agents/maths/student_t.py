@@ -102,10 +102,11 @@ class TMixture:
     dofs: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        weights = np.atleast_1d(np.asarray(self.weights, dtype=np.float64))
-        means = np.atleast_2d(np.asarray(self.means, dtype=np.float64))
-        scales = np.asarray(self.scales, dtype=np.float64)
-        dofs = np.atleast_1d(np.asarray(self.dofs, dtype=np.float64))
+        # Copies (np.array): freezing below must not make the caller's arrays read-only.
+        weights = np.atleast_1d(np.array(self.weights, dtype=np.float64))
+        means = np.atleast_2d(np.array(self.means, dtype=np.float64))
+        scales = np.array(self.scales, dtype=np.float64)
+        dofs = np.atleast_1d(np.array(self.dofs, dtype=np.float64))
         K, d = means.shape
         if weights.shape != (K,) or dofs.shape != (K,) or scales.shape != (K, d, d):
             raise ValueError(

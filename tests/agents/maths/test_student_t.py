@@ -365,3 +365,19 @@ def test_a_conditioner_factorised_once_serves_every_value() -> None:
         np.testing.assert_allclose(together.weights[j], alone.weights[0], rtol=1e-12)
         np.testing.assert_allclose(together.means[j], alone.means[0], rtol=1e-12)
         np.testing.assert_allclose(together.at(j).scales, alone.at(0).scales, rtol=1e-12)
+
+
+def test_building_a_mixture_leaves_the_callers_arrays_alone() -> None:
+    """The mixture freezes its own copies: the float64 arrays it was built from stay
+    writable, and editing them afterwards does not change the mixture.
+    """
+    parts = [np.array([0.4, 0.6]), np.array([MEAN, -MEAN]), np.array([SCALE, SCALE])]
+    parts.append(np.array([4.0, 6.0]))
+    mixture = TMixture(*parts)
+    for part in parts:
+        assert part.flags.writeable
+        part[...] = 0.5  # does not raise "assignment destination is read-only"
+    np.testing.assert_array_equal(mixture.weights, [0.4, 0.6])
+    np.testing.assert_array_equal(mixture.means, [MEAN, -MEAN])
+    np.testing.assert_array_equal(mixture.scales, [SCALE, SCALE])
+    np.testing.assert_array_equal(mixture.dofs, [4.0, 6.0])
