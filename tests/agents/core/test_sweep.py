@@ -790,6 +790,6 @@ def test_the_ray_backend_starts_collects_and_stops_its_instance(
 
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray: ImportError
     with pytest.raises(
-        RuntimeError, match=r'backend="ray" needs Ray: pip install "lfd-panda\[ray\]"'
+        RuntimeError, match=r'^backend="ray" needs Ray: pip install "lfd-panda\[ray\]"'
     ):
         run_experiment(experiment(range(1)), tmp_path / "none", backend="ray", progress=False)
