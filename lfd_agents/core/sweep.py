@@ -396,6 +396,10 @@ def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
     runs = sorted((folder / "runs").glob("*.json"))
     if header_path.exists():
         old = _read_json(header_path)
+        if not isinstance(old, dict) or not isinstance(old.get("header", {}), dict):
+            raise ValueError(
+                f"{header_path} is not an experiment header: remove it or choose another out folder"
+            )
         if old.get("digest") != digest(header):
             changed = _differences(old.get("header", {}), header)
             raise ValueError(

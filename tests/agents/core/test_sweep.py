@@ -557,7 +557,8 @@ def test_platforms_count_the_runs_of_each_machine() -> None:
 def test_the_folder_header_is_checked_before_any_run(tmp_path: Path) -> None:
     """``experiment.json`` holds the header and its digest; a folder of another experiment,
     a digest that does not match, a header missing, runs without a header are refused by
-    folder, what differs and the remedy; a folder whose runs were all removed runs again."""
+    folder, what differs and the remedy, a file that is no header by its name (not an
+    AttributeError); a folder whose runs were all removed runs again."""
     run_experiment(experiment(range(1)), tmp_path, progress=False)
     folder = tmp_path / "toy"
     header_path = folder / "experiment.json"
@@ -576,6 +577,13 @@ def test_the_folder_header_is_checked_before_any_run(tmp_path: Path) -> None:
             "choose another out folder or remove it"
         )
         with pytest.raises(ValueError, match=re.escape(message)):
+            run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    for content in ([1], {"digest": "0" * 16, "header": [1]}):  # JSON, but no header
+        header_path.write_text(json.dumps(content))
+        with pytest.raises(
+            ValueError,
+            match="^" + re.escape(f"{header_path} is not an experiment header: remove it"),
+        ):
             run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
     header_path.unlink()
     with pytest.raises(ValueError, match=re.escape(f"{folder} has runs but no experiment.json")):
