@@ -591,7 +591,7 @@ def test_fit_is_sklearns_bgmm_of_the_joint_vector_with_the_given_seed() -> None:
     assert not np.allclose(other.fit(contexts, trajectories).bgmm_.means_, reference.means_)
 
 
-def test_fit_silences_only_the_convergence_warning_and_reports_convergence() -> None:
+def test_fit_silences_the_convergence_warning_and_reports_convergence() -> None:
     """Two EM iterations do not converge: sklearn warns, fit does not, ``converged_`` is
     False; the default fit converges and says so (a plain bool).
     """
