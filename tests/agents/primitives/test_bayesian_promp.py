@@ -630,3 +630,20 @@ def test_a_vector_of_contexts_is_one_context_dimension() -> None:
         BayesianProMP().fit(np.full((6, 1), np.nan), trajectories)
     with pytest.raises(ValueError, match=r"^BayesianProMP: C has shape \(6, 1, 1\), expected"):
         BayesianProMP().fit(np.zeros((6, 1, 1)), trajectories)
+
+
+def test_fit_lets_other_warnings_of_the_bgmm_through(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Only the ConvergenceWarning is silenced: a BGMM whose fit also warns otherwise (a
+    stand-in for, e.g., a numerical warning) still reaches the caller with that warning.
+    Silencing every warning in the block would hide it.
+    """
+
+    class WarningBGMM(BayesianGaussianMixture):
+        def fit(self, X: np.ndarray, y: None = None) -> WarningBGMM:
+            warnings.warn("something else", UserWarning, stacklevel=2)
+            return super().fit(X, y)
+
+    monkeypatch.setattr("lfd_agents.primitives.bayesian_promp.BayesianGaussianMixture", WarningBGMM)
+    contexts, trajectories = linear_demonstrations(6)
+    with pytest.warns(UserWarning, match="^something else$"):
+        BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
