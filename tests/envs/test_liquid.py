@@ -788,3 +788,413 @@ def test_lip_tilt_needs_a_volume_inside_the_pitcher():
             lip_tilt(bad)
     # Half the box: the surface through the lip edge is the box's diagonal plane.
     assert lip_tilt(BOX_VOLUME / 2) == pytest.approx(math.atan(H_IN / (2 * A_HALF)), rel=1e-14)
+
+
+# ================================================ the model's step, piece by piece
+# Poses given directly (no MuJoCo): the spout's edge held at a point, or a pose with a
+# vanishing step so that the state is the one before the step.
+FAR = (5.0, 5.0)  # a mug centre far from every pour: the flow alone matters
+
+
+def test_scripted_tilt_is_its_profile_and_the_rate_its_forward_slope() -> None:
+    """0 -> 2 rad over 3 s, held 2 s, back to 0 in 1 s, at rest: values from the profile.
+
+    The rate is the slope on ``[t, t + h)``, the one a forward integration of the pour uses,
+    also at the breakpoints 3, 5 and 6 s: a piece taken on the wrong side of one gives the
+    neighbour's slope there.
+    """
+    profile_values = {
+        0.0: 0.0,
+        1.5: 1.0,
+        3.0: 2.0,
+        3.5: 2.0,
+        5.0: 2.0,
+        5.5: 1.0,
+        6.0: 0.0,
+        6.5: 0.0,
+    }
+    for t, tilt in profile_values.items():
+        assert scripted_tilt(t)[0] == pytest.approx(tilt, abs=1e-12)
+    h = 1e-7
+    for t in (0.0, 1.0, 3.0, 4.5, 5.0, 5.25, 6.0, 8.0):
+        slope = (scripted_tilt(t + h)[0] - scripted_tilt(t)[0]) / h
+        assert scripted_tilt(t)[1] == pytest.approx(slope, abs=1e-6)
+
+
+def test_the_checks_of_the_parameters_and_of_reset() -> None:
+    """Each bound is inclusive or exclusive as documented; the message names the ranges."""
+    bounds = "tau >= 0, margin > 0, cd > 0, g > 0 required"
+    for bad in ({"tau": -1e-9}, {"margin": 0.0}, {"cd": 0.0}, {"g": 0.0}):
+        with pytest.raises(ValueError, match=f"^{bounds}$"):
+            PouringLiquid(**bad)
+    liq = PouringLiquid(tau=0.0)
+    full = BOX_VOLUME / UNIT_M3
+    for initial, mug in ((0.0, 0.0), (full, 60.0), (10.0, 0.0)):
+        liq.reset(initial, mug)  # the closed ends are accepted
+        assert (liq.left, liq.in_mug, liq.initial) == (initial, mug, initial + mug)
+    for initial in (-1e-9, full * (1 + 1e-12)):
+        with pytest.raises(ValueError, match=r"initial volume must be in \[0, pitcher volume"):
+            liq.reset(initial)
+    for mug in (-1e-9, 60.0 + 1e-9):
+        with pytest.raises(ValueError, match=r"^mug_units must be in \[0, 60\]$"):
+            liq.reset(10.0, mug)
+
+
+def test_reset_forgets_the_last_pour() -> None:
+    """After a lagged pour, ``reset`` gives the state of a new model: no pose, no stream,
+    and a lag starting from rest (the first steps repeat those of a fresh model)."""
+    R, p, v, w = pose(1.4, 0.0)
+    fresh = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.05)
+    fresh.reset(70.0, 5.0)
+    reference = [fresh.step(0.01, R, p, v, w) for _ in range(3)]
+    used = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.05)
+    used.reset(80.0)
+    for _ in range(30):
+        used.step(0.01, R, p, v, w)
+    assert used.stream_on and used.flow_rate > 0.0
+    used.reset(70.0, 5.0)
+    assert (used.left, used.in_mug, used.spilled, used.initial) == (70.0, 5.0, 0.0, 75.0)
+    assert (used.flow_rate, used.head, used.landing_time, used.capture) == (0.0,) * 4
+    assert used.stream_on is False
+    assert used.jet_origin is None and used.jet_velocity is None and used.landing_point is None
+    assert used.free_surface_z is None and used.lip_point is None
+    assert used.stream_points() is None
+    assert [used.step(0.01, R, p, v, w) for _ in range(3)] == reference
+
+
+def test_the_lag_is_the_exact_first_order_response() -> None:
+    """Held at a pose over a time far shorter than the drain, ``Q`` is constant and the
+    lagged outflow is ``Q (1 - exp(-t / tau))`` whatever the step (integrated exactly):
+    Euler steps, a wrong sign or a lag that does not start from rest fail."""
+    tau = 1e-5
+    R = tilt_rotation(lip_tilt_of(60.0) + 0.05)
+    unlagged = PouringLiquid(FAR, 0.0)
+    unlagged.reset(60.0)
+    unlagged.step(1e-9, R, np.zeros(3))
+    Q = unlagged.flow_rate
+    for dt, steps in ((1e-6, 30), (3e-6, 10), (1.5e-5, 2)):
+        lagged = PouringLiquid(FAR, 0.0, tau=tau)
+        lagged.reset(60.0)
+        for k in range(1, steps + 1):
+            lagged.step(dt, R, np.zeros(3))
+            assert lagged.flow_rate == pytest.approx(Q * (1 - math.exp(-k * dt / tau)), rel=1e-4)
+
+
+def test_a_clipped_step_leaves_the_lag_at_the_rate_it_emitted() -> None:
+    """Anti-windup: when the lip plane clips a step, the lag's state becomes the rate that
+    actually left (``dV / dt``). Tilted further at the next step, the lag then moves from
+    that rate toward the new ``Q`` (the documented update); a state left at the unclipped
+    value or lost fails."""
+    tau, dt = 0.05, 0.02
+    liq = PouringLiquid(FAR, 0.0, tau=tau)
+    liq.reset(80.0)
+    for _ in range(10):  # the lag is up to a strong flow
+        liq.step(dt, tilt_rotation(lip_tilt_of(80.0) + 0.3), np.zeros(3))
+    # tilted back to just beyond the lip: far less is above it than the lagged q dt
+    R1 = tilt_rotation(lip_tilt_of(liq.left) + 0.002)
+    above = (
+        liq.left
+        - box_plane_volume(R1[2], notch_geometry(R1, np.zeros(3))[0], PITCHER_L, PITCHER_LO)
+        / UNIT_M3
+    )
+    before = liq.flow_rate
+    liq.step(dt, R1, np.zeros(3))
+    assert liq.flow_rate * dt == pytest.approx(above, rel=1e-9)  # clipped: all of it left
+    assert liq.flow_rate < 0.5 * before
+    emitted = liq.flow_rate
+    R2 = tilt_rotation(lip_tilt_of(60.0) + 0.2)
+    twin = PouringLiquid(FAR, 0.0)
+    twin.reset(liq.left)
+    twin.step(1e-9, R2, np.zeros(3))
+    Q = twin.flow_rate
+    liq.step(dt, R2, np.zeros(3))
+    expected = emitted + (1 - math.exp(-dt / tau)) * (Q - emitted)
+    assert liq.flow_rate == pytest.approx(expected, rel=1e-6)
+
+
+def lip_tilt_of(units: float) -> float:
+    """The tilt at which ``units`` reach the lip (closed form of free_surface.lip_tilt)."""
+    return flow_start_tilt(units / 100.0)
+
+
+def held_step(units: float, R: np.ndarray, p: np.ndarray, **step: object) -> PouringLiquid:
+    """A model holding ``units`` stepped once, for 1e-9 s, at the pose ``(R, p)``."""
+    liq = PouringLiquid(FAR, 0.0)
+    liq.reset(units)
+    liq.step(1e-9, R, p, **step)
+    return liq
+
+
+def crest_origin(units: float, R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Brute force: the midpoint of the wetted part of the notch's lower crest edge.
+
+    The crest edges are ``y = a`` (the spout's) and ``y = a - d`` at ``z = H``; the lower
+    one's points below the free surface are sampled finely; from the spout's edge the
+    stream leaves at the wall's outer face ``y = a + t``.
+    """
+    surface = free_surface_height(units * UNIT_M3, R, p)
+    x = np.linspace(-W_NOTCH / 2, W_NOTCH / 2, 400_001)
+
+    def heights(y: float) -> np.ndarray:
+        return p[2] + R[2, 0] * x + R[2, 1] * y + R[2, 2] * H_IN
+
+    spout, inner = A_HALF, A_HALF - D_NOTCH
+    y = spout if heights(spout).mean() <= heights(inner).mean() else inner
+    wet = x[heights(y) < surface]
+    assert 0 < len(wet)
+    y_out = A_HALF + lq.T_WALL if y == spout else inner
+    return p + R @ np.array([0.5 * (wet[0] + wet[-1]), y_out, H_IN])
+
+
+@pytest.mark.parametrize(
+    ("units", "tilt", "roll", "partly_wet"),
+    [
+        (60.0, 1.2, 0.5, True),  # 60 units reach the lip at 1.19 rad
+        (60.0, 1.2, -0.5, True),
+        (60.0, 1.5, 0.4, False),
+        (150.0, -1.0, 0.0, False),  # tilted backwards: the inner edge y = a - d is lowest
+        (150.0, -0.8, 0.3, True),
+    ],
+)
+def test_the_stream_leaves_from_the_middle_of_the_wetted_crest(
+    units: float, tilt: float, roll: float, partly_wet: bool
+) -> None:
+    """Rolled, the notch's crest is wet on one side only: the jet's origin is that part's
+    midpoint (brute force over the edge), on the lower crest edge (the spout's or, tilted
+    backwards, the inner one). A wetted range from the wrong end, on the wrong edge or
+    not moved out to the wall's face fails."""
+    R = tilt_rotation(tilt, 0.7, roll)
+    p = np.array([0.1, -0.2, 0.5])
+    liq = held_step(units, R, p)
+    assert liq.stream_on
+    _, M, r, _ = notch_geometry(R, p)
+    assert (liq.head < r) == partly_wet  # the surface is below the crest's upper end
+    np.testing.assert_allclose(liq.jet_origin, crest_origin(units, R, p), atol=2e-7)
+
+
+@pytest.mark.parametrize(("tilt", "roll"), [(1.3, 0.0), (1.1, 0.4), (2.0, 0.0), (2.2, -0.3)])
+def test_the_stream_leaves_along_the_lids_normal_without_its_upward_part(
+    tilt: float, roll: float
+) -> None:
+    """Direction of the jet of a still pitcher: the lid's outward normal ``R e_z``, its
+    upward component removed (kept when it points down, past a quarter turn); the speed
+    is the weir's ``v_out``. A sign slip, a dropped component or a kept upward one fails."""
+    R = tilt_rotation(tilt, 0.9, roll)
+    p = np.array([0.0, 0.3, 0.4])
+    liq = held_step(80.0, R, p)  # 80 units reach the lip at 1.08 rad
+    assert liq.stream_on
+    normal = R[:, 2].copy()
+    normal[2] = min(normal[2], 0.0)
+    _, M, r, bmax = notch_geometry(R, p)
+    speed = weir_discharge(liq.head, M, r, bmax)[1]
+    np.testing.assert_allclose(
+        liq.jet_velocity, speed * normal / np.linalg.norm(normal), atol=1e-14
+    )
+
+
+def test_a_nearly_upright_full_pitcher_pours_along_the_spout() -> None:
+    """A full pitcher tilted by 1e-13 rad: the lid's normal has (almost) no horizontal part
+    and the jet leaves horizontally along the spout's axis, as it does at 1e-11 rad where the
+    normal's horizontal part is used: the direction is continuous across the switch."""
+    full = BOX_VOLUME / UNIT_M3
+    for tilt in (1e-13, 1e-11):
+        R = tilt_rotation(tilt, 0.5)
+        liq = held_step(full, R, np.zeros(3))
+        assert liq.stream_on
+        _, M, r, bmax = notch_geometry(R, np.zeros(3))
+        speed = weir_discharge(liq.head, M, r, bmax)[1]
+        spout = np.array([R[0, 1], R[1, 1], 0.0])  # the pitcher's y axis, toward the spout
+        spout /= np.linalg.norm(spout)
+        np.testing.assert_allclose(liq.jet_velocity, speed * spout, rtol=1e-9, atol=1e-22)
+
+
+def test_the_jet_adds_the_rigid_body_velocity_of_its_origin() -> None:
+    """Moving pitcher: the jet's velocity is the still pitcher's plus ``v + omega x (o - p)``
+    of the origin point ``o`` (computed here with numpy's cross product). Any swapped
+    component, sign or index of that sum fails. Lists and nested rows give the same step
+    as arrays."""
+    R = tilt_rotation(1.2, 0.6, 0.2)
+    p = np.array([0.21, -0.13, 0.47])
+    v = np.array([0.3, -0.5, 0.7])
+    w = np.array([1.1, -0.9, 0.4])
+    still = held_step(80.0, R, p)
+    moving = held_step(80.0, R, p, v_lin=v, omega=w)
+    o = np.array(moving.jet_origin)
+    np.testing.assert_allclose(o, still.jet_origin, atol=0)
+    rigid = v + np.cross(w, o - p)
+    np.testing.assert_allclose(
+        np.subtract(moving.jet_velocity, still.jet_velocity), rigid, atol=1e-14
+    )
+    listed = held_step(80.0, R.tolist(), tuple(p), v_lin=v.tolist(), omega=w.tolist())
+    assert listed.jet_origin == moving.jet_origin
+    assert listed.jet_velocity == moving.jet_velocity
+    assert (listed.left, listed.head) == (moving.left, moving.head)
+
+
+def test_the_captured_fraction_is_the_ramp_at_the_rim() -> None:
+    """``phi = clip((R_m - r_land) / margin, 0, 1)``: the mug centre moved so that the
+    (unchanged) landing point lies at chosen distances from its axis; the mug receives
+    ``phi`` of the poured units and the rest is spilled."""
+    R, p, v, w = pose(1.3, 0.4)
+    probe = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    probe.reset(60.0)
+    probe.step(0.002, R, p, v, w)
+    landing = np.array(probe.landing_point[:2])
+    for margin in (lq.MUG_MARGIN, 0.02):
+        for depth in (-0.01, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0, 1.5):  # in margins
+            distance = lq.R_MUG - depth * margin
+            centre = landing + distance * np.array([math.cos(0.7), math.sin(0.7)])
+            liq = PouringLiquid(tuple(centre), MUG_FLOOR, margin=margin)
+            liq.reset(60.0)
+            poured = liq.step(0.002, R, p, v, w)
+            assert liq.landing_point[:2] == pytest.approx(tuple(landing), abs=1e-15)
+            phi = min(max(depth, 0.0), 1.0)
+            assert liq.capture == pytest.approx(phi, abs=1e-9)
+            assert liq.in_mug == pytest.approx(phi * poured, rel=1e-9, abs=1e-15)
+            assert liq.spilled == pytest.approx((1 - phi) * poured, rel=1e-9, abs=1e-15)
+
+
+def test_a_stream_starting_below_the_brim() -> None:
+    """Origin below the brim: a level or slowly rising jet never reaches the brim plane and
+    lands where it starts (time 0, the origin); one thrown up fast enough comes down
+    through the brim plane at the later root of the ballistic height (numpy's roots)."""
+    R, p, _, _ = pose(1.3, 0.0)
+    o = PIVOT
+    for up, reaches in ((0.0, False), (0.3, False), (2.0, True)):
+        liq = PouringLiquid((o[0], o[1]), o[2] - H_MUG + 0.02)  # the brim 2 cm above o
+        liq.reset(60.0)
+        liq.step(0.002, R, p, np.array([0.0, 0.0, up]), np.zeros(3))
+        assert liq.jet_origin == pytest.approx(tuple(o), abs=1e-15)
+        u = liq.jet_velocity
+        if not reaches:
+            assert liq.landing_time == 0.0
+            assert liq.landing_point == liq.jet_origin
+            assert liq.capture == 1.0  # right above the axis
+            continue
+        roots = np.roots([-0.5 * G, u[2], o[2] - liq.brim_z])
+        t = float(max(roots.real))
+        assert liq.landing_time == pytest.approx(t, rel=1e-12)
+        expected = (o[0] + u[0] * t, o[1] + u[1] * t, liq.brim_z)
+        assert liq.landing_point == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_drawn_lip_is_the_notchs_lowest_corner() -> None:
+    """The lip point against the notch's four corners (brute force): the lowest one, or the
+    spout edge's midpoint when two are lowest together (no roll, upright included)."""
+    from scipy.spatial.transform import Rotation
+
+    corners = np.array(
+        [[x, y, H_IN] for x in (-W_NOTCH / 2, W_NOTCH / 2) for y in (A_HALF - D_NOTCH, A_HALF)]
+    )
+    liq = PouringLiquid(FAR, 0.0)
+    p = np.array([0.3, -0.1, 0.6])
+    for R in Rotation.random(50, random_state=4).as_matrix():
+        liq.reset(1.0)
+        liq.step(1e-9, R, p)
+        world = p + corners @ R.T
+        np.testing.assert_allclose(liq.lip_point, world[np.argmin(world[:, 2])], atol=1e-15)
+    for tilt in (0.0, 0.8, -0.8):
+        R = tilt_rotation(tilt, 0.3)
+        liq.reset(1.0)
+        liq.step(1e-9, R, p)
+        edge = A_HALF if tilt >= 0.0 else A_HALF - D_NOTCH  # the lower (or the spout's) edge
+        np.testing.assert_allclose(liq.lip_point, p + R @ [0.0, edge, H_IN], atol=1e-15)
+
+
+def test_the_drawn_stream_is_the_ballistic_arc() -> None:
+    """From the origin to the landing point, ``n`` (default 16) points equally spaced in
+    time: constant horizontal velocity, vertical second differences ``-g dt^2``. After the
+    flow stops, nothing is drawn."""
+    R, p, v, w = pose(1.3, 0.4)
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    liq.reset(60.0)
+    liq.step(0.002, R, p, v + np.array([0.05, -0.2, 0.1]), w)
+    points = liq.stream_points()
+    assert points.shape == (16, 3)
+    np.testing.assert_allclose(points[0], liq.jet_origin, atol=1e-15)
+    np.testing.assert_allclose(points[-1], liq.landing_point, atol=1e-12)
+    dt = liq.landing_time / 15
+    np.testing.assert_allclose(
+        np.diff(points[:, :2], axis=0),
+        np.tile(np.array(liq.jet_velocity[:2]) * dt, (15, 1)),
+        atol=1e-14,
+    )
+    np.testing.assert_allclose(np.diff(points[:, 2], 2), -G * dt * dt, atol=1e-14)
+    assert liq.stream_points(5).shape == (5, 3)
+    R0, p0, _, _ = pose(0.0, 0.0)
+    assert liq.step(0.002, R0, p0) == 0.0 and liq.jet_origin is not None
+    assert liq.stream_points() is None
+
+
+def test_a_zero_step_and_an_inverted_pitcher_move_nothing() -> None:
+    """``dt = 0`` only records the pose; an exactly inverted pitcher (the lid level, facing
+    down) has an opening with no vertical extent: the weir law passes nothing."""
+    R, p, _, _ = pose(1.3, 0.0)
+    liq = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.1)
+    liq.reset(60.0)
+    for pose_ in ((tilt_rotation(0.0), p), (R, p)):
+        assert liq.step(0.0, *pose_) == 0.0
+        assert liq.left == 60.0 and not liq.stream_on and liq.free_surface_z is not None
+    inverted = tilt_rotation(0.0) @ np.diag([1.0, -1.0, -1.0])  # pi about the lateral axis
+    for tau in (0.0, 0.1):
+        liq = PouringLiquid(FAR, 0.0, tau=tau)
+        liq.reset(60.0)
+        assert liq.step(0.01, inverted, np.zeros(3)) == 0.0
+        assert liq.left == 60.0 and liq.head > 0.0 and not liq.stream_on
+    # turned over while a lagged flow runs: that flow decays as exp(-t / tau) toward Q = 0,
+    # without a weir speed (the jet only falls)
+    liq = PouringLiquid(FAR, 0.0, tau=0.1)
+    liq.reset(60.0)
+    for _ in range(20):
+        liq.step(0.01, *pose(1.5, 0.0)[:2])
+    running = liq.flow_rate
+    liq.step(0.01, inverted, np.zeros(3))
+    assert liq.flow_rate == pytest.approx(running * math.exp(-0.1), rel=1e-9)
+    assert liq.jet_velocity == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("units", "tilt", "roll"),
+    [
+        (60.0, 1.25, 0.4),
+        (60.0, 1.25, -0.4),
+        (80.0, 2.1, 0.3),
+        (150.0, -0.9, 0.3),
+        (150.0, -0.9, -0.3),
+    ],
+)
+def test_the_head_is_the_free_surface_above_the_lip(units: float, tilt: float, roll: float) -> None:
+    """``head = z_s - z_lip`` from the free surface of the volume held (the box cut by a
+    plane, tested above) and the notch's lowest corner (tested against the corners), and
+    the outflow is the weir law of that head: rolled either way, past a quarter turn and
+    tilted backwards. A wrong extent of the box along the normal, a wrong lowest vertex or a
+    lip on the wrong corner moves the head."""
+    R = tilt_rotation(tilt, 0.3, roll)
+    p = np.array([-0.2, 0.1, 0.8])
+    liq = held_step(units, R, p)
+    z1, M, r, bmax = notch_geometry(R, p)
+    head = free_surface_height(units * UNIT_M3, R, p) - z1
+    assert head > 0.0 and liq.stream_on
+    assert liq.head == pytest.approx(head, rel=1e-12)
+    assert liq.flow_rate * UNIT_M3 == pytest.approx(weir_discharge(head, M, r, bmax)[0], rel=1e-9)
+
+
+def test_rows_and_points_are_floats_and_the_reference_computes_in_float64() -> None:
+    """Integer rows and points come back as Python floats (as documented); float32 lengths
+    give the numpy reference the float64 volume of the same values (the box's volume taken
+    in float32 is off by ~1e-7)."""
+    from lfd_envs.domains.pouring.free_surface import point_list, rotation_rows
+
+    rows = rotation_rows(np.eye(3, dtype=int))
+    assert rows == [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    assert all(type(v) is float for v in rows)
+    assert all(type(v) is float for v in point_list(np.arange(3)))
+    lengths = np.array([0.3, 0.7, 1.1], dtype=np.float32)
+    normal = np.array([0.2, -0.5, 0.4])
+    exact = box_plane_volume(normal, 0.1, [float(v) for v in lengths])
+    assert float(box_plane_volume_np(normal, 0.1, lengths)) == pytest.approx(exact, rel=1e-15)
+    # extents that underflow to zero: n . x <= 0 holds on the face x = 0 only (no volume),
+    # at s > 0 on the whole box; the reference agrees with the scalar function
+    for s, expected in ((0.0, 0.0), (1e-300, 0.01)):
+        tiny = ((5e-324, 0.0, 0.0), s, (0.01, 1.0, 1.0))
+        assert box_plane_volume(*tiny) == float(box_plane_volume_np(*tiny)) == expected
