@@ -19,6 +19,8 @@ from lfd_envs.control.impedance import (
     ImpedanceActuators,
     ImpedanceDynamics,
     ImpedanceGains,
+    _factor,
+    _null_direction,
     _span,
     _task_space_inertia,
     cartesian_impedance_torques,
@@ -245,6 +247,10 @@ def test_the_law_normalises_the_quaternion_and_broadcasts_scalars(physics: Physi
         model, data, pos, 3.0 * quat, [0.01] * 3, [-0.02] * 3, [0.5] * 3, gains=ImpedanceGains()
     )
     np.testing.assert_allclose(unit, scaled, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(
+        cartesian_impedance_torques(model, data, pos, 2.0),  # (2, 2, 2, 2): (0.5, 0.5, 0.5, 0.5)
+        cartesian_impedance_torques(model, data, pos, np.full(4, 0.5)),
+    )
     from_scalar = cartesian_impedance_torques(model, data, 0.4, quat)
     np.testing.assert_array_equal(
         from_scalar, cartesian_impedance_torques(model, data, np.full(3, 0.4), quat)
@@ -269,6 +275,12 @@ def test_the_law_rejects_set_points_of_the_wrong_length_by_name(
         cartesian_impedance_torques(physics.model, physics.data, **values)  # type: ignore[arg-type]
 
 
+def test_the_law_rejects_a_zero_quaternion(physics: Physics) -> None:
+    """A zero quaternion has no orientation: the message names it and the requirement."""
+    with pytest.raises(ValueError, match=r"^quat_desired must be a non-zero quaternion$"):
+        cartesian_impedance_torques(physics.model, physics.data, np.zeros(3), np.zeros(4))
+
+
 def test_gains_are_validated_with_their_ranges() -> None:
     """Negative or NaN damping ratios, a wrong posture length, a non-rotation frame refused.
 
@@ -281,16 +293,33 @@ def test_gains_are_validated_with_their_ranges() -> None:
         ImpedanceGains(nullspace_posture=np.zeros(6))
     with pytest.raises(ValueError, match=r"stiffness has shape \(5,\), expected \(6,\)"):
         ImpedanceGains(stiffness=np.ones(5))
-    with pytest.raises(ValueError, match="frame must be a"):
-        ImpedanceGains(frame=np.eye(2))
-    with pytest.raises(ValueError, match="frame must be a"):
-        ImpedanceGains(frame=2.0 * np.eye(3))
+    for frame in (np.eye(2), 1.001 * FRAME):  # not (3, 3); scaled by 0.1 %
+        with pytest.raises(ValueError, match=r"^frame must be a \(3, 3\) rotation matrix$"):
+            ImpedanceGains(frame=frame)
     free = ImpedanceGains(stiffness=0.0, damping_ratio=0.0, nullspace_posture=0.5)
     np.testing.assert_array_equal(free.world_stiffness(), np.zeros((6, 6)))
     np.testing.assert_array_equal(free.nullspace_posture, np.full(7, 0.5))
     np.testing.assert_array_equal(
         ImpedanceGains(stiffness=4.0).world_stiffness_sqrt(), 2 * np.eye(6)
     )
+
+
+def test_gains_store_their_inputs_as_float_arrays() -> None:
+    """Lists, scalars and integer frames become float64 arrays of the documented shapes.
+
+    A frame written with 7 decimals (orthogonal to ~1e-7, inside the 1e-6 tolerance) is
+    accepted as it is.
+    """
+    rounded = np.round(FRAME, 7)
+    deviation = np.max(np.abs(rounded @ rounded.T - np.eye(3)))
+    assert 1e-8 < deviation < 1e-6
+    gains = ImpedanceGains(stiffness=list(STIFFNESS), frame=rounded.tolist())
+    assert isinstance(gains.stiffness, np.ndarray) and isinstance(gains.frame, np.ndarray)
+    np.testing.assert_array_equal(gains.stiffness, STIFFNESS)
+    np.testing.assert_array_equal(gains.frame, rounded)
+    integer = ImpedanceGains(stiffness=3, frame=np.eye(3, dtype=int))
+    assert integer.frame.dtype == np.float64 and integer.stiffness.dtype == np.float64
+    np.testing.assert_array_equal(integer.stiffness, np.full(6, 3.0))
 
 
 def test_gain_matrices_are_returned_as_copies() -> None:
@@ -365,6 +394,65 @@ def test_nullspace_projector_is_the_pseudo_inverse_projector() -> None:
     projector = nullspace_projector(jac)
     np.testing.assert_allclose(projector, np.eye(7) - np.linalg.pinv(jac) @ jac, atol=1e-12)
     np.testing.assert_allclose(jac @ projector, 0.0, atol=1e-12)
+
+
+def test_factor_reproduces_definite_and_indefinite_dampings() -> None:
+    """``F^T diag(s) F`` is the matrix: Cholesky (``s = 1``, ``F`` upper triangular) when it is
+    positive definite, else signed square roots of the eigenvalues.
+
+    Indefinite matrices with a negative and with a positive first entry (Cholesky fails
+    at the first and at a later pivot) both need the eigen-decomposition.
+    """
+    rng = np.random.default_rng(8)
+    a = rng.normal(size=(6, 6))
+    definite = a @ a.T + np.eye(6)
+    factor, sign = _factor(definite)
+    np.testing.assert_array_equal(sign, np.ones(6))
+    np.testing.assert_allclose(factor, np.triu(factor), atol=0.0)
+    np.testing.assert_allclose(factor.T @ factor, definite, rtol=1e-12, atol=1e-12)
+    vectors, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    for values in ([-1.0, 2.0, 3.0, 0.5, 4.0, 1.0], [5.0, 2.0, -3.0, 0.5, -0.2, 1.0]):
+        matrix = vectors @ np.diag(values) @ vectors.T
+        matrix[0, 0] = -abs(matrix[0, 0]) if values[0] < 0 else abs(matrix[0, 0])
+        factor, sign = _factor(matrix)
+        assert np.sum(sign < 0) >= 1
+        np.testing.assert_allclose(factor.T @ np.diag(sign) @ factor, matrix, atol=1e-12)
+
+
+def test_lapack_failures_on_non_finite_states_name_the_matrix() -> None:
+    """A NaN state (an unstable simulation) raises LinAlgError naming the matrix, not garbage."""
+    with pytest.raises(np.linalg.LinAlgError, match=r"dsyevd failed on J M\^-1 J\^T"):
+        _task_space_inertia(np.full((6, 7), np.nan), np.full((7, 6), np.nan))
+    with pytest.raises(np.linalg.LinAlgError, match="dgesdd failed on the Jacobian"):
+        _null_direction(np.full((6, 7), np.nan))
+    not_definite = np.full((6, 6), np.nan)
+    not_definite[0, 0] = -1.0  # (Cholesky stops at the first pivot, before any NaN)
+    with pytest.raises(np.linalg.LinAlgError, match="dsyevd failed on the damping matrix"):
+        _factor(not_definite)
+
+
+def test_a_law_before_its_first_refresh_holds_neutral_terms(physics: Physics) -> None:
+    """Fresh laws: no Jacobian, inertia or damping yet, the identity projector; no torque but
+    the bias force from the Python law."""
+    place(physics)
+    dynamics = ImpedanceDynamics()
+    actuators = ImpedanceActuators(*_impedance_model_and_data())
+    for law in (dynamics, actuators):
+        np.testing.assert_array_equal(law.jac, np.zeros((6, 7)))
+        np.testing.assert_array_equal(law.lam, np.zeros((6, 6)))
+        np.testing.assert_array_equal(law.damping, np.zeros((6, 6)))
+    np.testing.assert_array_equal(dynamics.projector, np.eye(7))
+    robot = physics.robot
+    tau = dynamics.torques(
+        physics.data, robot, robot.tcp_site, np.zeros(3), np.array([1.0, 0, 0, 0]), np.zeros(6),
+        None, GAINS,
+    )  # fmt: skip
+    np.testing.assert_array_equal(tau, physics.arm_bias())
+
+
+def _impedance_model_and_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    model = build_panda_model(impedance=True)
+    return model, mujoco.MjData(model)
 
 
 @pytest.fixture(scope="module")
@@ -457,8 +545,11 @@ def test_impedance_actuators_are_one_per_data_and_need_the_actuators(
     law = impedance_actuators(model, data)
     assert impedance_actuators(model, data) is law and law.model is model
     assert impedance_actuators(model, mujoco.MjData(model)) is not law
-    with pytest.raises(ValueError, match=r"make_panda_spec\(impedance=True\)"):
+    with pytest.raises(ValueError) as raised:
         ImpedanceActuators(physics.model, physics.data)
+    message = str(raised.value)
+    assert message.startswith("the model has no impedance actuators: build it with ")
+    assert message.endswith("make_panda_spec(impedance=True)")
 
 
 def test_span_turns_contiguous_indices_into_a_slice() -> None:

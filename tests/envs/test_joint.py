@@ -284,9 +284,12 @@ def test_servo_ctrl_makes_mujocos_servos_apply_the_pd_law_with_feedforward(
 
 
 def test_servo_ctrl_needs_joint_servos(torque_physics: Physics) -> None:
-    """Torque motors have no set-point: a RuntimeError says how to build the model."""
-    with pytest.raises(RuntimeError, match=r"make_panda_spec\(joint_gains=\.\.\.\)"):
+    """Torque motors have no set-point: a RuntimeError says what is wrong and how to build it."""
+    with pytest.raises(RuntimeError) as raised:
         servo_ctrl(torque_physics.robot, np.zeros(7), np.zeros(7), np.zeros(7))
+    message = str(raised.value)
+    assert message.startswith("the model's arm actuators are torque motors")
+    assert message.endswith("make_panda_spec(joint_gains=...) to track joint references")
 
 
 def _joint_reference(
@@ -369,6 +372,35 @@ def test_servo_schedule_ctrl_applies_the_feedforward_at_the_set_point(
             np.testing.assert_allclose(force, expected, rtol=1e-7, atol=1e-7)
 
 
+def test_servo_schedule_feeds_the_inertia_forward_at_a_turning_point(
+    servo_physics: Physics,
+) -> None:
+    """At the vertex of a parabola the velocity is zero but the acceleration is not.
+
+    The schedule must still feed ``M qdd`` forward there (only a set-point without
+    velocity *and* acceleration is at rest): MuJoCo's servo force at that state equals the
+    inertia of ``mj_fullM`` times the acceleration. (The data are powers of two, so the
+    spline's velocity at the vertex is exactly zero.)
+    """
+    model = servo_physics.model
+    base = servo_physics.data.qpos.copy()
+    physics = Physics(model)
+    physics.data.qpos[:] = base
+    reference = _joint_reference(
+        np.array([0.0, 0.5, 1.0]), np.stack([HOME_QPOS, HOME_QPOS + 0.25, HOME_QPOS])
+    )
+    vertex = reference(0.5)
+    assert np.all(vertex.velocity == 0.0) and np.all(vertex.acceleration == -2.0)
+    schedule = ServoSchedule.build(physics, reference, 0.5, 1, 1)  # its middle: 0.5 s
+    physics.set_arm_qpos(vertex.position[0])
+    physics.data.ctrl[physics.robot.arm_actuators] = schedule.ctrl[0]
+    mujoco.mj_fwdActuation(model, physics.data)
+    expected = reference_feedforward(model, base, vertex.position[0], np.zeros(7), np.full(7, -2.0))
+    np.testing.assert_allclose(
+        physics.data.actuator_force[physics.robot.arm_actuators], expected, rtol=1e-7, atol=1e-7
+    )
+
+
 def test_servo_schedule_of_a_held_set_point_is_the_set_point(servo_physics: Physics) -> None:
     """A reference at rest needs no feed-forward: ``ctrl`` equals the set-point exactly."""
     target = HOME_QPOS + 0.1
@@ -399,7 +431,9 @@ def test_servo_schedule_periods_of_times_round_and_clamp(servo_physics: Physics)
     period = schedule.period  # 0.02 s
     times = 0.5 + period * np.array([-3.0, -0.6, -0.4, 0.0, 1.4, 1.6, 2.0, 5.0, 5.4, 9.0])
     expected = np.array([0, 0, 0, 0, 1, 2, 2, 5, 5, 5])
-    np.testing.assert_array_equal(schedule.indices(times), expected)
+    indices = schedule.indices(times)
+    np.testing.assert_array_equal(indices, expected)
+    np.testing.assert_array_equal(schedule.ctrl[indices], schedule.ctrl[expected])  # integers
     assert [schedule.index(float(t)) for t in times] == list(expected)
     setpoint = schedule.setpoint(0.5 + 2 * period)
     assert setpoint.space == "joint" and setpoint.quat is None and setpoint.angvel is None
