@@ -372,30 +372,45 @@ def test_servo_schedule_ctrl_applies_the_feedforward_at_the_set_point(
             np.testing.assert_allclose(force, expected, rtol=1e-7, atol=1e-7)
 
 
-def test_servo_schedule_feeds_the_inertia_forward_at_a_turning_point(
-    servo_physics: Physics,
-) -> None:
-    """At the vertex of a parabola the velocity is zero but the acceleration is not.
+#: References whose set-point at ``time`` has exactly the given velocity and acceleration on
+#: every joint (powers of two: the spline's values are exact): two turning points and a
+#: ramp at exactly 1 rad/s.
+EXACT_MOTIONS = {
+    "turning point": ([0.0, 0.5, 1.0], [0.0, 0.25, 0.0], "cubic", 0.5, 0.0, -2.0),
+    "unit acceleration at rest": ([0.0, 1.0, 2.0], [0.0, -0.5, 0.0], "cubic", 1.0, 0.0, 1.0),
+    "unit velocity": ([0.0, 1.0], [0.0, 1.0], "linear", 0.5, 1.0, 0.0),
+}
 
-    The schedule must still feed ``M qdd`` forward there (only a set-point without
-    velocity *and* acceleration is at rest): MuJoCo's servo force at that state equals the
-    inertia of ``mj_fullM`` times the acceleration. (The data are powers of two, so the
-    spline's velocity at the vertex is exactly zero.)
+
+@pytest.mark.parametrize("motion", list(EXACT_MOTIONS))
+def test_servo_schedule_feeds_forward_wherever_the_reference_moves(
+    servo_physics: Physics, motion: str
+) -> None:
+    """Zero velocity with an acceleration (a turning point) or a velocity without one moves.
+
+    Only a set-point without velocity *and* acceleration is at rest; everywhere else the
+    schedule must fold ``M qdd + c`` in: MuJoCo's servo force at the set-point's state
+    equals it (``mj_fullM`` and ``mj_forward``'s bias). Round values (0, 1 rad/s,
+    1 rad/s^2) catch a test for motion that compares with the wrong constant.
     """
+    times, offsets, interpolation, time, velocity, acceleration = EXACT_MOTIONS[motion]
     model = servo_physics.model
     base = servo_physics.data.qpos.copy()
     physics = Physics(model)
     physics.data.qpos[:] = base
-    reference = _joint_reference(
-        np.array([0.0, 0.5, 1.0]), np.stack([HOME_QPOS, HOME_QPOS + 0.25, HOME_QPOS])
-    )
-    vertex = reference(0.5)
-    assert np.all(vertex.velocity == 0.0) and np.all(vertex.acceleration == -2.0)
-    schedule = ServoSchedule.build(physics, reference, 0.5, 1, 1)  # its middle: 0.5 s
-    physics.set_arm_qpos(vertex.position[0])
+    positions = HOME_QPOS + np.array(offsets)[:, None] * np.ones(7)
+    if motion == "unit velocity":
+        positions = np.array(offsets)[:, None] * np.ones(7)  # 0 to 1 rad: a slope of exactly 1
+    reference = _joint_reference(np.array(times), positions, interpolation=interpolation)
+    setpoint = reference(time)
+    assert np.all(setpoint.velocity == velocity) and np.all(setpoint.acceleration == acceleration)
+    schedule = ServoSchedule.build(physics, reference, time, 1, 1)  # its one middle: ``time``
+    q, qd = setpoint.position[0], setpoint.velocity[0]
+    physics.set_arm_qpos(q, qd)
     physics.data.ctrl[physics.robot.arm_actuators] = schedule.ctrl[0]
     mujoco.mj_fwdActuation(model, physics.data)
-    expected = reference_feedforward(model, base, vertex.position[0], np.zeros(7), np.full(7, -2.0))
+    expected = reference_feedforward(model, base, q, qd, setpoint.acceleration[0])
+    assert np.max(np.abs(expected)) > 0.05
     np.testing.assert_allclose(
         physics.data.actuator_force[physics.robot.arm_actuators], expected, rtol=1e-7, atol=1e-7
     )
