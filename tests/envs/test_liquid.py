@@ -875,6 +875,7 @@ def test_the_lag_is_the_exact_first_order_response() -> None:
     for dt, steps in ((1e-6, 30), (3e-6, 10), (1.5e-5, 2)):
         lagged = PouringLiquid(FAR, 0.0, tau=tau)
         lagged.reset(60.0)
+        lagged.step(dt, tilt_rotation(0.0), np.zeros(3))  # upright, nothing flows: still at rest
         for k in range(1, steps + 1):
             lagged.step(dt, R, np.zeros(3))
             assert lagged.flow_rate == pytest.approx(Q * (1 - math.exp(-k * dt / tau)), rel=1e-4)
@@ -954,6 +955,7 @@ def crest_origin(units: float, R: np.ndarray, p: np.ndarray) -> np.ndarray:
         (60.0, 1.5, 0.4, False),
         (150.0, -1.0, 0.0, False),  # tilted backwards: the inner edge y = a - d is lowest
         (150.0, -0.8, 0.3, True),
+        (100.0, 0.0, 1.2, False),  # rolled sideways: both crest edges level, the spout's used
     ],
 )
 def test_the_stream_leaves_from_the_middle_of_the_wetted_crest(
@@ -1060,7 +1062,8 @@ def test_a_stream_starting_below_the_brim() -> None:
     through the brim plane at the later root of the ballistic height (numpy's roots)."""
     R, p, _, _ = pose(1.3, 0.0)
     o = PIVOT
-    for up, reaches in ((0.0, False), (0.3, False), (2.0, True)):
+    # the brim is 2 cm above: an upward speed above sqrt(2 g 0.02) = 0.63 m/s reaches it
+    for up, reaches in ((0.0, False), (0.3, False), (-2.0, False), (0.8, True), (2.0, True)):
         liq = PouringLiquid((o[0], o[1]), o[2] - H_MUG + 0.02)  # the brim 2 cm above o
         liq.reset(60.0)
         liq.step(0.002, R, p, np.array([0.0, 0.0, up]), np.zeros(3))
@@ -1132,9 +1135,14 @@ def test_a_zero_step_and_an_inverted_pitcher_move_nothing() -> None:
     R, p, _, _ = pose(1.3, 0.0)
     liq = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.1)
     liq.reset(60.0)
-    for pose_ in ((tilt_rotation(0.0), p), (R, p)):
-        assert liq.step(0.0, *pose_) == 0.0
+    for rotation, head in ((tilt_rotation(0.0), 0.0), (R, None)):
+        assert liq.step(0.0, rotation, p) == 0.0
         assert liq.left == 60.0 and not liq.stream_on and liq.free_surface_z is not None
+        if head is not None:  # upright: the surface below the lip, no head
+            assert liq.head == head
+    fresh = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.1)
+    fresh.reset(60.0)
+    assert liq.step(0.01, R, p) == fresh.step(0.01, R, p)  # the lag still at rest
     inverted = tilt_rotation(0.0) @ np.diag([1.0, -1.0, -1.0])  # pi about the lateral axis
     for tau in (0.0, 0.1):
         liq = PouringLiquid(FAR, 0.0, tau=tau)
