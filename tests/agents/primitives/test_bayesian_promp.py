@@ -468,7 +468,9 @@ def two_clusters() -> tuple[np.ndarray, BayesianGaussianMixture]:
     """10 points at 0 and 5 points at 1000 (2-D), three components: one holds no data."""
     rng = np.random.default_rng(0)
     data = np.vstack([rng.normal(size=(10, 2)), 1e3 + rng.normal(size=(5, 2))])
-    return data, BayesianGaussianMixture(n_components=3, random_state=0).fit(data)
+    # Seed 5: the big cluster is not component 0 and the covariances are not exactly
+    # symmetric (both are checked where they matter).
+    return data, BayesianGaussianMixture(n_components=3, random_state=5).fit(data)
 
 
 def test_components_are_kept_by_their_number_of_effective_demonstrations(
@@ -485,6 +487,7 @@ def test_components_are_kept_by_their_number_of_effective_demonstrations(
     labels = bgmm.predict(data)
     big, small = labels[0], labels[-1]
     assert np.bincount(labels, minlength=3)[[big, small]].tolist() == [10, 5]
+    assert big != 0  # the fallback must find the largest, not take the first
     mixture, kept = t_mixture_from_bgmm(bgmm)
     assert kept.tolist() == [0, 1, 2] and mixture.n_components == 3
     _, kept = t_mixture_from_bgmm(bgmm, min_component_mass=0.5)
@@ -548,6 +551,7 @@ def test_only_full_covariances_are_supported_and_scales_are_exactly_symmetric(
     (the TMixture contract: symmetric positive definite).
     """
     data, bgmm = two_clusters
+    assert not np.array_equal(bgmm.covariances_, np.swapaxes(bgmm.covariances_, 1, 2))
     mixture, _ = t_mixture_from_bgmm(bgmm)
     np.testing.assert_array_equal(mixture.scales, np.swapaxes(mixture.scales, 1, 2))
     diagonal = BayesianGaussianMixture(n_components=2, covariance_type="diag").fit(data)
