@@ -34,9 +34,8 @@ TASKS = (
         cost_unit="m",
         description="put a can down on a floor goal, or throw it (chapter 5)",
         # v2: the final-position rule (the can at T when it rests there) and the landing
-        # and resting positions. v3: the servos' feed-forward includes the armature (the
-        # recorded movements change by a little: median throw 4.2 -> 4.4 mm on the
-        # 28 goals of seed 123).
+        # and resting positions. v3: the servos' feed-forward includes the armature, so
+        # the recorded movements change (slightly).
         database=DatabaseKind("throwing", 3, build_database, "200 placing, 260 throwing"),
         rl=RLSettings(
             learners={
