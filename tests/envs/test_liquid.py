@@ -1031,6 +1031,11 @@ def test_the_jet_adds_the_rigid_body_velocity_of_its_origin() -> None:
     assert listed.jet_origin == moving.jet_origin
     assert listed.jet_velocity == moving.jet_velocity
     assert (listed.left, listed.head) == (moving.left, moving.head)
+    # float32 velocities: the same sum in float64 (a float32 component would round it)
+    v32, w32 = v.astype(np.float32), w.astype(np.float32)
+    single = held_step(80.0, R, p, v_lin=v32, omega=w32)
+    double = held_step(80.0, R, p, v_lin=v32.astype(float), omega=w32.astype(float))
+    assert single.jet_velocity == double.jet_velocity
 
 
 def test_the_captured_fraction_is_the_ramp_at_the_rim() -> None:
