@@ -827,6 +827,11 @@ def test_the_checks_of_the_parameters_and_of_reset() -> None:
     for bad in ({"tau": -1e-9}, {"margin": 0.0}, {"cd": 0.0}, {"g": 0.0}):
         with pytest.raises(ValueError, match=f"^{bounds}$"):
             PouringLiquid(**bad)
+    tiny = PouringLiquid(margin=1e-9, cd=1e-9, g=1e-9)  # every positive value is accepted
+    assert (tiny.margin, tiny.cd, tiny.g) == (1e-9, 1e-9, 1e-9)
+    new = PouringLiquid()  # the defaults: the mug's floor at z = 0 on the axis, both empty
+    assert new.mug_center == (0.0, 0.0) and new.brim_z == H_MUG
+    assert (new.left, new.in_mug, new.spilled, new.initial) == (0.0, 0.0, 0.0, 0.0)
     liq = PouringLiquid(tau=0.0)
     full = BOX_VOLUME / UNIT_M3
     for initial, mug in ((0.0, 0.0), (full, 60.0), (10.0, 0.0)):

@@ -52,6 +52,8 @@ def _quadrature(head: float, rotation: np.ndarray) -> tuple[float, float]:
         (60.0, 0.05, 0.3, "free weir, rolled"),
         (100.0, 0.6, 0.0, "submerged notch"),
         (150.0, 0.9, 0.2, "submerged, rolled"),
+        (60.0, -0.05, 0.6, "rolled, the surface below the second corner"),
+        (120.0, 0.5, 1.0, "rolled, the surface between the third and the top corner"),
     ],
 )
 def test_the_simulated_flow_and_jet_are_the_weir_law_and_torricelli(
@@ -61,6 +63,10 @@ def test_the_simulated_flow_and_jet_are_the_weir_law_and_torricelli(
     head = liquid.head
     _, M, r, _ = notch_geometry(rotation, np.zeros(3))
     assert head > 0 and (head > M + r) == regime.startswith("submerged")
+    if "second corner" in regime:  # one corner wet: the chord still grows at the surface
+        assert head < r
+    if "third" in regime:  # the chord shrinks toward the top corner
+        assert M < head < M + r
     discharge, speed = _quadrature(head, rotation)
     assert liquid.flow_rate * UNIT_M3 == pytest.approx(discharge, rel=2e-3)
     assert np.linalg.norm(liquid.jet_velocity) == pytest.approx(speed, rel=2e-3)
