@@ -838,7 +838,9 @@ def test_the_checks_of_the_parameters_and_of_reset() -> None:
         liq.reset(initial, mug)  # the closed ends are accepted
         assert (liq.left, liq.in_mug, liq.initial) == (initial, mug, initial + mug)
     for initial in (-1e-9, full * (1 + 1e-12)):
-        with pytest.raises(ValueError, match=r"initial volume must be in \[0, pitcher volume"):
+        with pytest.raises(
+            ValueError, match=r"^initial volume must be in \[0, pitcher volume = 168\.45 units\]$"
+        ):
             liq.reset(initial)
     for mug in (-1e-9, 60.0 + 1e-9):
         with pytest.raises(ValueError, match=r"^mug_units must be in \[0, 60\]$"):

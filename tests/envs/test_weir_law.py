@@ -136,3 +136,11 @@ def test_a_head_equal_to_the_notch_depth_is_the_free_weir() -> None:
     q, v = weir_discharge(M, M, 0.0, b)
     assert q == pytest.approx(CD * (2 / 3) * b * math.sqrt(2 * G) * M**1.5, rel=1e-12)
     assert v == pytest.approx(0.75 * math.sqrt(2 * G * M), rel=1e-12)
+
+
+def test_a_vanishing_head_passes_nothing() -> None:
+    """``Q`` and ``v_out`` tend to 0 with the head: a head of 1e-300 m, whose integral
+    underflows to zero, gives exactly no flow and no speed (not the 0 / 0 of the mean head).
+    """
+    for r in (0.0, 0.01):
+        assert weir_discharge(1e-300, 0.04, r, 0.05) == (0.0, 0.0)
