@@ -298,6 +298,7 @@ def test_gains_are_validated_with_their_ranges() -> None:
             ImpedanceGains(frame=frame)
     free = ImpedanceGains(stiffness=0.0, damping_ratio=0.0, nullspace_posture=0.5)
     np.testing.assert_array_equal(free.world_stiffness(), np.zeros((6, 6)))
+    assert free.nullspace_posture.shape == (7,)
     np.testing.assert_array_equal(free.nullspace_posture, np.full(7, 0.5))
     np.testing.assert_array_equal(
         ImpedanceGains(stiffness=4.0).world_stiffness_sqrt(), 2 * np.eye(6)

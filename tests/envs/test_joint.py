@@ -26,7 +26,7 @@ from lfd_envs.control.reference import Reference, hold
 from lfd_envs.control.scratch import scratch
 from lfd_envs.physics import Physics, full_mass_matrix
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, Trajectory
-from lfd_envs.robot import HOME_QPOS, TORQUE_LIMITS, build_panda_model
+from lfd_envs.robot import HOME_QPOS, TORQUE_LIMITS, build_panda_model, make_panda_spec, panda
 
 #: Distinct gains per joint, so that a gain applied to the wrong joint shows.
 KP = np.array([300.0, 500.0, 400.0, 350.0, 120.0, 90.0, 40.0])
@@ -206,6 +206,57 @@ def test_arm_inertia_times_is_the_arm_block_of_the_dense_inertia(torque_physics:
     np.testing.assert_allclose(
         product, mass[np.ix_(robot.arm_dof, robot.arm_dof)] @ qdd, rtol=1e-12, atol=1e-12
     )
+
+
+@pytest.fixture(scope="module")
+def tool_physics() -> Physics:
+    """The servo Panda with a hinged tool in its hand, the tool turned by 0.3 rad.
+
+    The fingers are mirror images, so an equal acceleration of both exerts nothing on the
+    arm; a tool's own hinge on the arm's tree does.
+    """
+    spec, _ = make_panda_spec(joint_gains=(KP, KD))
+    tool = spec.body(panda.HAND_BODY).add_body(name="tool", pos=[0.0, 0.05, 0.12])
+    tool.mass, tool.ipos, tool.inertia = 0.4, [0.0, 0.0, 0.05], [1e-3, 1e-3, 5e-4]
+    tool.explicitinertial = True
+    tool.add_joint(name="tool_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1.0, 0.0, 0.0])
+    physics = Physics(spec.compile())
+    physics.data.qpos[-1] = 0.3
+    physics.set_arm_qpos(HOME_QPOS + 0.1)
+    return physics
+
+
+def test_inertia_product_and_feedforward_keep_a_hand_tool_at_rest(
+    tool_physics: Physics, feedforward_samples: tuple[np.ndarray, ...]
+) -> None:
+    """With a tool hinged to the hand only the arm accelerates: ``M_arm,arm qdd``.
+
+    The arm-tool coupling of the dense inertia is not zero: a product or a feed-forward
+    that gave the other degrees of freedom an acceleration (or kept another user's values
+    in the shared scratch vector) would add it.
+    """
+    model, data, robot = tool_physics.model, tool_physics.data, tool_physics.robot
+    arm = robot.arm_dof
+    mass = full_mass_matrix(model, data)
+    tool = [dof for dof in range(model.nv) if dof not in arm]
+    assert np.max(np.abs(mass[np.ix_(arm, tool)].sum(axis=1))) > 1e-3  # coupled
+    qdd = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0, -0.5])
+    scratch(model).vector[:] = 1.0
+    np.testing.assert_allclose(
+        arm_inertia_times(model, data, robot, qdd), mass[np.ix_(arm, arm)] @ qdd, atol=1e-12
+    )
+    feedforward = JointFeedforward(model)
+    feedforward.set_base(data.qpos)
+    q, qd, qdd = feedforward_samples
+    expected = np.array(
+        [
+            reference_feedforward(model, data.qpos, *sample)
+            for sample in zip(q, qd, qdd, strict=True)
+        ]
+    )
+    called = np.array([feedforward(*sample) for sample in zip(q, qd, qdd, strict=True)])
+    np.testing.assert_allclose(called, expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(feedforward.batch(q, qd, qdd), expected, rtol=1e-9, atol=1e-9)
 
 
 @pytest.fixture(scope="module")
@@ -453,8 +504,9 @@ def test_servo_schedule_periods_of_times_round_and_clamp(servo_physics: Physics)
     setpoint = schedule.setpoint(0.5 + 2 * period)
     assert setpoint.space == "joint" and setpoint.quat is None and setpoint.angvel is None
     np.testing.assert_array_equal(setpoint.position, schedule.position[2][None])
-    np.testing.assert_array_equal(setpoint.velocity, np.zeros((1, 7)))
-    np.testing.assert_array_equal(setpoint.acceleration, np.zeros((1, 7)))
+    for rest in (setpoint.velocity, setpoint.acceleration):
+        assert rest.shape == (1, 7) and rest.dtype == np.float64
+        np.testing.assert_array_equal(rest, np.zeros((1, 7)))
     assert setpoint.gripper is not None
     np.testing.assert_array_equal(setpoint.gripper, schedule.gripper[2:3])  # type: ignore[index]
     held = ServoSchedule.build(servo_physics, hold("joint", HOME_QPOS), 0.0, 2, 4)
