@@ -109,16 +109,19 @@ def test_resume_refuses_other_settings_and_changed_runs(tmp_path: Path) -> None:
     run_experiment(experiment(range(1)), tmp_path, progress=False)
     with pytest.raises(ValueError, match=r"other settings \(differing: settings.scale\)"):
         run_experiment(experiment(range(1), scale=2.0), tmp_path, resume=True, progress=False)
-    # A run file whose arguments differ from the run asked for now is refused by name.
+    # A run file whose function and arguments differ from the run asked for now is refused
+    # by name, every difference named.
     path = tmp_path / "toy" / "runs" / "a-seed0.json"
     record = json.loads(path.read_text())
     asked = json.loads(path.read_text())["run"]  # the run asked for again below
     record["run"]["kwargs"]["scale"] = 3.0
+    record["run"]["function"] = "tests.other"
     record["digest"] = digest(record["run"])
     del record["record_digest"]
     record["record_digest"] = digest(record)  # as if the run had been made that way
     path.write_text(json.dumps(record))
-    with pytest.raises(ValueError, match=r"a-seed0 .* other arguments \(differing: kwargs.scale\)"):
+    differing = r"a-seed0 .* other arguments \(differing: function, kwargs.scale\)"
+    with pytest.raises(ValueError, match=differing):
         run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
     # Its identity digest differs from its own arguments' (hand-edited): the digest is named;
     # an identity that is not an object at all differs as a whole. Either way the remedy.
