@@ -513,9 +513,12 @@ def test_conservation_and_lip_in_random_3d_motion():
             p = np.array([0.1, 0.0, 0.5]) + 0.1 * np.sin(A[1] * t + A[2])
             v = np.zeros(3) if prev is None else (p - prev) / dt
             prev = p
+            z1 = notch_geometry(R, p)[0]
+            head = free_surface_height(liq.left * UNIT_M3, R, p) - z1  # before the step
             liq.step(dt, R, p, v, np.zeros(3))
             assert abs(liq.left + liq.in_mug + liq.spilled - liq.initial) <= 1e-9
-            z1 = notch_geometry(R, p)[0]
+            # the reported head: the surface above the lip at the step's start, else 0
+            assert liq.head == pytest.approx(max(head, 0.0), abs=1e-12)
             if liq.left > 0 and liq.stream_on:
                 # whatever left this step, the surface is not below the lip plane
                 assert free_surface_height(liq.left * UNIT_M3, R, p) >= z1 - 1e-12
@@ -558,6 +561,22 @@ def test_smooth_in_the_tilt_profile():
     pert, _ = run_pour(0.55, tau=0.05, dt=0.004, delta=1e-6)
     assert base.in_mug < 60.0  # not hidden by the brim cap
     assert abs(pert.in_mug - base.in_mug) <= 1e-3
+
+
+def test_the_head_of_a_lagged_pour_is_the_surface_above_the_lip() -> None:
+    """Every step of the scripted lagged pour of ``test_smooth_in_the_tilt_profile``: the
+    reported head is the free surface of the volume held at the step's start above the lip,
+    0 when it is not above (also where rounding leaves a sliver above the lip plane while
+    the surface is computed at the lip: a made-up head there fails)."""
+    dt = 0.004
+    for delta in (0.0, 1e-6):
+        liq = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.05)
+        liq.reset(100.0 * 0.55)
+        for k in range(int(round(7.0 / dt))):
+            R, p, v, w = pose(*profile(k * dt, delta))
+            head = free_surface_height(liq.left * UNIT_M3, R, p) - notch_geometry(R, p)[0]
+            liq.step(dt, R, p, v, w)
+            assert liq.head == pytest.approx(max(head, 0.0), abs=1e-12)
 
 
 def test_bitwise_determinism():
@@ -603,8 +622,11 @@ def test_held_tilt_drains_to_the_lip_plane_and_stops(tau, dt):
     n = int(round(T / dt))
     t1 = None
     heads = []
+    h = free_surface_height(liq.left * UNIT_M3, R, p) - z_lip
     for k in range(n):
         liq.step(dt, R, p)
+        # the reported head is that of the volume held at the step's start, 0 at the lip
+        assert liq.head == pytest.approx(max(h, 0.0), abs=1e-12)
         h = free_surface_height(liq.left * UNIT_M3, R, p) - z_lip
         heads.append(h)
         assert h >= -1e-12  # never below the lip plane
