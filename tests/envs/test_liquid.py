@@ -579,6 +579,19 @@ def test_the_head_of_a_lagged_pour_is_the_surface_above_the_lip() -> None:
             assert liq.head == pytest.approx(max(head, 0.0), abs=1e-12)
 
 
+def test_the_flow_scales_as_cd_sqrt_g() -> None:
+    """The weir law ``Q = Cd sqrt(2 g) I(h)``: at one pose and volume (the head is geometry
+    only), the flow is proportional to ``cd`` and to ``sqrt(g)``; a coefficient or a gravity
+    not passed on to the weir law fails."""
+    R = tilt_rotation(1.4, 0.2, 0.3)
+    base = held_step(60.0, R, np.zeros(3)).flow_rate
+    for cd, g in ((0.3, G), (CD, 2.5), (0.9, 20.0)):
+        liq = PouringLiquid(FAR, 0.0, cd=cd, g=g)
+        liq.reset(60.0)
+        liq.step(1e-9, R, np.zeros(3))
+        assert liq.flow_rate == pytest.approx(base * (cd / CD) * math.sqrt(g / G), rel=1e-12)
+
+
 def test_bitwise_determinism():
     a, ha = run_pour(0.8, record=True)
     b, hb = run_pour(0.8, record=True)
@@ -982,6 +995,7 @@ def crest_origin(units: float, R: np.ndarray, p: np.ndarray) -> np.ndarray:
         (60.0, 1.2, 0.5, True),  # 60 units reach the lip at 1.19 rad
         (60.0, 1.2, -0.5, True),
         (60.0, 1.5, 0.4, False),
+        (60.0, 1.5, -0.4, False),
         (150.0, -1.0, 0.0, False),  # tilted backwards: the inner edge y = a - d is lowest
         (150.0, -0.8, 0.3, True),
         (100.0, 0.0, 1.2, False),  # rolled sideways: both crest edges level, the spout's used
@@ -1174,6 +1188,7 @@ def test_a_zero_step_and_an_inverted_pitcher_move_nothing() -> None:
         assert liq.left == 60.0 and not liq.stream_on and liq.free_surface_z is not None
         if head is not None:  # upright: the surface below the lip, no head
             assert liq.head == head
+        assert liq.stream_on is False and liq.capture == 0.0  # nothing left: nothing caught
     fresh = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=0.1)
     fresh.reset(60.0)
     assert liq.step(0.01, R, p) == fresh.step(0.01, R, p)  # the lag still at rest
