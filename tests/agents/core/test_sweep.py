@@ -689,7 +689,7 @@ def test_a_worker_ends_itself_once_the_caller_is_gone(monkeypatch: pytest.Monkey
 
     def sleep(seconds: float) -> None:
         sleeps.append(seconds)
-        if len(sleeps) == 2:
+        if len(sleeps) % 2 == 0:
             state["ppid"] = 1  # the caller was killed: the worker now belongs to init
 
     class Thread:
