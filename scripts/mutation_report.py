@@ -18,6 +18,9 @@ re-tests only the mutants the changes can alter (edited functions, survivors tha
 edited tests reach). It is for checking tests while writing them; publish scores from a
 fresh run.
 
+``--collect`` scores the outcomes already in the folders (an interrupted run: only the
+mutants it reached; or an earlier run after editing the equivalents) without running.
+
 ``--quick`` mutates one small module (``lfd_envs/context_box.py``) against its tests: a
 check of the pipeline that takes about a minute. The full report takes a few hours on
 2 cores (``--modules`` runs some modules only); it is not part of the test run (the
@@ -248,7 +251,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help="update an earlier run's folder and re-test only what the changes can alter "
         "(a check while writing tests; publish scores from a fresh run)",
     )
+    parser.add_argument(
+        "--collect",
+        action="store_true",
+        help="score the outcomes already in <out>/mutation without running mutmut "
+        "(an interrupted run, or after editing the equivalents)",
+    )
     args = parser.parse_args(argv)
+    if args.collect and args.again:
+        parser.error("--collect reads an earlier run as it is: it cannot be combined with --again")
     out = output_dir(Path(args.out) / "mutation")
     chosen = {"quick": QUICK} if args.quick else {name: GROUPS[name] for name in args.groups}
     if args.modules:
@@ -264,8 +275,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     modules: dict[str, dict[str, Any]] = {}
     names: set[str] = set()
     for name, group in chosen.items():
-        print(f"mutating the {name} group ({len(group.modules)} modules)", flush=True)
-        for module, codes in run_group(group, out / name, args.jobs, args.again).items():
+        verb = "scoring" if args.collect else "mutating"
+        print(f"{verb} the {name} group ({len(group.modules)} modules)", flush=True)
+        if args.collect:
+            found = outcomes(group, out / name)
+        else:
+            found = run_group(group, out / name, args.jobs, args.again)
+        for module, codes in found.items():
+            # (mutants an interrupted run did not reach have no outcome yet)
+            codes = {n: c for n, c in codes.items() if c is not None}
             modules[module] = score(codes, justified)
             names |= set(codes)
     # Justifications of the modules run whose mutant no longer exists (its code changed).

@@ -29,3 +29,7 @@ def test_the_quick_mutation_report_scores_the_context_box(tmp_path: Path) -> Non
     run_script("mutation_report.py", "--quick", "--again", "--out", str(tmp_path), "--jobs", "2")
     again = json.loads((tmp_path / "mutation" / "summary.json").read_text())
     assert again["again"] is True and again["modules"] == summary["modules"]
+    # Collecting reads the same outcomes without running mutmut.
+    run_script("mutation_report.py", "--quick", "--collect", "--out", str(tmp_path))
+    collected = json.loads((tmp_path / "mutation" / "summary.json").read_text())
+    assert collected["collect"] is True and collected["modules"] == summary["modules"]
