@@ -1058,18 +1058,18 @@ def test_the_jet_adds_the_rigid_body_velocity_of_its_origin() -> None:
     of the origin point ``o`` (computed here with numpy's cross product). Any swapped
     component, sign or index of that sum fails. Lists and nested rows give the same step
     as arrays."""
-    R = tilt_rotation(1.2, 0.6, 0.2)
     p = np.array([0.21, -0.13, 0.47])
     v = np.array([0.3, -0.5, 0.7])
     w = np.array([1.1, -0.9, 0.4])
-    still = held_step(80.0, R, p)
-    moving = held_step(80.0, R, p, v_lin=v, omega=w)
-    o = np.array(moving.jet_origin)
-    np.testing.assert_allclose(o, still.jet_origin, atol=0)
-    rigid = v + np.cross(w, o - p)
-    np.testing.assert_allclose(
-        np.subtract(moving.jet_velocity, still.jet_velocity), rigid, atol=1e-14
-    )
+    for R in (tilt_rotation(2.0, 0.6, 0.2), tilt_rotation(1.2, 0.6, 0.2)):  # past 90 deg too
+        still = held_step(80.0, R, p)
+        moving = held_step(80.0, R, p, v_lin=v, omega=w)
+        o = np.array(moving.jet_origin)
+        np.testing.assert_allclose(o, still.jet_origin, atol=0)
+        rigid = v + np.cross(w, o - p)
+        np.testing.assert_allclose(
+            np.subtract(moving.jet_velocity, still.jet_velocity), rigid, atol=1e-14
+        )
     listed = held_step(80.0, R.tolist(), tuple(p), v_lin=v.tolist(), omega=w.tolist())
     assert listed.jet_origin == moving.jet_origin
     assert listed.jet_velocity == moving.jet_velocity
