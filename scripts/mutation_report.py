@@ -294,6 +294,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     payload = {
         "quick": args.quick,
         "again": args.again,
+        "collect": args.collect,
         "modules": modules,
         "stale_equivalents": stale,
     }

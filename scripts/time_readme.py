@@ -35,7 +35,8 @@ def timed(command: list[str]) -> dict[str, Any]:
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}): {done.stderr[-500:]}")
+        output = (done.stdout + done.stderr)[-2000:]
+        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{output}")
     return {"command": " ".join(command), "wall_s": wall, "cpu_s": cpu, "cores_busy": cpu / wall}
 
 
