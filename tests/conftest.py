@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 # One OpenMP/BLAS thread per process (before numpy and torch load): pytest-xdist runs a
@@ -17,10 +18,17 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 import lfd_envs  # noqa: E402
 from lfd_envs import LfdEnv  # noqa: E402
 from lfd_envs.domains.reach import ReachOracle, ReachTask
+
+# tqdm's default lock is a multiprocessing semaphore shared with every forked child: a
+# child killed while it holds it (mutmut runs each mutant in a fork and kills the slow
+# ones) leaves the others waiting for ever, recorded as timeouts. A thread lock per process
+# serialises the progress bars of one test process just as well.
+tqdm.set_lock(threading.RLock())
 
 # No Hypothesis deadline: the machines are shared and the tests run on every core at once
 # (pytest-xdist), so a slow example is load, not a failure.
