@@ -6,7 +6,7 @@ Runs each command as a fresh process from the repository root and records its wa
 and the CPU time of the process and its children (their ratio is the cores it kept
 busy), on this machine's ``os.cpu_count()`` cores; writes ``<out>/readme_timings.json``
 and prints one line per command, the line the README's figure comes from. ``lfd demo``
-writes into a temporary folder; ``--tests`` runs the README's ``pytest`` (about 12
+writes into a temporary folder; ``--tests`` runs the README's ``pytest`` (about 9
 minutes on 2 cores).
 """
 
