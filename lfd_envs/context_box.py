@@ -101,7 +101,7 @@ class ContextBox:
         ValueError
             Naming the expected shape, or the valid range, when the context does not fit.
         """
-        array = as_float_array(context, name=self.name, owner=None)
+        array = as_float_array(context, name=self.name, owner=self.owner)
         if array.shape == () and self.dims == 1:
             array = array.reshape(1)
         if array.shape != (self.dims,):

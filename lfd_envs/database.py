@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.storage import content_digest, load_arrays, save_arrays
+from lfd_envs.validation import as_float_array
 
 _Database = TypeVar("_Database", bound="DemonstrationDatabase")
 
@@ -138,7 +139,7 @@ class DemonstrationDatabase(abc.ABC):
         contexts = np.asarray(self.contexts, dtype=np.float64)
         dims = contexts.shape[1]
         factor = _scale(scale, dims)
-        c = np.atleast_1d(np.asarray(context, dtype=np.float64))
+        c = np.atleast_1d(as_float_array(context, name="context", owner=type(self).__name__))
         if c.shape != (dims,) or not np.all(np.isfinite(c)):
             raise ValueError(f"context must be {dims} finite values, found {context!r}")
         distances = np.linalg.norm(contexts / factor - c / factor, axis=1)

@@ -22,21 +22,38 @@ def where(name: str, owner: str | None = None) -> str:
     return f"{owner}: {name}" if owner else name
 
 
-def as_float_array(value: Any, *, name: str, owner: str | None = None) -> NDArray[np.float64]:
-    """``value`` as a float64 array; a clear ``TypeError`` for strings, dicts, ragged lists.
+def as_float_array(
+    value: Any, *, name: str, owner: str | None = None, bools: bool = False
+) -> NDArray[np.float64]:
+    """``value`` as a float64 array; a clear ``TypeError`` for strings, bools, dicts, ragged lists.
 
     A float64 array is returned as it is (no copy: validating a large dataset does not
-    double its memory); anything else is converted into a new array.
+    double its memory); anything else is converted into a new array. Strings and bools
+    are refused wherever they are (the value itself, an element of a nested list, an
+    entry of a numpy array): numpy would read ``"0.8"`` as 0.8 and ``True`` as 1.0.
+
+    Parameters
+    ----------
+    bools : bool, default False
+        Accept booleans as 0.0 and 1.0 (masks, such as wiping's ink cells).
 
     Raises
     ------
     TypeError
-        If ``value`` is not numeric (a string, a mapping, ``None``, a ragged sequence).
+        If ``value`` is not numeric (a string, a bool, a mapping, ``None``, a ragged
+        sequence, complex numbers).
     """
-    if isinstance(value, (str, bytes, dict)) or value is None:
+    if isinstance(value, dict) or value is None:
         raise TypeError(
             f"{where(name, owner)} must be numbers (an array-like of floats), "
             f"found {type(value).__name__} {value!r:.60}"
+        )
+    refused = _first_non_number(value, (str, bytes) if bools else _NOT_NUMBERS)
+    if refused is not None:
+        inside = "" if refused is value else f" in a {type(value).__name__}"
+        raise TypeError(
+            f"{where(name, owner)} must be numbers (an array-like of floats), "
+            f"found {type(refused).__name__} {refused!r:.60}{inside}"
         )
     try:
         raw = np.asarray(value)
@@ -49,6 +66,35 @@ def as_float_array(value: Any, *, name: str, owner: str | None = None) -> NDArra
     if converted is None:
         raise TypeError(f"{where(name, owner)} must be real numbers, found complex values")
     return converted
+
+
+#: What numpy would read as numbers but is not: strings (``"0.8"`` becomes 0.8) and
+#: booleans (``True`` becomes 1.0); numpy's own scalars (``np.str_``, ``np.bytes_``,
+#: ``np.bool_``) included.
+_NOT_NUMBERS: tuple[type, ...] = (str, bytes, bool, np.bool_)
+
+
+def _first_non_number(value: Any, refused: tuple[type, ...]) -> Any:
+    """The first element of ``value`` of a ``refused`` type (``value`` itself too), or None.
+
+    Looks into lists, tuples and numpy arrays of strings, bools or objects; an array of
+    numbers holds none and is not looked into (no cost for large datasets).
+    """
+    if isinstance(value, refused):
+        return value
+    if isinstance(value, np.ndarray):
+        if np.issubdtype(value.dtype, np.number):
+            return None
+        items: Any = value.flat
+    elif isinstance(value, (list, tuple)):
+        items = value
+    else:
+        return None
+    for item in items:
+        found = _first_non_number(item, refused)
+        if found is not None:
+            return found
+    return None
 
 
 def check_finite(

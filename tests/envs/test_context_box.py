@@ -221,8 +221,8 @@ def test_as_float_array_converts_numbers_and_names_what_numpy_cannot() -> None:
         as_float_array([[1.0], [2.0, 3.0]], name="Y", owner="est")
     with pytest.raises(TypeError, match=r"^est: Y must be real numbers, found complex values$"):
         as_float_array([1.0, 2j], name="Y", owner="est")
-    with pytest.raises(TypeError, match=r"^Y must be a rectangular array"):
-        as_float_array(["1.0", "x"], name="Y")  # numpy's strings that float() refuses
+    with pytest.raises(TypeError, match=r"^Y must be numbers .* found str '1.0' in a list$"):
+        as_float_array(["1.0", "x"], name="Y")  # strings, even those float() reads
 
 
 def test_check_finite_names_the_first_bad_index() -> None:

@@ -257,3 +257,42 @@ def test_an_episode_depends_only_on_its_own_reset(env_id: str) -> None:
     again = episode(env, first)
     for a, b in zip(fresh, again, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+# --------------------------------------------- odd input, made once per env id
+@pytest.fixture(scope="module", params=GENERIC_ENV_IDS)
+def made_env(request: pytest.FixtureRequest) -> Any:
+    """One env of each registered id, shared by the module's cheap input checks.
+
+    Reset once: Gymnasium's passive checker (1.x) marks its first reset checked before
+    calling it, so a first reset that raises makes its first ``step`` check fail.
+    """
+    env = gym.make(request.param)
+    env.reset(seed=0)
+    yield env
+    env.close()
+
+
+def test_strings_and_bools_are_not_numbers_at_any_entry(made_env: Any) -> None:
+    """Contexts (reset, oracle) and actions given as strings or bools: a ``TypeError``.
+
+    numpy would read them as numbers (``"0.8"`` as 0.8, ``True`` as 1.0); every entry goes
+    through the shared validation, which refuses them by name before anything runs.
+    """
+    base = made_env.unwrapped
+    space = base.context_space
+    middle = [str(value) for value in (space.low + space.high) / 2]
+    own = re.escape(base.env_name)
+    refused = r"must be numbers \(an array-like of floats\), found (str|bool)"
+    for context in (middle, [True] * space.shape[0], np.ones(space.shape, dtype=bool)):
+        with pytest.raises(TypeError, match=rf"^{own}: context {refused}"):
+            made_env.reset(options={"context": context})
+        with pytest.raises(TypeError, match=rf"context {refused}"):
+            base.oracle.demonstrate(context, np.random.default_rng(0))
+    made_env.reset(seed=0)
+    n_actions = made_env.action_space.shape[0]
+    for action in (["0.5"] * n_actions, np.ones(n_actions, dtype=bool), np.full(n_actions, "0")):
+        with pytest.raises(TypeError, match=rf"^{own}: action {refused}"):
+            made_env.step(action)
+    made_env.step(np.zeros(n_actions))  # the refusals left the episode running
+

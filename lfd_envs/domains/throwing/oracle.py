@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lfd_envs.context_box import validate_context
 from lfd_envs.control.ik import solve_ik
 from lfd_envs.domains.throwing.task import (
     CAN_HALF_HEIGHT,
@@ -239,7 +240,8 @@ class ThrowingOracle:
         ``info`` adds ``oracle_mode`` ("place" or "throw"), ``shots`` and the throw's
         ``release_speed`` and ``release_azimuth``. ``rng`` is unused (deterministic).
         """
-        goal = np.asarray(context, dtype=np.float64)
+        base = unwrap(self.env)
+        goal = validate_context(context, base.context_space, base.env_name)
         radius = float(np.hypot(*goal))
         if radius <= PLACE_RADIUS:
             rollout = execute(self.env, self.place_movement(goal), context=goal)

@@ -297,7 +297,7 @@ class WipingTask(Task):
         """Put the tcp at the context (IK, tool down) and lay out the ink."""
         wiping = cast(WipingPhysics, physics)
         if options.get("ink") is not None:
-            cells = as_float_array(options["ink"], name="ink", owner=self.name)
+            cells = as_float_array(options["ink"], name="ink", owner=self.name, bools=True)
             if cells.shape != INK_SHAPE:
                 raise ValueError(
                     f"ink has shape {cells.shape}, expected {INK_SHAPE} (cells along x, y)"
