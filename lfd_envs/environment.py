@@ -25,7 +25,7 @@ from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, h
 from lfd_envs.control.tracking import track
 from lfd_envs.physics import Physics
 from lfd_envs.records import Trajectory
-from lfd_envs.rendering import RENDER_MODES, SceneRenderer
+from lfd_envs.rendering import RENDER_MODES, SceneRenderer, check_image_size
 from lfd_envs.robot import make_panda_spec
 from lfd_envs.task import Task
 from lfd_envs.validation import as_float_array, check_positive
@@ -46,7 +46,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     render_mode : {"rgb_array", "depth_array", "human"}, optional
         See :mod:`lfd_envs.rendering`.
     width, height : int, default 480
-        Size of rendered images (pixels).
+        Size of rendered images (pixels): from 1 to the model's off-screen buffer (1280 x
+        960 for the Panda scenes) in the off-screen modes, checked here (a ``ValueError``
+        naming the valid range; a ``TypeError`` for bools and fractions).
     camera : str, optional
         Camera to render from; the task's ``default_camera`` by default.
 
@@ -108,6 +110,10 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             raise ValueError(
                 f"render_mode must be one of {RENDER_MODES} or None, found {render_mode!r}"
             )
+        # Checked in every mode: a bad size is refused here, not at the first render.
+        check_image_size(
+            self.model, width, height, offscreen=render_mode in ("rgb_array", "depth_array")
+        )
         self.render_mode = render_mode
         self._renderer = (
             None

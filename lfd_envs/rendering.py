@@ -15,6 +15,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from lfd_envs.validation import check_int
+
 RENDER_MODES = ("rgb_array", "depth_array", "human")
 
 
@@ -23,6 +25,34 @@ def display_available() -> bool:
     if not sys.platform.startswith("linux"):
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def check_image_size(
+    model: mujoco.MjModel, width: Any, height: Any, *, offscreen: bool
+) -> tuple[int, int]:
+    """``(width, height)`` as ints of at least one pixel, within the off-screen buffer.
+
+    MuJoCo renders off-screen into a buffer of ``model.vis.global_.offwidth`` by
+    ``offheight`` pixels (set by the model, 1280 x 960 for the Panda scenes) and fails late
+    (or draws an empty image) for sizes outside ``[1, offwidth] x [1, offheight]``; the
+    on-screen viewer (``offscreen=False``) has no upper limit.
+
+    Raises
+    ------
+    TypeError
+        If a size is not an integer (a bool, a float with a fraction, a string).
+    ValueError
+        If a size is outside its valid range, naming the range.
+    """
+    limits = (model.vis.global_.offwidth, model.vis.global_.offheight)
+    sizes = []
+    for name, value, limit in zip(("width", "height"), (width, height), limits, strict=True):
+        size = check_int(value, name=name)
+        if size < 1 or (offscreen and size > limit):
+            valid = f"[1, {limit}] (the model's off-screen buffer)" if offscreen else ">= 1"
+            raise ValueError(f"{name} must be {valid} pixels, found {size}")
+        sizes.append(size)
+    return sizes[0], sizes[1]
 
 
 class SceneRenderer:
@@ -47,13 +77,7 @@ class SceneRenderer:
             raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, found {mode!r}")
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             raise ValueError(f"the model has no camera named {camera!r}")
-        if mode != "human" and (
-            width > model.vis.global_.offwidth or height > model.vis.global_.offheight
-        ):
-            raise ValueError(
-                f"image size {width}x{height} exceeds the off-screen buffer "
-                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
-            )
+        width, height = check_image_size(model, width, height, offscreen=mode != "human")
         if mode == "human" and not display_available():
             raise RuntimeError(
                 "render_mode='human' needs a display (DISPLAY or WAYLAND_DISPLAY is unset); "

@@ -296,3 +296,30 @@ def test_strings_and_bools_are_not_numbers_at_any_entry(made_env: Any) -> None:
             made_env.step(action)
     made_env.step(np.zeros(n_actions))  # the refusals left the episode running
 
+
+@pytest.mark.parametrize("env_id", GENERIC_ENV_IDS)
+def test_render_sizes_are_checked_at_construction(env_id: str) -> None:
+    """Sizes MuJoCo cannot render are refused by ``gym.make``, naming the valid range.
+
+    Before, ``width=-5`` failed at the first render inside MuJoCo (or aborted the process
+    in its GLFW back-end) and ``width=0`` rendered an empty image. Independent evidence of
+    the range: the model's own off-screen buffer.
+    """
+    model = gym.make(env_id).unwrapped.model
+    limits = {"width": model.vis.global_.offwidth, "height": model.vis.global_.offheight}
+    for name, limit in limits.items():
+        for bad in (-5, 0, limit + 1):
+            with pytest.raises(
+                ValueError,
+                match=rf"^{name} must be \[1, {limit}\] \(the model's off-screen buffer\) "
+                rf"pixels, found {bad}$",
+            ):
+                gym.make(env_id, render_mode="rgb_array", **{name: bad})
+        for bad_type in (True, 2.5, "64"):
+            with pytest.raises(TypeError, match=rf"^{name} must be an integer, found"):
+                gym.make(env_id, render_mode="depth_array", **{name: bad_type})
+        with pytest.raises(ValueError, match=rf"^{name} must be >= 1 pixels, found 0$"):
+            gym.make(env_id, **{name: 0})  # no render mode: the size is still checked
+    edge = gym.make(env_id, render_mode="rgb_array", width=limits["width"], height=1)
+    assert edge.unwrapped._renderer.width == limits["width"]  # the limit itself is valid
+    assert gym.make(env_id, width=limits["width"] + 1).unwrapped.render_mode is None
