@@ -15,7 +15,7 @@ import enum
 import hashlib
 import json
 import os
-import tempfile
+import secrets
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -48,12 +48,13 @@ def to_jsonable(value: Any) -> Any:
 def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
     """Write ``path`` through ``write(handle)`` into a temporary file, fsync, then rename.
 
-    A reader never sees a half-written file; on error nothing is left behind.
+    A reader never sees a half-written file; on error nothing is left behind. The file's
+    permissions are those ``open()`` gives a new file, ``0o666`` less the process's
+    umask (``0o644`` under the usual umask 022), so that a shared results folder stays
+    readable; ``tempfile.mkstemp`` would make it ``0o600``.
     """
     path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-    )
+    descriptor, temporary = _create_temporary(path)
     try:
         with os.fdopen(descriptor, "wb") as handle:
             write(handle)
@@ -61,9 +62,26 @@ def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
             os.fsync(handle.fileno())
         os.replace(temporary, path)
     except BaseException:
-        Path(temporary).unlink(missing_ok=True)
+        temporary.unlink(missing_ok=True)
         raise
     return path
+
+
+def _create_temporary(path: Path) -> tuple[int, Path]:
+    """A new file beside ``path`` (``.<name>.<random>.tmp``), opened for writing.
+
+    Created with mode ``0o666``, which the kernel reduces by the umask, as ``open()``
+    does; asking for the umask instead (``os.umask``) would change it for every thread
+    for a moment. ``O_EXCL`` makes the name ours alone, as ``mkstemp`` does.
+    """
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        temporary = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            return os.open(temporary, flags, 0o666), temporary
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name beside {path} after 100 attempts")
 
 
 def write_json(path: str | os.PathLike[str], payload: Any, *, indent: int | None = 2) -> Path:
