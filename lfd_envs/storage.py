@@ -16,6 +16,8 @@ import hashlib
 import json
 import os
 import secrets
+import zipfile
+import zlib
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -163,14 +165,34 @@ def load_arrays(
 
     Raises
     ------
+    FileNotFoundError
+        If there is no file at ``path`` (other ``OSError``, such as a permission, too).
     ValueError
-        If the file is of another kind or format version.
+        Naming the file, if it is not a dataset of this package (not an ``.npz`` archive
+        at all, truncated or corrupt, without the package's metadata), or is of another
+        kind or format version.
     """
-    with np.load(Path(path), allow_pickle=False) as archive:
-        if _METADATA_KEY not in archive:
-            raise ValueError(f"{path} is not an lfd_envs dataset (no metadata)")
-        metadata = json.loads(archive[_METADATA_KEY].tobytes().decode())
-        arrays = {key: np.array(archive[key]) for key in archive.files if key != _METADATA_KEY}
+    try:
+        loaded = np.load(Path(path), allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise _NotADataset("it is a single .npy array, not an .npz archive")
+        with loaded as archive:
+            if _METADATA_KEY not in archive.files:
+                raise _NotADataset("it has no lfd_envs metadata (a plain .npz archive)")
+            metadata = json.loads(archive[_METADATA_KEY].tobytes().decode())
+            arrays = {key: np.array(archive[key]) for key in archive.files if key != _METADATA_KEY}
+        if not isinstance(metadata, dict):
+            raise _NotADataset(f"its metadata is a {type(metadata).__name__}, not a mapping")
+    except _NotADataset as error:
+        raise ValueError(f"{path} is not a dataset of lfd_envs: {error}") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, ValueError) as error:
+        # numpy reads what is not an archive as a pickle, refused with its advice to
+        # allow pickles (or reports no data, for an empty file): not this package's file.
+        raise ValueError(
+            f"{path} is not a dataset of lfd_envs: not a readable .npz archive (empty, "
+            f"truncated or not written by lfd_envs.storage.save_arrays; "
+            f"{type(error).__name__}: {str(error)[:120]})"
+        ) from None
     if metadata.get("format_version") != FORMAT_VERSION:
         raise ValueError(
             f"{path} has format version {metadata.get('format_version')}, expected {FORMAT_VERSION}"
@@ -178,3 +200,7 @@ def load_arrays(
     if kind is not None and metadata.get("kind") != kind:
         raise ValueError(f"{path} holds a {metadata.get('kind')!r} dataset, expected {kind!r}")
     return arrays, metadata
+
+
+class _NotADataset(Exception):
+    """An archive that numpy reads but that is no dataset of this package (a reason)."""

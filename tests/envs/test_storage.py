@@ -1,4 +1,4 @@
-"""lfd_envs.storage: files honour the umask."""
+"""lfd_envs.storage: files honour the umask; unreadable datasets are refused by name."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from lfd_envs import storage
-from lfd_envs.storage import save_arrays, write_json
+from lfd_envs.storage import load_arrays, save_arrays, write_json
 
 
 @pytest.fixture
@@ -71,3 +71,64 @@ def test_a_taken_temporary_name_is_skipped_and_a_failed_write_leaves_nothing(
     with pytest.raises(RuntimeError, match="disk full"):
         storage.atomic_write(tmp_path / "other.bin", fail)
     assert sorted(p.name for p in tmp_path.iterdir()) == [".run.json.a.tmp", "run.json"]
+
+
+# ------------------------------------------------------------ unreadable files
+@pytest.fixture
+def dataset(tmp_path: Path) -> Path:
+    arrays = {"x": np.arange(2000.0), "y": np.ones((30, 40))}
+    return save_arrays(tmp_path / "good", arrays, {"kind": "demo"})
+
+
+def test_a_good_dataset_reads_back(dataset: Path) -> None:
+    arrays, metadata = load_arrays(dataset, kind="demo")
+    assert arrays["x"].tolist() == list(range(2000)) and metadata["kind"] == "demo"
+
+
+def _corrupt(dataset: Path, what: str) -> Path:
+    """A file beside ``dataset`` that is not one of the package's datasets."""
+    target = dataset.with_name(f"{what}.npz")
+    content = dataset.read_bytes()
+    if what == "truncated":
+        target.write_bytes(content[: len(content) // 2])
+    elif what == "random":
+        target.write_bytes(np.random.default_rng(0).bytes(300))
+    elif what == "empty":
+        target.write_bytes(b"")
+    elif what == "plain":
+        np.savez(target, x=np.zeros(3))
+    elif what == "npy":
+        np.save(target.with_suffix(".npy"), np.zeros(3))
+        target = target.with_suffix(".npy")
+    elif what == "bad-metadata":
+        np.savez(target, __metadata__=np.frombuffer(b"{not json", dtype=np.uint8))
+    elif what == "list-metadata":
+        np.savez(target, __metadata__=np.frombuffer(b"[]", dtype=np.uint8))
+    return target
+
+
+@pytest.mark.parametrize(
+    ("what", "reason"),
+    [
+        ("truncated", r"not a readable \.npz archive .*BadZipFile"),
+        ("random", r"not a readable \.npz archive .*ValueError"),  # numpy's pickle advice
+        ("empty", r"not a readable \.npz archive .*EOFError"),
+        ("plain", r"it has no lfd_envs metadata \(a plain \.npz archive\)$"),
+        ("npy", r"it is a single \.npy array, not an \.npz archive$"),
+        ("bad-metadata", r"not a readable \.npz archive .*JSONDecodeError"),
+        ("list-metadata", r"its metadata is a list, not a mapping$"),
+    ],
+)
+def test_a_file_that_is_no_dataset_is_a_value_error_naming_it(
+    dataset: Path, what: str, reason: str
+) -> None:
+    """Before: ``zipfile.BadZipFile`` (truncated), numpy's ``allow_pickle`` advice without
+    the file's name (random bytes), ``EOFError`` (empty)."""
+    path = _corrupt(dataset, what)
+    with pytest.raises(ValueError, match=rf"^{path} is not a dataset of lfd_envs: {reason}"):
+        load_arrays(path)
+
+
+def test_a_missing_file_stays_a_file_not_found_error(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="nothing.npz"):
+        load_arrays(tmp_path / "nothing.npz")
