@@ -13,16 +13,20 @@ answers (the same modality, context and trajectory; an execution's commanded
 movement is the query's; a result at another context, such as a database's nearest
 demonstration, names the context it answers in ``info["requested_context"]``), or
 None when nobody asked for it; its task cost is finite; a demonstration lies in the
-agent's context box, and ``predict`` outside the box needs ``extrapolate=True``. Every
-violation is a ``ValueError`` naming the query (or the unasked result's position).
+agent's context box, and ``predict`` outside the box needs ``extrapolate=True``; a
+result has the context size and the movement columns of the agent's task (declared by
+the agent, else fixed by its first result); an unasked result is added once. Every
+violation is a ``ValueError`` naming the query (or the unasked result's position), and a
+refused ``tell`` or ``add_results`` leaves the agent exactly as it was.
 """
 
 from __future__ import annotations
 
 import abc
+import contextlib
 import enum
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Protocol, runtime_checkable
@@ -32,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Rollout, Trajectory
-from lfd_envs.validation import MAX_MAGNITUDE, as_float_array, check_vector
+from lfd_envs.validation import as_float_array, check_vector
 
 
 class Modality(enum.Enum):
@@ -182,6 +186,10 @@ def _query_differences(asked: Query, told: Query) -> list[str]:
 
 #: Largest difference (context units) between a query's context and its result's.
 CONTEXT_ATOL = 1e-9
+#: Largest magnitude of a context given to ``predict`` (extrapolating included): far
+#: beyond any workspace, yet small enough that a model's squared distances and
+#: densities stay finite (MAX_MAGNITUDE, 1e150, overflows them to NaN).
+MAX_PREDICT_MAGNITUDE = 1e6
 
 
 @runtime_checkable
@@ -209,13 +217,37 @@ class BaseAgent(abc.ABC):
     """Numbering, bookkeeping and validation of the ask/tell protocol.
 
     Subclasses implement :meth:`_propose` (what to ask next), :meth:`_learn` (update
-    on new results) and :meth:`predict`. ``self.results_`` holds every result
-    received, in order.
+    on new results) and :meth:`predict`; they may declare their task
+    (:attr:`context_box` or :attr:`context_size`, :attr:`movement_columns`), check a
+    result further (:meth:`_check_result`) and validate their hyperparameters
+    (:meth:`_validate_params`, called by :meth:`ask`, :meth:`tell`,
+    :meth:`add_results` and :meth:`_predict_context`: scikit-learn's way, the
+    constructor stores them unchanged). ``self.results_`` holds every result received,
+    in order.
 
     Parameters
     ----------
     random_state : int, numpy Generator or None
         Seed of ``self.rng_`` for stochastic strategies.
+
+    Notes
+    -----
+    **Transactions.** :meth:`tell` and :meth:`add_results` are all or nothing: when a
+    check or :meth:`_learn` raises (a model that cannot be fitted on the data, a
+    result of another task, an interrupt), the agent is restored to its state before
+    the call, so the refused result is not kept, its query stays pending and a later
+    valid result trains the same model as on an agent that never saw the refused one.
+    The mechanism is a snapshot of the instance dictionary (the attribute bindings,
+    not copies of the objects) and of the states of the random generators it holds,
+    put back on failure; the protocol's own containers (``results_``, the pending and
+    told queries) are rebound, never mutated in place. Its cost is a shallow copy of
+    ``vars(self)`` per call, independent of the amount of data and of the model's
+    size (a deep copy would copy every fitted model at every tell). In return,
+    :meth:`_check_result` and :meth:`_learn` must follow scikit-learn's ``fit``
+    convention: assign new (learned) attributes, do not mutate objects the agent
+    already holds in place (random generators excepted: their states are restored).
+    ``tests/agents/core/test_transactions.py`` checks every agent of the package
+    against a deep digest of its state.
     """
 
     def __init__(self, *, random_state: int | np.random.Generator | None = None) -> None:
@@ -229,6 +261,7 @@ class BaseAgent(abc.ABC):
     # -------------------------------------------------------------- protocol
     def ask(self) -> Query:
         """Number and record the query proposed by :meth:`_propose`."""
+        self._validate_params()
         modality, context, trajectory, info = self._propose()
         query = Query(self._n_asked, modality, context, trajectory, info)
         self._n_asked += 1
@@ -261,29 +294,78 @@ class BaseAgent(abc.ABC):
                 f"Cannot tell query {query.number}: it is not the query this agent asked "
                 f"({'; '.join(differs)})."
             )
-        self._check_told(result, f"Cannot tell query {query.number}")
-        self._check_result(result)
-        del self._pending[query.number]
-        self._told.add(query.number)
-        self.results_.append(result)
-        self._learn([result])
+        with self._transaction():
+            self._validate_params()
+            self._check_told(result, f"Cannot tell query {query.number}")
+            self._check_result(result)
+            self._pending = {k: q for k, q in self._pending.items() if k != query.number}
+            self._told = self._told | {query.number}
+            self.results_ = [*self.results_, result]
+            self._learn([result])
 
     def add_results(self, results: Iterable[Result]) -> None:
-        """Add results nobody asked for (their ``query`` must be None) and learn from them."""
+        """Add results nobody asked for (their ``query`` must be None) and learn from them.
+
+        All or nothing: if one result is refused, or learning from the batch fails, none
+        is kept. A result object already received (or twice in ``results``) is refused;
+        distinct results with equal content are kept (two demonstrations can coincide:
+        a deterministic teacher asked twice at one context, or a database answering
+        with its nearest entry).
+
+        Raises
+        ------
+        ValueError
+            If a result answers a query, is already held, or fails the checks of
+            :meth:`tell` (named by its position in ``results``).
+        """
         batch = list(results)
-        for k, result in enumerate(batch):
-            if not isinstance(result, Result):
-                raise TypeError(f"add_results expects Results, found {type(result).__name__}")
-            if result.query is not None:
-                raise ValueError(
-                    f"Cannot add the result of query {result.query.number}: "
-                    "use tell() for asked queries."
-                )
-            self._check_told(result, f"Cannot add result {k} (no query)")
-            self._check_result(result)
-        if batch:
-            self.results_.extend(batch)
+        if not batch:
+            return
+        with self._transaction():
+            self._validate_params()
+            held = {id(r) for r in self.results_}
+            for k, result in enumerate(batch):
+                if not isinstance(result, Result):
+                    raise TypeError(f"add_results expects Results, found {type(result).__name__}")
+                subject = f"Cannot add result {k} (no query)"
+                if result.query is not None:
+                    raise ValueError(
+                        f"Cannot add the result of query {result.query.number}: "
+                        "use tell() for asked queries."
+                    )
+                if id(result) in held:
+                    raise ValueError(
+                        f"{subject}: this Result object was added already (the agent holds "
+                        "it); add each demonstration once"
+                    )
+                self._check_told(result, subject)
+                self._check_result(result)
+                held.add(id(result))
+                # Rebound, so that the next result of the batch is checked against this one.
+                self.results_ = [*self.results_, result]
             self._learn(batch)
+
+    @contextlib.contextmanager
+    def _transaction(self) -> Iterator[None]:
+        """Restore the agent's attributes and generator states if the block raises.
+
+        See the class Notes: a shallow snapshot, so the block must rebind attributes
+        rather than mutate the objects they hold (generators excepted).
+        """
+        saved = dict(vars(self))
+        generators = [
+            (value, value.bit_generator.state)
+            for value in saved.values()
+            if isinstance(value, np.random.Generator)
+        ]
+        try:
+            yield
+        except BaseException:
+            vars(self).clear()
+            vars(self).update(saved)
+            for generator, state in generators:
+                generator.bit_generator.state = state
+            raise
 
     @property
     def pending(self) -> tuple[Query, ...]:
@@ -308,6 +390,59 @@ class BaseAgent(abc.ABC):
         ``extrapolate=True``.
         """
         return None
+
+    @property
+    def context_size(self) -> int | None:
+        """Length of this agent's contexts: the context box's, None when not declared."""
+        box = self.context_box
+        return None if box is None else box.dims
+
+    @property
+    def movement_columns(self) -> tuple[str, ...] | None:
+        """The recorded columns this agent's movements are made of (None: not declared).
+
+        An agent declares its task by this and :attr:`context_size`; an agent that
+        declares neither takes them from its first result.
+        """
+        return None
+
+    def _check_task(self, result: Result, subject: str) -> None:
+        """Refuse a result of another task: its context size and movement columns.
+
+        Checked against the agent's declaration, or, for what it leaves undeclared,
+        against its first result (the first result of a batch fixes them for the rest).
+        """
+        first = self.results_[0] if self.results_ else None
+        size = self.context_size
+        if size is None and first is not None:
+            size = first.context.size
+        if size is not None and result.context.shape != (size,):
+            raise ValueError(
+                f"{subject}: context has shape {result.context.shape}, expected ({size},): "
+                f"{type(self).__name__}'s task has {size}-D contexts (a result of another task?)"
+            )
+        trajectory = result.trajectory
+        columns = self.movement_columns
+        if columns is None and first is not None:
+            columns = first.trajectory.movement_columns
+        if columns is None:
+            return
+        if not trajectory.has(columns):
+            missing = [c for c in columns if c not in trajectory.columns]
+            raise ValueError(
+                f"{subject}: the result lacks the movement columns {missing} of "
+                f"{type(self).__name__}'s task (expected {columns}); it has {trajectory.columns}"
+            )
+        declared = trajectory.movement_columns
+        if (
+            result.modality is Modality.DEMONSTRATION
+            and declared is not None
+            and declared != columns
+        ):
+            raise ValueError(
+                f"{subject}: the demonstration's movement is the columns {declared}, "
+                f"expected {columns} of {type(self).__name__}'s task (a result of another task?)"
+            )
 
     def _check_told(self, result: Result, subject: str) -> None:
         """What every agent checks of a result: its cost, its context, its query."""
@@ -338,13 +473,10 @@ class BaseAgent(abc.ABC):
                     f"{subject}: the result's commanded trajectory is not the query's "
                     "trajectory (the execution ran another movement)"
                 )
+        self._check_task(result, subject)
         box = self.context_box
         if box is None:
             return
-        if result.context.shape != (box.dims,):
-            raise ValueError(
-                f"{subject}: context has shape {result.context.shape}, expected ({box.dims},)"
-            )
         if (
             result.modality is Modality.DEMONSTRATION
             and not box.contains(result.context[None], tolerance=CONTEXT_ATOL)[0]
@@ -362,21 +494,24 @@ class BaseAgent(abc.ABC):
         Outside :attr:`context_box` it raises unless ``extrapolate`` (then the model is
         evaluated where it saw no data). Without a box, ``size`` is the expected length.
         """
+        self._validate_params()
         owner = f"{type(self).__name__}.predict"
         box = self.context_box
         if box is None:
             array = np.atleast_1d(as_float_array(context, name="context", owner=owner))
             array = check_vector(array, size, name="context", owner=owner)
-            if np.abs(array).max(initial=0.0) > MAX_MAGNITUDE:
-                raise ValueError(
-                    f"{owner}: context {array.tolist()} is beyond any workspace "
-                    f"(|context| must stay below {MAX_MAGNITUDE:.0e})"
-                )
+        else:
+            try:
+                array = box.validate(context, inside=False)
+            except ValueError as error:
+                raise ValueError(f"{owner}: {error}") from None
+        if np.abs(array).max(initial=0.0) > MAX_PREDICT_MAGNITUDE:
+            raise ValueError(
+                f"{owner}: context {array.tolist()} is beyond any workspace "
+                f"(|context| must stay below {MAX_PREDICT_MAGNITUDE:.0e})"
+            )
+        if box is None:
             return array
-        try:
-            array = box.validate(context, inside=False)
-        except ValueError as error:
-            raise ValueError(f"{owner}: {error}") from None
         if not extrapolate and not box.contains(array[None])[0]:
             raise ValueError(
                 f"{owner}: {box.name} {array.tolist()} lies outside the context box "
@@ -386,8 +521,16 @@ class BaseAgent(abc.ABC):
         return array
 
     # ---------------------------------------------------------- to implement
+    def _validate_params(self) -> None:  # noqa: B027 (an optional hook)
+        """Raise ValueError naming a hyperparameter outside its valid range (see the class)."""
+
     def _check_result(self, result: Result) -> None:  # noqa: B027 (an optional hook)
-        """Raise ValueError if this agent cannot learn from ``result`` (before it is stored)."""
+        """Raise ValueError if this agent cannot learn from ``result`` (before it is stored).
+
+        Inside the transaction of :meth:`tell` or :meth:`add_results`: it may assign
+        attributes (e.g. resolve a representation from the first result), which are
+        undone if the call fails.
+        """
 
     @abc.abstractmethod
     def _propose(
