@@ -134,8 +134,23 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self._rollout_data: list[mujoco.MjData] = []
         self._last_obs: NDArray[np.float64] | None = None
         self._episode_over = True
+        #: The episode's initial ``qpos``, the base of the joint feed-forward (joint tasks).
+        self._feedforward_base: NDArray[np.float64] | None = None
         self.episode_duration = float(task.episode_duration)
         self.oracle = None if oracle is None else oracle(self)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore a copy (``copy.deepcopy``, ``pickle``) that continues the episode exactly.
+
+        The joint feed-forward (:func:`~lfd_envs.control.joint.feedforward_of`) is kept
+        per physics object, outside the env: the copy's new physics would get one based at
+        the copy's state, not at the episode's start, and its torques would differ from the
+        original's in the last bits. It is based at the episode's start again here, so that
+        the copy's remaining episode equals the original's bit for bit.
+        """
+        self.__dict__.update(state)
+        if self._feedforward_base is not None:
+            feedforward_of(self.physics).set_base(self._feedforward_base)
 
     # ---------------------------------------------------------------- gym API
     def reset(
@@ -180,7 +195,8 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         mujoco.mj_forward(self.model, self.data)
         self.physics.reset_warnings()
         if self.task.controller == "joint":
-            feedforward_of(self.physics).set_base(self.data.qpos)
+            self._feedforward_base = self.data.qpos.copy()
+            feedforward_of(self.physics).set_base(self._feedforward_base)
         self._setpoint, self._tracked = self._current_setpoint(), None
         self._episode_over = False
         observation = self._observation()

@@ -91,6 +91,14 @@ class SceneRenderer:
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """The state to copy: an env's copy renders with an OpenGL context of its own.
+
+        MuJoCo's renderer and viewer cannot be copied (their OpenGL context is not
+        picklable); a copy makes its own at its first :meth:`render`.
+        """
+        return {**self.__dict__, "_renderer": None, "_viewer": None}
+
     def render(self, data: mujoco.MjData) -> NDArray[Any] | None:
         """An image of ``data`` (uint8 (H, W, 3) or float32 (H, W)), or None for ``human``."""
         if self.mode == "human":

@@ -131,3 +131,23 @@ def test_execute_needs_an_lfd_env() -> None:
             gym.make("CartPole-v1"),
             Trajectory(np.arange(2.0), np.zeros((2, 3)), TCP_POSITION_COLUMNS),
         )
+
+
+@pytest.mark.render
+def test_an_env_that_has_rendered_can_be_copied_and_the_copy_renders_alike() -> None:
+    """MuJoCo's renderer holds an OpenGL context that cannot be copied: a copy makes its own.
+
+    Before, ``copy.deepcopy`` of an env that had rendered raised "ctypes objects containing
+    pointers cannot be pickled".
+    """
+    import copy
+    import pickle
+
+    env = make_reach_env(render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    frame = env.render()
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        np.testing.assert_array_equal(twin.render(), frame)
+        twin.close()
+    np.testing.assert_array_equal(env.render(), frame)  # the original's context still works
+    env.close()

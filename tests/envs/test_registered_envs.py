@@ -323,3 +323,43 @@ def test_render_sizes_are_checked_at_construction(env_id: str) -> None:
     edge = gym.make(env_id, render_mode="rgb_array", width=limits["width"], height=1)
     assert edge.unwrapped._renderer.width == limits["width"]  # the limit itself is valid
     assert gym.make(env_id, width=limits["width"] + 1).unwrapped.render_mode is None
+
+
+def _bit_identical(a: Any, b: Any) -> bool:
+    """Whether two step results are equal bit for bit (arrays by bytes, floats by bits)."""
+    if isinstance(a, dict):
+        return (
+            isinstance(b, dict)
+            and a.keys() == b.keys()
+            and all(_bit_identical(a[key], b[key]) for key in a)
+        )
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(_bit_identical, a, b))
+    if isinstance(a, (np.ndarray, np.generic, float)):
+        x, y = np.asarray(a), np.asarray(b)
+        return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+    return type(a) is type(b) and a == b
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_a_copy_made_mid_episode_continues_it_bit_for_bit(made_env: Any, how: str) -> None:
+    """The copy's remaining steps equal the original's: observations, rewards, flags, info.
+
+    Before, a throwing env's copy drifted (7.6e-10 in return over an episode): its joint
+    feed-forward, cached per physics object, was re-based at the copy's state.
+    """
+    import copy
+    import pickle
+
+    made_env.reset(seed=5)
+    made_env.action_space.seed(5)
+    actions = [made_env.action_space.sample() for _ in range(10)]
+    for action in actions[:3]:
+        made_env.step(action)
+    twin = copy.deepcopy(made_env) if how == "deepcopy" else pickle.loads(pickle.dumps(made_env))
+    for action in actions[3:]:
+        original, copied = made_env.step(action), twin.step(action)
+        assert _bit_identical(original, copied), (original, copied)
+        if original[2] or original[3]:
+            break
+    twin.close()
