@@ -104,6 +104,9 @@ def test_database_round_trip_digest_and_nearest(database, tmp_path: Path) -> Non
         database.nearest(np.full(contexts.shape[1], np.nan))
     with pytest.raises(ValueError, match="scale must be"):
         database.nearest(contexts[0], scale=-scale)
+    owner = type(database).__name__
+    with pytest.raises(TypeError, match=rf"^{owner}: context must be numbers .* found str"):
+        database.nearest([str(value) for value in contexts[0]])  # numpy would read "0.8"
 
 
 def test_a_database_file_of_another_kind_is_refused(tmp_path: Path) -> None:
