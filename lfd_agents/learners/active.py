@@ -40,7 +40,13 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel
 
-from lfd_agents._validation import check_fitted, seed_from
+from lfd_agents._validation import (
+    InvalidParameterError,
+    check_fitted,
+    check_params,
+    check_trajectories,
+    seed_from,
+)
 from lfd_agents.core.protocol import BaseAgent, Modality, Result
 from lfd_agents.maths.mixtures import condition_gaussian_mixture, gmm_log_pdf
 from lfd_agents.maths.search import Method, SearchSpace, maximise
@@ -52,7 +58,6 @@ from lfd_agents.primitives.basis import (
 from lfd_agents.primitives.bayesian_promp import BayesianProMP, joint_covariance_prior
 from lfd_envs.context_box import ContextBox
 from lfd_envs.records import Trajectory
-from lfd_envs.validation import check_int, check_positive
 
 # ------------------------------------------------------------------ strategies
 
@@ -165,6 +170,8 @@ class GPVariance(Strategy):
         self.random_state = random_state  # unused: the GP is deterministic
 
     def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:  # noqa: D102
+        check_params(self, positive=("length_scale", "output_variance"), nonnegative=("noise",))
+        Y = check_trajectories(Y, owner="GPVariance")
         kernel = ConstantKernel(self.output_variance, "fixed") * RBF(self.length_scale, "fixed")
         self.shape_ = Y.shape[1:]
         self.gp_ = GaussianProcessRegressor(kernel, alpha=self.noise, optimizer=None).fit(
@@ -224,6 +231,13 @@ class Conkey19(Strategy):
 
     def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:
         """Replay the demonstrations in order through the incremental updates."""
+        check_params(
+            self,
+            counts=("n_basis",),
+            positive=("beta", "context_prior_std", "weight_prior_std"),
+            nonnegative=("ridge",),
+        )
+        Y = check_trajectories(Y, owner="Conkey19")
         n, T, D = Y.shape
         self.n_context_, self.shape_ = C.shape[1], (T, D)
         self.basis_ = evenly_spread_rbf_basis(T, self.n_basis)
@@ -345,6 +359,12 @@ class ActiveProMPAgent(BaseAgent):
     random_state : int, numpy Generator or None
         Seeds random choices, TPE and, where it leaves its own at None, the strategy.
 
+    The context box, the candidates and ``columns`` declare the agent's task and are
+    checked at construction; the other hyperparameters are stored unchanged and
+    validated when used (``ask``, ``tell``, ``add_results``, ``predict``), scikit-learn's
+    way. Without ``columns`` the first demonstration's movement columns become the
+    task's: later demonstrations declaring other movement columns are refused.
+
     Attributes
     ----------
     columns_ : tuple of str
@@ -386,20 +406,31 @@ class ActiveProMPAgent(BaseAgent):
             if candidates is None
             else self.box.validate_many(candidates, name="candidates", min_rows=1, tolerance=1e-12)
         )
-        self.n_evaluations = check_int(n_evaluations, name="n_evaluations", minimum=1)
+        self.n_evaluations = n_evaluations
         self.columns = None if columns is None else tuple(columns)
-        self.duration = None if duration is None else check_positive(duration, name="duration")
-        self.n_samples = (
-            None if n_samples is None else check_int(n_samples, name="n_samples", minimum=2)
-        )
+        self.duration = duration
+        self.n_samples = n_samples
         self.movement_low = movement_low
         self.movement_high = movement_high
+
+    def _validate_params(self) -> None:
+        check_params(
+            self,
+            counts=("n_evaluations", "n_samples"),
+            positive=("duration",),
+            optional=("duration", "n_samples"),
+        )
+        if self.n_samples is not None and self.n_samples < 2:
+            raise InvalidParameterError(
+                f"ActiveProMPAgent: n_samples must be an integer >= 2, found {self.n_samples!r}"
+            )
 
     # -------------------------------------------------------------- data
     @property
     def time(self) -> NDArray[np.float64]:
         """Sample times of the movements (s); known once the representation is resolved."""
         if not hasattr(self, "time_"):
+            self._validate_params()
             if self.duration is None or self.n_samples is None:
                 raise RuntimeError(
                     "ActiveProMPAgent's movement time is resolved from its first "
@@ -417,8 +448,8 @@ class ActiveProMPAgent(BaseAgent):
         else:
             columns = result.trajectory.movement_columns or result.trajectory.columns
         stamps = result.trajectory.time
-        duration = self.duration if self.duration is not None else float(stamps[-1] - stamps[0])
-        n_samples = self.n_samples if self.n_samples is not None else int(stamps.size)
+        duration = float(self.duration if self.duration is not None else stamps[-1] - stamps[0])
+        n_samples = int(self.n_samples if self.n_samples is not None else stamps.size)
         return columns, np.linspace(0.0, duration, n_samples)
 
     @property
@@ -426,17 +457,23 @@ class ActiveProMPAgent(BaseAgent):
         """The context box (demonstrations outside it are refused)."""
         return self.box
 
+    @property
+    def movement_columns(self) -> tuple[str, ...] | None:
+        """``columns``, or the first demonstration's once resolved (None before)."""
+        return getattr(self, "columns_", self.columns)
+
     def _check_result(self, result: Result) -> None:
-        if result.modality is not Modality.DEMONSTRATION:
-            return
-        columns, _ = self._representation(result)
-        if not result.trajectory.has(columns):
-            raise ValueError(
-                f"a demonstration lacks the movement columns {columns}; "
-                f"it has {result.trajectory.columns}"
-            )
-        if not hasattr(self, "time_"):  # the first demonstration fixes the representation
-            self.columns_, self.time_ = self._representation(result)
+        # The protocol checked the movement columns against the declared ones (or the
+        # first demonstration's); the first demonstration fixes the representation
+        # (undone with the rest of the call if the call fails).
+        if result.modality is Modality.DEMONSTRATION and not hasattr(self, "time_"):
+            columns, time = self._representation(result)
+            if not result.trajectory.has(columns):
+                raise ValueError(
+                    f"a demonstration lacks the movement columns {columns}; "
+                    f"it has {result.trajectory.columns}"
+                )
+            self.columns_, self.time_ = columns, time
 
     def demonstration_data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Contexts (n, D^c) and resampled movements (n, T, D) of the demonstrations so far."""
@@ -487,7 +524,7 @@ class ActiveProMPAgent(BaseAgent):
                 method=method,
                 rng=self.rng_,
                 space=SearchSpace.box(self.box),
-                n_evaluations=self.n_evaluations,
+                n_evaluations=int(self.n_evaluations),
             )
         info: dict[str, Any] = {"strategy": name, "search": method}
         if not uniform:

@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import clone
 
-from lfd_agents._validation import seed_from
+from lfd_agents._validation import check_params, seed_from
 from lfd_agents.core.protocol import BaseAgent, Modality, Result
 from lfd_agents.maths.search import Score, SearchSpace, maximise
 from lfd_agents.primitives.movement_model import RobotObjectProMP
@@ -84,6 +84,11 @@ class SkillAgent(BaseAgent):
     imitation : {"active", "random", "min-lik"}, default "active"
     intrinsic : {"active", "random"}, default "active"
     random_state : int, numpy Generator or None
+
+    The goal space, ``columns``, ``n_robot_dims`` and ``time`` declare the agent's task
+    and are checked at construction; the other hyperparameters are stored unchanged
+    and validated when used (``ask``, ``tell``, ``add_results``, ``predict``),
+    scikit-learn's way.
     """
 
     def __init__(
@@ -117,23 +122,22 @@ class SkillAgent(BaseAgent):
         if self.time.ndim != 1 or self.time.size < 2 or np.any(np.diff(self.time) <= 0):
             raise ValueError("time must be increasing sample times (T >= 2)")
         self.model = RobotObjectProMP(n_robot_dims=n_robot_dims) if model is None else model
-        if int(n_evaluations) < 1 or int(entropy_grid) < 1:
-            raise ValueError("n_evaluations and entropy_grid must be >= 1")
-        self.n_evaluations = int(n_evaluations)
-        self.entropy_grid = int(entropy_grid)
+        self.n_evaluations = n_evaluations
+        self.entropy_grid = entropy_grid
         self.robot_low = robot_low
         self.robot_high = robot_high
         self.beta = beta
-        if imitation not in IMITATION_STRATEGIES:
-            raise ValueError(
-                f"imitation must be one of {IMITATION_STRATEGIES}, found {imitation!r}"
-            )
-        if intrinsic not in INTRINSIC_STRATEGIES:
-            raise ValueError(
-                f"intrinsic must be one of {INTRINSIC_STRATEGIES}, found {intrinsic!r}"
-            )
         self.imitation = imitation
         self.intrinsic = intrinsic
+
+    def _validate_params(self) -> None:
+        check_params(
+            self,
+            counts=("n_evaluations", "entropy_grid"),
+            nonnegative=("beta",),
+            choices={"imitation": IMITATION_STRATEGIES, "intrinsic": INTRINSIC_STRATEGIES},
+            optional=("beta",),
+        )
 
     # -------------------------------------------------------------- data
     @property
@@ -145,6 +149,11 @@ class SkillAgent(BaseAgent):
     def context_box(self) -> ContextBox:
         """The goal space G (demonstrations outside it are refused)."""
         return self.goal_box
+
+    @property
+    def movement_columns(self) -> tuple[str, ...]:
+        """The robot's columns: a demonstration's declared movement must be these."""
+        return self.robot_columns
 
     def _check_result(self, result: Result) -> None:
         if not result.trajectory.has(self.columns):
@@ -198,7 +207,7 @@ class SkillAgent(BaseAgent):
             score = least_likely
 
         found = maximise(
-            score, method="tpe", rng=self.rng_, space=space, n_evaluations=self.n_evaluations
+            score, method="tpe", rng=self.rng_, space=space, n_evaluations=int(self.n_evaluations)
         )
         return found.point, {"strategy": self.imitation, "score": found.score}
 
@@ -229,7 +238,7 @@ class SkillAgent(BaseAgent):
             method="tpe",
             rng=self.rng_,
             space=SearchSpace.normal(projected.mean(axis=0), spread),
-            n_evaluations=self.n_evaluations,
+            n_evaluations=int(self.n_evaluations),
         )
         z = found.point
         return centre + z @ plane, {"strategy": "active", "score": found.score, "pca": z.tolist()}
@@ -238,7 +247,7 @@ class SkillAgent(BaseAgent):
     def expected_entropy(self, model: RobotObjectProMP | None = None) -> float:
         """Eq. 5.2 on the agent's grid of G."""
         model = self._require_model() if model is None else model
-        return model.expected_entropy(self.goal_box.grid(self.entropy_grid))
+        return model.expected_entropy(self.goal_box.grid(int(self.entropy_grid)))
 
     def expected_reduction(self, w_new: ArrayLike) -> float:
         """Eq. 5.3: ``EE(W) - EE(W + w_new)``, refitting the model on the augmented data."""
@@ -318,12 +327,12 @@ class ArbitrationAgent(SkillAgent):
 
     def __init__(self, *, choice: str = "active", p_intrinsic: float = 0.36, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if choice not in ("active", "random"):
-            raise ValueError(f"choice must be 'active' or 'random', found {choice!r}")
-        if not 0.0 <= p_intrinsic <= 1.0:
-            raise ValueError(f"p_intrinsic must be in [0, 1], found {p_intrinsic}")
         self.choice = choice
-        self.p_intrinsic = float(p_intrinsic)
+        self.p_intrinsic = p_intrinsic
+
+    def _validate_params(self) -> None:
+        super()._validate_params()
+        check_params(self, fractions=("p_intrinsic",), choices={"choice": ("active", "random")})
 
     def _propose(self) -> tuple[Modality, NDArray[np.float64], Trajectory | None, dict[str, Any]]:
         if not self.fitted:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import clone
 
-from lfd_agents._validation import check_fitted, seed_from
+from lfd_agents._validation import check_fitted, check_params, seed_from
 from lfd_agents.core.protocol import BaseAgent, Modality, Result
 from lfd_agents.primitives.fmp import FourierMP
 from lfd_agents.primitives.promp import ProMP, promp_vm_mixture
@@ -33,13 +33,18 @@ class RhythmicAgent(BaseAgent):
         Cloned and fitted on the windows of every demonstration received; by default
         the subclass's (:meth:`_default_estimator`).
     window, stride : int
-        Windowing of the demonstrations (samples), thesis 3.5.1.
+        Windowing of the demonstrations (samples), thesis 3.5.1; integers >= 1.
     columns : sequence of str
-        Recorded columns that make up the movement (the tcp position by default).
+        Recorded columns that make up the movement (the tcp position by default): the
+        agent's task. A demonstration must record them (and, if it declares its movement
+        columns, declare these) and start at a context of ``len(columns)`` values.
     n_steps : int, default 400
-        Length of a predicted movement (20 s at 20 Hz).
+        Length of a predicted movement (20 s at 20 Hz); an integer >= 1.
     random_state : int, numpy Generator or None
         Seeds the estimator.
+
+    Hyperparameters are stored unchanged and validated when used (``ask``, ``tell``,
+    ``add_results``, ``predict``), scikit-learn's way.
 
     Attributes
     ----------
@@ -72,6 +77,19 @@ class RhythmicAgent(BaseAgent):
     def _default_estimator(cls) -> FourierMP | ProMP:
         """The estimator used when none is given (each subclass names its own)."""
         raise TypeError(f"{cls.__name__} needs an estimator: a FourierMP or a ProMP")
+
+    @property
+    def movement_columns(self) -> tuple[str, ...]:
+        """The recorded columns of the movement: ``columns``."""
+        return self.columns
+
+    @property
+    def context_size(self) -> int:
+        """A context is the movement's start: one value per column."""
+        return len(self.columns)
+
+    def _validate_params(self) -> None:
+        check_params(self, counts=("window", "stride", "n_steps"))
 
     def _propose(self) -> tuple[Modality, None, None, Mapping[str, Any]]:
         return Modality.DEMONSTRATION, None, None, {"strategy": "one long demonstration"}
@@ -110,6 +128,10 @@ class RhythmicAgent(BaseAgent):
         return self.model_.generate(start, self.n_steps)
 
 
+#: ``FMPAgent``'s prediction modes (:meth:`FourierMP.generate`'s).
+MODES = ("mean", "sample")
+
+
 class FMPAgent(RhythmicAgent):
     """Fourier movement primitive agent (``mode`` "mean" or "sample" for predictions)."""
 
@@ -137,6 +159,10 @@ class FMPAgent(RhythmicAgent):
     @classmethod
     def _default_estimator(cls) -> FourierMP:
         return FourierMP()
+
+    def _validate_params(self) -> None:
+        super()._validate_params()
+        check_params(self, choices={"mode": MODES})
 
     def _generate(self, start: NDArray[np.float64]) -> NDArray[np.float64]:
         # predict() must not change the agent: a fixed seed per call for sample mode.

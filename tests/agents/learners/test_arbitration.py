@@ -155,12 +155,13 @@ def test_arbitration_records_both_reductions_and_takes_the_larger() -> None:
 
 
 def test_agent_validation() -> None:
+    # Hyperparameters are validated when used (scikit-learn's way): here at the first ask.
     with pytest.raises(ValueError, match="imitation must be one of"):
-        agent(imitation="best")
-    with pytest.raises(ValueError, match="choice must be 'active' or 'random'"):
-        agent(ArbitrationAgent, choice="sometimes")
+        agent(imitation="best").ask()
+    with pytest.raises(ValueError, match=r"choice must be one of \('active', 'random'\)"):
+        agent(ArbitrationAgent, choice="sometimes").ask()
     with pytest.raises(ValueError, match="p_intrinsic must be in"):
-        agent(ArbitrationAgent, p_intrinsic=1.5)
+        agent(ArbitrationAgent, p_intrinsic=1.5).ask()
     learner = agent(IntrinsicallyMotivatedAgent)
     with pytest.raises(RuntimeError, match="needs at least 2 results"):
         learner.ask()
@@ -171,7 +172,7 @@ def test_agent_validation() -> None:
     bad = Result(
         None, Rollout(np.array([1.0, 0.0]), Trajectory(TIME, np.zeros((60, 2)), ("a", "b")), 0.0)
     )
-    with pytest.raises(ValueError, match="lacks the columns"):
+    with pytest.raises(ValueError, match="lacks the movement columns"):
         imitation.add_results([bad])
     assert imitation.results_ == []
 
