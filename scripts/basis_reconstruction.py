@@ -16,7 +16,6 @@ Writes ``<out>/basis_reconstruction.json``.
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -50,10 +49,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         }
     }
     for dims in (1,) if args.quick else (1, 2):
-        file = ensure_database(
-            f"pouring{dims}d", quick=True, folder=Path(args.out) / "databases", n_jobs=args.jobs
-        )
-        movements = np.asarray(load_database(file["path"], file["digest"]).movements)
+        file = ensure_database(f"pouring{dims}d", quick=True, out=args.out, n_jobs=args.jobs)
+        database = load_database(file["path"], file["digest"], root=args.out)
+        movements = np.asarray(database.movements)
         T = movements.shape[1]
         results[f"pouring_{dims}d"] = {
             "evenly_spread": errors(evenly_spread_rbf_basis(T, 20), movements),

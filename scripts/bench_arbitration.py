@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 from _common import full_run_experiment, output_dir, script_parser, write_json  # noqa: E402
 
 from lfd_agents import Result  # noqa: E402
-from lfd_agents.experiments.databases import ensure_database, load_database  # noqa: E402
+from lfd_agents.experiments.databases import DATABASES, ensure_database, load_database  # noqa: E402
 from lfd_agents.experiments.throwing import methods as chapter5  # noqa: E402
 from lfd_envs.oracle import DatabaseOracle  # noqa: E402
 from lfd_envs.registration import task_bundle  # noqa: E402
@@ -40,12 +40,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
-    folder = Path(args.out) / "databases"
     bundle = task_bundle("throwing")
     assert bundle.database is not None
-    full = bundle.database.path(folder, quick=False).exists()
-    entry = ensure_database(bundle, quick=not full, folder=folder)
-    database = load_database(entry["path"], entry["digest"])
+    full = bundle.database.path(Path(args.out) / DATABASES, quick=False).exists()
+    entry = ensure_database(bundle, quick=not full, out=args.out)
+    database = load_database(entry["path"], entry["digest"], root=args.out)
     repeats = 1 if args.quick else args.repeats
     evaluations = 20 if args.quick else 100
     oracle, rng = DatabaseOracle(database), np.random.default_rng(0)

@@ -207,9 +207,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     database = None
     if args.dims < 3:
         entry = ensure_database(
-            f"{prefix}{args.dims}d", quick=args.quick, folder=out / "databases", n_jobs=args.jobs
+            f"{prefix}{args.dims}d", quick=args.quick, out=out, n_jobs=args.jobs
         )
-        database = load_database(entry["path"], entry["digest"])
+        database = load_database(entry["path"], entry["digest"], root=out)
     setup = active_learning_setup(
         task_bundle(f"{prefix}{args.dims}d"),
         database=database,

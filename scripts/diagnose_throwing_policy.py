@@ -25,7 +25,6 @@ agent recorded, i.e. the predicted landing clipped into G). Writes
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -101,8 +100,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--trial-start", type=int, default=10)
     args = parser.parse_args(argv)
-    entry = ensure_database("throwing", quick=args.quick, folder=Path(args.out) / "databases")
-    database = load_database(entry["path"], entry["digest"])
+    entry = ensure_database("throwing", quick=args.quick, out=args.out)
+    database = load_database(entry["path"], entry["digest"], root=args.out)
     grid = evaluation_goals(3 if args.quick else 5)
     sizes = [4] if args.quick else args.sizes
     rows = [diagnose(database, n, s, grid) for n in sizes for s in range(args.seeds)]

@@ -31,7 +31,6 @@ can at T -> rest, and how many entries score the can at T. Writes
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -103,10 +102,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = script_parser(__doc__, out="lfd-output", seed=None, jobs=2)
     parser.add_argument("--margins", nargs="+", default=list(RBF_MARGINS), choices=RBF_MARGINS)
     args = parser.parse_args(argv)
-    database_file = ensure_database(
-        "throwing", quick=args.quick, folder=Path(args.out) / "databases", n_jobs=args.jobs
-    )
-    db = load_database(database_file["path"], database_file["digest"])
+    database_file = ensure_database("throwing", quick=args.quick, out=args.out, n_jobs=args.jobs)
+    db = load_database(database_file["path"], database_file["digest"], root=args.out)
     at_T = db.trajectories[:, -1, 7:10]
     rest = db.resting_positions
     stops = {

@@ -83,7 +83,11 @@ def _check_fig_5_8(summary: dict[str, Any], folder: Path) -> None:
 def _check_rl(summary: dict[str, Any], folder: Path) -> None:
     assert set(summary["rollouts_to_match"]) == {"PPO", "SAC", "PPO-episodic"}
     # Histories and checkpoints stay in the quick variant's own folder.
-    assert all(Path(r["result"]["history"]).parent.parent == folder for r in load_runs(folder))
+    # Named relative to out (resume and Ray workers do not depend on where out lies).
+    histories = [Path(r["result"]["history"]) for r in load_runs(folder)]
+    assert all(
+        not h.is_absolute() and (folder.parent / h).parent.parent == folder for h in histories
+    )
     assert (folder / "checkpoints").is_dir()
     for curve in summary["curves"].values():
         assert np.all(np.isfinite(curve["mean_cost"]))

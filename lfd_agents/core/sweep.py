@@ -46,11 +46,13 @@ platforms its runs were made on.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import re
 import shutil
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -58,10 +60,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover (Windows: experiment folders are not locked)
+    fcntl = None  # type: ignore[assignment]
+
 from lfd_agents.core.provenance import code_differences, code_provenance, same_code, summary_of
+from lfd_envs.parallel import imap_unordered
 from lfd_envs.physics import simulation_platform
 from lfd_envs.storage import to_jsonable, write_json
 
@@ -256,36 +263,50 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     return [] if old == new else [prefix or "(value)"]
 
 
-_WATCHED_PARENT: int | None = None
+_RUN_ROOT: Path | None = None
 
 
-def _watch_parent(parent: int | None) -> None:
-    """In a worker process started by ``parent``: exit once ``parent`` is gone.
+def run_root() -> Path | None:
+    """The ``out`` folder (absolute) of the experiment whose run executes in this process.
 
-    A worker whose parent was killed is re-parented (its ``getppid`` changes); a thread
-    polling every 0.5 s then ends the process. Nothing happens in the parent itself or
-    in a process that ``parent`` did not start (a Ray worker).
+    Set by the runner around each run, wherever it executes (this process, a joblib
+    worker, a Ray worker started elsewhere), so that a run's arguments name files
+    relative to it (e.g. a database, :func:`lfd_agents.experiments.databases.load_database`)
+    and do not depend on how ``out`` was written or where the folder lies; None outside
+    a run.
     """
-    global _WATCHED_PARENT
-    if parent is None or _WATCHED_PARENT == parent or os.getppid() != parent:
-        return
-    _WATCHED_PARENT = parent
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="lfd-parent-watchdog", daemon=True).start()
+    return _RUN_ROOT
 
 
-def _execute(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
+def run_path(path: str | os.PathLike[str], root: str | os.PathLike[str] | None = None) -> Path:
+    """A path of a run's arguments or result: a relative one is taken from ``root``.
+
+    ``root`` defaults to :func:`run_root` during a run, the current folder outside one.
+    Run arguments name files relative to the experiments' ``out`` folder so that they
+    do not depend on how ``--out`` was written, where the folder lies, or where a
+    worker runs.
+    """
+    file = Path(path)
+    if file.is_absolute():
+        return file
+    base = root if root is not None else run_root()
+    return (Path.cwd() if base is None else Path(base)) / file
+
+
+def _execute(spec: RunSpec, root: str | None = None) -> dict[str, Any]:
     """Run one spec and wrap its result in a run record (JSON-able).
 
-    ``parent``: the pid of the process that started the experiment (see
-    :func:`_watch_parent`).
+    ``root``: the absolute ``out`` folder of the experiment, :func:`run_root` during the run.
     """
-    _watch_parent(parent)
+    global _RUN_ROOT
+    previous, _RUN_ROOT = _RUN_ROOT, None if root is None else Path(root)
+    try:
+        return _record(spec)
+    finally:
+        _RUN_ROOT = previous
+
+
+def _record(spec: RunSpec) -> dict[str, Any]:
     start = time.perf_counter()
     result = spec.function(**spec.kwargs)
     if not isinstance(result, Mapping):
@@ -339,15 +360,65 @@ def read_run(path: str | Path) -> dict[str, Any]:
     return record
 
 
-def _joblib_results(specs: Sequence[RunSpec], n_jobs: int) -> Iterator[dict[str, Any]]:
-    parent = os.getpid() if n_jobs > 1 else None
-    yield from Parallel(n_jobs=n_jobs, return_as="generator_unordered")(
-        delayed(_execute)(spec, parent) for spec in specs
-    )
+def _joblib_results(specs: Sequence[RunSpec], n_jobs: int, root: str) -> Iterator[dict[str, Any]]:
+    # Worker processes that end with this one (lfd_envs.parallel).
+    yield from imap_unordered(_execute, [(spec, root) for spec in specs], n_jobs)
+
+
+#: Seconds :func:`run_experiment` waits to join a Ray cluster before it gives up.
+RAY_CONNECT_TIMEOUT_S = 30.0
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Fail at once, naming ``address``, when nothing listens at a ``HOST:PORT`` address."""
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        return  # "auto", "ray://...": Ray parses and reports these itself
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise RuntimeError(
+            f"cannot reach the Ray cluster at {address} ({reason}): start one there with "
+            "`ray start --head`, or check --address"
+        ) from None
+
+
+def _connect_ray(ray: Any, address: str, timeout: float) -> None:
+    """``ray.init(address=...)`` within ``timeout`` seconds, or a RuntimeError naming it.
+
+    Ray keeps retrying an address where no cluster answers (a port that is open but is
+    no Ray head, a firewalled host); the connection runs in a daemon thread so that the
+    call returns after ``timeout`` whatever Ray does.
+    """
+    _probe(address, min(timeout, 5.0))
+    outcome: dict[str, BaseException | None] = {}
+
+    def connect() -> None:
+        try:
+            ray.init(address=address, log_to_driver=False)
+            outcome["error"] = None
+        except BaseException as error:  # noqa: BLE001 (re-raised in the caller)
+            outcome["error"] = error
+
+    thread = threading.Thread(target=connect, name="lfd-ray-connect", daemon=True)
+    thread.start()
+    thread.join(timeout)
+    if "error" not in outcome:
+        raise RuntimeError(
+            f"no Ray cluster answered at {address} within {timeout:g} s: check --address "
+            "(`ray status` on the head node prints it)"
+        )
+    error = outcome["error"]
+    if isinstance(error, (ConnectionError, TimeoutError)):
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise RuntimeError(f"cannot join the Ray cluster at {address}: {first}") from None
+    if error is not None:
+        raise error
 
 
 def _ray_results(
-    specs: Sequence[RunSpec], n_jobs: int, address: str | None
+    specs: Sequence[RunSpec], n_jobs: int, address: str | None, root: str
 ) -> Iterator[dict[str, Any]]:
     try:
         import ray  # optional: pip install "lfd-panda[ray]"
@@ -358,26 +429,44 @@ def _ray_results(
     started = not ray.is_initialized()
     if started:
         if address is None:
-            ray.init(num_cpus=n_jobs, include_dashboard=False, log_to_driver=False)
+            # "local": a new instance, even where another cluster runs on this machine.
+            ray.init(address="local", num_cpus=n_jobs, include_dashboard=False, log_to_driver=False)
         else:
-            ray.init(address=address, log_to_driver=False)
+            _connect_ray(ray, address, RAY_CONNECT_TIMEOUT_S)
+    where = "a local Ray instance" if address is None else f"the Ray cluster at {address}"
     try:
         remote = ray.remote(_execute)
-        pending = [remote.remote(spec) for spec in specs]
+        keys = {}
+        for spec in specs:
+            keys[remote.remote(spec, root)] = spec.key
+        pending = list(keys)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
+            try:
+                yield ray.get(ready[0])
+            except ray.exceptions.RayTaskError as error:
+                cause = error.cause if error.cause is not None else error
+                first = str(cause).strip().splitlines()[0] if str(cause).strip() else ""
+                raise RuntimeError(
+                    f"run {keys[ready[0]]} failed on {where}: {type(cause).__name__}: {first}"
+                ) from None
+            except ray.exceptions.RayError as error:
+                first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+                raise RuntimeError(
+                    f"run {keys[ready[0]]} failed on {where} ({type(error).__name__}: "
+                    f"{first}); the finished runs are kept: run again with --resume"
+                ) from None
     finally:
         if started:
             ray.shutdown()
 
 
 def _results(
-    specs: Sequence[RunSpec], backend: str, n_jobs: int, address: str | None
+    specs: Sequence[RunSpec], backend: str, n_jobs: int, address: str | None, root: str
 ) -> Iterator[dict[str, Any]]:
     if backend == "ray":
-        return _ray_results(specs, n_jobs, address)
-    return _joblib_results(specs, n_jobs)
+        return _ray_results(specs, n_jobs, address, root)
+    return _joblib_results(specs, n_jobs, root)
 
 
 def _read_json(path: Path) -> Any:
@@ -389,21 +478,50 @@ def _read_json(path: Path) -> Any:
         ) from None
 
 
+#: The header of an experiment folder: its name, variant and settings.
+HEADER_FILE = "experiment.json"
+
+
+def read_header(folder: str | Path) -> dict[str, Any]:
+    """The header (``name``, ``quick``, ``settings``) of an experiment folder, checked.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder has no ``experiment.json``.
+    ValueError
+        Naming the file, if it is not JSON or not an experiment header.
+    """
+    path = Path(folder) / HEADER_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{Path(folder)} is not an experiment folder (no {HEADER_FILE})")
+    stored = _read_json(path)
+    header = stored.get("header") if isinstance(stored, dict) else None
+    if (
+        not isinstance(header, dict)
+        or not isinstance(header.get("name"), str)
+        or not isinstance(header.get("quick"), bool)
+        or not isinstance(stored.get("digest"), str)
+    ):
+        raise ValueError(
+            f"{path} is not an experiment header (a digest and a header with a name, quick and "
+            "settings): remove it or choose another out folder"
+        )
+    return header
+
+
 def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
-    header_path = folder / "experiment.json"
+    header_path = folder / HEADER_FILE
     header = {"name": experiment.name, "quick": experiment.quick, "settings": experiment.settings}
     header = to_jsonable(header)
     runs = sorted((folder / "runs").glob("*.json"))
     if header_path.exists():
-        old = _read_json(header_path)
-        if not isinstance(old, dict) or not isinstance(old.get("header", {}), dict):
+        old = read_header(folder)
+        stored_digest = _read_json(header_path)["digest"]
+        if stored_digest != digest(header):
+            changed = _differences(old, header)
             raise ValueError(
-                f"{header_path} is not an experiment header: remove it or choose another out folder"
-            )
-        if old.get("digest") != digest(header):
-            changed = _differences(old.get("header", {}), header)
-            raise ValueError(
-                f"{folder} holds experiment {old.get('header', {}).get('name')!r} with other "
+                f"{folder} holds experiment {old.get('name')!r} with other "
                 f"settings (differing: {', '.join(changed) or 'the digest'}): choose another "
                 "out folder or remove it"
             )
@@ -415,6 +533,89 @@ def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
     elif runs:
         raise ValueError(f"{folder} has runs but no experiment.json: remove it or choose another")
     write_json(header_path, {"digest": digest(header), "header": header})
+
+
+#: The lock file of an experiment folder while :func:`run_experiment` works in it.
+LOCK_FILE = ".lock"
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path) -> Iterator[Path]:
+    """Hold ``folder``'s lock file for the duration, or refuse: one run per folder.
+
+    The lock is an advisory ``fcntl.flock`` on ``<folder>/.lock``, which holds the
+    holder's pid, host and start time (for the message). The kernel releases it when
+    the holder ends in any way (``kill -9`` included), so a stale lock file is detected
+    and taken over without a word; a lock of a live run elsewhere is refused. On a
+    platform without ``fcntl`` (Windows) the folder is not locked.
+
+    Raises
+    ------
+    RuntimeError
+        If another process holds the lock, naming its pid, host and start.
+    """
+    if fcntl is None:  # pragma: no cover (Windows)
+        yield folder / LOCK_FILE
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / LOCK_FILE
+    while True:
+        descriptor = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            text = os.read(descriptor, 4096).decode(errors="replace")
+            os.close(descriptor)
+            try:
+                info = json.loads(text)
+                who = f"pid {info['pid']} on {info['host']}, started {info['since']}"
+            except (ValueError, KeyError, TypeError):
+                who = "another process"
+            raise RuntimeError(
+                f"{folder} is in use by another run ({who}): wait for it to end or choose "
+                "another out folder (two runs into one folder would compute everything twice)"
+            ) from None
+        try:  # the file we locked must still be the one at `path` (not removed meanwhile)
+            same = os.stat(path).st_ino == os.fstat(descriptor).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(descriptor)
+    holder = {
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "since": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+    os.ftruncate(descriptor, 0)
+    os.write(descriptor, json.dumps(holder).encode())
+    try:
+        yield path
+    finally:
+        path.unlink(missing_ok=True)
+        os.close(descriptor)
+
+
+class ExperimentInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGINT) during :func:`run_experiment`: the finished runs are kept.
+
+    Attributes
+    ----------
+    name : str
+        The experiment.
+    folder : pathlib.Path
+        Its folder, holding ``finished`` run files.
+    finished : int
+        Runs finished (by this call or earlier ones).
+    known : int
+        Runs of the stages started so far.
+    """
+
+    def __init__(self, name: str, folder: Path, finished: int, known: int) -> None:
+        self.name, self.folder, self.finished, self.known = name, folder, finished, known
+        super().__init__(
+            f"{name} interrupted: {finished} of {known} runs finished and kept in {folder}"
+        )
 
 
 def run_experiment(
@@ -468,9 +669,34 @@ def run_experiment(
         raise ValueError(f"address applies to backend='ray' only, found backend={backend!r}")
     if publish is not None and experiment.quick:
         raise ValueError("a quick experiment cannot be published: run the full one")
+    if not str(out).strip():
+        raise ValueError("out must name a folder, found an empty path")
+    if Path(out).exists() and not Path(out).is_dir():
+        raise ValueError(f"out must be a folder, found the file {out}")
     start = time.perf_counter()
     folder = Path(out) / experiment.folder_name
+    with folder_lock(folder):
+        return _run_locked(
+            experiment, folder, backend, int(n_jobs), address, resume, reuse_other_code,
+            progress, publish, start,
+        )  # fmt: skip
+
+
+def _run_locked(
+    experiment: Experiment,
+    folder: Path,
+    backend: str,
+    n_jobs: int,
+    address: str | None,
+    resume: bool,
+    reuse_other_code: bool,
+    progress: bool,
+    publish: str | Path | None,
+    start: float,
+) -> ExperimentResult:
+    """:func:`run_experiment` once the folder is checked and locked."""
     _check_settings(folder, experiment, resume)
+    root = str(folder.parent.resolve())
     code = code_provenance()
     finished: dict[str, dict[str, Any]] = {}
     order: list[str] = []
@@ -509,13 +735,16 @@ def run_experiment(
             order += keys
             bar.total += len(specs)
             bar.update(len(specs) - len(todo))
-            for record in _results(todo, backend, int(n_jobs), address):
+            for record in _results(todo, backend, n_jobs, address, root):
                 write_json(folder / "runs" / f"{record['key']}.json", record)
                 finished[record["key"]] = record
                 cost = record["result"].get("cost")
                 if isinstance(cost, (int, float)):
                     bar.set_postfix_str(f"{record['key']}: cost {cost:.4g}", refresh=False)
                 bar.update(1)
+    except KeyboardInterrupt:
+        done = len(list((folder / "runs").glob("*.json")))
+        raise ExperimentInterrupted(experiment.name, folder, done, int(bar.total)) from None
     finally:
         bar.close()
     runs = [finished[key] for key in order]
@@ -529,7 +758,7 @@ def run_experiment(
         "run_wall_s": float(sum(r["wall_s"] for r in runs)),
         "call_wall_s": time.perf_counter() - start,
         "backend": backend,
-        "n_jobs": int(n_jobs),
+        "n_jobs": n_jobs,
         "reused_runs": reused,
         "platforms": platforms(runs),
         "code": {k: v for k, v in code.items() if k != "sources"}

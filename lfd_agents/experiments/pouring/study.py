@@ -129,10 +129,9 @@ def _pouring_databases(version: int) -> Builder:
     world = POURING_WORLDS[version]
 
     def builder(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
-        folder = Path(out) / "databases"
         databases = {
             f"{d}d": ensure_database(
-                task_bundle(f"{world}{d}d"), quick=quick, folder=folder, n_jobs=n_jobs
+                task_bundle(f"{world}{d}d"), quick=quick, out=out, n_jobs=n_jobs
             )
             for d in (1, 2)
         }
@@ -189,7 +188,7 @@ def _pouring(dims: int, version: int) -> Builder:
         database = (
             None
             if bundle.database is None
-            else ensure_database(bundle, quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs)
+            else ensure_database(bundle, quick=quick, out=out, n_jobs=n_jobs)
         )
         kwargs: dict[str, Any] = {
             "task": name,
@@ -287,9 +286,7 @@ def fig_4_10_run(*, database: DatabaseRef, seed: int, resolution: int) -> dict:
 @experiment("fig-4.10", chapter="4", figure="Fig. 4.10")
 def _fig_4_10(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
     """Epistemic entropy over the 2D contexts (Fig. 4.10)."""
-    database = ensure_database(
-        task_bundle("pouring2d"), quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs
-    )
+    database = ensure_database(task_bundle("pouring2d"), quick=quick, out=out, n_jobs=n_jobs)
     kwargs = {"database": database, "seed": 0, "resolution": 15 if quick else 60}
 
     def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:

@@ -13,7 +13,13 @@ from pathlib import Path
 from typing import Any
 
 from lfd_agents.core.history import History
-from lfd_agents.core.sweep import Experiment, RunSpec, experiment_folder, run_function
+from lfd_agents.core.sweep import (
+    Experiment,
+    RunSpec,
+    experiment_folder,
+    run_function,
+    run_path,
+)
 from lfd_agents.experiments import learners
 from lfd_agents.experiments.databases import DatabaseRef, ensure_database, maybe_load
 from lfd_agents.experiments.registry import ExperimentInfo, per_task
@@ -24,19 +30,23 @@ from lfd_envs.registration import task_bundle
 
 
 def _comparison(
-    task: str, database: DatabaseRef | None, quick: bool, n_test: int | None
+    task: str,
+    database: DatabaseRef | None,
+    quick: bool,
+    n_test: int | None,
+    root: str | Path | None = None,
 ) -> rc.Comparison:
     return rc.comparison(
-        task_bundle(task), database=maybe_load(database), quick=quick, n_test=n_test
+        task_bundle(task), database=maybe_load(database, root=root), quick=quick, n_test=n_test
     )
 
 
 def _saved(history: History, folder: str, label: str, seed: int) -> dict[str, Any]:
-    """Save a run's history under ``<folder>/histories``; the run's result points to it."""
-    path = Path(folder) / "histories" / f"{label}_seed{seed}"
-    history.save(path)
+    """Save a run's history under ``<folder>/histories``; the result names it relative to out."""
+    relative = Path(folder) / "histories" / f"{label}_seed{seed}"
+    history.save(run_path(relative))
     return {
-        "history": str(path),
+        "history": relative.as_posix(),
         **history.evaluation_summary(),
         "cost": float(history.mean_eval_costs[-1]),
     }
@@ -57,6 +67,9 @@ def comparison_run(
 ) -> dict:
     """One method of the comparison on one seed, its history saved in ``folder``.
 
+    ``folder`` is relative to the experiments' ``out`` folder
+    (:func:`~lfd_agents.core.sweep.run_path`).
+
     ``label`` is a learner from demonstration of the task (``rl`` None), or one of
     :data:`~.methods.RL_METHODS` trained with ``rl`` (``budget``, ``eval_every``,
     ``n_envs``), continuing from its checkpoint in ``folder``.
@@ -74,7 +87,7 @@ def comparison_run(
             n_envs=rl["n_envs"],
             n_demonstrations=n_demonstrations,
             quick=quick,
-            checkpoint=Path(folder) / "checkpoints" / f"{label}_seed{seed}",
+            checkpoint=run_path(Path(folder) / "checkpoints" / f"{label}_seed{seed}"),
             resume=True,
         )
     return _saved(history, folder, label, seed)
@@ -87,11 +100,12 @@ def _builder(task: str) -> Any:
         database = (
             None
             if bundle.database is None
-            else ensure_database(bundle, quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs)
+            else ensure_database(bundle, quick=quick, out=out, n_jobs=n_jobs)
         )
         # The runs' histories and checkpoints live in the experiment's own folder (the quick
-        # variant's apart from the full one's, whose runs would resume from them).
-        folder = str(Path(out) / experiment_folder(name, quick))
+        # variant's apart from the full one's, whose runs would resume from them), named
+        # relative to out like every path of a run's arguments.
+        folder = experiment_folder(name, quick)
         n_demonstrations = 3 if quick else 10
         common: dict[str, Any] = {
             "task": task,
@@ -111,7 +125,7 @@ def _builder(task: str) -> Any:
             "eval_every": 1 if quick else 100,
             "n_envs": 1,
         }
-        setup = _comparison(task, database, quick, None)
+        setup = _comparison(task, database, quick, None, root=out)
         labels = list(setup.rl.learners)
 
         def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
@@ -130,7 +144,8 @@ def _builder(task: str) -> Any:
         def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
             groups: dict[str, list[History]] = {}
             for run in runs:
-                groups.setdefault(run["label"], []).append(History.load(run["result"]["history"]))
+                history = History.load(run_path(run["result"]["history"], out))
+                groups.setdefault(run["label"], []).append(history)
             learned = {k: v for k, v in groups.items() if k in labels}
             baselines = {k: v for k, v in groups.items() if k not in labels}
             reference = rc.reference_cost(learned, n_demonstrations)

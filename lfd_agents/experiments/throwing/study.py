@@ -28,7 +28,7 @@ from lfd_envs.registration import task_bundle
 
 def _database(quick: bool, out: Path, n_jobs: int) -> DatabaseRef:
     bundle = task_bundle(methods.TASK)
-    return ensure_database(bundle, quick=quick, folder=Path(out) / "databases", n_jobs=n_jobs)
+    return ensure_database(bundle, quick=quick, out=out, n_jobs=n_jobs)
 
 
 @run_function("throwing.database")

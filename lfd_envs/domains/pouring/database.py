@@ -24,7 +24,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
@@ -32,6 +31,7 @@ from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.domains.pouring.scene import POSE_COLUMNS, TILT_COLUMN
 from lfd_envs.environment import unwrap
+from lfd_envs.parallel import map_ordered
 
 #: Outcomes of a demonstration in the granular world (v0): ball counts.
 OUTCOME_KEYS = (
@@ -239,8 +239,10 @@ def make_pouring_database(
     if chosen.shape[1] != dims:
         raise ValueError(f"contexts have shape {chosen.shape}, expected (n, {dims})")
     chunks = [list(range(k, len(chosen), max(n_jobs, 1))) for k in range(max(n_jobs, 1))]
-    results = Parallel(n_jobs=n_jobs)(
-        delayed(_demonstrate)(dims, version, chosen, chunk, seed) for chunk in chunks if chunk
+    results = map_ordered(
+        _demonstrate,
+        [(dims, version, chosen, chunk, seed) for chunk in chunks if chunk],
+        max(n_jobs, 1),
     )
     rows = sorted((row for part in results for row in part), key=lambda row: row["index"])
     return PouringDatabase(

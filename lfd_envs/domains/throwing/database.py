@@ -21,7 +21,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from joblib import Parallel, delayed
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.database import DemonstrationDatabase
@@ -33,6 +32,7 @@ from lfd_envs.domains.throwing.task import (
     PLACE_RADIUS,
 )
 from lfd_envs.environment import unwrap
+from lfd_envs.parallel import map_ordered
 from lfd_envs.records import JOINT_COLUMNS
 
 #: Columns of a database trajectory: the 7 joint angles and the can's position.
@@ -203,9 +203,7 @@ def make_throwing_database(
         raise ValueError(f"goals have shape {chosen.shape}, expected (n, 2)")
     workers = max(int(n_jobs), 1)
     chunks = [list(range(k, len(chosen), workers)) for k in range(workers)]
-    parts = Parallel(n_jobs=n_jobs)(
-        delayed(_demonstrate)(chosen, chunk) for chunk in chunks if chunk
-    )
+    parts = map_ordered(_demonstrate, [(chosen, chunk) for chunk in chunks if chunk], workers)
     rows = sorted((row for part in parts for row in part), key=lambda row: row["index"])
     if any(len(row["time"]) != N_MOVEMENT for row in rows):
         raise RuntimeError("a demonstration ended before the end of its movement")

@@ -8,6 +8,7 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -16,7 +17,6 @@ import types
 from pathlib import Path
 from typing import Any
 
-import joblib
 import numpy as np
 import pytest
 
@@ -571,7 +571,6 @@ def test_the_folder_header_is_checked_before_any_run(tmp_path: Path) -> None:
     cases = [
         ({"digest": "0" * 16, "header": {**header, "name": "other"}}, "'other'", "name"),
         ({"digest": "0" * 16, "header": header}, "'toy'", "the digest"),
-        ({"digest": "0" * 16}, "None", "name, quick, settings"),
     ]
     for content, name, differing in cases:
         header_path.write_text(json.dumps(content))
@@ -581,11 +580,20 @@ def test_the_folder_header_is_checked_before_any_run(tmp_path: Path) -> None:
         )
         with pytest.raises(ValueError, match=re.escape(message)):
             run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
-    for content in ([1], {"digest": "0" * 16, "header": [1]}):  # JSON, but no header
+    no_header = (
+        [1],
+        [],
+        {"digest": "0" * 16},
+        {"digest": "0" * 16, "header": [1]},
+        {"digest": "0" * 16, "header": {**header, "quick": "no"}},
+        {"digest": "0" * 16, "header": {**header, "name": 3}},
+        {"digest": 3, "header": header},
+    )
+    for content in no_header:  # JSON, but no header
         header_path.write_text(json.dumps(content))
         with pytest.raises(
             ValueError,
-            match="^" + re.escape(f"{header_path} is not an experiment header: remove it"),
+            match="^" + re.escape(f"{header_path} is not an experiment header (a digest and"),
         ):
             run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
     header_path.unlink()
@@ -648,82 +656,77 @@ def together(*, label: str, seed: int) -> dict[str, Any]:
     return {"cost": float(seed)}
 
 
-def test_n_jobs_runs_run_at_once_and_each_watches_the_caller(
+def test_n_jobs_runs_go_to_the_shared_pool_with_the_out_folder(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """joblib's thread backend stands in for its processes: with ``n_jobs=2`` two runs run
-    at once (each waits for the other: one at a time breaks the barrier) and each is given
-    the caller's pid to watch (what lets a worker end with a killed caller)."""
-    parents: list[int | None] = []
-    execute = sweep._execute
+    """With ``n_jobs=2`` the runs go to the package's one pool
+    (:func:`lfd_envs.parallel.imap_unordered`, tested in tests/envs/test_parallel.py) as
+    ``_execute(spec, root)`` calls, ``root`` the absolute out folder, which each run sees
+    as :func:`run_root` (and no longer after it)."""
+    calls: list[tuple[Any, list[tuple[Any, ...]], int]] = []
 
-    def recorded(spec: RunSpec, parent: int | None = None) -> dict[str, Any]:
-        parents.append(parent)
-        return execute(spec, parent)
+    def pool(function: Any, arguments: Any, n_jobs: int) -> Any:
+        arguments = list(arguments)
+        calls.append((function, arguments, n_jobs))
+        return (function(*args) for args in arguments)
 
-    monkeypatch.setattr(sweep, "_execute", recorded)
-    BARRIER.reset()
+    monkeypatch.setattr(sweep, "imap_unordered", pool)
+    monkeypatch.chdir(tmp_path)
+    result = run_experiment(experiment(range(1)), "out", n_jobs=2, progress=False)
+    assert [r["key"] for r in result.runs] == ["a-seed0", "b-seed0"]
+    ((function, arguments, n_jobs),) = calls
+    assert function is sweep._execute and n_jobs == 2
+    assert [(spec.key, root) for spec, root in arguments] == [
+        ("a-seed0", str((tmp_path / "out").resolve())),
+        ("b-seed0", str((tmp_path / "out").resolve())),
+    ]
+    assert result.summary["experiment"]["n_jobs"] == 2
+    assert sweep.run_root() is None
+
+
+@run_function("tests.where")
+def where(*, label: str, seed: int) -> dict[str, Any]:
+    """Where the run sees its out folder, and a relative path resolved there."""
+    return {"root": str(sweep.run_root()), "path": str(sweep.run_path("databases/x.npz"))}
+
+
+def test_a_run_resolves_relative_paths_against_its_out_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Inside a run, relative paths are taken from the out folder, however ``out`` was
+    written (relative here); outside a run from the current folder or a given root;
+    absolute paths stay as they are."""
+    monkeypatch.chdir(tmp_path)
 
     def stage(finished: dict[str, Any]) -> list[RunSpec]:
-        return [RunSpec(label, 0, together, {"label": label, "seed": 0}) for label in "ab"]
+        return [RunSpec("a", 0, where, {"label": "a", "seed": 0})]
 
-    with joblib.parallel_config(backend="threading"):
-        result = run_experiment(
-            Experiment("together", {}, [stage], lambda runs: {}), tmp_path, n_jobs=2, progress=False
-        )
-    assert [r["key"] for r in result.runs] == ["a-seed0", "b-seed0"]
-    assert parents == [os.getpid(), os.getpid()]
-    assert result.summary["experiment"]["n_jobs"] == 2
-
-
-def test_a_worker_ends_itself_once_the_caller_is_gone(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A run given its parent's pid starts one daemon watchdog thread (named, so it shows in
-    a thread dump) that polls faster than once a second and exits with status 1 when the
-    worker is re-parented; given a pid that is not its parent (a Ray worker), or no pid,
-    or the same parent again, it starts none. The process calls are replaced here."""
-    parent = 4242
-    state = {"ppid": parent}
-    sleeps: list[float] = []
-    exits: list[int] = []
-    threads: list[dict[str, Any]] = []
-
-    def sleep(seconds: float) -> None:
-        sleeps.append(seconds)
-        if len(sleeps) % 2 == 0:
-            state["ppid"] = 1  # the caller was killed: the worker now belongs to init
-
-    class Thread:
-        def __init__(self, **kwargs: Any) -> None:
-            threads.append(kwargs)
-
-        def start(self) -> None:
-            threads[-1]["target"]()  # the watchdog's loop, run to its end here
-
-    fake_os = types.SimpleNamespace(getppid=lambda: state["ppid"], _exit=exits.append)
-    monkeypatch.setattr(sweep, "os", fake_os)
-    monkeypatch.setattr(
-        sweep, "time", types.SimpleNamespace(sleep=sleep, perf_counter=time.perf_counter)
-    )
-    monkeypatch.setattr(sweep, "threading", types.SimpleNamespace(Thread=Thread))
-    monkeypatch.setattr(sweep, "_WATCHED_PARENT", None)
-    spec = RunSpec("a", 0, square, {"label": "a", "seed": 0})
-    record = sweep._execute(spec, parent)
-    assert record["key"] == "a-seed0" and record["result"]["cost"] == 0.0
-    assert [(t["name"], t["daemon"]) for t in threads] == [("lfd-parent-watchdog", True)]
-    assert len(sleeps) == 2 and all(0 < s < 1 for s in sleeps) and exits == [1]
-    state["ppid"] = parent
-    sweep._execute(spec, parent)  # a second run in the same worker: one watchdog is enough
-    sweep._execute(spec, None)
-    monkeypatch.setattr(sweep, "_WATCHED_PARENT", None)
-    sweep._execute(spec, 999)  # not this process's parent
-    assert len(threads) == 1 and exits == [1]
+    result = run_experiment(Experiment("where", {}, [stage], lambda runs: {}), "o", progress=False)
+    root = (tmp_path / "o").resolve()
+    assert result.runs[0]["result"] == {"root": str(root), "path": str(root / "databases/x.npz")}
+    assert sweep.run_path("a/b") == Path.cwd() / "a/b"
+    assert sweep.run_path("a/b", tmp_path / "r") == tmp_path / "r" / "a/b"
+    assert sweep.run_path(tmp_path / "abs", "elsewhere") == tmp_path / "abs"
 
 
 class FakeRay:
     """Ray's API as the runner uses it, in this process: a task runs when submitted and
     ``wait`` hands back the latest one first (tasks finishing out of order)."""
 
-    def __init__(self, initialized: bool = False) -> None:
+    class RayError(Exception):
+        """Ray's base error (a worker crash, a lost object, ...)."""
+
+    class RayTaskError(RayError):
+        """A task raised; ``cause`` is its exception."""
+
+        def __init__(self, cause: BaseException) -> None:
+            super().__init__(f"task failed\n  traceback lines\n{cause}")
+            self.cause = cause
+
+    exceptions = types.SimpleNamespace(RayError=RayError, RayTaskError=RayTaskError)
+
+    def __init__(self, initialized: bool = False, connect: Any = None) -> None:
+        self.connect = connect
         self.initialized = initialized
         self.inits: list[dict[str, Any]] = []
         self.submitted: list[tuple[Any, ...]] = []
@@ -734,6 +737,8 @@ class FakeRay:
 
     def init(self, **kwargs: Any) -> None:
         self.inits.append(kwargs)
+        if self.connect is not None:
+            self.connect()
         self.initialized = True
 
     def shutdown(self) -> None:
@@ -745,17 +750,26 @@ class FakeRay:
 
         class Task:
             @staticmethod
-            def remote(*args: Any) -> list[Any]:
+            def remote(*args: Any) -> Ref:
                 submitted.append(args)
-                return [function(*args)]  # an object ref: a box holding the result
+                return Ref(function(*args))
 
         return Task()
 
     def wait(self, pending: list[Any], *, num_returns: int = 1) -> tuple[list, list]:
         return pending[-num_returns:], pending[:-num_returns]
 
-    def get(self, ref: list[Any]) -> Any:
-        return ref[0]
+    def get(self, ref: Ref) -> Any:
+        if isinstance(ref.value, BaseException):
+            raise ref.value
+        return ref.value
+
+
+class Ref:
+    """An object ref: a box holding the result (hashable, as Ray's are)."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
 
 
 def test_the_ray_backend_starts_collects_and_stops_its_instance(
@@ -776,17 +790,30 @@ def test_the_ray_backend_starts_collects_and_stops_its_instance(
     assert [r["key"] for r in local.runs] == [r["key"] for r in reference.runs]
     assert [r["result"] for r in local.runs] == [r["result"] for r in reference.runs]
     assert local.summary["experiment"]["backend"] == "ray"
-    assert [args for args in ray.submitted] == [(s,) for s in experiment(range(2)).stages[0]({})]
-    assert ray.inits == [{"num_cpus": 2, "include_dashboard": False, "log_to_driver": False}]
+    root = str((tmp_path / "local").resolve())
+    specs = experiment(range(2)).stages[0]({})
+    assert [args for args in ray.submitted] == [(s, root) for s in specs]
+    assert ray.inits == [
+        {"address": "local", "num_cpus": 2, "include_dashboard": False, "log_to_driver": False}
+    ]
     assert ray.shutdowns == 1 and not ray.initialized
 
     ray = FakeRay()
     monkeypatch.setitem(sys.modules, "ray", ray)
+    probed: list[tuple[Any, ...]] = []
+    monkeypatch.setattr(
+        sweep.socket,
+        "create_connection",
+        lambda *args, **kwargs: (
+            probed.append((*args, kwargs)) or types.SimpleNamespace(close=lambda: None)
+        ),
+    )
     run_experiment(
         experiment(range(1)), tmp_path / "cluster", backend="ray", address="HOST:6379",
         progress=False,
     )  # fmt: skip
     assert ray.inits == [{"address": "HOST:6379", "log_to_driver": False}] and ray.shutdowns == 1
+    assert probed == [(("HOST", 6379), {"timeout": 5.0})]
 
     ray = FakeRay(initialized=True)
     monkeypatch.setitem(sys.modules, "ray", ray)
@@ -804,3 +831,74 @@ def test_the_ray_backend_starts_collects_and_stops_its_instance(
         RuntimeError, match=r'^backend="ray" needs Ray: pip install "lfd-panda\[ray\]"'
     ):
         run_experiment(experiment(range(1)), tmp_path / "none", backend="ray", progress=False)
+
+
+def test_ray_failures_are_one_line_naming_the_run_or_the_address(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A run that raises on Ray is a RuntimeError naming the run and its exception's first
+    line (not Ray's multi-line traceback); a crashed worker names the run and --resume; a
+    cluster that refuses, cannot be found, or does not answer within
+    ``RAY_CONNECT_TIMEOUT_S`` is a RuntimeError naming the address, within that time."""
+
+    def raising(error: BaseException) -> Any:
+        class Failing(FakeRay):
+            def remote(self, function: Any) -> Any:
+                class Task:
+                    @staticmethod
+                    def remote(*args: Any) -> Ref:
+                        return Ref(error)
+
+                return Task()
+
+        return Failing()
+
+    cause = ValueError("bad context\nsecond line")
+    monkeypatch.setitem(sys.modules, "ray", raising(FakeRay.RayTaskError(cause)))
+    with pytest.raises(RuntimeError) as caught:
+        run_experiment(experiment(range(1)), tmp_path / "a", backend="ray", progress=False)
+    expected = "run b-seed0 failed on a local Ray instance: ValueError: bad context"
+    assert str(caught.value) == expected  # the fake hands back the last run first
+    monkeypatch.setitem(sys.modules, "ray", raising(FakeRay.RayError("worker crashed\nlog")))
+    message = (
+        "run b-seed0 failed on a local Ray instance (RayError: worker crashed); the finished "
+        "runs are kept: run again with --resume"
+    )
+    with pytest.raises(RuntimeError, match="^" + re.escape(message) + "$"):
+        run_experiment(experiment(range(1)), tmp_path / "b", backend="ray", progress=False)
+
+    with socket.socket() as closed:  # a port where nothing listens
+        closed.bind(("127.0.0.1", 0))
+        port = closed.getsockname()[1]
+    monkeypatch.setitem(sys.modules, "ray", FakeRay())
+    with pytest.raises(RuntimeError, match=rf"^cannot reach the Ray cluster at 127.0.0.1:{port} "):
+        run_experiment(
+            experiment(range(1)), tmp_path / "c", backend="ray", address=f"127.0.0.1:{port}",
+            progress=False,
+        )  # fmt: skip
+
+    def missing() -> None:
+        raise ConnectionError("Could not find any running Ray instance.\nPlease specify")
+
+    monkeypatch.setitem(sys.modules, "ray", FakeRay(connect=missing))
+    message = "cannot join the Ray cluster at auto: Could not find any running Ray instance."
+    with pytest.raises(RuntimeError, match="^" + re.escape(message) + "$"):
+        run_experiment(
+            experiment(range(1)), tmp_path / "d", backend="ray", address="auto", progress=False
+        )
+
+    with socket.socket() as server:  # listening, but no Ray head: Ray would retry for ever
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        address = f"127.0.0.1:{server.getsockname()[1]}"
+        monkeypatch.setattr(sweep, "RAY_CONNECT_TIMEOUT_S", 0.3)
+        monkeypatch.setitem(sys.modules, "ray", FakeRay(connect=lambda: time.sleep(30)))
+        start = time.monotonic()
+        with pytest.raises(
+            RuntimeError, match=rf"^no Ray cluster answered at {address} within 0.3 s"
+        ):
+            run_experiment(
+                experiment(range(1)), tmp_path / "e", backend="ray", address=address,
+                progress=False,
+            )  # fmt: skip
+        assert time.monotonic() - start < 5

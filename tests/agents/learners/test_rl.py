@@ -332,8 +332,9 @@ def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -
     from lfd_agents.experiments.databases import ensure_database, load_database
 
     bundle = task_bundle("pouring1d")
-    entry = ensure_database(bundle, quick=True, folder=tmp_path / "databases")
-    task = rc.comparison(bundle, database=load_database(entry["path"], entry["digest"]), quick=True)
+    entry = ensure_database(bundle, quick=True, out=tmp_path)
+    database = load_database(entry["path"], entry["digest"], root=tmp_path)
+    task = rc.comparison(bundle, database=database, quick=True)
     common = {"budget": 1, "eval_every": 1, "n_demonstrations": 3, "n_envs": 1, "quick": True}
     checkpoint = tmp_path / "checkpoints" / "SAC_seed0"
     first = rc.run_rl(task, "SAC", 0, checkpoint=checkpoint, resume=True, **common)
