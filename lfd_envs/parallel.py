@@ -17,7 +17,9 @@ everything runs in the calling process, in order.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -120,14 +122,16 @@ def imap_unordered(
             done, futures = wait(futures, return_when=FIRST_COMPLETED)
             for future in done:
                 yield future.result()
-    except BaseException as error:
-        for future in futures:
-            future.cancel()
-        if isinstance(error, KeyboardInterrupt):
-            executor.shutdown(wait=False, kill_workers=True)
+    except KeyboardInterrupt:
+        # End the workers at once; loky's own shutdown(kill_workers=True) races with its
+        # manager thread (a KeyError traceback on stderr), and so does cancelling here.
+        for process in list(getattr(executor, "_processes", {}).values()):
+            with contextlib.suppress(ProcessLookupError, TypeError):
+                os.kill(process.pid, signal.SIGKILL)
+        futures = set()
         raise
     finally:
-        # A consumer that stops early (an error while handling a result) cancels the rest.
+        # An error, or a consumer that stops early, cancels the tasks not started yet.
         for future in futures:
             future.cancel()
 

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -13,8 +14,10 @@ import pytest
 
 import lfd_envs
 from lfd_agents import cli
+from lfd_agents.core import sweep
 from lfd_agents.core.history import History
 from lfd_agents.experiments.registry import experiments
+from lfd_envs.registration import task_bundle
 
 
 def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:
@@ -59,7 +62,7 @@ def test_console_script_reports_errors_in_one_line(tmp_path: Path) -> None:
 
 
 def test_publish_refuses_the_quick_variant(tmp_path: Path) -> None:
-    with pytest.raises(SystemExit, match="--publish needs the full experiment"):
+    with pytest.raises(ValueError, match="--publish needs the full experiment"):
         cli.main(["run", "fig-3.3", "--quick", "--publish", "--out", str(tmp_path)])
 
 
@@ -119,3 +122,131 @@ def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out
     assert out.index("liquid-2d") < out.index("fig-5.5")
     assert (tmp_path / "results_report.md").exists()
+
+
+def _lfd(argv: list[str], capsys: pytest.CaptureFixture[str], monkeypatch: Any) -> tuple[int, str]:
+    """Run the console script in this process: its exit status and what it printed to stderr."""
+    monkeypatch.setattr(sys, "argv", ["lfd", *argv])
+    with pytest.raises(SystemExit) as exit_:
+        cli.entry_point()
+    code = exit_.value.code
+    return int(code) if isinstance(code, int) else 1, capsys.readouterr().err
+
+
+def _throwing_database(out: Path) -> Path:
+    kind = task_bundle("throwing").database
+    assert kind is not None
+    return kind.path(out / "databases", quick=True)
+
+
+def _bad_case(name: str, tmp_path: Path) -> tuple[list[str], str]:
+    """Set up one failure: the command and what its one line must say."""
+    out = tmp_path / "out"
+    if name == "out is a file":
+        (tmp_path / "file").write_text("x")
+        return ["run", "fig-3.3", "--quick", "--out", str(tmp_path / "file")], "the file"
+    if name == "out under a file":
+        (tmp_path / "file").write_text("x")
+        return ["run", "fig-3.3", "--quick", "--out", str(tmp_path / "file" / "o")], "file/o"
+    if name == "empty out":
+        return ["run", "fig-3.3", "--quick", "--out", ""], "--out: must name a folder"
+    if name == "jobs 0":
+        return ["run", "fig-5.4", "--quick", "--jobs", "0", "--out", str(out)], "--jobs"
+    if name == "truncated database":
+        path = _throwing_database(out)
+        path.parent.mkdir(parents=True)
+        path.write_bytes(b"PK\x03\x04" + bytes(40))
+        return ["run", "throwing-database", "--quick", "--out", str(out)], str(path)
+    if name == "random-bytes database":
+        path = _throwing_database(out)
+        path.parent.mkdir(parents=True)
+        path.write_bytes(np.random.default_rng(0).bytes(300))
+        return ["run", "throwing-database", "--quick", "--out", str(out)], str(path)
+    if name in ("header [] run", "header [] plot"):
+        folder = out / "fig-3.3-quick"
+        folder.mkdir(parents=True)
+        (folder / "experiment.json").write_text("[]")
+        if name == "header [] run":
+            return ["run", "fig-3.3", "--quick", "--out", str(out)], "is not an experiment header"
+        return ["plot", str(folder)], "is not an experiment header"
+    if name == "plot a run file":
+        runs = out / "toy" / "runs"
+        runs.mkdir(parents=True)
+        (runs / "a-seed0.json").write_text(json.dumps({"record_digest": "0" * 16}))
+        return ["plot", str(runs / "a-seed0.json")], f"lfd plot {out / 'toy'}"
+    if name == "plot a plain folder":
+        out.mkdir()
+        return ["plot", str(out)], "is not an experiment folder"
+    if name == "unknown task":
+        return ["export-minari", "--task", "lfd/Nope-v0", "--out", str(out)], "--task 'lfd/Nope-v0'"
+    if name == "unknown option":
+        return ["run", "fig-3.3", "--bogus"], "unrecognized arguments: --bogus"
+    raise AssertionError(name)
+
+
+BAD_CASES = [
+    "out is a file",
+    "out under a file",
+    "empty out",
+    "jobs 0",
+    "truncated database",
+    "random-bytes database",
+    "header [] run",
+    "header [] plot",
+    "plot a run file",
+    "plot a plain folder",
+    "unknown task",
+    "unknown option",
+]
+
+
+@pytest.mark.parametrize("name", BAD_CASES)
+def test_every_failure_is_one_line_naming_the_file_or_argument(
+    name: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    """Each is refused before any work with exit status 2 and one ``lfd: error:`` line
+    naming what is wrong (the file, the argument), never a traceback."""
+    argv, named = _bad_case(name, tmp_path)
+    code, err = _lfd(argv, capsys, monkeypatch)
+    assert code == 2, err
+    assert err.startswith("lfd: error: ") and err.count("\n") == 1, err
+    assert named in err and "Traceback" not in err
+    assert not (tmp_path / "out" / "databases" / "throwing_quick.npz").exists() or name.endswith(
+        "database"
+    )
+
+
+def test_a_write_failure_names_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    """A folder that cannot be written (read-only: a PermissionError, simulated since tests
+    may run as root) is one line with the reason and the file."""
+
+    def refuse(path: Any, payload: Any, **kwargs: Any) -> Any:
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(sweep, "write_json", refuse)
+    code, err = _lfd(["run", "fig-3.3", "--quick", "--out", str(tmp_path)], capsys, monkeypatch)
+    header = tmp_path / "fig-3.3-quick" / "experiment.json"
+    assert (code, err) == (2, f"lfd: error: Permission denied: {header}\n")
+
+
+def test_ctrl_c_keeps_the_runs_and_prints_the_resume_command(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    """Ctrl-C in ``lfd run`` is one line: what finished, and the command that continues."""
+
+    def interrupted(argv: Any = None) -> Any:
+        raise sweep.ExperimentInterrupted("fig-5.4", tmp_path / "fig-5.4-quick", 3, 8)
+
+    monkeypatch.setattr(cli, "main", interrupted)
+    argv = ["run", "fig-5.4", "--quick", "--out", str(tmp_path / "my out")]
+    code, err = _lfd(argv, capsys, monkeypatch)
+    assert code == 130
+    assert err == (
+        f"lfd: interrupted: fig-5.4 interrupted: 3 of 8 runs finished and kept in "
+        f"{tmp_path / 'fig-5.4-quick'}; continue with: lfd run fig-5.4 --quick --out "
+        f"'{tmp_path / 'my out'}' --resume\n"
+    )
+    monkeypatch.setattr(cli, "main", lambda argv=None: (_ for _ in ()).throw(KeyboardInterrupt))
+    assert _lfd(["list"], capsys, monkeypatch) == (130, "lfd: interrupted\n")

@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
+import gymnasium as gym
 import matplotlib
 
 matplotlib.use("Agg")
@@ -33,7 +35,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 from lfd_agents.cli.report import report  # noqa: E402
 from lfd_agents.core.history import History  # noqa: E402
 from lfd_agents.core.plotting import plot_histories, save_figure  # noqa: E402
-from lfd_agents.core.sweep import load_runs, run_experiment  # noqa: E402
+from lfd_agents.core.sweep import (  # noqa: E402
+    ExperimentInterrupted,
+    load_runs,
+    read_header,
+    run_experiment,
+)
 from lfd_agents.experiments.demo import demo  # noqa: E402
 from lfd_agents.experiments.registry import build, experiments  # noqa: E402
 from lfd_envs.benchmark import main as benchmark  # noqa: E402
@@ -77,7 +84,7 @@ def _list(args: argparse.Namespace) -> dict[str, Any]:
 
 def _run(args: argparse.Namespace) -> dict[str, Any]:
     if args.publish and args.quick:
-        raise SystemExit("--publish needs the full experiment: leave out --quick")
+        raise ValueError("--publish needs the full experiment: leave out --quick")
     experiment = build(
         args.experiment, quick=args.quick, seeds=args.seeds, out=args.out, n_jobs=args.jobs
     )
@@ -108,15 +115,50 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     return {"summary": result.summary, "folder": str(result.folder), "wall_s": result.wall_s}
 
 
+def _read_summary(folder: Path) -> dict[str, Any]:
+    path = folder / "summary.json"
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(
+            f"cannot read {path} ({error}): run the experiment again with --resume to write it"
+        ) from None
+    if not isinstance(summary, dict):
+        raise ValueError(f"{path} is not an experiment summary: run again with --resume")
+    return summary
+
+
+def _run_record(path: Path) -> bool:
+    """Whether ``path`` is a run record of an experiment (``runs/<key>.json``)."""
+    if path.suffix != ".json" or not path.is_file():
+        return False
+    try:
+        content = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return False
+    return isinstance(content, dict) and "record_digest" in content
+
+
 def _plot(args: argparse.Namespace) -> dict[str, Any]:
     record = Path(args.record)
+    if record.is_dir() and not (record / "experiment.json").exists():
+        raise FileNotFoundError(
+            f"{record} is not an experiment folder (no experiment.json): name <out>/<experiment>"
+        )
     if (record / "experiment.json").exists():
-        header = json.loads((record / "experiment.json").read_text())["header"]
+        header = read_header(record)
         experiment = build(header["name"], quick=header["quick"], out=record.parent)
         runs = load_runs(record)
-        summary = json.loads((record / "summary.json").read_text())
-        assert experiment.plot is not None
+        summary = _read_summary(record)
+        if experiment.plot is None:
+            raise ValueError(f"the experiment {header['name']!r} draws no figures")
         paths = experiment.plot(runs, summary, record, header["quick"])
+    elif _run_record(record):
+        folder = record.parent.parent
+        raise ValueError(
+            f"{record} is one run of an experiment, not a History: plot the experiment's "
+            f"folder, lfd plot {folder}"
+        )
     else:
         history = History.load(record)
         fig, ax = plt.subplots(figsize=(7, 4.2))
@@ -137,6 +179,11 @@ def _report(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _export(args: argparse.Namespace) -> dict[str, Any]:
+    try:
+        gym.spec(args.task)
+    except gym.error.Error as error:
+        known = ", ".join(bundle.env_id for bundle in task_bundles().values())
+        raise ValueError(f"--task {args.task!r}: {error} (known: {known})") from None
     path = Path(args.out) / "minari"
     dataset = export_minari(
         args.task,
@@ -160,9 +207,37 @@ def _export(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``lfd: error: ...``, as every failure."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``lfd: error: <message> (see <prog> --help)`` and exit with status 2."""
+        self.exit(2, f"lfd: error: {message} (see `{self.prog} --help`)\n")
+
+
+def _folder(text: str) -> str:
+    """An output folder argument: not empty, not a file."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, found an empty path")
+    if Path(text).exists() and not Path(text).is_dir():
+        raise argparse.ArgumentTypeError(f"must name a folder, found the file {text}")
+    return text
+
+
+def _positive(text: str) -> int:
+    """A positive integer argument."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, found {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, found {value}")
+    return value
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``lfd`` and its commands."""
-    top = argparse.ArgumentParser(
+    top = _Parser(
         prog="lfd",
         description=__doc__.strip().splitlines()[0] if __doc__ else None,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -176,8 +251,12 @@ def parser() -> argparse.ArgumentParser:
         help="the main job: the oracle teaches, an active learner asks",
         formatter_class=defaults,
     )
-    demo.add_argument("--out", default=DEFAULT_OUT, help="output folder (writes <out>/demo)")
-    demo.add_argument("--requests", type=int, default=5, help="demonstrations the learner requests")
+    demo.add_argument(
+        "--out", type=_folder, default=DEFAULT_OUT, help="output folder (writes <out>/demo)"
+    )
+    demo.add_argument(
+        "--requests", type=_positive, default=5, help="demonstrations the learner requests"
+    )
     demo.add_argument("--seed", type=int, default=0, help="seed of everything")
     demo.add_argument(
         "--quick", action="store_true", help="a 3 x 3 test grid, cheaper search (tests)"
@@ -195,12 +274,12 @@ def parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="the small variant (minutes, tested in CI)"
     )
     run.add_argument(
-        "--seeds", type=int, default=None, help="number of seeds (default: the thesis's)"
+        "--seeds", type=_positive, default=None, help="number of seeds (default: the thesis's)"
     )
-    run.add_argument("--jobs", type=int, default=1, help="worker processes (or Ray CPUs)")
+    run.add_argument("--jobs", type=_positive, default=1, help="worker processes (or Ray CPUs)")
     run.add_argument("--backend", choices=("joblib", "ray"), default="joblib")
     run.add_argument("--address", default=None, help="Ray cluster: auto or HOST:PORT")
-    run.add_argument("--out", default=DEFAULT_OUT, help="output folder")
+    run.add_argument("--out", type=_folder, default=DEFAULT_OUT, help="output folder")
     run.add_argument("--resume", action="store_true", help="reuse the finished runs in --out")
     run.add_argument(
         "--reuse-other-code",
@@ -226,7 +305,9 @@ def parser() -> argparse.ArgumentParser:
     reporting.add_argument(
         "--results", default=DEFAULT_OUT, help="folder of the experiments (or docs/results)"
     )
-    reporting.add_argument("--out", default=DEFAULT_OUT, help="writes <out>/results_report.md")
+    reporting.add_argument(
+        "--out", type=_folder, default=DEFAULT_OUT, help="writes <out>/results_report.md"
+    )
     reporting.set_defaults(handler=_report)
 
     # Parsed by lfd_envs.benchmark itself (see main); listed here for the help.
@@ -236,10 +317,10 @@ def parser() -> argparse.ArgumentParser:
         "export-minari", help="oracle demonstrations as a Minari dataset", formatter_class=defaults
     )
     export.add_argument("--task", required=True, help="env id, e.g. lfd/PandaThrowing-v1")
-    export.add_argument("--episodes", type=int, default=10)
+    export.add_argument("--episodes", type=_positive, default=10)
     export.add_argument("--dataset-id", default=None, help="default lfd/<EnvName>/oracle-v<N>")
     export.add_argument("--seed", type=int, default=0)
-    export.add_argument("--out", default=DEFAULT_OUT, help="writes <out>/minari")
+    export.add_argument("--out", type=_folder, default=DEFAULT_OUT, help="writes <out>/minari")
     export.add_argument("--overwrite", action="store_true", help="replace a dataset of the same id")
     export.set_defaults(handler=_export)
     return top
@@ -255,10 +336,43 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     return result
 
 
+#: What the console script reports as one line (anything else is a bug: a traceback).
+EXPECTED_ERRORS = (ValueError, TypeError, RuntimeError, OSError, gym.error.Error)
+
+
+def _one_line(error: BaseException) -> str:
+    """The error's message on one line; an OSError names its file."""
+    if isinstance(error, OSError) and error.filename is not None and error.strerror:
+        return f"{error.strerror}: {error.filename}"
+    text = " ".join(str(error).split())
+    return text or type(error).__name__
+
+
+def _resume_command(argv: Sequence[str]) -> str:
+    """The ``lfd`` command line of ``argv`` with ``--resume``."""
+    arguments = list(argv)
+    if "--resume" not in arguments:
+        arguments.append("--resume")
+    return "lfd " + shlex.join(arguments)
+
+
 def entry_point() -> None:
-    """The console script: errors as one line and exit status 2, not a traceback."""
+    """The console script: every failure is one line and exit status 2, not a traceback.
+
+    Ctrl-C during ``lfd run`` says how many runs finished (they are kept) and the
+    command that continues (``--resume``), with exit status 130.
+    """
     try:
         main()
-    except (ValueError, RuntimeError, FileNotFoundError) as error:
-        print(f"lfd: error: {error}", file=sys.stderr)
+    except ExperimentInterrupted as interrupted:
+        print(
+            f"lfd: interrupted: {interrupted}; continue with: {_resume_command(sys.argv[1:])}",
+            file=sys.stderr,
+        )
+        raise SystemExit(130) from None
+    except KeyboardInterrupt:
+        print("lfd: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+    except EXPECTED_ERRORS as error:
+        print(f"lfd: error: {_one_line(error)}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -22,10 +23,13 @@ import pytest
 
 from lfd_agents.core import provenance, sweep
 from lfd_agents.core.sweep import (
+    LOCK_FILE,
     Experiment,
     RunSpec,
     digest,
+    folder_lock,
     load_runs,
+    read_run,
     run_experiment,
     run_function,
     run_key,
@@ -902,3 +906,138 @@ def test_ray_failures_are_one_line_naming_the_run_or_the_address(
                 progress=False,
             )  # fmt: skip
         assert time.monotonic() - start < 5
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="reads process states from /proc")
+def test_ctrl_c_keeps_the_finished_runs_ends_the_workers_and_says_how_to_resume(
+    tmp_path: Path,
+) -> None:
+    """SIGINT to the console script running an experiment on 2 workers: exit status 130,
+    one line with the runs finished and the ``--resume`` command, the finished runs kept
+    whole, and the workers gone within 5 s."""
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    # A terminal's Ctrl-C: SIGINT handled (a test worker's children inherit it ignored).
+    script = (
+        "import signal, sys; sys.path.insert(0, sys.argv[1]);"
+        "signal.signal(signal.SIGINT, signal.default_int_handler);"
+        "from pathlib import Path;"
+        "from tests.agents.core.test_sweep import slow_experiment;"
+        "from lfd_agents import cli;"
+        "from lfd_agents.core.sweep import run_experiment;"
+        "pids, out = Path(sys.argv[2]), sys.argv[3];"
+        "cli.main = lambda: run_experiment(slow_experiment(pids, range(30)), out, n_jobs=2,"
+        " progress=False);"
+        "sys.argv = ['lfd', 'run', 'slow', '--out', out];"
+        "cli.entry_point()"
+    )
+    root = Path(__file__).resolve().parents[3]
+    out = tmp_path / "out"
+    process = subprocess.Popen(
+        [sys.executable, "-c", script, str(root), str(pids), str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    runs = out / "slow" / "runs"
+    deadline = time.monotonic() + 120
+    while (
+        len(list(runs.glob("*.json"))) < 2
+        and time.monotonic() < deadline
+        and process.poll() is None
+    ):
+        time.sleep(0.05)
+    assert process.poll() is None, process.communicate()[1]
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    finished = len(list(runs.glob("*.json")))
+    assert 2 <= finished < 60
+    assert err == (
+        f"lfd: interrupted: slow interrupted: {finished} of 60 runs finished and kept in "
+        f"{out / 'slow'}; continue with: lfd run slow --out {out} --resume\n"
+    )
+    for path in runs.glob("*.json"):
+        read_run(path)  # whole
+    assert not (out / "slow" / LOCK_FILE).exists()
+    workers = [int(p.name) for p in pids.iterdir() if int(p.name) != process.pid]
+    deadline = time.monotonic() + 5
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _alive(pid)], "workers outlived the interrupt"
+
+
+def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) -> None:
+    """While a run holds an experiment folder, a second run into it is refused naming the
+    holder (pid and host); another experiment's folder is free; the lock ends with the
+    run; a lock file left by a killed run (no process holds it) is taken over."""
+    folder = tmp_path / "toy"
+    with folder_lock(folder) as path:
+        holder = json.loads(path.read_text())
+        assert holder["pid"] == os.getpid() and holder["host"] == socket.gethostname()
+        message = (
+            f"{folder} is in use by another run (pid {os.getpid()} on {socket.gethostname()}, "
+            f"started {holder['since']}): wait for it to end or choose another out folder"
+        )
+        with pytest.raises(RuntimeError, match="^" + re.escape(message)):
+            run_experiment(experiment(range(1)), tmp_path, progress=False)
+        assert not (folder / "runs").exists()  # refused before any work
+        assert run_experiment(experiment(range(1)), tmp_path / "other", progress=False).runs
+    assert not path.exists()
+    path.write_text(json.dumps({"pid": 999999, "host": "gone", "since": "then"}))  # stale
+    result = run_experiment(experiment(range(1)), tmp_path, progress=False)
+    assert len(result.runs) == 2 and not path.exists()
+    code = (
+        "import sys, time; sys.path.insert(0, sys.argv[1]);"
+        "from pathlib import Path; from lfd_agents.core.sweep import folder_lock;"
+        "lock = folder_lock(Path(sys.argv[2])); lock.__enter__(); print('held', flush=True);"
+        "time.sleep(60)"
+    )
+    root = Path(__file__).resolve().parents[3]
+    other = subprocess.Popen(
+        [sys.executable, "-c", code, str(root), str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert other.stdout is not None and other.stdout.readline().strip() == "held"
+        with pytest.raises(RuntimeError, match=rf"in use by another run \(pid {other.pid} "):
+            run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    finally:
+        other.kill()
+        other.wait()
+    again = run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+    assert again.reused == 2  # the killed holder's lock file was stale
+
+
+def test_resume_does_not_depend_on_how_out_is_written_or_where_it_lies(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Runs whose arguments name a file under out (a database, as the experiments do:
+    relative to out) resume from a relative, an absolute, a ``..``-spelt and a moved
+    folder, reusing every run, and the runs read the file where out now is."""
+    monkeypatch.chdir(tmp_path)
+
+    def stage(finished: dict[str, Any]) -> list[RunSpec]:
+        return [
+            RunSpec("a", s, reads, {"label": "a", "seed": s, "file": "data/x.txt"})
+            for s in range(2)
+        ]
+
+    def made(out: str | Path) -> Experiment:
+        (Path(out) / "data").mkdir(parents=True, exist_ok=True)
+        (Path(out) / "data" / "x.txt").write_text("3")
+        return Experiment("reads", {}, [stage], lambda runs: {})
+
+    first = run_experiment(made("o"), "o", progress=False)
+    assert [r["result"]["value"] for r in first.runs] == [3, 4]
+    for spelt in (str(tmp_path / "o"), "./o/../o", "o/"):
+        assert run_experiment(made(spelt), spelt, resume=True, progress=False).reused == 2
+    shutil.move(str(tmp_path / "o"), str(tmp_path / "moved"))
+    assert run_experiment(made("moved"), "moved", resume=True, progress=False).reused == 2
+    (tmp_path / "moved" / "reads" / "runs" / "a-seed1.json").unlink()
+    again = run_experiment(made("moved"), tmp_path / "moved", resume=True, progress=False)
+    assert again.reused == 1 and [r["result"]["value"] for r in again.runs] == [3, 4]
+
+
+@run_function("tests.reads")
+def reads(*, label: str, seed: int, file: str) -> dict[str, Any]:
+    """A run that reads a number from a file named relative to out."""
+    return {"value": int(sweep.run_path(file).read_text()) + seed}
