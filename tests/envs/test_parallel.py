@@ -15,6 +15,7 @@ import pytest
 
 from lfd_envs import parallel
 from lfd_envs.parallel import imap_unordered, map_ordered
+from tests._processes import children, survivors
 
 
 def _square_and_pid(x: int) -> tuple[int, int]:
@@ -96,28 +97,6 @@ def test_a_worker_ends_itself_once_its_parent_is_gone(monkeypatch: pytest.Monkey
     assert len(threads) == 1 and exits == [1, 1]
 
 
-def _children(pid: int) -> list[int]:
-    """Processes whose parent is ``pid`` (from /proc)."""
-    out = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except (FileNotFoundError, ProcessLookupError, IndexError):
-            continue
-        if int(fields[1]) == pid:
-            out.append(int(stat.parent.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    """Whether ``pid`` runs (a zombie waiting for its new parent to reap it does not)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return state != "Z"
-
-
 BUILD = (
     "from lfd_envs.domains.throwing.database import make_throwing_database, throwing_goals\n"
     "make_throwing_database(throwing_goals(seed=0)[:2000], n_jobs=2)\n"
@@ -145,14 +124,11 @@ def test_kill_9_leaves_no_worker_behind(stage: str) -> None:
     workers: list[int] = []
     while len(workers) < 2 and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.1)
-        workers = _children(process.pid)
+        workers = children(process.pid)
     assert process.poll() is None and len(workers) >= 2, "no workers to orphan"
     if stage != "workers starting":
         time.sleep(3.0)  # the workers are busy (or idle) now
-        workers = _children(process.pid)
+        workers = children(process.pid)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
-    deadline = time.monotonic() + 5
-    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [pid for pid in workers if _alive(pid)], "workers outlived their parent"
+    assert not survivors(workers, 5.0), "workers outlived their parent"

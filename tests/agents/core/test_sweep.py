@@ -12,6 +12,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 import types
@@ -36,6 +37,7 @@ from lfd_agents.core.sweep import (
 )
 from lfd_envs.physics import simulation_platform
 from lfd_envs.storage import to_jsonable
+from tests._processes import survivors
 
 CALLS: list[tuple[str, int]] = []
 
@@ -235,15 +237,6 @@ def slow_experiment(pids: Path, seeds: range = range(4)) -> Experiment:
     return Experiment("slow", {}, [stage], summarise)
 
 
-def _alive(pid: int) -> bool:
-    """Whether ``pid`` runs (a zombie waiting for its new parent to reap it does not)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return state != "Z"
-
-
 @pytest.mark.skipif(not Path("/proc").exists(), reason="reads process states from /proc")
 def test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker(tmp_path: Path) -> None:
     pids = tmp_path / "pids"
@@ -270,10 +263,7 @@ def test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker(tmp_path:
     assert 2 <= len(finished) < 8
     workers = [int(p.name) for p in pids.iterdir() if int(p.name) != process.pid]
     assert workers, "the runs ran in worker processes"
-    deadline = time.monotonic() + 10
-    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [pid for pid in workers if _alive(pid)], "workers outlived their parent"
+    assert not survivors(workers, 10.0), "workers outlived their parent"
 
     resumed = run_experiment(
         slow_experiment(pids), tmp_path / "killed", resume=True, progress=False
@@ -960,10 +950,7 @@ def test_ctrl_c_keeps_the_finished_runs_ends_the_workers_and_says_how_to_resume(
         read_run(path)  # whole
     assert not (out / "slow" / LOCK_FILE).exists()
     workers = [int(p.name) for p in pids.iterdir() if int(p.name) != process.pid]
-    deadline = time.monotonic() + 5
-    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not [pid for pid in workers if _alive(pid)], "workers outlived the interrupt"
+    assert not survivors(workers, 5.0), "workers outlived the interrupt"
 
 
 def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) -> None:
@@ -1041,3 +1028,61 @@ def test_resume_does_not_depend_on_how_out_is_written_or_where_it_lies(
 def reads(*, label: str, seed: int, file: str) -> dict[str, Any]:
     """A run that reads a number from a file named relative to out."""
     return {"value": int(sweep.run_path(file).read_text()) + seed}
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+def test_a_ray_cluster_started_elsewhere_runs_a_database_experiment(tmp_path: Path) -> None:
+    """``ray start --head`` in one folder, ``lfd run throwing-database --quick --backend ray
+    --address 127.0.0.1:PORT --out rel`` from another, with a relative out: the Ray
+    workers (started in the head's folder) find the database, and the run equals the
+    joblib run's (bar its wall times). Token authentication is off for this local head."""
+    pytest.importorskip("ray")
+    env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
+    head_folder, driver = tmp_path / "head", tmp_path / "driver"
+    head_folder.mkdir()
+    driver.mkdir()
+    port = _free_port()
+    ray_command = str(Path(sys.executable).with_name("ray"))
+    # Ray's socket paths must stay short: its session folder goes under a short /tmp name.
+    with tempfile.TemporaryDirectory(prefix="lfdray", dir="/tmp") as temp:
+        head = subprocess.Popen(
+            [ray_command, "start", "--head", "--port", str(port), "--num-cpus", "2", "--block",
+             "--disable-usage-stats", "--include-dashboard=false", "--temp-dir", temp],
+            cwd=head_folder, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        try:
+            command = [sys.executable, "-m", "lfd_agents", "run", "throwing-database", "--quick"]
+            options = ["--no-progress", "--out", "rel"]
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:  # until the head listens
+                try:
+                    socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                    break
+                except OSError:
+                    time.sleep(0.5)
+            address = ["--backend", "ray", "--address", f"127.0.0.1:{port}"]
+            done = subprocess.run(
+                [*command, *address, *options], cwd=driver, env=env, capture_output=True,
+                text=True, timeout=300,
+            )  # fmt: skip
+        finally:
+            head.terminate()
+            head.wait(timeout=60)
+    assert done.returncode == 0, done.stderr
+    subprocess.run([*command, *options], cwd=tmp_path, env=env, check=True, capture_output=True)
+    on_ray = load_runs(driver / "rel" / "throwing-database-quick")
+    on_joblib = load_runs(tmp_path / "rel" / "throwing-database-quick")
+
+    def deterministic(runs: list[dict[str, Any]]) -> list[Any]:
+        return [
+            (r["digest"], {k: v for k, v in r["result"].items() if k != "rollout"}) for r in runs
+        ]
+
+    assert deterministic(on_ray) == deterministic(on_joblib)
+    summary = json.loads((driver / "rel" / "throwing-database-quick" / "summary.json").read_text())
+    assert summary["experiment"]["backend"] == "ray"

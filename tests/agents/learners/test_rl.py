@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -25,6 +29,7 @@ from lfd_envs.environment import unwrap
 from lfd_envs.execution import evaluate_movements, execute  # noqa: E402
 from lfd_envs.records import Trajectory  # noqa: E402
 from lfd_envs.registration import task_bundle  # noqa: E402
+from tests._processes import children, survivors  # noqa: E402
 
 ENV_IDS = (
     "lfd/PandaWiping-v0",
@@ -355,3 +360,34 @@ def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -
     assert np.all(after.eval_costs[0] == 123.0)
     np.testing.assert_array_equal(after.eval_costs[1], first.eval_costs[1])
     assert after.metadata["num_timesteps"] > 1_000_000
+
+
+VEC = (
+    "import os, numpy as np\n"
+    "from lfd_agents.learners.rl import make_vec_env\n"
+    "if __name__ == '__main__':\n"
+    "    env = make_vec_env('lfd/PandaThrowing-v1', 2)\n"
+    "    env.reset()\n"
+    "    print('ready', flush=True)\n"
+    "    while True:\n"
+    "        env.step(np.zeros((2, *env.action_space.shape), dtype=np.float32))\n"
+)
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="reads process states from /proc")
+def test_kill_9_of_a_process_stepping_a_subprocess_vector_env_leaves_no_worker(
+    tmp_path: Path,
+) -> None:
+    """SB3's ``SubprocVecEnv`` workers (and their forkserver) end within 5 s of ``kill -9``
+    of the process stepping them: each waits on a pipe from it."""
+    script = tmp_path / "vec.py"  # a file: the forkserver re-imports the main module
+    script.write_text(VEC)
+    process = subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
+    )
+    assert process.stdout is not None and process.stdout.readline().strip() == "ready"
+    workers = children(process.pid)
+    assert len(workers) >= 2, "no workers to orphan"
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not survivors(workers, 5.0), "vector env workers outlived their parent"
