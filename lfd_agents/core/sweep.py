@@ -9,18 +9,31 @@ depend on earlier results (chapter 5's random arbitration takes its probability 
 the active one) lists them in later *stages*. :func:`run_experiment` runs them
 
 * on a **backend**: ``"joblib"`` (processes on this machine, the default) or ``"ray"``
-  (each run a Ray task on a local or remote cluster: ``address="auto"`` or
-  ``"HOST:PORT"``; ``pip install "lfd-panda[ray]"``), collecting results as they finish;
+  (each run a Ray task on a new local instance, or on a cluster: ``address="auto"`` or
+  ``"HOST:PORT"``; ``pip install "lfd-panda[ray]"``), collecting results as they finish.
+  Joining a cluster fails within :data:`RAY_CONNECT_TIMEOUT_S` with a RuntimeError
+  naming the address; a run that fails on Ray is one line naming the run;
+* with **paths relative to out**: a run executes with :func:`run_root`, the absolute
+  ``out`` folder, and names files of its arguments and results relative to it
+  (:func:`run_path`; the databases: ``databases/<file>``), so that a run's identity, and
+  ``resume``, do not depend on how ``out`` was written or where the folder was moved,
+  and a Ray worker started in another folder finds them (several machines need ``out``
+  on a file system they all see);
 * with a **checkpoint** per run: each finished run is written atomically to
   ``<out>/<experiment>/runs/<key>.json`` as soon as it ends, so an interrupted
   experiment loses only the runs in flight; nothing is ever deleted: a call with fewer
   seeds summarises those and leaves the other runs in place. Every run file carries a
   digest of its whole record (``record_digest``): an edited, truncated or incomplete
-  file is a ``ValueError`` naming it, never a run silently reused;
-* with **workers that stop with their parent**: a joblib worker exits within a second
-  once the process that started the experiment is gone (killed, or interrupted), so a
-  killed sweep leaves no process behind (a Ray cluster keeps its own workers: ``ray
-  stop`` ends a local one);
+  file is a ``ValueError`` naming it, never a run silently reused. Ctrl-C raises
+  :class:`ExperimentInterrupted` (a ``KeyboardInterrupt``) saying how many runs are kept;
+* with **one run per folder**: the folder's lock (:func:`folder_lock`) refuses a second
+  call into a folder in use, naming its holder; the kernel releases it when the holder
+  ends, however it ends;
+* with **workers that stop with their parent**: the runs go to the package's one pool
+  (:mod:`lfd_envs.parallel`), whose workers exit within a second once the process that
+  started the experiment is gone (killed, even by ``kill -9``, or interrupted), so a
+  killed sweep leaves no process behind (with Ray the task workers end with the driver,
+  a local instance's agent processes within about two minutes; ``ray stop`` ends them);
 * with **resume**: ``resume=True`` reuses the finished runs when the experiment's
   settings and the run's id and arguments are identical (compared by digest), and
   refuses with a ``ValueError`` naming what differs otherwise; more seeds extend an
