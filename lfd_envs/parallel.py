@@ -10,8 +10,10 @@ re-parented. So a killed experiment or database build leaves no process behind w
 about a second. An interrupted call (Ctrl-C, or an error in one task) cancels the tasks
 not started yet and, on Ctrl-C, kills the workers.
 
-The pool is joblib's loky executor (processes started fresh, reused between calls,
-idle ones ending after :data:`IDLE_TIMEOUT_S`). With ``n_jobs=1``, or a single task,
+The pool is a loky process executor of its own per call (processes started fresh,
+without re-running the caller's ``__main__``, and ended when the call ends), not
+joblib's shared reusable one, which ``joblib.Parallel`` elsewhere in the process (a
+script, scikit-learn) expects to be its own. With ``n_jobs=1``, or a single task,
 everything runs in the calling process, in order.
 """
 
@@ -26,14 +28,12 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from typing import Any, TypeVar
 
-from joblib.externals.loky import get_reusable_executor
+from joblib.externals.loky import ProcessPoolExecutor
 
 from lfd_envs.validation import check_int
 
 #: Seconds between two checks of a worker's parent.
 WATCH_INTERVAL_S = 0.5
-#: Seconds an idle worker waits for a task before it ends.
-IDLE_TIMEOUT_S = 60
 
 _T = TypeVar("_T")
 _WATCHED_PARENT: int | None = None
@@ -82,11 +82,8 @@ def _exists(pid: int) -> bool:
 
 
 def _executor(n_workers: int) -> Any:
-    return get_reusable_executor(
-        max_workers=n_workers,
-        timeout=IDLE_TIMEOUT_S,
-        initializer=watch_parent,
-        initargs=(os.getpid(),),
+    return ProcessPoolExecutor(
+        max_workers=n_workers, initializer=watch_parent, initargs=(os.getpid(),)
     )
 
 
@@ -123,7 +120,7 @@ def imap_unordered(
             for future in done:
                 yield future.result()
     except KeyboardInterrupt:
-        # End the workers at once; loky's own shutdown(kill_workers=True) races with its
+        # End the workers at once; loky's shutdown(kill_workers=True) races with its
         # manager thread (a KeyError traceback on stderr), and so does cancelling here.
         for process in list(getattr(executor, "_processes", {}).values()):
             with contextlib.suppress(ProcessLookupError, TypeError):
@@ -131,9 +128,11 @@ def imap_unordered(
         futures = set()
         raise
     finally:
-        # An error, or a consumer that stops early, cancels the tasks not started yet.
+        # An error, or a consumer that stops early, cancels the tasks not started yet;
+        # the workers end once the running ones are done.
         for future in futures:
             future.cancel()
+        executor.shutdown(wait=False)
 
 
 def map_ordered(

@@ -11,6 +11,7 @@ import types
 from pathlib import Path
 from typing import Any
 
+import joblib
 import pytest
 
 from lfd_envs import parallel
@@ -30,7 +31,8 @@ def _fails(x: int) -> int:
 
 def test_map_ordered_runs_in_worker_processes_and_keeps_the_order() -> None:
     """With 2 jobs the calls run in other processes and come back in the given order, equal
-    to the serial results; n_jobs=1 (or one call) runs here; errors reach the caller."""
+    to the serial results; n_jobs=1 (or one call) runs here; errors reach the caller;
+    joblib.Parallel works beside it."""
     serial = map_ordered(_square_and_pid, [(x,) for x in range(6)], 1)
     assert [v for v, _ in serial] == [x * x for x in range(6)]
     assert {pid for _, pid in serial} == {os.getpid()}
@@ -42,6 +44,8 @@ def test_map_ordered_runs_in_worker_processes_and_keeps_the_order() -> None:
     assert sorted(imap_unordered(_square_and_pid, [(1,), (2,)], 2))[0][0] == 1
     with pytest.raises(ValueError, match="task 2 fails"):
         map_ordered(_fails, [(x,) for x in range(4)], 2)
+    # joblib's own pool still works in this process (the pool here is not its shared one).
+    assert joblib.Parallel(n_jobs=2)(joblib.delayed(_fails)(x) for x in (0, 1)) == [0, 1]
     with pytest.raises(ValueError, match=r"n_jobs must be >= 1, found 0"):
         map_ordered(_fails, [(1,)], 0)
     with pytest.raises(TypeError, match=r"n_jobs must be an integer, found 1.5"):
@@ -104,9 +108,8 @@ BUILD = (
 IDLE = (
     "import time\n"
     "from lfd_envs.parallel import map_ordered\n"
-    "map_ordered(time.sleep, [(0.01,), (0.01,)], 2)\n"  # starts 2 workers, then they idle
     "print('idle', flush=True)\n"
-    "time.sleep(60)\n"
+    "map_ordered(time.sleep, [(60,), (0.01,)], 2)\n"  # one worker busy, one idle
 )
 
 
@@ -115,7 +118,7 @@ IDLE = (
 def test_kill_9_leaves_no_worker_behind(stage: str) -> None:
     """``kill -9`` of a process building a database with 2 jobs, as its workers start
     (they may not have imported the package yet) or once they are busy, or of a process
-    holding a pool of idle workers: every worker ends within 5 s."""
+    holding a pool with an idle worker: every worker ends within 5 s."""
     script = IDLE if stage == "idle workers" else BUILD
     process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     if stage == "idle workers":
