@@ -250,3 +250,28 @@ def test_ctrl_c_keeps_the_runs_and_prints_the_resume_command(
     )
     monkeypatch.setattr(cli, "main", lambda argv=None: (_ for _ in ()).throw(KeyboardInterrupt))
     assert _lfd(["list"], capsys, monkeypatch) == (130, "lfd: interrupted\n")
+
+
+def test_lfd_run_into_a_folder_in_use_is_refused_before_its_database_is_built(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    """Another process holds the experiment's folder: ``lfd run`` is one line naming it,
+    before it builds anything."""
+    folder = tmp_path / "fig-5.4-quick"
+    code = (
+        "import sys, time; from pathlib import Path; from lfd_agents.core.sweep import "
+        "folder_lock; lock = folder_lock(Path(sys.argv[1])); lock.__enter__();"
+        "print('held', flush=True); time.sleep(60)"
+    )
+    holder = subprocess.Popen(
+        [sys.executable, "-c", code, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        argv = ["run", "fig-5.4", "--quick", "--out", str(tmp_path)]
+        code_, err = _lfd(argv, capsys, monkeypatch)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert code_ == 2 and err.startswith(f"lfd: error: {folder} is in use by another run (pid ")
+    assert not (tmp_path / "databases").exists()

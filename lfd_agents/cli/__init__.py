@@ -37,6 +37,8 @@ from lfd_agents.core.history import History  # noqa: E402
 from lfd_agents.core.plotting import plot_histories, save_figure  # noqa: E402
 from lfd_agents.core.sweep import (  # noqa: E402
     ExperimentInterrupted,
+    experiment_folder,
+    folder_lock,
     load_runs,
     read_header,
     run_experiment,
@@ -85,21 +87,25 @@ def _list(args: argparse.Namespace) -> dict[str, Any]:
 def _run(args: argparse.Namespace) -> dict[str, Any]:
     if args.publish and args.quick:
         raise ValueError("--publish needs the full experiment: leave out --quick")
-    experiment = build(
-        args.experiment, quick=args.quick, seeds=args.seeds, out=args.out, n_jobs=args.jobs
-    )
-    publish = PUBLISHED / experiment.name if args.publish else None
-    result = run_experiment(
-        experiment,
-        args.out,
-        backend=args.backend,
-        n_jobs=args.jobs,
-        address=args.address,
-        resume=args.resume,
-        reuse_other_code=args.reuse_other_code,
-        progress=not args.no_progress,
-        publish=publish,
-    )
+    if args.experiment not in experiments():
+        build(args.experiment)  # raises, naming the known experiments
+    # Locked before the build, which may build the experiment's database.
+    with folder_lock(Path(args.out) / experiment_folder(args.experiment, args.quick)):
+        experiment = build(
+            args.experiment, quick=args.quick, seeds=args.seeds, out=args.out, n_jobs=args.jobs
+        )
+        publish = PUBLISHED / experiment.name if args.publish else None
+        result = run_experiment(
+            experiment,
+            args.out,
+            backend=args.backend,
+            n_jobs=args.jobs,
+            address=args.address,
+            resume=args.resume,
+            reuse_other_code=args.reuse_other_code,
+            progress=not args.no_progress,
+            publish=publish,
+        )
     print(
         f"{experiment.name}: {len(result.runs)} runs ({result.reused} reused) in "
         f"{result.wall_s:.0f} s on {args.backend} with {args.jobs} workers"

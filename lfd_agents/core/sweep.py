@@ -552,26 +552,39 @@ def _check_settings(folder: Path, experiment: Experiment, resume: bool) -> None:
 LOCK_FILE = ".lock"
 
 
+_HELD: dict[Path, int] = {}
+
+
 @contextlib.contextmanager
-def folder_lock(folder: Path) -> Iterator[Path]:
+def folder_lock(folder: str | os.PathLike[str]) -> Iterator[Path]:
     """Hold ``folder``'s lock file for the duration, or refuse: one run per folder.
 
     The lock is an advisory ``fcntl.flock`` on ``<folder>/.lock``, which holds the
     holder's pid, host and start time (for the message). The kernel releases it when
     the holder ends in any way (``kill -9`` included), so a stale lock file is detected
-    and taken over without a word; a lock of a live run elsewhere is refused. On a
-    platform without ``fcntl`` (Windows) the folder is not locked.
+    and taken over without a word; a lock of a live run elsewhere is refused. A process
+    holding the lock may take it again (``lfd run`` holds it while it builds the
+    experiment's database, then :func:`run_experiment` takes it). On a platform without
+    ``fcntl`` (Windows) the folder is not locked.
 
     Raises
     ------
     RuntimeError
         If another process holds the lock, naming its pid, host and start.
     """
-    if fcntl is None:  # pragma: no cover (Windows)
-        yield folder / LOCK_FILE
+    folder = Path(folder)
+    path = folder / LOCK_FILE
+    key = folder.resolve()
+    if fcntl is None or key in _HELD:  # Windows (pragma: no cover), or held by this process
+        _HELD[key] = _HELD.get(key, 0) + 1
+        try:
+            yield path
+        finally:
+            _HELD[key] -= 1
+            if not _HELD[key]:
+                del _HELD[key]
         return
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / LOCK_FILE
     while True:
         descriptor = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
@@ -602,9 +615,11 @@ def folder_lock(folder: Path) -> Iterator[Path]:
     }
     os.ftruncate(descriptor, 0)
     os.write(descriptor, json.dumps(holder).encode())
+    _HELD[key] = 1
     try:
         yield path
     finally:
+        del _HELD[key]
         path.unlink(missing_ok=True)
         os.close(descriptor)
 

@@ -954,22 +954,19 @@ def test_ctrl_c_keeps_the_finished_runs_ends_the_workers_and_says_how_to_resume(
 
 
 def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) -> None:
-    """While a run holds an experiment folder, a second run into it is refused naming the
-    holder (pid and host); another experiment's folder is free; the lock ends with the
-    run; a lock file left by a killed run (no process holds it) is taken over."""
+    """While another process holds an experiment folder, a run into it is refused naming
+    the holder (pid, host, start) before any work; another experiment's folder is free;
+    the holder itself may run into it (``lfd run`` locks before building a database);
+    the lock ends with its holder, and a lock file left by a killed one is taken over."""
     folder = tmp_path / "toy"
     with folder_lock(folder) as path:
         holder = json.loads(path.read_text())
         assert holder["pid"] == os.getpid() and holder["host"] == socket.gethostname()
-        message = (
-            f"{folder} is in use by another run (pid {os.getpid()} on {socket.gethostname()}, "
-            f"started {holder['since']}): wait for it to end or choose another out folder"
-        )
-        with pytest.raises(RuntimeError, match="^" + re.escape(message)):
-            run_experiment(experiment(range(1)), tmp_path, progress=False)
-        assert not (folder / "runs").exists()  # refused before any work
-        assert run_experiment(experiment(range(1)), tmp_path / "other", progress=False).runs
+        assert len(run_experiment(experiment(range(1)), tmp_path, progress=False).runs) == 2
+        assert path.exists()  # still held after the inner run
     assert not path.exists()
+    for run in (folder / "runs").glob("*.json"):
+        run.unlink()
     path.write_text(json.dumps({"pid": 999999, "host": "gone", "since": "then"}))  # stale
     result = run_experiment(experiment(range(1)), tmp_path, progress=False)
     assert len(result.runs) == 2 and not path.exists()
@@ -985,8 +982,16 @@ def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) 
     )
     try:
         assert other.stdout is not None and other.stdout.readline().strip() == "held"
-        with pytest.raises(RuntimeError, match=rf"in use by another run \(pid {other.pid} "):
-            run_experiment(experiment(range(1)), tmp_path, resume=True, progress=False)
+        holder = json.loads(path.read_text())
+        message = (
+            f"{folder} is in use by another run (pid {other.pid} on {socket.gethostname()}, "
+            f"started {holder['since']}): wait for it to end or choose another out folder"
+        )
+        before = sorted(p.name for p in (folder / "runs").iterdir())
+        with pytest.raises(RuntimeError, match="^" + re.escape(message)):
+            run_experiment(experiment(range(2)), tmp_path, resume=True, progress=False)
+        assert sorted(p.name for p in (folder / "runs").iterdir()) == before  # no work done
+        assert run_experiment(experiment(range(1)), tmp_path / "other", progress=False).runs
     finally:
         other.kill()
         other.wait()
