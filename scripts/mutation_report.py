@@ -88,6 +88,11 @@ GROUPS: dict[str, Group] = {
             "tests/agents/core/test_sweep.py::"
             "test_kill_9_then_resume_gives_the_same_record_and_leaves_no_worker",
             "tests/agents/core/test_sweep.py::test_joblib_processes_give_the_same_runs_as_one_process",
+            "tests/agents/core/test_sweep.py::"
+            "test_ctrl_c_keeps_the_finished_runs_ends_the_workers_and_says_how_to_resume",
+            "tests/agents/core/test_sweep.py::"
+            "test_a_ray_cluster_started_elsewhere_runs_a_database_experiment",
+            "tests/agents/core/test_sweep.py::test_a_folder_held_by_another_process_is_refused_naming_it",
         ),
     ),
     "envs": Group(

@@ -953,11 +953,12 @@ def test_ctrl_c_keeps_the_finished_runs_ends_the_workers_and_says_how_to_resume(
     assert not survivors(workers, 5.0), "workers outlived the interrupt"
 
 
-def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) -> None:
-    """While another process holds an experiment folder, a run into it is refused naming
-    the holder (pid, host, start) before any work; another experiment's folder is free;
-    the holder itself may run into it (``lfd run`` locks before building a database);
-    the lock ends with its holder, and a lock file left by a killed one is taken over."""
+def test_a_folder_lock_names_its_holder_is_re_entrant_and_a_stale_one_taken_over(
+    tmp_path: Path,
+) -> None:
+    """The lock file names its holder (pid, host); the holder itself may run into the
+    folder (``lfd run`` locks before building a database); the lock ends with its
+    holder, and a lock file left by a killed one (no process holds it) is taken over."""
     folder = tmp_path / "toy"
     with folder_lock(folder) as path:
         holder = json.loads(path.read_text())
@@ -970,6 +971,14 @@ def test_a_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path: Path) 
     path.write_text(json.dumps({"pid": 999999, "host": "gone", "since": "then"}))  # stale
     result = run_experiment(experiment(range(1)), tmp_path, progress=False)
     assert len(result.runs) == 2 and not path.exists()
+
+
+def test_a_folder_held_by_another_process_is_refused_naming_it(tmp_path: Path) -> None:
+    """Another process holds the folder: refused by pid, host and start, before any work;
+    once it is killed, its lock file is stale and taken over."""
+    folder = tmp_path / "toy"
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    path = folder / LOCK_FILE
     code = (
         "import sys, time; sys.path.insert(0, sys.argv[1]);"
         "from pathlib import Path; from lfd_agents.core.sweep import folder_lock;"
