@@ -179,9 +179,17 @@ def _plain(value: Any) -> Any:
     return value.item() if hasattr(value, "item") else str(value)
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    """Run the benchmark with command-line ``argv``; print the table, write the JSON."""
-    parser = argparse.ArgumentParser(
+def main(
+    argv: list[str] | None = None,
+    *,
+    parser_class: type[argparse.ArgumentParser] = argparse.ArgumentParser,
+) -> dict[str, Any]:
+    """Run the benchmark with command-line ``argv``; print the table, write the JSON.
+
+    ``parser_class``: the argument parser's class (``lfd`` passes its own, whose errors
+    are one line).
+    """
+    parser = parser_class(
         prog="lfd bench",
         description=(__doc__ or "").strip().splitlines()[0],
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,

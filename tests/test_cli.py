@@ -181,6 +181,8 @@ def _bad_case(name: str, tmp_path: Path) -> tuple[list[str], str]:
         return ["export-minari", "--task", "lfd/Nope-v0", "--out", str(out)], "--task 'lfd/Nope-v0'"
     if name == "unknown option":
         return ["run", "fig-3.3", "--bogus"], "unrecognized arguments: --bogus"
+    if name == "bench option":
+        return ["bench", "--rounds", "x"], "argument --rounds: invalid int value: 'x'"
     raise AssertionError(name)
 
 
@@ -197,6 +199,7 @@ BAD_CASES = [
     "plot a plain folder",
     "unknown task",
     "unknown option",
+    "bench option",
 ]
 
 

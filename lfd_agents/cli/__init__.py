@@ -336,7 +336,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run ``lfd`` with ``argv`` (``sys.argv[1:]`` by default); returns what the command made."""
     arguments = list(sys.argv[1:] if argv is None else argv)
     if arguments[:1] == ["bench"]:  # its own parser (lfd_envs.benchmark), options and all
-        return benchmark(arguments[1:])
+        return benchmark(arguments[1:], parser_class=_Parser)
     args = parser().parse_args(arguments)
     result: dict[str, Any] = args.handler(args)
     return result
