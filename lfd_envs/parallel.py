@@ -29,6 +29,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, wait
 from typing import Any, TypeVar
 
 from joblib.externals.loky import ProcessPoolExecutor
+from tqdm import tqdm
 
 from lfd_envs.validation import check_int
 
@@ -81,9 +82,21 @@ def _exists(pid: int) -> bool:
     return True
 
 
+def _start_worker(parent: int) -> None:
+    """A worker's initializer: watch ``parent``; tqdm's lock a thread lock.
+
+    tqdm's default lock holds a multiprocessing semaphore per process; a worker killed
+    (Ctrl-C ends the workers at once) would leave it registered, and the resource
+    tracker warns of leaked semaphores on stderr as the caller exits. A worker's bars
+    never share a terminal line with another process, so a thread lock is enough.
+    """
+    watch_parent(parent)
+    tqdm.set_lock(threading.RLock())
+
+
 def _executor(n_workers: int) -> Any:
     return ProcessPoolExecutor(
-        max_workers=n_workers, initializer=watch_parent, initargs=(os.getpid(),)
+        max_workers=n_workers, initializer=_start_worker, initargs=(os.getpid(),)
     )
 
 
@@ -126,13 +139,16 @@ def imap_unordered(
             with contextlib.suppress(ProcessLookupError, TypeError):
                 os.kill(process.pid, signal.SIGKILL)
         futures = set()
+        # Let the executor see its dead workers and release its semaphores (else loky's
+        # resource tracker warns of leaked ones on stderr as the process exits).
+        executor.shutdown(wait=True)
         raise
     finally:
         # An error, or a consumer that stops early, cancels the tasks not started yet;
         # the workers end once the running ones are done.
         for future in futures:
             future.cancel()
-        executor.shutdown(wait=False)
+        executor.shutdown(wait=False)  # no-op after the interrupt's shutdown
 
 
 def map_ordered(

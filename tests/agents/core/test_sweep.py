@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from tqdm.auto import tqdm
 
 from lfd_agents.core import provenance, sweep
 from lfd_agents.core.sweep import (
@@ -217,8 +218,12 @@ def test_ray_backend_gives_the_same_runs_as_joblib(tmp_path: Path) -> None:
 # ------------------------------------------------------------- reliability
 @run_function("tests.slow-square")
 def slow_square(*, label: str, seed: int, pids: str) -> dict[str, Any]:
-    """A run that takes 0.4 s and leaves its process id in ``pids`` (for the kill test)."""
+    """A run that takes 0.4 s and leaves its process id in ``pids`` (for the kill tests).
+
+    It opens a (disabled) progress bar, as the runner's loop does: tqdm's default lock is
+    a semaphore that a killed worker would leave behind (a warning on stderr)."""
     Path(pids, str(os.getpid())).touch()
+    tqdm(total=1, disable=True).close()
     time.sleep(0.4)
     return square(label=label, seed=seed)
 
