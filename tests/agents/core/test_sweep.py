@@ -1105,3 +1105,215 @@ def test_a_ray_cluster_started_elsewhere_runs_a_database_experiment(tmp_path: Pa
     assert deterministic(on_ray) == deterministic(on_joblib)
     summary = json.loads((driver / "rel" / "throwing-database-quick" / "summary.json").read_text())
     assert summary["experiment"]["backend"] == "ray"
+
+
+# ------------------------------------------------- in-process checks (mutation runs)
+def test_differences_name_every_entry_that_differs_added_or_removed() -> None:
+    old = {"a": 1, "b": {"c": 1, "e": 5}, "same": [1]}
+    new = {"b": {"c": 2, "e": 5}, "d": 3, "same": [1]}
+    assert sweep._differences(old, new) == ["a", "b.c", "d"]
+    assert sweep._differences(1, 2) == ["(value)"] and sweep._differences([1], [1]) == []
+
+
+def test_settings_that_differ_in_two_entries_name_both(tmp_path: Path) -> None:
+    base = experiment(range(1))
+    run_experiment(base, tmp_path, progress=False)
+    other = dataclasses.replace(base, settings={"scale": 2.0, "extra": 1})
+    with pytest.raises(ValueError, match=r"\(differing: settings.extra, settings.scale\): "):
+        run_experiment(other, tmp_path, resume=True, progress=False)
+
+
+def test_read_header_names_a_folder_without_one_and_what_a_header_holds(tmp_path: Path) -> None:
+    with pytest.raises(
+        FileNotFoundError,
+        match=re.escape(f"{tmp_path} is not an experiment folder (no experiment.json)"),
+    ):
+        sweep.read_header(tmp_path)
+    (tmp_path / "experiment.json").write_text("{}")
+    message = (
+        f"{tmp_path / 'experiment.json'} is not an experiment header (a digest and a header "
+        "with a name, quick and settings): remove it or choose another out folder"
+    )
+    with pytest.raises(ValueError, match="^" + re.escape(message) + "$"):
+        sweep.read_header(tmp_path)
+
+
+def test_out_must_name_a_folder(tmp_path: Path) -> None:
+    for empty in ("", "  "):
+        with pytest.raises(ValueError, match="^out must name a folder, found an empty path$"):
+            run_experiment(experiment(range(1)), empty, progress=False)
+    (tmp_path / "file").write_text("x")
+    message = f"out must be a folder, found the file {tmp_path / 'file'}"
+    with pytest.raises(ValueError, match="^" + re.escape(message) + "$"):
+        run_experiment(experiment(range(1)), tmp_path / "file", progress=False)
+
+
+def test_a_run_sees_its_root_and_the_previous_one_comes_back(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    spec = RunSpec("a", 0, where, {"label": "a", "seed": 0})
+    assert sweep._execute(spec)["result"]["root"] == "None"  # no root: none during the run
+    monkeypatch.setattr(sweep, "_RUN_ROOT", Path("/outer"))
+    assert sweep._execute(spec, "/inner")["result"]["root"] == "/inner"
+    assert sweep.run_root() == Path("/outer")
+
+
+@run_function("tests.interrupted")
+def interrupted(*, label: str, seed: int) -> dict[str, Any]:
+    """A run that is interrupted (Ctrl-C) at seed 1."""
+    if seed == 1:
+        raise KeyboardInterrupt
+    return square(label=label, seed=seed)
+
+
+def test_ctrl_c_in_a_run_is_an_experiment_interrupted_that_counts_the_kept_runs(
+    tmp_path: Path,
+) -> None:
+    """One process: runs a-seed0 and b-seed0 finish, a-seed1 is interrupted; the
+    exception names the experiment, its folder, the 2 runs kept and the 6 runs known."""
+    with pytest.raises(sweep.ExperimentInterrupted) as caught:
+        run_experiment(experiment(range(3), function=interrupted), tmp_path, progress=False)
+    error = caught.value
+    folder = tmp_path / "toy"
+    assert (error.name, error.folder, error.finished, error.known) == ("toy", folder, 2, 6)
+    assert str(error) == f"toy interrupted: 2 of 6 runs finished and kept in {folder}"
+    assert isinstance(error, KeyboardInterrupt) and not (folder / LOCK_FILE).exists()
+
+
+def test_the_progress_bar_counts_runs_and_shows_the_latest_cost(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One bar per call: named by the experiment, in runs, as wide as the terminal, off
+    with progress=False; reused runs count at once; each new run's cost is shown without
+    a redraw of its own (the update that follows draws it)."""
+    bars: list[Any] = []
+
+    class Bar:
+        def __init__(self, **kwargs: Any) -> None:
+            self.kwargs, self.total, self.updates, self.postfix = kwargs, kwargs["total"], [], []
+            bars.append(self)
+
+        def update(self, n: int) -> None:
+            self.updates.append(n)
+
+        def set_postfix_str(self, text: str, **kwargs: Any) -> None:
+            self.postfix.append((text, kwargs))
+
+        def close(self) -> None:
+            self.closed = True
+
+    monkeypatch.setattr(sweep, "tqdm", Bar)
+    run_experiment(experiment(range(1)), tmp_path, progress=False)
+    run_experiment(experiment(range(2)), tmp_path, resume=True)
+    first, second = bars
+    assert first.kwargs == {
+        "total": 0, "desc": "toy", "unit": "run", "disable": True, "dynamic_ncols": True
+    }  # fmt: skip
+    assert second.kwargs["disable"] is False and second.total == 4 and first.closed
+    assert second.updates == [2, 1, 1]  # two reused, then the two new runs
+    assert second.postfix == [
+        ("a-seed1: cost 1", {"refresh": False}),
+        ("b-seed1: cost 1", {"refresh": False}),
+    ]
+
+
+def test_the_probe_parses_host_and_port_and_names_the_reason(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``HOST:PORT`` (an IPv6 host in brackets too) is probed with the timeout; addresses
+    without a host or a numeric port are left to Ray; a refusal or a timeout is named."""
+    calls: list[tuple[Any, ...]] = []
+    outcome: dict[str, BaseException | None] = {"error": None}
+
+    def connect(target: Any, timeout: float) -> Any:
+        calls.append((target, timeout))
+        if outcome["error"] is not None:
+            raise outcome["error"]
+        return types.SimpleNamespace(close=lambda: None)
+
+    monkeypatch.setattr(sweep.socket, "create_connection", connect)
+    sweep._probe("[::1]:6379", 2.0)
+    sweep._probe("head.local:10001", 2.0)
+    for left in ("auto", ":6379", "host:abc", "ray://"):
+        sweep._probe(left, 2.0)
+    assert calls == [(("::1", 6379), 2.0), (("head.local", 10001), 2.0)]
+    hint = ": start one there with `ray start --head`, or check --address"
+    for error, reason in (
+        (ConnectionRefusedError(111, "Connection refused"), "Connection refused"),
+        (TimeoutError(), "TimeoutError"),
+    ):
+        outcome["error"] = error
+        message = f"cannot reach the Ray cluster at h:1 ({reason}){hint}"
+        with pytest.raises(RuntimeError, match="^" + re.escape(message) + "$"):
+            sweep._probe("h:1", 2.0)
+
+
+def test_joining_a_cluster_runs_in_a_daemon_thread_and_names_what_failed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(sweep, "_probe", lambda address, timeout: None)
+    seen: list[tuple[str, bool]] = []
+
+    def hangs() -> None:
+        thread = threading.current_thread()
+        seen.append((thread.name, thread.daemon))
+        time.sleep(30)
+
+    message = (
+        "no Ray cluster answered at h:1 within 0.2 s: check --address (`ray status` on the "
+        "head node prints it)"
+    )
+    with pytest.raises(RuntimeError, match="^" + re.escape(message) + "$"):
+        sweep._connect_ray(FakeRay(connect=hangs), "h:1", 0.2)
+    assert seen == [("lfd-ray-connect", True)]
+
+    def refuses(error: BaseException) -> Any:
+        def connect() -> None:
+            raise error
+
+        return FakeRay(connect=connect)
+
+    for error, said in (
+        (ConnectionError(""), "ConnectionError"),
+        (TimeoutError("late\nx"), "late"),
+    ):
+        with pytest.raises(RuntimeError, match=f"^cannot join the Ray cluster at h:1: {said}$"):
+            sweep._connect_ray(refuses(error), "h:1", 5.0)
+    with pytest.raises(KeyError):  # anything else is Ray's own error, raised as it is
+        sweep._connect_ray(refuses(KeyError("x")), "h:1", 5.0)
+    sweep._connect_ray(FakeRay(), "h:1", 5.0)  # joins
+
+
+def test_ray_run_failures_name_the_cluster_and_the_cause_even_without_a_message(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(sweep, "_probe", lambda address, timeout: None)
+
+    class Failing(FakeRay):
+        error: BaseException = RuntimeError()
+
+        def remote(self, function: Any) -> Any:
+            error = self.error
+
+            class Task:
+                @staticmethod
+                def remote(*args: Any) -> Ref:
+                    return Ref(error)
+
+            return Task()
+
+    cases = [
+        (FakeRay.RayError(""), "(RayError: ); the finished runs are kept: run again with --resume"),
+        (FakeRay.RayTaskError(ValueError("")), ": ValueError: "),
+        (FakeRay.RayTaskError(None), ": RayTaskError: task failed"),  # no cause: Ray's own
+    ]
+    for k, (error, tail) in enumerate(cases):
+        ray = Failing()
+        ray.error = error
+        monkeypatch.setitem(sys.modules, "ray", ray)
+        message = f"run b-seed0 failed on the Ray cluster at h:1 {tail}".replace("1 :", "1:")
+        with pytest.raises(RuntimeError, match="^" + re.escape(message) + "$"):
+            run_experiment(
+                experiment(range(1)), tmp_path / str(k), backend="ray", address="h:1",
+                progress=False,
+            )  # fmt: skip
