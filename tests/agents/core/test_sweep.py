@@ -1234,9 +1234,10 @@ def test_the_probe_parses_host_and_port_and_names_the_reason(
     monkeypatch.setattr(sweep.socket, "create_connection", connect)
     sweep._probe("[::1]:6379", 2.0)
     sweep._probe("head.local:10001", 2.0)
+    sweep._probe("NODEX:1", 2.0)  # only brackets are stripped
     for left in ("auto", ":6379", "host:abc", "ray://"):
         sweep._probe(left, 2.0)
-    assert calls == [(("::1", 6379), 2.0), (("head.local", 10001), 2.0)]
+    assert calls == [(("::1", 6379), 2.0), (("head.local", 10001), 2.0), (("NODEX", 1), 2.0)]
     hint = ": start one there with `ray start --head`, or check --address"
     for error, reason in (
         (ConnectionRefusedError(111, "Connection refused"), "Connection refused"),
