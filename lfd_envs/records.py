@@ -165,7 +165,10 @@ class Trajectory:
         """Column ``key`` (n_steps,) or columns ``[k1, k2, ...]`` (n_steps, k), read-only."""
         if isinstance(key, str):
             return self.values[:, self._index(key)]
-        return self.values[:, [self._index(k) for k in key]]
+        names = tuple(key)
+        if names == self.columns:  # every column in order: the (read-only) array itself
+            return self.values
+        return self.values[:, [self._index(k) for k in names]]
 
     def select(self, columns: Sequence[str]) -> Trajectory:
         """A trajectory with only ``columns``, in that order (a plain one: no movement declared)."""

@@ -307,10 +307,7 @@ class Task(abc.ABC):
         segment = Trajectory.trusted(
             np.array([t0, t1], dtype=np.float64), values, self.movement_columns
         )
-        reference = self.movement_reference(physics, segment)
-        return Reference(
-            reference.trajectory, interpolation="linear", default_quat=reference.default_quat
-        )
+        return self.movement_reference(physics, segment).linear()
 
     #: Physics steps between two calls of :meth:`after_substep` (1: every step); the
     #: steps in between run in one ``mj_step(nstep)`` call.

@@ -115,6 +115,16 @@ class Reference:
         gripper = np.array(traj[GRIPPER_COLUMN]) if GRIPPER_COLUMN in traj.columns else None
         object.__setattr__(self, "_gripper", gripper)
 
+    def linear(self) -> Reference:
+        """The same reference with linear interpolation, sharing its samples (none recomputed)."""
+        if self.interpolation == "linear":
+            return self
+        copy = object.__new__(Reference)
+        copy.__dict__.update(self.__dict__)
+        object.__setattr__(copy, "interpolation", "linear")
+        object.__setattr__(copy, "_spline", None)
+        return copy
+
     def _cubic(self) -> CubicSpline | None:
         """The position spline (None for linear interpolation or a single sample)."""
         spline = self._spline  # type: ignore[attr-defined]

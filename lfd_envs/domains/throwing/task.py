@@ -229,16 +229,15 @@ class ThrowingTask(Task):
     ) -> Reference:
         """Move each joint's command toward its target at most at its velocity limit."""
         begin = self._command.copy()
-        centre, half = JOINT_LIMITS.mean(axis=1), np.diff(JOINT_LIMITS, axis=1)[:, 0] / 2
-        target = centre + half * action
+        target = _JOINT_CENTRE + _JOINT_HALF_RANGE * action
         limit = VELOCITY_LIMITS * (t1 - t0)
         self._command = begin + np.clip(target - begin, -limit, limit)
         return self.segment_reference(physics, begin, self._command, t0, t1)
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
         """The normalised joint target of ``value`` (7 joint angles, rad)."""
-        centre, half = JOINT_LIMITS.mean(axis=1), np.diff(JOINT_LIMITS, axis=1)[:, 0] / 2
-        return np.clip((np.asarray(value, dtype=np.float64) - centre) / half, -1.0, 1.0)
+        value = np.asarray(value, dtype=np.float64)
+        return np.clip((value - _JOINT_CENTRE) / _JOINT_HALF_RANGE, -1.0, 1.0)
 
     def after_period(self, physics: Physics) -> None:
         """Release at the release time; watch for the landing and for rest (every 1/240 s).
@@ -464,3 +463,6 @@ _SETTINGS = ControllerSettings(
     joint_stiffness=np.array([1500.0, 1500.0, 1500.0, 1500.0, 600.0, 400.0, 100.0]),
     joint_damping=np.array([80.0, 80.0, 80.0, 80.0, 30.0, 25.0, 10.0]),
 )
+#: Centre and half range of every joint (rad): the step-based action's scale.
+_JOINT_CENTRE = JOINT_LIMITS.mean(axis=1)
+_JOINT_HALF_RANGE = np.diff(JOINT_LIMITS, axis=1)[:, 0] / 2
