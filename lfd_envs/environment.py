@@ -212,7 +212,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             raise RuntimeError("the episode is over (or was never started): call reset() first")
         return self.advance(self.action_reference(action))
 
-    def action_reference(self, action: ArrayLike) -> Reference:
+    def action_reference(self, action: ArrayLike) -> Reference | ServoSchedule:
         """The reference of the next control period for a step-based ``action``.
 
         Validated (shape, finite) and clipped to the action space; :meth:`step` is

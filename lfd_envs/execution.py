@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.context_box import ContextBox
+from lfd_envs.control.joint import ServoSchedule
 from lfd_envs.control.reference import Reference
 from lfd_envs.environment import TIME_EPS, LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
@@ -20,7 +21,7 @@ from lfd_envs.validation import check_int
 
 #: A closed-loop movement: called at every control period with the environment, it
 #: returns the reference to track during that period.
-Policy = Callable[[LfdEnv], Reference]
+Policy = Callable[[LfdEnv], Reference | ServoSchedule]
 
 
 def execute(
@@ -43,7 +44,9 @@ def execute(
         controller holds that sample; after its last sample it holds the last one
         until the episode ends (time limit or task termination). A callable is a
         closed-loop movement (a scripted teacher): ``policy(env)`` is called at every
-        control period and returns the :class:`~lfd_envs.control.reference.Reference` to track.
+        control period and returns the :class:`~lfd_envs.control.reference.Reference` to track
+        (or what :meth:`LfdEnv.action_reference` returns: for a joint-controlled task the
+        period's :class:`~lfd_envs.control.joint.ServoSchedule`).
     context : array-like, optional
         The episode's context; sampled from the env's ``np_random`` when omitted.
     seed : int, optional

@@ -263,11 +263,12 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def action_reference(
         self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
-    ) -> Reference:
+    ) -> Reference | ServoSchedule:
         """The reference for one env step from ``t0`` to ``t1``.
 
         ``start`` is the last set-point tracked (length 1), so that actions can be
-        relative to it.
+        relative to it. A joint-controlled task may return the period's servo schedule
+        itself (:meth:`~lfd_envs.control.joint.ServoSchedule.segment`).
         """
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -40,6 +40,7 @@ from lfd_agents.primitives.basis import (
     trajectories_from_weights,
 )
 from lfd_envs.context_box import ContextBox
+from lfd_envs.control.joint import ServoSchedule
 from lfd_envs.control.reference import Reference
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.execution import execute
@@ -100,12 +101,14 @@ class StepPolicy:
     def __init__(self, model: Any) -> None:
         self.model = model
 
-    def __call__(self, env: LfdEnv) -> Reference:  # noqa: D102
+    def __call__(self, env: LfdEnv) -> Reference | ServoSchedule:  # noqa: D102
         observation = rescale_observation(env.last_observation, env.observation_space)
         action, _ = self.model.predict(observation, deterministic=True)
         return env.action_reference(action)
 
-    def movement_at(self, context: NDArray[np.float64]) -> Callable[[LfdEnv], Reference]:
+    def movement_at(
+        self, context: NDArray[np.float64]
+    ) -> Callable[[LfdEnv], Reference | ServoSchedule]:
         """The closed-loop movement for ``context``: this policy."""
         return self
 

@@ -298,6 +298,36 @@ class ServoSchedule:
         ctrl = servo_ctrl(physics.robot, setpoints.position, setpoints.velocity, feedforward)
         return cls(start_time, steps, period, ctrl, setpoints.position, setpoints.gripper)
 
+    @classmethod
+    def segment(
+        cls,
+        physics: Physics,
+        begin: NDArray[np.float64],
+        end: NDArray[np.float64],
+        t0: float,
+        t1: float,
+        steps: int,
+    ) -> ServoSchedule:
+        """One period from ``t0`` of a linear joint move from ``begin`` to ``end`` at ``t1``.
+
+        Equal, bit for bit, to :meth:`build` of the linear :class:`Reference` through the
+        two samples ``(t0, begin)`` and ``(t1, end)`` for one period of ``steps`` steps,
+        without building it: the step-based action of a joint task runs it every period.
+        ``begin`` and ``end`` (7,) must be valid joint angles (the caller's own commands).
+        """
+        dt = physics.timestep
+        middle = t0 + dt * (steps - 1) / 2  # build's middle of period 0 (t0 + period * 0)
+        span = t1 - t0
+        step = end - begin
+        position = (begin + ((middle - t0) / span) * step)[None]
+        velocity = (step / span)[None]
+        feedforward = np.zeros_like(position)
+        if np.any(velocity != 0.0):
+            acceleration = np.zeros_like(position)
+            feedforward[:] = feedforward_of(physics).batch(position, velocity, acceleration)
+        ctrl = servo_ctrl(physics.robot, position, velocity, feedforward)
+        return cls(t0, steps, steps * dt, ctrl, position, None)
+
     def __len__(self) -> int:
         return int(self.ctrl.shape[0])
 

@@ -511,3 +511,32 @@ def test_servo_schedule_periods_of_times_round_and_clamp(servo_physics: Physics)
     np.testing.assert_array_equal(setpoint.gripper, schedule.gripper[2:3])  # type: ignore[index]
     held = ServoSchedule.build(servo_physics, hold("joint", HOME_QPOS), 0.0, 2, 4)
     assert held.setpoint(0.0).gripper is None
+
+
+@pytest.mark.parametrize("steps", [1, 2, 5])
+def test_a_servo_segment_is_the_schedule_of_its_linear_reference_bit_for_bit(
+    servo_physics: Physics, steps: int
+) -> None:
+    """``ServoSchedule.segment`` equals :meth:`ServoSchedule.build` of the linear two-sample
+    joint reference for one period exactly (the step path of a joint task takes it); a
+    segment at rest has no feed-forward (its ctrl is the position)."""
+    dt = servo_physics.timestep
+    rng = np.random.default_rng(steps)
+    t0 = 0.125 + steps * dt
+    t1 = t0 + steps * dt
+    for begin, end in (
+        (HOME_QPOS + rng.uniform(-0.3, 0.3, 7), HOME_QPOS + rng.uniform(-0.3, 0.3, 7)),
+        (HOME_QPOS.copy(), HOME_QPOS.copy()),
+    ):
+        values = np.vstack([begin, end])
+        segment = Trajectory.trusted(np.array([t0, t1]), values, JOINT_COLUMNS)
+        built = ServoSchedule.build(
+            servo_physics, Reference(segment, interpolation="linear"), t0, 1, steps
+        )
+        fast = ServoSchedule.segment(servo_physics, begin, end, t0, t1, steps)
+        assert (fast.start_time, fast.steps, fast.period) == (t0, steps, built.period)
+        np.testing.assert_array_equal(fast.position, built.position)
+        np.testing.assert_array_equal(fast.ctrl, built.ctrl)
+        assert fast.gripper is None and built.gripper is None
+    np.testing.assert_array_equal(fast.ctrl, fast.position)  # the resting one
+    assert np.all(built.position == HOME_QPOS)

@@ -226,13 +226,20 @@ class ThrowingTask(Task):
 
     def action_reference(
         self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
-    ) -> Reference:
-        """Move each joint's command toward its target at most at its velocity limit."""
-        begin = self._command.copy()
+    ) -> ServoSchedule:
+        """Move each joint's command toward its target at most at its velocity limit.
+
+        The period's servo set-point of the linear move from the last command to the new
+        one (:meth:`ServoSchedule.segment`: what :meth:`segment_reference` would give the
+        joint controller, without building the reference); the commands stay inside the
+        joint limits, as the action's range does.
+        """
+        begin = self._command
         target = _JOINT_CENTRE + _JOINT_HALF_RANGE * action
         limit = VELOCITY_LIMITS * (t1 - t0)
         self._command = begin + np.clip(target - begin, -limit, limit)
-        return self.segment_reference(physics, begin, self._command, t0, t1)
+        steps = int(round(self.control_dt / self.physics_dt))
+        return ServoSchedule.segment(physics, begin, self._command, t0, t1, steps)
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
         """The normalised joint target of ``value`` (7 joint angles, rad)."""
