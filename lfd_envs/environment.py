@@ -233,8 +233,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         if self._setpoint is None and self._tracked is None:
             raise RuntimeError("call reset() first")
         t0 = self.physics.time
+        start = self.last_setpoint if self.task.action_uses_start else None
         return self.task.action_reference(
-            self.physics, action_array, self.last_setpoint, t0, t0 + self.task.control_dt
+            self.physics, action_array, start, t0, t0 + self.task.control_dt
         )
 
     @property

@@ -260,15 +260,27 @@ class Task(abc.ABC):
         """
         return ControllerSettings()
 
+    #: Whether :meth:`action_reference` reads its ``start`` (the last set-point tracked).
+    #: The env evaluates that set-point (a spline and a slerp for a task-space reference)
+    #: only for a task that does; a task whose actions move a command of its own sets it
+    #: False and receives None.
+    action_uses_start: bool = True
+
     @abc.abstractmethod
     def action_reference(
-        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+        self,
+        physics: Physics,
+        action: NDArray[np.float64],
+        start: Setpoints | None,
+        t0: float,
+        t1: float,
     ) -> Reference | ServoSchedule:
         """The reference for one env step from ``t0`` to ``t1``.
 
         ``start`` is the last set-point tracked (length 1), so that actions can be
-        relative to it. A joint-controlled task may return the period's servo schedule
-        itself (:meth:`~lfd_envs.control.joint.ServoSchedule.segment`).
+        relative to it (None where :attr:`action_uses_start` is False). A
+        joint-controlled task may return the period's servo schedule itself
+        (:meth:`~lfd_envs.control.joint.ServoSchedule.segment`).
         """
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:

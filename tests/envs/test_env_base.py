@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -151,3 +152,30 @@ def test_an_env_that_has_rendered_can_be_copied_and_the_copy_renders_alike() -> 
         twin.close()
     np.testing.assert_array_equal(env.render(), frame)  # the original's context still works
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["reach", "lfd/PandaThrowing-v1", "lfd/PandaPouring1D-v1"])
+def test_a_task_gets_the_last_set_point_only_if_its_actions_read_it(
+    env_id: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``Task.action_uses_start``: the reach task's actions move from the last set-point
+    and receive it; throwing and pouring move their own command and receive None (the
+    env does not evaluate a set-point nobody reads)."""
+    env = make_reach_env() if env_id == "reach" else gym.make(env_id).unwrapped
+    task = env.task
+    starts: list[object] = []
+    original = task.action_reference
+
+    def recorded(physics, action, start, t0, t1):  # type: ignore[no-untyped-def]
+        starts.append(start)
+        return original(physics, action, start, t0, t1)
+
+    monkeypatch.setattr(task, "action_reference", recorded)
+    env.reset(seed=0)
+    for _ in range(2):
+        env.step(np.zeros(env.action_space.shape, dtype=env.action_space.dtype))
+    if task.action_uses_start:
+        assert env_id == "reach" and all(s is not None for s in starts) and len(starts) == 2
+        assert np.allclose(starts[1].position, env.physics.tcp_pos(), atol=0.05)
+    else:
+        assert env_id != "reach" and starts == [None, None]

@@ -318,8 +318,16 @@ class PitcherTask(Task):
             Trajectory.trusted(movement.time, poses, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS)
         )
 
+    #: Its actions move a command of its own: the last set-point is not needed.
+    action_uses_start = False
+
     def action_reference(
-        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+        self,
+        physics: Physics,
+        action: NDArray[np.float64],
+        start: Setpoints | None,
+        t0: float,
+        t1: float,
     ) -> Reference:
         """Move the command toward the action's target at the rate limits, linearly."""
         dt = t1 - t0

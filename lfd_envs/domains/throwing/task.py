@@ -224,8 +224,16 @@ class ThrowingTask(Task):
             return Reference(movement)
         return Reference(Trajectory.trusted(movement.time, values, JOINT_COLUMNS))
 
+    #: Its actions move a command of its own: the last set-point is not needed.
+    action_uses_start = False
+
     def action_reference(
-        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+        self,
+        physics: Physics,
+        action: NDArray[np.float64],
+        start: Setpoints | None,
+        t0: float,
+        t1: float,
     ) -> ServoSchedule:
         """Move each joint's command toward its target at most at its velocity limit.
 

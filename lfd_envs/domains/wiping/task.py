@@ -332,8 +332,16 @@ class WipingTask(Task):
         shifted[:, 2] -= self._press_offset
         return shifted
 
+    #: Its actions move a command of its own: the last set-point is not needed.
+    action_uses_start = False
+
     def action_reference(
-        self, physics: Physics, action: NDArray[np.float64], start: Setpoints, t0: float, t1: float
+        self,
+        physics: Physics,
+        action: NDArray[np.float64],
+        start: Setpoints | None,
+        t0: float,
+        t1: float,
     ) -> Reference:
         """Move the tcp command by ``action * 2 cm`` (kept inside the workspace) during the step."""
         begin = self._command.copy()
