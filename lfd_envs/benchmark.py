@@ -8,10 +8,13 @@ Everything is measured in one run, in interleaved blocks: every subject runs for
 ``--seconds`` per round and the rounds cycle through the subjects, so that the load of a
 shared machine falls on all of them alike. Printed and written:
 
-* per registered id: env steps per second with random actions (controller, task hooks and
-  observations included), the real-time factor (simulated seconds per wall-clock second),
-  the raw ``mj_step`` rate of the same model (zero controls, from the reset state) and the
-  ratio ``env steps/s x physics steps per env step / raw rate``;
+* per registered id, and for Gymnasium's own ``Pusher-v5`` and ``Ant-v5`` as anchors
+  (``gymnasium[mujoco]``, in the ``bench`` and ``dev`` extras): env steps per second with
+  random actions (controller, task hooks and observations included), the real-time
+  factor (simulated seconds per wall-clock second), the raw ``mj_step`` rate of the same
+  model (zero controls, from the reset state), the ratio ``env steps/s x physics steps
+  per env step / raw rate`` and the Python overhead per env step, ``1 / env rate -
+  physics steps per env step / raw rate``, also as a multiple of ``Pusher-v5``'s;
 * when ``panda_gym`` is importable (the ``bench`` extra): ``PandaReach-v3`` and
   ``PandaPush-v3`` steps per second and real-time factor (0.04 s per step), and our
   real-time factor over theirs;
@@ -48,6 +51,8 @@ from lfd_envs.execution import evaluate_movements
 from lfd_envs.records import Trajectory
 
 PANDA_GYM_IDS = ("PandaReach-v3", "PandaPush-v3")
+#: Gymnasium's own MuJoCo envs, the anchors of the overhead per step.
+GYMNASIUM_IDS = ("Pusher-v5", "Ant-v5")
 #: Simulated seconds per panda-gym step (timestep 0.002 s x 20 substeps).
 PANDA_GYM_DT = 0.04
 
@@ -83,6 +88,9 @@ def env_block(env_id: str, seed: int = 0) -> tuple[Block, dict[str, float]]:
 
         env = gym.make(env_id)
         dt, substeps = PANDA_GYM_DT, 20
+    elif env_id in GYMNASIUM_IDS:
+        env = gym.make(env_id)
+        dt, substeps = float(env.unwrapped.dt), int(env.unwrapped.frame_skip)  # type: ignore[attr-defined]
     else:
         env = gym.make(env_id)
         base: Any = env.unwrapped
@@ -216,6 +224,12 @@ def main(
     seconds, rounds = (1.0, 1) if args.quick else (args.seconds, args.rounds)
     ids = list(lfd_envs.registered_ids())
     try:
+        for env_id in GYMNASIUM_IDS:
+            gym.make(env_id).close()
+        ids += list(GYMNASIUM_IDS)
+    except (ImportError, gym.error.DependencyNotInstalled) as error:
+        print(f"Gymnasium's MuJoCo envs are unavailable ({error}): no Pusher-v5 anchor")
+    try:
         import panda_gym  # noqa: F401
 
         ids += list(PANDA_GYM_IDS)
@@ -225,18 +239,27 @@ def main(
     settings: dict[str, dict[str, float]] = {}
     for env_id in ids:
         blocks[env_id], settings[env_id] = env_block(env_id, args.seed)
-        if env_id.startswith("lfd/"):
+        if env_id not in PANDA_GYM_IDS:
             blocks[f"raw {env_id}"] = raw_block(env_id)
     rates = interleaved(blocks, seconds, rounds)
     envs: dict[str, Any] = {}
     for env_id in ids:
         rate, info = rates[env_id], settings[env_id]
         row = {"env_steps_per_s": rate, **info, "real_time_factor": rate * info["control_dt_s"]}
-        if env_id.startswith("lfd/"):
+        if env_id not in PANDA_GYM_IDS:
             raw = rates[f"raw {env_id}"]
             row["raw_mj_step_per_s"] = raw
             row["env_over_raw"] = rate * info["physics_steps_per_env_step"] / raw
+            physics_s = info["physics_steps_per_env_step"] / raw
+            row["overhead_per_step_us"] = 1e6 * (1.0 / rate - physics_s)
         envs[env_id] = row
+    pusher = envs.get("Pusher-v5")
+    if pusher is not None:
+        for row in envs.values():
+            if "overhead_per_step_us" in row:
+                row["overhead_over_pusher"] = (
+                    row["overhead_per_step_us"] / pusher["overhead_per_step_us"]
+                )
     results: dict[str, Any] = {"seconds": seconds, "rounds": rounds, "envs": envs}
     reach = envs.get("PandaReach-v3")
     if reach is not None:
@@ -255,15 +278,16 @@ def main(
     out.write_text(json.dumps(results, indent=2, default=_plain))
     print(f"wrote {out}")
 
-    header = ("env", "steps/s", "RTF", "raw/s", "env/raw", "RTF/reach")
+    header = ("env", "steps/s", "RTF", "raw/s", "env/raw", "over µs", "/Pusher", "RTF/reach")
     print(f"{header[0]:26s} " + " ".join(f"{h:>9s}" for h in header[1:]))
     over = results.get("real_time_factor_over_panda_reach", {})
+    nan = float("nan")
     for env_id, row in envs.items():
-        raw_rate = row.get("raw_mj_step_per_s", float("nan"))
-        ratio = row.get("env_over_raw", float("nan"))
         print(
             f"{env_id:26s} {row['env_steps_per_s']:9.1f} {row['real_time_factor']:9.2f} "
-            f"{raw_rate:9.0f} {ratio:9.3f} {over.get(env_id, float('nan')):9.2f}"
+            f"{row.get('raw_mj_step_per_s', nan):9.0f} {row.get('env_over_raw', nan):9.3f} "
+            f"{row.get('overhead_per_step_us', nan):9.1f} "
+            f"{row.get('overhead_over_pusher', nan):9.2f} {over.get(env_id, nan):9.2f}"
         )
     evaluation = results["throwing_evaluation"]
     if "skipped" in evaluation:

@@ -81,6 +81,17 @@ def test_bench_quick_prints_the_table_and_writes_its_record(tmp_path: Path) -> N
             row["env_steps_per_s"] * row["physics_steps_per_env_step"] / row["raw_mj_step_per_s"]
         )
         assert row["real_time_factor"] == pytest.approx(row["env_steps_per_s"] * task.control_dt)
+    for row in record["envs"].values():  # the overhead and its ratio to Pusher-v5's
+        if "raw_mj_step_per_s" in row:
+            physics_s = row["physics_steps_per_env_step"] / row["raw_mj_step_per_s"]
+            overhead = 1e6 * (1 / row["env_steps_per_s"] - physics_s)
+            assert row["overhead_per_step_us"] == pytest.approx(overhead)
+    pusher = record["envs"]["Pusher-v5"]
+    assert pusher["physics_steps_per_env_step"] == 5 and pusher["control_dt_s"] == 0.05
+    throwing = record["envs"]["lfd/PandaThrowing-v1"]
+    ratio = throwing["overhead_per_step_us"] / pusher["overhead_per_step_us"]
+    assert throwing["overhead_over_pusher"] == pytest.approx(ratio)
+    assert "Ant-v5" in record["envs"]
     evaluation = record["throwing_evaluation"]
     assert evaluation["threaded_available"] and evaluation["max_cost_difference_m"] < 1e-9
 
