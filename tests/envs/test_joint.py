@@ -522,10 +522,15 @@ def test_a_servo_segment_is_the_schedule_of_its_linear_reference_bit_for_bit(
     segment at rest has no feed-forward (its ctrl is the position)."""
     dt = servo_physics.timestep
     rng = np.random.default_rng(steps)
-    t0 = 0.125 + steps * dt
-    t1 = t0 + steps * dt
+    # A dyadic span (the env's is steps * dt; any span that holds the period's middle
+    # will do), so that a move of every joint by the span is exactly 1 rad/s.
+    t0, t1 = 0.125, 0.125 + 2.0**-6
+    assert t0 + dt * (steps - 1) / 2 < t1
+    quarter = np.round(HOME_QPOS * 4) / 4  # + (t1 - t0): every joint at exactly 1 rad/s
+    assert np.all(((quarter + (t1 - t0)) - quarter) / (t1 - t0) == 1.0)
     for begin, end in (
         (HOME_QPOS + rng.uniform(-0.3, 0.3, 7), HOME_QPOS + rng.uniform(-0.3, 0.3, 7)),
+        (quarter, quarter + (t1 - t0)),
         (HOME_QPOS.copy(), HOME_QPOS.copy()),
     ):
         values = np.vstack([begin, end])
