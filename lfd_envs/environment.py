@@ -10,7 +10,7 @@ which calls the same :meth:`LfdEnv.advance`, so both share one execution path.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Generator, Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -22,7 +22,7 @@ from lfd_envs.context_box import validate_context
 from lfd_envs.control.impedance import release_impedance
 from lfd_envs.control.joint import ServoSchedule, feedforward_of
 from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, hold
-from lfd_envs.control.tracking import track
+from lfd_envs.control.tracking import TrackingOutcome, run_steps, tracking_loop
 from lfd_envs.physics import Physics
 from lfd_envs.records import Trajectory
 from lfd_envs.rendering import RENDER_MODES, SceneRenderer, check_image_size
@@ -278,7 +278,44 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         """
         if self._episode_over:
             raise RuntimeError("the episode is over (or was never started): call reset() first")
-        unstable, tracking = self._control_period(reference)
+        return self.finish_period(run_steps(self.physics, self.period_loop(reference)), observe)
+
+    def period_loop(
+        self, reference: Reference | ServoSchedule | SetpointSchedule
+    ) -> Generator[int, None, TrackingOutcome]:
+        """The control period of :meth:`advance` up to its physics, as a tracking loop.
+
+        A generator of :func:`~lfd_envs.control.tracking.tracking_loop`'s protocol: it
+        yields the number of physics steps it needs run on :attr:`data` and returns the
+        period's :class:`~lfd_envs.control.tracking.TrackingOutcome` after the task's
+        :meth:`~lfd_envs.task.Task.after_period`. :meth:`advance` is
+        ``finish_period(run_steps(physics, period_loop(reference)))``; a vector env runs
+        the loops of many worlds together.
+        """
+        if isinstance(reference, Reference) and self.task.controller == "joint":
+            # One period's servo set-point: also the start of the next step-based action.
+            reference = ServoSchedule.build(
+                self.physics, reference, self.physics.time, 1, self.n_substeps
+            )
+        outcome = yield from tracking_loop(
+            self.physics,
+            reference,
+            self.n_substeps,
+            settings=self._settings,
+            on_substep=self._on_substep,
+            substep_stride=self.task.substep_stride,
+        )
+        if outcome.unstable_reason is None:
+            self.task.after_period(self.physics)
+            # The set-point is computed only if a step-based action asks for it.
+            self._tracked, self._setpoint = (reference, self.physics.time), None
+        return outcome
+
+    def finish_period(
+        self, outcome: TrackingOutcome, observe: bool = True
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """What :meth:`advance` returns after the period's physics (see :meth:`period_loop`)."""
+        unstable, tracking = outcome.unstable_reason, outcome.rms_error
         info: dict[str, Any] = {"time": self.physics.time, "sim_unstable": unstable is not None}
         if unstable is not None:
             observation = self._last_obs if self._last_obs is not None else self._observation()
@@ -335,28 +372,6 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         else:
             reference = hold("task", physics.tcp_pos(), quat=physics.tcp_quat(), gripper=gripper)
         return reference(np.array([physics.time]))
-
-    def _control_period(
-        self, reference: Reference | ServoSchedule | SetpointSchedule
-    ) -> tuple[str | None, float]:
-        if isinstance(reference, Reference) and self.task.controller == "joint":
-            # One period's servo set-point: also the start of the next step-based action.
-            reference = ServoSchedule.build(
-                self.physics, reference, self.physics.time, 1, self.n_substeps
-            )
-        outcome = track(
-            self.physics,
-            reference,
-            self.n_substeps,
-            settings=self._settings,
-            on_substep=self._on_substep,
-            substep_stride=self.task.substep_stride,
-        )
-        if outcome.unstable_reason is None:
-            self.task.after_period(self.physics)
-            # The set-point is computed only if a step-based action asks for it.
-            self._tracked, self._setpoint = (reference, self.physics.time), None
-        return outcome.unstable_reason, outcome.rms_error
 
     def rollout_data(self, n_threads: int) -> list[mujoco.MjData]:
         """``n_threads`` scratch ``MjData`` of this env's model for ``mujoco.rollout`` (kept)."""

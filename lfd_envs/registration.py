@@ -15,6 +15,7 @@ change results) never changes; a change gets a new ``-vN``.
 from __future__ import annotations
 
 import importlib
+from typing import Any
 
 import gymnasium as gym
 
@@ -63,9 +64,17 @@ def register_task(bundle: TaskBundle) -> TaskBundle:
             entry_point=bundle.entry_point,
             kwargs=dict(bundle.env_kwargs),
             max_episode_steps=bundle.max_episode_steps,
+            vector_entry_point=_vector_entry_point(bundle.entry_point),
         )
     _BUNDLES[bundle.name] = bundle
     return bundle
+
+
+def _vector_entry_point(entry_point: str) -> Any:
+    """The id's native vector env (:mod:`lfd_envs.vector`), imported when first made."""
+    from lfd_envs.vector import VectorEntryPoint
+
+    return VectorEntryPoint(entry_point)
 
 
 def register_envs() -> None:

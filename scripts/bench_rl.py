@@ -59,8 +59,8 @@ def _ppo_rate(venv: Any, n_steps: int) -> float:
 
 
 def bench(env_id: str, seconds: float, repeats: int) -> dict[str, Any]:
-    one = rl.make_vec_env(env_id, 1, subprocess=False, seed=0)
-    two = rl.make_vec_env(env_id, 2, subprocess=True, seed=0)
+    one = rl.make_vec_env(env_id, 1, backend="dummy", seed=0)
+    two = rl.make_vec_env(env_id, 2, backend="subprocess", seed=0)
     rates: dict[str, list[float]] = {"raw": [], "sb3_1proc": [], "sb3_subproc2": []}
     for k in range(repeats):
         rates["raw"].append(_raw_rate(env_id, seconds, k))

@@ -4,7 +4,8 @@
   ``[-1, 1]``; rewards are dense and sum to the task cost up to a constant, see each
   task's docstring). :func:`make_step_env` adds Gymnasium's ``RescaleObservation`` to
   map the declared observation bounds to ``[-1, 1]``; :func:`make_vec_env` builds
-  SB3 vector envs over processes. :class:`StepPolicy` runs a trained model as a
+  SB3 vector envs, by default over the id's native vector env (one process, the
+  worlds' physics in MuJoCo's threads). :class:`StepPolicy` runs a trained model as a
   closed-loop movement through :func:`lfd_envs.execute`, so it is evaluated by the
   same :func:`lfd_envs.execution.evaluate_movements` as every learner.
 * **Episodic** (black-box, as fancy_gym): :class:`EpisodicEnv` turns a task env into a
@@ -59,8 +60,32 @@ def make_step_env(env_id: str, **kwargs: Any) -> gym.Env[Any, Any]:
     )
 
 
-def make_vec_env(env_id: str, n_envs: int = 2, *, subprocess: bool = True, seed: int = 0) -> Any:
-    """An SB3 vector env of :func:`make_step_env` (``SubprocVecEnv`` over ``n_envs`` processes)."""
+#: How :func:`make_vec_env` runs its worlds.
+VEC_BACKENDS = ("native", "subprocess", "dummy")
+
+
+def make_vec_env(
+    env_id: str, n_envs: int = 2, *, backend: str = "native", seed: int = 0, **kwargs: Any
+) -> Any:
+    """An SB3 vector env of ``n_envs`` worlds of ``env_id``, observations in ``[-1, 1]``.
+
+    ``backend="native"`` (default): the id's native vector env in this process
+    (:class:`~lfd_agents.learners.sb3_vector.NativeVecEnv` over ``gym.make_vec``: the worlds'
+    physics in MuJoCo's threads, their per-period Python in one loop; it runs inside the
+    runner's worker processes, where a ``SubprocVecEnv`` cannot start). ``"subprocess"``:
+    SB3's ``SubprocVecEnv`` of :func:`make_step_env`, one process per world;
+    ``"dummy"``: SB3's ``DummyVecEnv`` of it. World ``i`` is seeded ``seed + i`` in every
+    backend, and the three give the same transitions. ``kwargs`` go to ``gym.make_vec``
+    (native) or to ``gym.make`` (the others).
+    """
+    if backend not in VEC_BACKENDS:
+        raise ValueError(f"backend must be one of {VEC_BACKENDS}, found {backend!r}")
+    if backend == "native":
+        from lfd_agents.learners.sb3_vector import NativeVecEnv
+
+        env = NativeVecEnv(env_id, n_envs, **kwargs)
+        env.seed(seed)
+        return env
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -68,8 +93,8 @@ def make_vec_env(env_id: str, n_envs: int = 2, *, subprocess: bool = True, seed:
         make_step_env,
         n_envs=n_envs,
         seed=seed,
-        env_kwargs={"env_id": env_id},
-        vec_env_cls=SubprocVecEnv if subprocess else DummyVecEnv,
+        env_kwargs={"env_id": env_id, **kwargs},
+        vec_env_cls=SubprocVecEnv if backend == "subprocess" else DummyVecEnv,
     )
 
 

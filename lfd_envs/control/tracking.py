@@ -7,7 +7,7 @@ controller demos all use it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -101,6 +101,47 @@ def track(
     substep_stride : int, default 1
         Physics steps between two calls of ``on_substep``.
     """
+    loop = tracking_loop(physics, reference, n_steps, settings, on_substep, substep_stride)
+    return run_steps(physics, loop)
+
+
+def run_steps(physics: Physics, loop: Generator[int, None, Any]) -> Any:
+    """Run a :func:`tracking_loop` (or a generator of the same protocol) with ``mj_step``.
+
+    Returns the generator's return value.
+    """
+    model, data = physics.model, physics.data
+    try:
+        count = next(loop)
+        while True:
+            mujoco.mj_step(model, data, count)
+            count = loop.send(None)
+    except StopIteration as stop:
+        return stop.value
+
+
+#: What a :func:`tracking_loop` yields: the number of physics steps it needs run now (its
+#: controls are set), before it goes on.
+Steps = Generator[int, None, TrackingOutcome]
+
+
+def tracking_loop(
+    physics: Physics,
+    reference: Reference | joint.ServoSchedule | SetpointSchedule,
+    n_steps: int,
+    settings: ControllerSettings | None = None,
+    on_substep: Callable[[Physics], None] | None = None,
+    substep_stride: int = 1,
+) -> Steps:
+    """:func:`track` as a generator that leaves the stepping of the physics to its caller.
+
+    Wherever :func:`track` runs ``mj_step(model, data, count)``, the generator yields
+    ``count`` instead and goes on when it is resumed (``send(None)``), the ``count``
+    steps having been run on ``physics`` meanwhile, by ``mj_step`` or by any means that
+    gives the same state: :class:`~lfd_envs.vector.LfdVectorEnv` runs the steps of many
+    worlds in one ``mujoco.rollout`` call. Its return value (``StopIteration.value``) is
+    :func:`track`'s outcome. The arguments are :func:`track`'s.
+    """
     if int(substep_stride) != substep_stride or substep_stride < 1:
         raise ValueError(f"substep_stride must be a positive integer, found {substep_stride!r}")
     settings = ControllerSettings() if settings is None else settings
@@ -108,11 +149,11 @@ def track(
     if isinstance(reference, joint.ServoSchedule) or (
         isinstance(reference, Reference) and reference.space == "joint"
     ):
-        squared_error, samples = _track_joint(physics, reference, loop)
+        squared_error, samples = yield from _track_joint(physics, reference, loop)
     else:
         if isinstance(reference, SetpointSchedule) and reference.space == "joint":
             raise ValueError("joint-space set-points are tracked through a ServoSchedule")
-        squared_error, samples = _track_task(physics, reference, loop)
+        squared_error, samples = yield from _track_task(physics, reference, loop)
     # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
     # and a non-finite state stays non-finite.
     reason = physics.unstable_reason()
@@ -136,7 +177,7 @@ class _Loop(NamedTuple):
 
 def _track_joint(
     physics: Physics, reference: Reference | joint.ServoSchedule, loop: _Loop
-) -> tuple[float, int]:
+) -> Generator[int, None, tuple[float, int]]:
     """The joint servos' loop; returns the summed squared set-point error and its samples."""
     n_steps, settings = loop.n_steps, loop.settings
     data, robot = physics.data, physics.robot
@@ -157,27 +198,28 @@ def _track_joint(
         data.ctrl[arm] = schedule.ctrl[k]
         if schedule.gripper is not None:
             data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
-        _steps(physics, done, count, loop)
+        yield from _steps(physics, done, count, loop)
         done += count
     return squared_error, samples
 
 
-def _steps(physics: Physics, first: int, count: int, loop: _Loop) -> None:
-    """Physics steps ``first .. first + count - 1`` of ``n_steps`` in ``mj_step(nstep)`` calls.
+def _steps(physics: Physics, first: int, count: int, loop: _Loop) -> Generator[int, None, None]:
+    """Physics steps ``first .. first + count - 1`` of ``n_steps``, yielded in runs.
 
-    ``on_substep`` runs after every step whose number (from 1) is a multiple of ``stride``
-    and after the last of the ``n_steps``.
+    Each run is one ``mj_step(nstep)`` call of :func:`track`. ``on_substep`` runs after
+    every step whose number (from 1) is a multiple of ``stride`` and after the last of
+    the ``n_steps``.
     """
     n_steps, _, on_substep, stride = loop
     if count <= 0:
         return
     if on_substep is None:
-        mujoco.mj_step(physics.model, physics.data, count)
+        yield count
         return
     k, end = first, first + count
     while k < end:
         upto = min(end, (k // stride + 1) * stride)
-        mujoco.mj_step(physics.model, physics.data, upto - k)
+        yield upto - k
         k = upto
         if k % stride == 0 or k == n_steps:
             on_substep(physics)
@@ -185,7 +227,7 @@ def _steps(physics: Physics, first: int, count: int, loop: _Loop) -> None:
 
 def _track_task(
     physics: Physics, reference: Reference | SetpointSchedule, loop: _Loop
-) -> tuple[float, int]:
+) -> Generator[int, None, tuple[float, int]]:
     """The impedance loop; returns the summed squared set-point error and its samples."""
     n_steps, settings, on_substep, stride = loop
     model, data, robot = physics.model, physics.data, physics.robot
@@ -200,6 +242,7 @@ def _track_task(
     quats = setpoints.quat / np.linalg.norm(setpoints.quat, axis=1, keepdims=True)
     period = settings.dynamics_period
     if robot.impedance_actuators is None:
+        # Steps in Python (mj_step1, law, mj_step2): nothing to yield.
         return _track_task_python(physics, setpoints, twists, quats, loop)
     law = impedance.impedance_actuators(model, data)
     squared_error, samples, done = 0.0, 0, 0
@@ -226,7 +269,7 @@ def _track_task(
         mujoco.mj_step2(model, data)
         if on_substep is not None and ((done + 1) % stride == 0 or done + 1 == n_steps):
             on_substep(physics)
-        _steps(physics, done + 1, count - 1, loop)
+        yield from _steps(physics, done + 1, count - 1, loop)
         done = end
     law.hold()
     return squared_error, samples

@@ -496,6 +496,16 @@ def make_panda_spec(
     spec.compiler.degree = False  # every angle in this project is in radians
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # No warm start of the constraint solver: a step starts from the unconstrained
+    # acceleration, not from the previous step's solution (``qacc_warmstart``, which no
+    # state the env exposes holds), so that the next state is a function of the MuJoCo
+    # state alone (``mjSTATE_FULLPHYSICS``). N worlds stepped by ``mujoco.rollout`` from
+    # their states (lfd_envs.vector), a chunked threaded evaluation, a copied env and a
+    # replay from recorded states then equal the continuous simulation bit for bit.
+    # Measured: +4 % per physics step in the granular pouring (36 contacts), nothing
+    # measurable in the other scenes; the throwing oracle's 25-goal costs unchanged
+    # to 1e-5 m.
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_WARMSTART)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     # A sky: a light gradient instead of black above the horizon (visual only).

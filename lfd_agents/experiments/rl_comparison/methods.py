@@ -246,7 +246,7 @@ def run_rl(
     """Train ``method`` for ``budget`` rollouts, evaluating every ``eval_every`` rollouts.
 
     Step-based methods train on :func:`~lfd_agents.learners.rl.make_vec_env` with ``n_envs``
-    processes (``SubprocVecEnv``; ``n_envs = 1`` runs in this process); the episodic one
+    worlds of the id's native vector env (in this process); the episodic one
     on one :class:`~lfd_agents.learners.rl.EpisodicEnv`. A rollout is one finished training
     episode. The history's ``eval_n_executions`` are rollouts and its
     ``eval_n_demonstrations`` the demonstrations used (the episodic scaling's).
@@ -272,7 +272,7 @@ def run_rl(
         def movement_at(model: Any) -> Callable[[NDArray[np.float64]], Any]:
             return episodic.movement_at(model)
     else:
-        train_env = rl.make_vec_env(env_id, n_envs, subprocess=n_envs > 1, seed=seed)
+        train_env = rl.make_vec_env(env_id, n_envs, seed=seed)
         n_demos = 0
         spec = gym.spec(env_id)
         max_steps = int(spec.max_episode_steps or 1000)

@@ -115,8 +115,8 @@ def _builder(task: str) -> Any:
             "n_test": None,
             "folder": folder,
         }
-        # One env per run (DummyVecEnv): the runner parallelises across runs, and a
-        # SubprocVecEnv cannot start its processes inside a joblib (loky) worker.
+        # One world per run (the native vector env of one world): the runner
+        # parallelises across runs.
         # Quick: two rollouts, evaluated after each. With 6 rollouts evaluated every 3,
         # SAC alone took 81 s of the quick throwing run (a gradient step per env step);
         # with 2 it takes 5 s.

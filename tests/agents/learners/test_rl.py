@@ -66,7 +66,7 @@ def test_step_based_training_saves_and_loads(env_id: str, algorithm: str, tmp_pa
 def test_subprocess_vector_env_over_two_processes() -> None:
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    venv = rl.make_vec_env("lfd/PandaPouring1D-v0", 2, seed=1)
+    venv = rl.make_vec_env("lfd/PandaPouring1D-v0", 2, backend="subprocess", seed=1)
     assert isinstance(venv, SubprocVecEnv) and venv.num_envs == 2
     model = rl.make_model("PPO", venv, seed=0, n_steps=32, batch_size=32, n_epochs=1)
     model.learn(64)
@@ -76,6 +76,39 @@ def test_subprocess_vector_env_over_two_processes() -> None:
     # Different seeds per process: different initial contexts.
     assert not np.allclose(observations[0], observations[1])
     venv.close()
+
+
+def test_native_vector_env_equals_sb3s_dummy_vec_env_and_trains() -> None:
+    """The native backend (one process) gives DummyVecEnv's observations, rewards, dones
+    and terminal observations step for step (same seeds, actions; a 3-step time limit:
+    SB3's same-step autoreset twice per world); PPO trains on it."""
+    from lfd_agents.learners.sb3_vector import NativeVecEnv
+
+    env_id, n = "lfd/PandaThrowing-v1", 2
+    native = rl.make_vec_env(env_id, n, seed=4, max_episode_steps=3)
+    dummy = rl.make_vec_env(env_id, n, backend="dummy", seed=4, max_episode_steps=3)
+    assert isinstance(native, NativeVecEnv) and native.observation_space == dummy.observation_space
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    actions = np.random.default_rng(0).uniform(-1, 1, (7, n, *native.action_space.shape))
+    ends = 0
+    for action in actions:
+        a_obs, a_rew, a_done, a_info = native.step(action)
+        b_obs, b_rew, b_done, b_info = dummy.step(action)
+        np.testing.assert_array_equal(a_obs, b_obs)
+        np.testing.assert_array_equal(a_rew, b_rew)
+        np.testing.assert_array_equal(a_done, b_done)
+        for i in np.flatnonzero(a_done):
+            np.testing.assert_array_equal(
+                a_info[i]["terminal_observation"], b_info[i]["terminal_observation"]
+            )
+            assert a_info[i]["TimeLimit.truncated"] == b_info[i]["TimeLimit.truncated"]
+            ends += 1
+    assert ends == 2 * n
+    model = rl.make_model("PPO", native, seed=0, n_steps=16, batch_size=32, n_epochs=1)
+    model.learn(32)
+    assert model.num_timesteps >= 32
+    native.close()
+    dummy.close()
 
 
 def test_step_policy_executes_what_the_training_env_sees() -> None:
@@ -366,7 +399,7 @@ VEC = (
     "import os, numpy as np\n"
     "from lfd_agents.learners.rl import make_vec_env\n"
     "if __name__ == '__main__':\n"
-    "    env = make_vec_env('lfd/PandaThrowing-v1', 2)\n"
+    "    env = make_vec_env('lfd/PandaThrowing-v1', 2, backend='subprocess')\n"
     "    env.reset()\n"
     "    print('ready', flush=True)\n"
     "    while True:\n"

@@ -1,0 +1,122 @@
+"""The native vector envs: N worlds per step, each the single env's transitions."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import lfd_envs
+from lfd_envs.vector import LfdVectorEnv, RolloutStepper
+
+IDS = lfd_envs.registered_ids()
+
+
+def _single_run(env_id: str, seed: int, actions: np.ndarray, max_steps: int, context=None):
+    """Observations and rewards of one single env fed ``actions``, next-step autoreset."""
+    env = gym.make(env_id, max_episode_steps=max_steps)
+    options = None if context is None else {"context": context}
+    observation, _ = env.reset(seed=seed, options=options)
+    observations, rewards, ends, done = [observation], [], [], False
+    for action in actions:
+        if done:
+            observation, _ = env.reset()
+            reward, done = 0.0, False
+            end = False
+        else:
+            observation, reward, terminated, truncated, _ = env.step(action)
+            done = end = terminated or truncated
+        observations.append(observation)
+        rewards.append(reward)
+        ends.append(end)
+    env.close()
+    return np.array(observations), np.array(rewards), np.array(ends)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_world_gives_the_single_envs_transitions(env_id: str) -> None:
+    """3 worlds, 9 steps with a 4-step time limit (two autoresets per world): each world
+    equals ``gym.make(env_id)`` reset with ``seed + i`` and the same actions, to 1e-9."""
+    n, steps, limit, seed = 3, 9, 4, 20
+    vector = gym.make_vec(env_id, num_envs=n, max_episode_steps=limit)
+    assert isinstance(vector.unwrapped, LfdVectorEnv)
+    space = vector.single_action_space
+    actions = np.random.default_rng(0).uniform(space.low, space.high, (steps, n, *space.shape))
+    observation, _ = vector.reset(seed=seed)
+    observations, rewards, ends = [observation], [], []
+    for action in actions:
+        observation, reward, terminated, truncated, _ = vector.step(action)
+        observations.append(observation)
+        rewards.append(reward)
+        ends.append(terminated | truncated)
+    vector.close()
+    observations, rewards, ends = np.array(observations), np.array(rewards), np.array(ends)
+    assert ends.sum() == 2 * n  # the time limit ended two episodes of every world
+    for i in range(n):
+        single = _single_run(env_id, seed + i, actions[:, i], limit)
+        single_obs, single_rewards, single_ends = single
+        np.testing.assert_allclose(observations[:, i], single_obs, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(rewards[:, i], single_rewards, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(ends[:, i], single_ends)
+
+
+def test_contexts_per_world_reset_mask_and_infos() -> None:
+    vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=3)
+    contexts = np.array([[1.0, 0.2], [0.6, -0.3], [1.25, 0.0]])
+    _, info = vector.reset(seed=0, options={"context": contexts})
+    np.testing.assert_array_equal(np.stack(info["context"]), contexts)
+    assert info["_context"].all()
+    worlds = vector.unwrapped.envs
+    np.testing.assert_array_equal(worlds[1].context, contexts[1])
+    # Only world 1 is reset, to a new context; the others keep theirs.
+    _, info = vector.reset(
+        options={"context": np.array([1.2, 0.1]), "reset_mask": np.array([False, True, False])}
+    )
+    assert info["_context"].tolist() == [False, True, False]
+    np.testing.assert_array_equal(worlds[1].context, [1.2, 0.1])
+    np.testing.assert_array_equal(worlds[0].context, contexts[0])
+    _, _, _, _, info = vector.step(np.zeros((3, *vector.single_action_space.shape)))
+    assert info["_tracking_error"].all() and info["tracking_error"].shape == (3,)
+    vector.close()
+
+
+def test_bad_input_is_refused_by_name() -> None:
+    vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=2)
+    with pytest.raises(RuntimeError, match="call reset"):
+        vector.step(np.zeros((2, 7)))
+    vector.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions must have shape \(2, 7\)"):
+        vector.step(np.zeros((3, 7)))
+    with pytest.raises(ValueError, match=r"must have shape \(2, 2\)"):
+        vector.reset(options={"context": np.zeros((3, 2))})
+    with pytest.raises(ValueError, match="reset_mask"):
+        vector.reset(options={"reset_mask": np.zeros(2, dtype=bool)})
+    with pytest.raises(ValueError, match="seed: expected 2 seeds"):
+        vector.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="outside|range|context"):
+        vector.reset(options={"context": np.array([[9.0, 0.0], [1.0, 0.0]])})
+    vector.close()
+    with pytest.raises(ValueError, match="num_envs must be a positive integer"):
+        gym.make_vec("lfd/PandaThrowing-v1", num_envs=0)
+
+
+def test_stepper_equals_mj_step_and_falls_back_on_an_unstable_world() -> None:
+    """The rollout run equals ``mj_step(count)`` bit for bit; a world that blows up in the
+    rollout is re-run by ``mj_step`` from its own state, so it carries MuJoCo's warnings."""
+    worlds = [gym.make("lfd/PandaThrowing-v1").unwrapped for _ in range(3)]
+    references = [gym.make("lfd/PandaThrowing-v1").unwrapped for _ in range(3)]
+    for k, (world, reference) in enumerate(zip(worlds, references, strict=True)):
+        world.reset(seed=k)
+        reference.reset(seed=k)
+        world.data.ctrl[:7] = reference.data.ctrl[:7] = 0.3 * (k + 1)
+    worlds[2].data.qvel[0] = np.nan  # blows up in the rollout
+    references[2].data.qvel[0] = np.nan
+    stepper = RolloutStepper(worlds[0].model, n_threads=2)
+    stepper._step(worlds, 6)
+    for world, reference in zip(worlds, references, strict=True):
+        mujoco.mj_step(reference.model, reference.data, 6)
+        np.testing.assert_array_equal(world.data.qpos, reference.data.qpos)
+        np.testing.assert_array_equal(world.data.time, reference.data.time)
+    assert worlds[2].physics.unstable_reason() is not None
+    stepper.close()
