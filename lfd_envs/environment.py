@@ -10,6 +10,7 @@ which calls the same :meth:`LfdEnv.advance`, so both share one execution path.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Generator, Mapping
 from typing import Any
 
@@ -132,6 +133,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self._setpoint: Setpoints | None = None
         self._tracked: tuple[Reference | ServoSchedule | SetpointSchedule, float] | None = None
         self._rollout_data: list[mujoco.MjData] = []
+        self._batch_worlds: list[LfdEnv] = []
         self._last_obs: NDArray[np.float64] | None = None
         self._episode_over = True
         #: The episode's initial ``qpos``, the base of the joint feed-forward (joint tasks).
@@ -372,6 +374,19 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         else:
             reference = hold("task", physics.tcp_pos(), quat=physics.tcp_quat(), gripper=gripper)
         return reference(np.array([physics.time]))
+
+    def batch_worlds(self, n: int) -> list[LfdEnv]:
+        """``n`` copies of this env (``copy.deepcopy``, made once and kept) for batched runs.
+
+        :func:`~lfd_envs.execution.evaluate_movements` resets and steps them; they are
+        independent of this env's episode.
+        """
+        while len(self._batch_worlds) < n:
+            # Not copied: the other worlds, the scratch data and the renderer.
+            memo = {id(self._batch_worlds): [], id(self._rollout_data): []}
+            memo[id(self._renderer)] = None
+            self._batch_worlds.append(copy.deepcopy(self, memo))
+        return self._batch_worlds[:n]
 
     def rollout_data(self, n_threads: int) -> list[mujoco.MjData]:
         """``n_threads`` scratch ``MjData`` of this env's model for ``mujoco.rollout`` (kept)."""

@@ -156,10 +156,15 @@ def evaluate_movements(
         Run the movements as open-loop rollouts in MuJoCo's C threads
         (``mujoco.rollout``). By default whenever they can be: every movement is a
         Trajectory and the task gives its episodes' controls ahead
-        (:meth:`Task.open_loop_episode`, the joint-servo tasks); else, and with
-        ``rollout=False``, every movement runs through :func:`execute`. Both give the same
-        costs (within 1e-9 of the task's units: the solver's warm start is not carried
-        over the rollout's chunks of 0.1 s).
+        (:meth:`Task.open_loop_episode`, the joint-servo tasks). Otherwise, with
+        ``n_threads > 1``, the movements run in batches of worlds (copies of the env),
+        every control period of a batch at once on the machinery of the vector envs
+        (:meth:`LfdEnv.period_loop` of every world, the physics of all in one
+        :class:`~lfd_envs.vector.RolloutStepper`): the task's own Python per world, its
+        physics in ``n_threads`` threads; closed-loop policies too. With ``n_threads=1``
+        (or ``rollout=False`` and one thread) every movement runs through
+        :func:`execute`. All paths give the same costs bit for bit (the models disable the
+        solver's warm start, so a step depends on the state alone; tested per task).
 
     Returns
     -------
@@ -173,6 +178,8 @@ def evaluate_movements(
         rollout = all(isinstance(m, Trajectory) for m in movements) and _rolls_out(base)
     if rollout:
         return _rollout_costs(base, movements, array, seed, threads)
+    if threads > 1 and len(array) > 1:
+        return _batched_costs(base, movements, array, seed, threads)
     costs = np.empty(len(array))
     for k, (context, movement) in enumerate(zip(array, movements, strict=True)):
         costs[k] = execute(env, movement, context=context, seed=seed + k).task_cost
@@ -200,7 +207,6 @@ def _rollout_costs(
     n_periods = int(np.ceil(base.episode_duration / task.control_dt - TIME_EPS)) + 1
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     states = np.empty((len(contexts), mujoco.mj_stateSize(model, spec)))
-    warmstart = np.empty((len(contexts), model.nv))
     controls = []
     control_spec = None
     for k, (context, movement) in enumerate(zip(contexts, movements, strict=True)):
@@ -213,7 +219,6 @@ def _rollout_costs(
         controls.append(episode.controls)
         control_spec = episode.control_spec
         mujoco.mj_getState(model, base.data, states[k], spec)
-        warmstart[k] = base.data.qacc_warmstart
     plan = np.stack(controls)
     monitor = task.rollout_monitor(model, contexts)
     datas = base.rollout_data(n_threads)
@@ -224,10 +229,8 @@ def _rollout_costs(
     for first in range(0, n_periods, chunk):
         periods = plan[active, first : first + chunk]
         control = np.repeat(periods, steps, axis=1)
-        start = warmstart[active] if first == 0 else np.zeros((len(active), model.nv))
         out, _ = mujoco.rollout.rollout(
             model, datas, states[active], control, control_spec=control_spec,
-            initial_warmstart=start,
         )  # fmt: skip
         ended = np.zeros(len(active), dtype=bool)
         for j in range(periods.shape[1]):
@@ -244,4 +247,62 @@ def _rollout_costs(
             break
     costs = monitor.costs()
     costs[unstable] = task.worst_cost
+    return costs
+
+
+#: Worlds per batch of the batched evaluation (per thread).
+WORLDS_PER_THREAD = 8
+
+
+def _batched_costs(
+    base: LfdEnv,
+    movements: list[Trajectory | Policy],
+    contexts: NDArray[np.float64],
+    seed: int,
+    n_threads: int,
+) -> NDArray[np.float64]:
+    """The costs of :func:`execute` of every movement, run in batches of worlds.
+
+    The worlds are copies of ``base`` (``copy.deepcopy``: any task, registered or not),
+    kept on it for the next call. Each world is reset as :func:`execute` resets it
+    (``seed + k``, the context) and advanced period by period as
+    :meth:`LfdEnv.advance` advances it, the periods of the batch stepped together by a
+    :class:`~lfd_envs.vector.RolloutStepper`.
+    """
+    from lfd_envs.vector import RolloutStepper
+
+    size = min(len(contexts), WORLDS_PER_THREAD * n_threads)
+    worlds = base.batch_worlds(size)
+    stepper = RolloutStepper(base.model, n_threads)
+    costs = np.empty(len(contexts))
+    try:
+        for first in range(0, len(contexts), size):
+            rows = list(range(first, min(first + size, len(contexts))))
+            plans: list[Any] = []
+            for world, k in zip(worlds, rows, strict=False):
+                world.reset(seed=seed + k, options={"context": contexts[k]})
+                movement = movements[k]
+                plans.append(
+                    world.movement_plan(movement) if isinstance(movement, Trajectory) else None
+                )
+            active = list(range(len(rows)))
+            while active:
+                loops = []
+                for j in active:
+                    world, plan = worlds[j], plans[j]
+                    policy = movements[rows[j]]
+                    loops.append(world.period_loop(plan if plan is not None else policy(world)))  # type: ignore[operator]
+                outcomes = stepper.run([worlds[j] for j in active], loops)
+                still = []
+                for j, outcome in zip(active, outcomes, strict=True):
+                    _, _, terminated, truncated, info = worlds[j].finish_period(
+                        outcome, observe=plans[j] is None
+                    )
+                    if terminated or truncated:
+                        costs[rows[j]] = info["task_cost"]
+                    else:
+                        still.append(j)
+                active = still
+    finally:
+        stepper.close()
     return costs

@@ -139,7 +139,7 @@ def test_oracle_property_over_the_whole_database(env) -> None:
 
 
 def test_threaded_evaluation_gives_the_sequential_costs(env) -> None:
-    """mujoco.rollout in C threads reproduces execute() (warm start reset every 0.1 s)."""
+    """mujoco.rollout in C threads reproduces execute() bit for bit (no warm start)."""
     oracle = env.unwrapped.oracle
     goals = np.array([[0.5, -0.2], [0.9, 0.3], [1.25, -0.1]])
     movements = {
@@ -154,7 +154,7 @@ def test_threaded_evaluation_gives_the_sequential_costs(env) -> None:
 
     sequential = evaluate_movements(env, movement_at, goals, rollout=False)
     threaded = evaluate_movements(env, movement_at, goals, n_threads=2)
-    np.testing.assert_allclose(threaded, sequential, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(threaded, sequential)
     assert np.all(sequential > 0)
 
 

@@ -120,3 +120,33 @@ def test_stepper_equals_mj_step_and_falls_back_on_an_unstable_world() -> None:
         np.testing.assert_array_equal(world.data.time, reference.data.time)
     assert worlds[2].physics.unstable_reason() is not None
     stepper.close()
+
+
+@pytest.mark.parametrize(
+    "env_id", ["lfd/PandaWiping-v0", "lfd/PandaPouring1D-v0", "lfd/PandaPouring2D-v1"]
+)
+def test_batched_evaluation_gives_the_sequential_costs(env_id: str) -> None:
+    """evaluate_movements in batches of worlds (n_threads=2) = execute() one by one, to the
+    bit, for open-loop movements and for a closed-loop policy."""
+    from lfd_envs.execution import evaluate_movements
+    from lfd_envs.records import Trajectory
+
+    env = gym.make(env_id)
+    base = env.unwrapped
+    space = base.context_space
+    contexts = np.random.default_rng(1).uniform(space.low, space.high, (3, space.shape[0]))
+    if base.task.movement_columns == ("tilt",):
+        time = np.linspace(0.0, 4.0, 50)
+
+        def movement_at(context):  # a pour that tilts further for fuller pitchers
+            return Trajectory(time, (0.8 + context[0]) * np.sin(time / 2.6)[:, None], ("tilt",))
+    else:
+        action = np.full(base.action_space.shape, 0.3)
+
+        def movement_at(context):  # a closed-loop policy: a constant action
+            return lambda world: world.action_reference(action * context[0])
+
+    sequential = evaluate_movements(env, movement_at, contexts, n_threads=1)
+    batched = evaluate_movements(env, movement_at, contexts, n_threads=2)
+    np.testing.assert_array_equal(batched, sequential)
+    assert len(base.batch_worlds(3)) == 3  # kept for the next call
