@@ -8,6 +8,7 @@ import pytest
 
 from lfd_envs import execute
 from lfd_envs.domains.wiping import task as wiping
+from lfd_envs.domains.wiping.contact import force_statistics, record_contact, stroke_statistics
 from lfd_envs.domains.wiping.task import (
     CONTACT_HEIGHT,
     INK_SHAPE,
@@ -152,3 +153,44 @@ def test_touch_history_holds_the_contact_force_of_every_physics_step(env) -> Non
     recorded = dict(per_step)
     np.testing.assert_allclose([recorded[round(float(t), 9)] for t in times], forces)
     assert forces.max() > 1.0  # the eraser is pressed: the values are not all zero
+
+
+def test_force_statistics_of_an_on_off_force_match_its_closed_form() -> None:
+    """A bounce of 3 steps at 30 N and 10 steps at 0 (2-ms steps): duty p = 3/13, so
+    std/mean = sqrt((1 - p) / p), zero-force share 1 - p, runs of 3 and 10 steps, and the
+    fundamental 1 / 26 ms (the largest harmonic of a 3/13 pulse train) dominates."""
+    force = np.tile(np.r_[np.full(3, 30.0), np.zeros(10)], 40)
+    stats = force_statistics(force, 0.002)
+    p = 3 / 13
+    assert stats.mean == pytest.approx(30 * p)
+    assert stats.ratio == pytest.approx(np.sqrt((1 - p) / p))
+    assert stats.zero_fraction == pytest.approx(1 - p)
+    assert (stats.mean_on_steps, stats.mean_off_steps) == (3.0, 10.0)
+    assert stats.dominant_frequency == pytest.approx(1 / (13 * 0.002))
+    steady = force_statistics(10.0 + np.sin(np.arange(500) * 2 * np.pi * 0.02), 0.002)
+    assert steady.ratio == pytest.approx(1 / (np.sqrt(2) * 10.0))
+    assert steady.zero_fraction == 0.0 and steady.mean_off_steps == 0.0
+    assert steady.dominant_frequency == pytest.approx(10.0)  # 0.02 cycles per 2-ms step
+
+
+def test_the_eraser_stays_on_the_board_through_the_teachers_strokes() -> None:
+    """Over the steady middle of every stroke of the teacher's demonstration, the raw
+    per-step contact force (not the 10-ms pressure) is never zero and its std is below
+    (1 - ERASE_FORCE / PRESS_FORCE) / 3 = 0.27 of its mean.
+
+    Why that fraction: a steady contact keeps the eraser on the board, so that the erase
+    rule would hold on the raw force itself, its mean less three standard deviations above
+    the 2-N erase force at the nominal 10-N press. What a steady stroke has left is the
+    press's slow change over the board and the arm riding its felt pad (about 0.1 mm of
+    compression) at 6-13 Hz, excited by the teacher's 6-9 Hz tremor: std/mean 0.09-0.23.
+    A bouncing contact is an on-off force, std/mean = sqrt((1 - p) / p) for a duty p:
+    with the rigid pad 2.4-2.7 (p = 0.13-0.15, on for 1-2 steps at 45-60 N, off for 8-12).
+    """
+    record = record_contact([0.5, 0.0, CONTACT_HEIGHT + 0.1], np.random.default_rng(0))
+    summary = stroke_statistics(record)
+    assert len(summary["strokes"]) >= 3  # 4 s of rhythm: two strokes per 2-s period
+    bound = (1 - wiping.ERASE_FORCE / wiping.PRESS_FORCE) / 3
+    for stats in summary["strokes"]:
+        assert stats.zero_fraction == 0.0
+        assert stats.ratio < bound
+        assert stats.mean > wiping.ERASE_FORCE

@@ -5,7 +5,9 @@
 * :mod:`~lfd_envs.domains.wiping.task`: :class:`WipingTask` (board, ink, eraser);
 * :mod:`~lfd_envs.domains.wiping.oracle`: :class:`RhythmicOracle`, the kinesthetic teacher of
   polishing, 8-shape and wiping patterns;
-* :mod:`~lfd_envs.domains.wiping.dataset`: the three rhythmic datasets of chapter 3.
+* :mod:`~lfd_envs.domains.wiping.dataset`: the three rhythmic datasets of chapter 3;
+* :mod:`~lfd_envs.domains.wiping.contact`: the eraser's raw contact force per physics step
+  over a demonstration, and its statistics over the steady strokes.
 """
 
 from __future__ import annotations
@@ -36,9 +38,10 @@ def make_wiping(
     2 cm above the robot base. Ink covers cells of a 20 x 40 grid of 1 cm cells (0.20 m
     along x by 0.40 m along y) centred on the board. The robot holds a 12 cm x 5 cm felt
     eraser (its long axis along world x, its face 3 cm beyond the tcp; a capsule, so that
-    it has no edges to catch). A cell is erased when its centre lies under the eraser's
-    footprint while the eraser's pressure (the eraser-board normal force low-pass filtered
-    with a 10 ms time constant) exceeds 2 N. Thesis chapter 3 (rhythmic skills, Fourier
+    it has no edges to catch, with a compliant pad that stays on the board while it slides).
+    A cell is erased when its centre lies under the eraser's footprint while the eraser's
+    pressure (the eraser-board normal force low-pass filtered with a 10 ms time constant)
+    exceeds 2 N. Thesis chapter 3 (rhythmic skills, Fourier
     movement primitives). Control: Cartesian impedance of the tcp with the tool pointing
     down, stiffness 1500, 1500, 1000 N/m and 120, 120, **5** N m/rad (low about the board
     normal, thesis 3.5.4), critical damping; the task presses with ``press_force`` by

@@ -48,12 +48,34 @@ ERASER_FACE_OFFSET = 2 * ERASER_HALF_SIZE[2]
 #: Tcp height at which the eraser face touches the board (m).
 CONTACT_HEIGHT = BOARD_TOP + ERASER_FACE_OFFSET
 ERASE_FORCE = 2.0  # (N) pressure force above which the cells under the eraser are erased
-#: (s) time constant of the eraser's pressure: the low-pass filtered contact force. A
-#: rigid contact in MuJoCo chatters at the micrometre scale when it slides (the force
-#: alternates between 0 and twice its mean from one 2 ms step to the next), which a
-#: felt eraser would average out.
+#: (s) time constant of the eraser's pressure: the low-pass filtered contact force (the
+#: felt spreads the force over the cells under it; the contact itself is steady, see
+#: :data:`ERASER_SOLIMP`).
 PRESSURE_TIME_CONSTANT = 0.01
 ERASER_SOLREF = (0.05, 1.0)  # soft felt pad: a 50 ms contact time constant
+#: MuJoCo impedance of the felt pad (dmin, dmax, width (m), midpoint, power): 0 at first
+#: touch, rising (quadratically) to 0.95 at 1 mm of compression; MuJoCo's default but for
+#: dmin (0.9 there, a nearly hard contact from the first micrometre).
+#:
+#: Why not the default: MuJoCo solves a contact's normal and friction forces as one
+#: convex problem, ``min_f 1/2 f^T (A + R) f + f^T (a0 - a_ref)`` over the friction cone,
+#: with the regulariser ``R ~ (1 - d) / d`` of the impedance ``d``. While the eraser
+#: slides, the friction rows ask for far more than ``mu f_n`` (to stop the slide within
+#: the reference's time constant: the arm's effective mass times ``v / 0.05 s``, tens of
+#: N), and on the cone's bound more friction can only come with more normal force: the
+#: solution raises ``f_n`` above what holds the eraser on the board, at a cost that
+#: falls with ``R``. With ``d = 0.9`` at zero penetration that cost is small, so the
+#: sliding eraser was kicked off the board (25-50 N for 2-6 physics steps at tens of
+#: micrometres of penetration, then 15-20 ms in the air until the 10-N press brought it
+#: back: a 35-80 Hz bounce, the force zero at 75 % of the steps). Without friction
+#: (``condim=1``) the same stroke has no zero-force step, and the bounce grows with
+#: ``mu``. With ``d -> 0`` at first touch, ``R`` is large at small compression, a raised
+#: normal force costs more than the friction gains, and the normal force follows the
+#: pad's compression (about 0.1 mm under the press) instead of the friction's demand.
+#: The friction rows keep the same cone (the median friction-to-normal ratio while
+#: sliding stays ~0.22-0.25 of the pyramid's ``mu = 0.3``).
+#: ``scripts/diagnose_wiping_contact.py`` measures the raw force.
+ERASER_SOLIMP = (0.0, 0.95, 0.001, 0.5, 2.0)
 PRESS_FORCE = 10.0  # (N) pressing force added along -z by shifting the set-point
 STIFFNESS = np.array([1500.0, 1500.0, 1000.0, 120.0, 120.0, 5.0])  # (N/m, N m/rad)
 MAX_STEP = 0.02  # (m) largest set-point change per step (0.4 m/s at 20 Hz)
@@ -226,7 +248,11 @@ class WipingTask(Task):
 
     # ------------------------------------------------------------------- scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
-        """Add the whiteboard and the eraser (a rigid part of the hand)."""
+        """Add the whiteboard and the eraser (a rigid part of the hand with a compliant felt pad).
+
+        The pad's contact is that of :data:`ERASER_SOLREF` and :data:`ERASER_SOLIMP` (the
+        eraser has the contact priority, so its parameters are the contact's).
+        """
         board = spec.worldbody.add_body(name=BOARD_GEOM, pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
         board.add_geom(
             name=BOARD_GEOM,
@@ -257,6 +283,7 @@ class WipingTask(Task):
             condim=3,
             priority=1,
             solref=list(ERASER_SOLREF),
+            solimp=list(ERASER_SOLIMP),
             contype=panda.ROBOT_CONTYPE,
             conaffinity=panda.ROBOT_CONAFFINITY,
         )
