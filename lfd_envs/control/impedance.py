@@ -29,6 +29,7 @@ Two realisations of the one law:
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, field
 
@@ -99,6 +100,12 @@ class ImpedanceGains:
         root[:3, :3] = np.sqrt(stiffness[:3])[:, None] * frame.T
         root[3:, 3:] = np.sqrt(stiffness[3:])[:, None] * frame.T
         object.__setattr__(self, "_root", root)
+        # zeta K^1/2 and the null-space actuator's terms: what every refresh folds in.
+        damping_root = self.damping_ratio * self._world_sqrt  # type: ignore[attr-defined]
+        object.__setattr__(self, "_damping_root", damping_root)
+        k_null = self.nullspace_stiffness
+        object.__setattr__(self, "_null_bias", np.array([-k_null, -2.0 * np.sqrt(k_null)]))
+        object.__setattr__(self, "_null_target", k_null * self.nullspace_posture)
 
     def _rotated(self, diagonal: NDArray[np.float64]) -> NDArray[np.float64]:
         rotation = self.frame
@@ -117,34 +124,52 @@ class ImpedanceGains:
 
 
 def _task_space_inertia(
-    jacobian: NDArray[np.float64], mass_inv_jt: NDArray[np.float64], min_eig: float = 1e-6
+    jacobian: NDArray[np.float64],
+    mass_inv_jt: NDArray[np.float64],
+    min_eig: float = 1e-6,
+    *,
+    out: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``Lambda = (J M^-1 J^T)^-1`` and ``Lambda^1/2`` from ``J`` (6, 7) and ``M^-1 J^T`` (7, 6).
 
-    A floor on the eigenvalues of ``Lambda^-1`` keeps the inverse finite at kinematic
-    singularities. LAPACK is called directly (``dsyevd``): at 6 x 6 numpy's wrappers cost
-    more than the decomposition, and this runs at every refresh of the law.
+    One eigen-decomposition ``J M^-1 J^T = V diag(w) V^T`` gives both: with
+    ``S = V diag(w)^-1/2``, ``Lambda = S S^T`` and ``Lambda^1/2 = S V^T``. A floor on the
+    eigenvalues ``w`` keeps the inverse finite at kinematic singularities. LAPACK is
+    called directly (``dsyevd``, on one triangle): at 6 x 6 numpy's wrappers cost more
+    than the decomposition, and this runs at every refresh of the law. ``out``: two
+    C-contiguous (6, 6) arrays to write ``Lambda`` and ``Lambda^1/2`` into (returned).
     """
-    inv_lambda = jacobian @ mass_inv_jt
-    eigenvalues, vectors, info = lapack.dsyevd(0.5 * (inv_lambda + inv_lambda.T))
+    lam, lam_sqrt = (np.empty((6, 6)), np.empty((6, 6))) if out is None else out
+    np.dot(jacobian, mass_inv_jt, out=lam)
+    eigenvalues, vectors, info = lapack.dsyevd(lam)
     if info != 0:
         raise np.linalg.LinAlgError(f"dsyevd failed on J M^-1 J^T (info {info})")
-    eigenvalues = np.maximum(eigenvalues, min_eig)
-    lam = (vectors / eigenvalues) @ vectors.T
-    lam_sqrt = (vectors / np.sqrt(eigenvalues)) @ vectors.T
+    np.maximum(eigenvalues, min_eig, out=eigenvalues)
+    scaled = vectors / np.sqrt(eigenvalues, out=eigenvalues)  # S = V w^-1/2
+    np.dot(scaled, scaled.T, out=lam)
+    np.dot(scaled, vectors.T, out=lam_sqrt)
     return lam, lam_sqrt
 
 
 def impedance_damping(
-    lam_sqrt: NDArray[np.float64], k_sqrt: NDArray[np.float64], ratio: float
+    lam_sqrt: NDArray[np.float64],
+    k_sqrt: NDArray[np.float64],
+    ratio: float,
+    *,
+    out: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The damping of the impedance law: ``D = zeta (Lambda^1/2 K^1/2 + K^1/2 Lambda^1/2)``.
 
     For a task-space inertia ``Lambda`` and a stiffness ``K`` that share their axes, the
     closed loop ``Lambda x'' + D x' + K x = 0`` has damping ratio ``zeta`` along each
-    (``D = 2 zeta sqrt(k m)`` per axis); shape (6, 6) like its inputs.
+    (``D = 2 zeta sqrt(k m)`` per axis); shape (6, 6) like its inputs, which are
+    symmetric: ``K^1/2 Lambda^1/2`` is the transpose of ``X = Lambda^1/2 K^1/2``, and
+    ``D = zeta (X + X^T)`` costs one product. ``out``: a (6, 6) array to write ``D`` into.
     """
-    return ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+    cross = lam_sqrt @ k_sqrt
+    if ratio != 1.0:
+        cross *= ratio
+    return np.add(cross, cross.T, out=out)
 
 
 def _factor(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -163,11 +188,59 @@ def _factor(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[n
 
 
 def _null_direction(jacobian: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A unit vector (7,) spanning the null space of a full-rank (6, 7) Jacobian."""
-    _, _, vt, info = lapack.dgesdd(jacobian)
+    """A unit vector (7,) spanning the null space of a (6, 7) Jacobian.
+
+    The last column of ``Q`` in the QR decomposition ``J^T = Q R`` (``Q`` of shape
+    (7, 7)): orthogonal to the six columns of ``J^T``, so ``J n = 0`` whatever the rank
+    (at a singularity, one direction of the larger null space). Householder QR
+    (``dgeqrf``, ``dorgqr``) costs half the SVD it replaces; the sign is arbitrary, as
+    the SVD's was (the law uses ``n n^T``).
+    """
+    reflectors, tau, _, info = lapack.dgeqrf(jacobian.T)
     if info != 0:
-        raise np.linalg.LinAlgError(f"dgesdd failed on the Jacobian (info {info})")
-    return vt[-1]
+        raise np.linalg.LinAlgError(f"dgeqrf failed on the Jacobian (info {info})")
+    square = np.empty((7, 7), order="F")
+    square[:, :6] = reflectors
+    q, _, info = lapack.dorgqr(square, tau, overwrite_a=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dorgqr failed on the Jacobian's QR (info {info})")
+    direction = q[:, 6]
+    # Householder QR does not stop at a NaN (whose reflectors spread it to the last
+    # column): an unstable simulation must not pass silently.
+    if not math.isfinite(direction @ direction):
+        raise np.linalg.LinAlgError(
+            "the Jacobian's null direction is not finite: the Jacobian has NaN entries "
+            "(an unstable simulation?)"
+        )
+    return direction
+
+
+class _Terms:
+    """The configuration terms of one refresh of the law, in arrays made once.
+
+    ``lam`` (``Lambda``), ``lam_sqrt`` (``Lambda^1/2``), ``damping`` (``D``, Albu-Schaeffer's
+    design) and ``null`` (the unit null direction of ``J``) are overwritten by every
+    :meth:`update`; both realisations of the law read them.
+    """
+
+    def __init__(self) -> None:
+        self.lam = np.zeros((6, 6))
+        self.lam_sqrt = np.zeros((6, 6))
+        self.damping = np.zeros((6, 6))
+        self.null = np.zeros(7)
+        self._out = (self.lam, self.lam_sqrt)
+
+    def update(
+        self,
+        jacobian: NDArray[np.float64],
+        mass_inv_jt: NDArray[np.float64],
+        gains: ImpedanceGains,
+    ) -> None:
+        """Recompute every term from ``J`` (6, 7) and ``M^-1 J^T`` (7, 6)."""
+        _task_space_inertia(jacobian, mass_inv_jt, out=self._out)
+        damping_root = gains._damping_root  # type: ignore[attr-defined]
+        impedance_damping(self.lam_sqrt, damping_root, 1.0, out=self.damping)  # zeta folded in
+        self.null[:] = _null_direction(jacobian)
 
 
 def nullspace_projector(jacobian: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -259,6 +332,7 @@ def cartesian_impedance_torques(
 
 _EYE7 = np.eye(7)
 _ONES6 = np.ones(6)
+_MINUS_ONES6 = -_ONES6
 
 
 class ImpedanceDynamics:
@@ -278,9 +352,10 @@ class ImpedanceDynamics:
     """
 
     def __init__(self) -> None:
+        self._terms = _Terms()
         self.jac = np.zeros((6, 7))
-        self.lam = np.zeros((6, 6))
-        self.damping = np.zeros((6, 6))
+        self.lam = self._terms.lam
+        self.damping = self._terms.damping
         self.projector = np.eye(7)
         self._law = np.zeros((7, 29))
         self._offset = np.zeros(7)
@@ -299,15 +374,14 @@ class ImpedanceDynamics:
     ) -> None:
         """Recompute every term at the current state."""
         jac, mass_inv_jt = _arm_jacobian_and_mobility(model, data, robot, site)
-        lam, lam_sqrt = _task_space_inertia(jac, mass_inv_jt)
-        k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
+        terms = self._terms
+        terms.update(jac, mass_inv_jt, gains)
+        lam = terms.lam
         self.jac = jac
-        self.lam = lam
-        self.damping = impedance_damping(lam_sqrt, k_sqrt, gains.damping_ratio)
-        self.projector = nullspace_projector(jac)
+        self.projector = np.outer(terms.null, terms.null)
         k_null = gains.nullspace_stiffness
         jt = jac.T
-        jt_damping = jt @ self.damping
+        jt_damping = jt @ terms.damping
         law = self._law
         law[:, 0:6] = jt @ gains._world  # type: ignore[attr-defined]
         law[:, 6:12] = jt_damping
@@ -366,13 +440,14 @@ def _pose_error(
     """Position and orientation error (6,) of ``site`` toward the desired pose, into ``out``.
 
     The orientation error is the rotation vector, in the world frame, that turns the
-    site's attitude into the desired one.
+    site's attitude into the desired one. MuJoCo's vector functions write into ``out``
+    (and the scratch ``quat`` (4,), ``local`` (3,)): nothing is allocated.
     """
-    out[0:3] = pos_desired - data.site_xpos[site]
+    mujoco.mju_sub3(out[0:3], pos_desired, data.site_xpos[site])
     xmat = data.site_xmat[site]
     mujoco.mju_mat2Quat(quat, xmat)
     mujoco.mju_subQuat(local, quat_desired, quat)
-    out[3:6] = xmat.reshape(3, 3) @ local
+    mujoco.mju_mulMatVec3(out[3:6], xmat, local)
 
 
 class ImpedanceActuators:
@@ -427,14 +502,24 @@ class ImpedanceActuators:
         self._arm_ctrl = data.ctrl[arm_u]
         self._q, self._qd = data.qpos[arm_q], data.qvel[arm_v]
         self._qfrc_bias, self._gravcomp = data.qfrc_bias[arm_v], data.qfrc_gravcomp[arm_v]
-        self._arm_v = arm_v
+        self._ctrl_stiffness, self._ctrl_damping = self._ctrl[0:6], self._ctrl[6:12]
+        self._damping_bias, self._null_bias = self._bias[6:12, 2], self._bias[12, 1:3]
+        self._stiffness_rows, self._damping_rows = self._wrap[0:6], self._wrap[6:12]
         self._jac_full = np.zeros((6, model.nv))
+        self._jac_parts = self._jac_full[:3], self._jac_full[3:]
         self._minv_full = np.zeros((6, model.nv))
-        self.jac = np.zeros((6, 7))
-        self.lam = np.zeros((6, 6))
-        self.damping = np.zeros((6, 6))
-        self._coef = np.zeros((13, 7))
+        self._minv_jt = self._minv_full[:, arm_v].T
+        self._terms = _Terms()
+        #: The law's terms of the last refresh (views, overwritten by the next one).
+        self.jac = self._jac_full[:, arm_v]
+        self.lam = self._terms.lam
+        self.damping = self._terms.damping
+        self._jac_t = self.jac.T
+        self._lam_linear = self.lam[:, :3]
         self._error = np.zeros((2, 6))
+        self._vector = np.zeros(6)
+        self._wrench = np.zeros(6)
+        self._torque = np.zeros(7)
         self._quat = np.zeros(4)
         self._local = np.zeros(3)
 
@@ -454,41 +539,43 @@ class ImpedanceActuators:
         the end of the period; ``twist_desired`` (6,) and ``acc_desired`` (3,) hold over it.
         """
         model, data = self.model, self.data
-        mujoco.mj_jacSite(model, data, self._jac_full[:3], self._jac_full[3:], site)
+        mujoco.mj_jacSite(model, data, *self._jac_parts, site)
         mujoco.mj_solveM(model, data, self._minv_full, self._jac_full)
-        jac = self._jac_full[:, self._arm_v]
-        lam, lam_sqrt = _task_space_inertia(jac, self._minv_full[:, self._arm_v].T)
-        k_sqrt = gains._world_sqrt  # type: ignore[attr-defined]
-        damping = impedance_damping(lam_sqrt, k_sqrt, gains.damping_ratio)
-        self.jac, self.lam, self.damping = jac, lam, damping
-        coef, root = self._coef, gains._root  # type: ignore[attr-defined]
-        np.dot(root, jac, out=coef[0:6])
-        factor, sign = _factor(damping)
-        np.dot(factor, jac, out=coef[6:12])
-        coef[12] = _null_direction(jac)
-        error = self._error
+        jac, terms, root = self.jac, self._terms, gains._root  # type: ignore[attr-defined]
+        terms.update(jac, self._minv_jt, gains)
+        factor, sign = _factor(terms.damping)
+        wrap = self._wrap
+        np.dot(root, jac, out=self._stiffness_rows)
+        np.dot(factor, jac, out=self._damping_rows)
+        wrap[12] = terms.null
+        self._damping_bias[:] = _MINUS_ONES6 if sign is _ONES6 else -sign
+        self._null_bias[:] = gains._null_bias  # type: ignore[attr-defined]
+        # The stiffness set-point K^1/2 R^T e(t) about the refresh state, ramping from
+        # e_r(start) to e_r(end): act = K^1/2 R^T (e_r(start) + J q_r), ctrl = its slope.
+        error, vector = self._error, self._vector
         _pose_error(data, site, start[0], start[1], error[0], self._quat, self._local)
         _pose_error(data, site, end[0], end[1], error[1], self._quat, self._local)
-        k_null = gains.nullspace_stiffness
-        self._wrap[:] = coef
-        self._bias[6:12, 2] = -sign
-        self._bias[12, 1] = -k_null
-        self._bias[12, 2] = -2.0 * np.sqrt(k_null)
-        ramp = root @ error.T  # (6, 2): the stiffness set-points at the start and the end
-        self._act[:] = ramp[:, 0] + coef[0:6] @ self._q
-        ctrl = self._ctrl
-        ctrl[0:6] = (ramp[:, 1] - ramp[:, 0]) / duration
-        ctrl[6:12] = sign * (factor @ twist_desired)
-        ctrl[12] = k_null * (coef[12] @ gains.nullspace_posture)
+        np.dot(jac, self._q, out=vector)
+        vector += error[0]
+        np.dot(root, vector, out=self._act)
+        np.subtract(error[1], error[0], out=vector)
+        vector /= duration
+        np.dot(root, vector, out=self._ctrl_stiffness)
+        ctrl_damping = self._ctrl_damping
+        np.dot(factor, twist_desired, out=ctrl_damping)
+        if sign is not _ONES6:
+            ctrl_damping *= sign
+        self._ctrl[12] = terms.null @ gains._null_target  # type: ignore[attr-defined]
         feedforward = self._arm_ctrl
         np.subtract(self._qfrc_bias, self._gravcomp, out=feedforward)
         if acc_desired is not None:
-            feedforward += jac.T @ (lam[:, :3] @ acc_desired)
+            np.dot(self._lam_linear, acc_desired, out=self._wrench)
+            feedforward += np.dot(self._jac_t, self._wrench, out=self._torque)
         # mj_step1 computed the tendons with the old coefficients: recompute what
         # mj_step2 reads (lengths, moments, velocities of the actuators).
         mujoco.mj_tendon(model, data)
         mujoco.mj_transmission(model, data)
-        np.dot(coef, self._qd, out=self._actuator_velocity)
+        np.dot(wrap, self._qd, out=self._actuator_velocity)
 
     def hold(self) -> None:
         """Stop the set-point ramp: the law keeps the last set-point until the next refresh."""

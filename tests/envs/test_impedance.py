@@ -424,8 +424,11 @@ def test_lapack_failures_on_non_finite_states_name_the_matrix() -> None:
     """A NaN state (an unstable simulation) raises LinAlgError naming the matrix, not garbage."""
     with pytest.raises(np.linalg.LinAlgError, match=r"dsyevd failed on J M\^-1 J\^T"):
         _task_space_inertia(np.full((6, 7), np.nan), np.full((7, 6), np.nan))
-    with pytest.raises(np.linalg.LinAlgError, match="dgesdd failed on the Jacobian"):
-        _null_direction(np.full((6, 7), np.nan))
+    for entry in ((0, 0), (5, 6), (3, 2)):  # a NaN in the first, last or any row and column
+        jacobian = np.random.default_rng(1).normal(size=(6, 7))
+        jacobian[entry] = np.nan
+        with pytest.raises(np.linalg.LinAlgError, match="null direction is not finite"):
+            _null_direction(jacobian)
     not_definite = np.full((6, 6), np.nan)
     not_definite[0, 0] = -1.0  # (Cholesky stops at the first pivot, before any NaN)
     with pytest.raises(np.linalg.LinAlgError, match="dsyevd failed on the damping matrix"):
@@ -536,6 +539,202 @@ def test_release_zeroes_the_impedance_tendons_and_leaves_other_models_alone(
     assert np.any(before != 0.0)  # the gripper's tendon
     release_impedance(plain)
     np.testing.assert_array_equal(plain.wrap_prm, before)
+
+
+def _reference_refresh(
+    physics: Physics,
+    gains: ImpedanceGains,
+    start: tuple[np.ndarray, np.ndarray],
+    end: tuple[np.ndarray, np.ndarray],
+    twist: np.ndarray,
+    acc: np.ndarray,
+    duration: float,
+) -> dict[str, np.ndarray]:
+    """The refresh as it was written before it was made cheaper (issue 27), with numpy.
+
+    Symmetrised eigen-decomposition for ``Lambda`` and ``Lambda^1/2``, both products of
+    the damping design, numpy's Cholesky, the SVD's last right singular vector for the
+    null direction, pose errors with a matrix product and the ramp from both set-points.
+    Returns what the refresh writes into the model and the data.
+    """
+    model, data, robot = physics.model, physics.data, physics.robot
+    site = robot.tcp_site
+    jac = physics.site_jacobian(site)
+    full = np.zeros((6, model.nv))
+    full[:, robot.arm_dof] = jac
+    minv = np.zeros((6, model.nv))
+    mujoco.mj_solveM(model, data, minv, full)
+    inverse = jac @ minv[:, robot.arm_dof].T
+    values, vectors = np.linalg.eigh(0.5 * (inverse + inverse.T))
+    values = np.maximum(values, 1e-6)
+    lam = (vectors / values) @ vectors.T
+    lam_sqrt = (vectors / np.sqrt(values)) @ vectors.T
+    k_sqrt = gains.world_stiffness_sqrt()
+    damping = gains.damping_ratio * (lam_sqrt @ k_sqrt + k_sqrt @ lam_sqrt)
+    root = block_diag(
+        np.sqrt(gains.stiffness[:3])[:, None] * gains.frame.T,
+        np.sqrt(gains.stiffness[3:])[:, None] * gains.frame.T,
+    )
+    null = np.linalg.svd(jac)[2][-1]
+
+    def error(pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        xmat = data.site_xmat[site].copy()
+        current, local = np.zeros(4), np.zeros(3)
+        mujoco.mju_mat2Quat(current, xmat)
+        mujoco.mju_subQuat(local, quat, current)
+        return np.concatenate([pos - data.site_xpos[site], xmat.reshape(3, 3) @ local])
+
+    ramp = root @ np.column_stack([error(*start), error(*end)])
+    q, qd = data.qpos[robot.arm_qpos], data.qvel[robot.arm_dof]
+    k0 = gains.nullspace_stiffness
+    bias = data.qfrc_bias[robot.arm_dof] - data.qfrc_gravcomp[robot.arm_dof]
+    return {
+        "lam": lam,
+        "damping": damping,
+        "stiffness_rows": root @ jac,
+        "null": null,
+        "act": ramp[:, 0] + root @ jac @ q,
+        "ctrl_stiffness": (ramp[:, 1] - ramp[:, 0]) / duration,
+        "ctrl_null": k0 * (null @ gains.nullspace_posture),
+        "feedforward": bias + jac.T @ (lam[:, :3] @ acc),
+        "tendon_velocity": np.concatenate([root @ jac @ qd, [null @ qd]]),
+        "twist": twist,
+        "jac": jac,
+    }
+
+
+@pytest.mark.parametrize("definite", [True, False])
+def test_the_c_law_refresh_equals_its_reference_formulas_on_random_states(
+    impedance_physics: Physics, definite: bool
+) -> None:
+    """Random postures, velocities, set-points and rotated gains: every term the refresh
+    writes equals :func:`_reference_refresh`'s to ~1e-10 (relative).
+
+    The null direction's sign is free (the law uses ``n n^T``): its row and its
+    set-point are compared with the reference's sign. The damping tendons are compared
+    through what they apply (``C^T diag(s) C = J^T D J`` and ``C^T ctrl = J^T D v_d``),
+    and, for a positive definite damping, as the Cholesky factor itself
+    (``C = L^T J``, unique). ``definite=False``: a stiffness of 2 N m/rad beside 4000 N/m
+    on rotated axes, whose damping is indefinite (the signed factorisation).
+    """
+    physics = impedance_physics
+    model, data, robot = physics.model, physics.data, physics.robot
+    rng = np.random.default_rng(27 + definite)
+    law = impedance_actuators(model, data)
+    acts = robot.impedance_actuators
+    indefinite = 0
+    for _ in range(8):
+        stiffness = (
+            rng.uniform([500, 500, 500, 20, 20, 5], [3000, 3000, 3000, 300, 300, 300])
+            if definite
+            else np.array([4000.0, 60.0, 4000.0, 300.0, 2.0, 300.0])
+        )
+        rotvec = rng.normal(0.0, 1.0, 3) if definite else np.array([0.4, 0.9, -0.3])
+        gains = ImpedanceGains(
+            stiffness=stiffness,
+            frame=Rotation.from_rotvec(rotvec).as_matrix(),
+            damping_ratio=rng.uniform(0.3, 1.2),
+            nullspace_stiffness=rng.uniform(1.0, 30.0),
+            nullspace_posture=HOME_QPOS + rng.uniform(-0.3, 0.3, 7),
+        )
+        place(physics, HOME_QPOS + rng.uniform(-0.5, 0.5, 7), rng.normal(0.0, 0.5, 7))
+        mujoco.mj_step1(model, data)
+        pos, xmat = physics.tcp_pos(), physics.site_xmat(robot.tcp_site)
+        start = (pos + rng.normal(0.0, 0.01, 3), turned(xmat, rng.normal(0.0, 0.05, 3)))
+        end = (pos + rng.normal(0.0, 0.01, 3), turned(xmat, rng.normal(0.0, 0.05, 3)))
+        twist, acc, duration = rng.normal(0.0, 0.2, 6), rng.normal(0.0, 1.0, 3), 0.02
+        reference = _reference_refresh(physics, gains, start, end, twist, acc, duration)
+        law.refresh(robot.tcp_site, gains, start, end, twist, acc, duration)
+        wrap = model.wrap_prm[robot.impedance_wrap].reshape(13, 7)
+
+        def close(found: np.ndarray, expected: np.ndarray) -> None:
+            scale = np.abs(expected).max()
+            np.testing.assert_allclose(found, expected, rtol=1e-10, atol=1e-10 * scale)
+
+        close(law.jac, reference["jac"])
+        close(law.lam, reference["lam"])
+        close(law.damping, reference["damping"])
+        close(wrap[0:6], reference["stiffness_rows"])
+        sign = np.sign(wrap[12] @ reference["null"])
+        close(wrap[12], sign * reference["null"])
+        close(data.act[robot.impedance_act], reference["act"])
+        close(data.ctrl[acts[0:6]], reference["ctrl_stiffness"])
+        close(data.ctrl[acts[12]], sign * reference["ctrl_null"])
+        close(data.ctrl[robot.arm_actuators], reference["feedforward"])
+        velocity = data.actuator_velocity[acts]
+        close(velocity[0:6], reference["tendon_velocity"][0:6])
+        close(velocity[12], sign * reference["tendon_velocity"][6])
+        signs = -model.actuator_biasprm[acts[6:12], 2]
+        rows, ctrl = wrap[6:12], data.ctrl[acts[6:12]]
+        jac, design = reference["jac"], reference["damping"]
+        close(rows.T @ (signs[:, None] * rows), jac.T @ design @ jac)
+        close(rows.T @ ctrl, jac.T @ design @ twist)
+        if definite:
+            np.testing.assert_array_equal(signs, 1.0)
+            close(rows, np.linalg.cholesky(design).T @ jac)
+        indefinite += bool(np.any(signs < 0))
+    assert indefinite == (0 if definite else 8)
+
+
+def test_the_python_law_refresh_equals_its_reference_formulas_on_random_states(
+    physics: Physics,
+) -> None:
+    """:class:`ImpedanceDynamics` folds the reference terms into its matrix, to ~1e-10.
+
+    ``W = [J^T K, J^T D, J^T Lambda_(:, :3), -(J^T D J + 2 sqrt(k0) N), -k0 N]`` and
+    ``c = k0 N q0`` with :func:`_reference_refresh`'s ``Lambda`` and ``D`` and the
+    projector ``I - J^+ J`` of numpy's pseudo-inverse.
+    """
+    model, data, robot = physics.model, physics.data, physics.robot
+    rng = np.random.default_rng(15)
+    dynamics = ImpedanceDynamics()
+    for _ in range(8):
+        gains = ImpedanceGains(
+            stiffness=rng.uniform([500, 500, 500, 20, 20, 5], [3000, 3000, 3000, 300, 300, 300]),
+            frame=Rotation.from_rotvec(rng.normal(0.0, 1.0, 3)).as_matrix(),
+            damping_ratio=rng.uniform(0.3, 1.2),
+            nullspace_stiffness=rng.uniform(1.0, 30.0),
+            nullspace_posture=HOME_QPOS + rng.uniform(-0.3, 0.3, 7),
+        )
+        place(physics, HOME_QPOS + rng.uniform(-0.5, 0.5, 7), rng.normal(0.0, 0.5, 7))
+        pose = (physics.tcp_pos(), physics.tcp_quat())
+        reference = _reference_refresh(physics, gains, pose, pose, np.zeros(6), np.zeros(3), 1.0)
+        dynamics.refresh(model, data, robot, robot.tcp_site, gains)
+        jac, lam, design = reference["jac"], reference["lam"], reference["damping"]
+        projector = np.eye(7) - np.linalg.pinv(jac) @ jac
+        k0 = gains.nullspace_stiffness
+        law = np.hstack(
+            [
+                jac.T @ gains.world_stiffness(),
+                jac.T @ design,
+                jac.T @ lam[:, :3],
+                -(jac.T @ design @ jac + 2.0 * np.sqrt(k0) * projector),
+                -k0 * projector,
+            ]
+        )
+        scale = np.abs(law).max()
+        np.testing.assert_allclose(dynamics._law, law, rtol=1e-10, atol=1e-10 * scale)
+        np.testing.assert_allclose(
+            dynamics._offset, k0 * projector @ gains.nullspace_posture, rtol=1e-10, atol=1e-10
+        )
+        np.testing.assert_allclose(dynamics.projector, projector, atol=1e-10)
+    place(physics)
+
+
+def test_the_null_direction_is_a_unit_null_vector_at_a_singularity_too() -> None:
+    """Rank 5 (two equal rows): the QR's last column still has ``J n = 0`` and unit norm."""
+    rng = np.random.default_rng(5)
+    for rank_deficient in (False, True):
+        jac = rng.normal(size=(6, 7))
+        if rank_deficient:
+            jac[5] = jac[4]
+        direction = _null_direction(jac)
+        assert direction.shape == (7,)
+        assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-12)
+        np.testing.assert_allclose(jac @ direction, 0.0, atol=1e-12)
+        if not rank_deficient:  # the one null direction: numpy's, up to its sign
+            expected = null_space(jac)[:, 0]
+            np.testing.assert_allclose(np.abs(direction @ expected), 1.0, atol=1e-12)
 
 
 def test_impedance_actuators_are_one_per_data_and_need_the_actuators(
