@@ -10,7 +10,7 @@ owns the loop.
 from __future__ import annotations
 
 import abc
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, NamedTuple, Protocol
@@ -140,6 +140,19 @@ class OpenLoopEpisode(NamedTuple):
 
     controls: NDArray[np.float64]
     control_spec: int
+
+
+class PeriodBatch(Protocol):
+    """Step-based control periods of many worlds of one task at once (:meth:`Task.period_batch`)."""
+
+    def step(
+        self, rows: NDArray[np.intp], actions: NDArray[np.float64], stepper: Any
+    ) -> tuple[NDArray[Any], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], list[dict]]:
+        """One period of worlds ``rows`` with ``actions`` (len(rows), ...), physics by ``stepper``.
+
+        Returns what ``step`` returns, one row (one info dict) per world of ``rows``.
+        """
+        ...
 
 
 class RolloutMonitor(Protocol):
@@ -322,6 +335,15 @@ class Task(abc.ABC):
         )
         return self.movement_reference(physics, segment).linear()
 
+    #: Whether the task's hooks read what a physics step leaves in ``data`` besides the
+    #: state (``mjSTATE_FULLPHYSICS``): contacts, constraint forces, or positions and
+    #: sensor values of the step's start. A vector env (:mod:`lfd_envs.vector`) then runs
+    #: the last physics step of each run on the world's own data; a task whose hooks read
+    #: the state alone (and what :func:`~lfd_envs.control.tracking.track` computes from it:
+    #: the kinematics of the final state) sets it False, and the whole run goes to the
+    #: rollout threads.
+    reads_step_data: bool = True
+
     #: Physics steps between two calls of :meth:`after_substep` (1: every step); the
     #: steps in between run in one ``mj_step(nstep)`` call.
     substep_stride: int = 1
@@ -336,6 +358,17 @@ class Task(abc.ABC):
 
     def after_period(self, physics: Physics) -> None:  # noqa: B027
         """Update task state after every control period (e.g. release, watch for rest)."""
+
+    def period_batch(self, worlds: Sequence[Any]) -> PeriodBatch | None:
+        """The step-based periods of many worlds of this task in numpy over the batch, or None.
+
+        A vector env (:class:`~lfd_envs.vector.LfdVectorEnv`) asks the first world's task
+        once; with None (the default) every world steps through its own
+        :meth:`LfdEnv.period_loop <lfd_envs.environment.LfdEnv.period_loop>`. A task that
+        gives a batch must give, for every world, the single env's step bit for bit (the
+        vector env's tests check every id).
+        """
+        return None
 
     # -------------------------------------------------------------- rollouts
     def open_loop_episode(

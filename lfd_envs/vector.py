@@ -63,7 +63,9 @@ class RolloutStepper:
     (``STEP_INPUTS``, held over the run as ``mj_step(count)`` holds them), the last one by
     ``mj_step`` on the world's own data, so that what the world's data holds afterwards
     (contacts, sensor readings, positions of the last step) is what ``mj_step(count)``
-    leaves. The models disable the solver's warm start (``make_panda_spec``), so a step
+    leaves; all ``count`` in the rollout where no world's task reads more than the state
+    (:attr:`Task.reads_step_data <lfd_envs.task.Task.reads_step_data>` False). The models
+    disable the solver's warm start (``make_panda_spec``), so a step
     depends on the state alone and the runs equal ``mj_step(count)`` bit for bit. A world
     whose rollout ends at the wrong time or not finite (MuJoCo resets an unstable
     simulation) runs its ``count`` steps again by ``mj_step`` from its own state, which
@@ -125,7 +127,9 @@ class RolloutStepper:
 
     def _step(self, worlds: Sequence[LfdEnv], count: int) -> None:
         """``count`` physics steps of every world (see the class docstring)."""
-        if count > 1 and len(worlds) > 1:
+        # The last step on the world's data unless no task reads what a step leaves there.
+        last = int(any(world.task.reads_step_data for world in worlds))
+        if count > last and len(worlds) > 1:
             n = len(worlds)
             states = np.empty((n, self._nstate))
             inputs = np.empty((n, 1, self._ninput))
@@ -138,18 +142,19 @@ class RolloutStepper:
                 states,
                 inputs,
                 control_spec=STEP_INPUTS,
-                nstep=count - 1,
+                nstep=count - last,
             )
             final = out[:, -1]
             timestep = worlds[0].model.opt.timestep
-            expected = states[:, 0] + (count - 1) * timestep
+            expected = states[:, 0] + (count - last) * timestep
             good = (np.abs(final[:, 0] - expected) <= 1e-9 * np.maximum(1.0, expected)) & (
                 np.all(np.isfinite(final), axis=1)
             )
             for k, world in enumerate(worlds):
                 if good[k]:
                     mujoco.mj_setState(world.model, world.data, final[k], FULL_STATE)
-                    mujoco.mj_step(world.model, world.data, 1)
+                    if last:
+                        mujoco.mj_step(world.model, world.data, 1)
                 else:
                     mujoco.mj_step(world.model, world.data, count)
             return
@@ -211,6 +216,8 @@ class LfdVectorEnv(VectorEnv):
         self.metadata = {**first.metadata, "autoreset_mode": AutoresetMode.NEXT_STEP}
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.stepper = RolloutStepper(first.model, n_threads)
+        #: The task's batched step (Task.period_batch), None: every world's own period.
+        self.batch = None if self.render_mode == "human" else first.task.period_batch(self.envs)
         n = self.num_envs
         self._observations = np.zeros((n, *first.observation_space.shape), dtype=np.float32)
         self._elapsed = np.zeros(n, dtype=np.int64)
@@ -285,27 +292,35 @@ class LfdVectorEnv(VectorEnv):
         rewards = np.zeros(n)
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
-        infos: dict[str, Any] = {}
+        world_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         stepping = np.flatnonzero(~self._autoreset)
-        loops = [
-            self.envs[i].period_loop(self.envs[i].action_reference(action_array[i]))
-            for i in stepping
-        ]
-        outcomes = self.stepper.run([self.envs[i] for i in stepping], loops)
-        for i, outcome in zip(stepping, outcomes, strict=True):
-            env = self.envs[i]
-            observation, reward, term, trunc, info = env.finish_period(outcome)
-            self._elapsed[i] += 1
-            if self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps:
-                trunc = True
-            self._observations[i] = observation
-            rewards[i], terminated[i], truncated[i] = reward, term, trunc
-            infos = self._add_info(infos, info, int(i))
+        if stepping.size and self.batch is not None:
+            obs, rew, term, trunc, step_infos = self.batch.step(
+                stepping, action_array[stepping], self.stepper
+            )
+            self._observations[stepping] = obs
+            rewards[stepping], terminated[stepping], truncated[stepping] = rew, term, trunc
+            for i, info in zip(stepping, step_infos, strict=True):
+                world_infos[i] = info
+        elif stepping.size:
+            loops = [
+                self.envs[i].period_loop(self.envs[i].action_reference(action_array[i]))
+                for i in stepping
+            ]
+            outcomes = self.stepper.run([self.envs[i] for i in stepping], loops)
+            for i, outcome in zip(stepping, outcomes, strict=True):
+                observation, reward, term_i, trunc_i, info = self.envs[i].finish_period(outcome)
+                self._observations[i] = observation
+                rewards[i], terminated[i], truncated[i] = reward, term_i, trunc_i
+                world_infos[i] = info
+        self._elapsed[stepping] += 1
+        if self.max_episode_steps is not None:
+            truncated[stepping] |= self._elapsed[stepping] >= self.max_episode_steps
         for i in np.flatnonzero(self._autoreset):
-            observation, info = self.envs[i].reset()
+            observation, world_infos[i] = self.envs[i].reset()
             self._observations[i] = observation
             self._elapsed[i] = 0
-            infos = self._add_info(infos, info, int(i))
+        infos = merge_infos(world_infos)
         self._autoreset = terminated | truncated
         return self._observations.copy(), rewards, terminated, truncated, infos
 
@@ -362,3 +377,44 @@ class VectorEntryPoint:
 
     def __hash__(self) -> int:
         return hash(self.entry_point)
+
+
+def merge_infos(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One info dict per world as Gymnasium's vector infos: per key an array, a ``_key`` mask.
+
+    Numbers and bools become float, int and bool arrays (0 where a world gave none), other
+    values object arrays (None where a world gave none), as ``VectorEnv._add_info`` builds
+    them, in one pass.
+    """
+    n = len(infos)
+    merged: dict[str, Any] = {}
+    keys: dict[str, None] = {}
+    for info in infos:
+        keys.update(dict.fromkeys(info))
+    for key in keys:
+        mask = np.array([key in info for info in infos])
+        values = [info.get(key) for info in infos]
+        sample = next(v for v, m in zip(values, mask, strict=True) if m)
+        if isinstance(sample, (bool, np.bool_)):
+            dtype: Any = np.bool_
+        elif isinstance(sample, (int, np.integer)):
+            dtype = np.int64
+        elif isinstance(sample, (float, np.floating)):
+            dtype = np.float64
+        else:
+            dtype = None
+        if dtype is not None and all(
+            isinstance(v, (bool, int, float, np.number, np.bool_))
+            for v, m in zip(values, mask, strict=True)
+            if m
+        ):
+            array = np.zeros(n, dtype=dtype)
+            for i in np.flatnonzero(mask):
+                array[i] = values[i]
+        else:
+            array = np.empty(n, dtype=object)
+            for i in np.flatnonzero(mask):
+                array[i] = values[i]
+        merged[key] = array
+        merged[f"_{key}"] = mask
+    return merged

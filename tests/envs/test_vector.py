@@ -150,3 +150,35 @@ def test_batched_evaluation_gives_the_sequential_costs(env_id: str) -> None:
     batched = evaluate_movements(env, movement_at, contexts, n_threads=2)
     np.testing.assert_array_equal(batched, sequential)
     assert len(base.batch_worlds(3)) == 3  # kept for the next call
+
+
+def test_throwing_worlds_through_release_landing_and_rest() -> None:
+    """The batched throwing step (ThrowingBatch) over whole episodes: release, flight,
+    landing, rest and the episode's end, with outcome infos, as the single env."""
+    n, steps = 2, 1250  # 1200 steps at most per episode (5 s)
+    vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=n)
+    assert vector.unwrapped.batch is not None
+    space = vector.single_action_space
+    actions = np.random.default_rng(3).uniform(space.low, space.high, (steps, n, 7))
+    vector.reset(seed=7)
+    ends: list[tuple[int, int, float, float]] = []
+    for k, action in enumerate(actions):
+        _, _, terminated, truncated, info = vector.step(action)
+        for i in np.flatnonzero(terminated | truncated):
+            ends.append((i, k, info["task_cost"][i], info["landing_time"][i]))
+    vector.close()
+    assert {i for i, *_ in ends} == {0, 1}
+    for i in range(n):
+        env = gym.make("lfd/PandaThrowing-v1")
+        env.reset(seed=7 + i)
+        expected, done = [], False
+        for k, action in enumerate(actions[:, i]):
+            if done:
+                env.reset()
+                done = False
+                continue
+            _, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            if done:
+                expected.append((i, k, info["task_cost"], info["landing_time"]))
+        assert [e for e in ends if e[0] == i] == expected

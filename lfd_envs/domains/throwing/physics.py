@@ -68,7 +68,14 @@ class ThrowingPhysics(Physics):
         return float(np.hypot(x - goal[0], y - goal[1]))
 
     def can_touches_floor(self) -> bool:
-        """Whether the can has a contact (it collides with the floor only)."""
+        """Whether the can has a contact in the current state (it collides with the floor only).
+
+        Runs MuJoCo's collision detection on the current state (``mj_collision``, after the
+        kinematics that :func:`~lfd_envs.control.tracking.track` leaves): what a period's
+        stepping leaves in ``data.contact`` are the contacts of its last step's start, which
+        a rollout of the period (:mod:`lfd_envs.vector`) does not give; the state does.
+        """
+        mujoco.mj_collision(self.model, self.data)
         contacts = self.data.contact
         geom = self.can_geom
         return bool(np.any((contacts.geom1 == geom) | (contacts.geom2 == geom)))

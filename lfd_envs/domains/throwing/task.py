@@ -226,6 +226,8 @@ class ThrowingTask(Task):
 
     #: Its actions move a command of its own: the last set-point is not needed.
     action_uses_start = False
+    #: Its hooks read the state (the landing runs its own collision detection).
+    reads_step_data = False
 
     def action_reference(
         self,
@@ -279,6 +281,12 @@ class ThrowingTask(Task):
         height = throwing.can_state_position()[2:3]
         since = rest_since_after(np.array([self._rest_since]), t, velocity, height)
         self._rest_since = float(since[0])
+
+    def period_batch(self, worlds: Any) -> Any:
+        """The vector env's step of many worlds (:mod:`lfd_envs.domains.throwing.batch`)."""
+        from lfd_envs.domains.throwing.batch import ThrowingBatch
+
+        return ThrowingBatch(worlds)
 
     # -------------------------------------------------------------- rollouts
     def open_loop_episode(
