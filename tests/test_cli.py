@@ -92,6 +92,28 @@ def test_bench_quick_prints_the_table_and_writes_its_record(tmp_path: Path) -> N
     ratio = throwing["overhead_per_step_us"] / pusher["overhead_per_step_us"]
     assert throwing["overhead_over_pusher"] == pytest.approx(ratio)
     assert "Ant-v5" in record["envs"]
+    for env_id, row in record["envs"].items():  # the raw side replays the env's own physics
+        # Round-off of the warm start through stiff contacts (3D-v1: ~4e-6 in a velocity);
+        # a missed input leaves the arm elsewhere (1e2 before the reset settings were replayed).
+        assert row["replay_max_state_error"] < 1e-4, env_id
+        assert row["recorded_env_steps"] == record["record_steps"]
+    assert record["vector_sizes"] == [1, 8]
+    for env_id, sizes in record["vectors"].items():
+        substeps = record["envs"][env_id]["physics_steps_per_env_step"]
+        for row in sizes.values():
+            if "skipped" in row:
+                assert row["skipped"] == "no vector entry point"
+                continue
+            physics = row["n_envs"] * substeps * row["vector_steps_per_s"]
+            assert row["physics_steps_per_s"] == pytest.approx(physics)
+            assert row["vector_over_rollout"] == pytest.approx(
+                physics / row["rollout_physics_steps_per_s"]
+            )
+    checks = {row["check"]: row for row in record["targets"]}
+    assert checks["throwing overhead per step / Pusher-v5's"]["measured"] == pytest.approx(ratio)
+    assert checks["lfd/PandaThrowing-v1 vector N=32 / rollout"]["verdict"].startswith(
+        "not measured"
+    )  # --quick runs N = 1 and 8
     evaluation = record["throwing_evaluation"]
     assert evaluation["threaded_available"] and evaluation["max_cost_difference_m"] < 1e-9
 
