@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import platform
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -223,6 +224,9 @@ class Physics:
         self.arm_v = _as_slice(self.robot.arm_dof)
         self.arm_u = _as_slice(self.robot.arm_actuators)
         self._fingers = [int(i) for i in self.robot.finger_qpos]
+        self._history_index: dict[
+            tuple[int, ...], tuple[NDArray[np.intp], NDArray[np.intp]]
+        ] = {}  # sensor_history's layouts
 
     # ------------------------------------------------------------------ state
     @property
@@ -336,22 +340,72 @@ class Physics:
         """Recompute every derived quantity of the current state (``mj_forward``)."""
         mujoco.mj_forward(self.model, self.data)
 
-    def sensor_history(self, sensor: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The stored samples of a scalar sensor with a history (``nsample`` > 0), oldest first.
+    def sensor_history(
+        self, sensor: int | Sequence[int]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The stored samples of sensors with a history (``nsample`` > 0), oldest first.
 
         MuJoCo keeps, for such a sensor, a ring of its last ``nsample`` values and the
         simulation times of the states they describe (``data.history`` from
-        ``model.sensor_historyadr``: two header entries, then the times, then the values).
-        Returns views-free copies ``(times, values)`` of shape (nsample,). A test checks
-        the layout against per-step readings.
+        ``model.sensor_historyadr``: two header entries, then the times, then the values,
+        ``sensor_dim`` per sample). Every ``mj_step`` adds one sample (``mj_forward`` none),
+        computed in that step from the state before its integration.
+
+        Parameters
+        ----------
+        sensor : int or sequence of int
+            One sensor, or several sampled together (the same ``nsample``: one call reads
+            the rows of all, e.g. a body's pose and velocity at every step of a period).
+
+        Returns
+        -------
+        times : ndarray of shape (nsample,)
+            The samples' simulation times (s), increasing.
+        values : ndarray
+            Copies: of shape (nsample,) for one scalar sensor, else (nsample, total dim),
+            the sensors' values side by side in the given order. A test checks the layout
+            against per-step readings.
+
+        Raises
+        ------
+        ValueError
+            If a sensor has no history or the sensors' ``nsample`` differ.
         """
-        n, _ = self.model.sensor_history[sensor]
-        if n <= 0 or self.model.sensor_dim[sensor] != 1:
-            raise ValueError(f"sensor {sensor} is not a scalar sensor with a history")
-        first = int(self.model.sensor_historyadr[sensor]) + 2
-        ring = self.data.history[first : first + 2 * n]
-        order = np.argsort(ring[:n], kind="stable")
-        return ring[:n][order], ring[n:][order]
+        single = isinstance(sensor, (int, np.integer))
+        sensors = (int(sensor),) if single else tuple(int(k) for k in sensor)
+        cached = self._history_index.get(sensors)
+        if cached is None:
+            cached = self._history_layout(sensors)
+            self._history_index[sensors] = cached
+        times_at, values_at = cached
+        ring = self.data.history
+        times = ring[times_at]
+        order = np.argsort(times, kind="stable")
+        values = ring[values_at[order]]
+        if single and values.shape[1] == 1:
+            values = values[:, 0]
+        return times[order], values
+
+    def _history_layout(
+        self, sensors: tuple[int, ...]
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Where ``sensors``' times (n,) and values (n, total dim) lie in ``data.history``."""
+        model = self.model
+        counts = {int(model.sensor_history[k, 0]) for k in sensors}
+        n = counts.pop() if len(counts) == 1 else 0
+        if n <= 0 or not sensors:
+            found = [int(model.sensor_history[k, 0]) for k in sensors]
+            raise ValueError(
+                f"sensors {list(sensors)} must have histories of one length (nsample > 0), "
+                f"found nsample {found}; give them the same nsample in the model"
+            )
+        columns = []
+        for k in sensors:
+            first = int(model.sensor_historyadr[k]) + 2
+            dim = int(model.sensor_dim[k])
+            columns.append(first + n + np.arange(n * dim).reshape(n, dim))
+        first = int(model.sensor_historyadr[sensors[0]]) + 2
+        return np.arange(first, first + n), np.hstack(columns)
 
     def unstable_reason(self) -> str | None:
         """Why the simulation is unstable since the last call, or None when it is fine.

@@ -1255,3 +1255,40 @@ def test_rows_and_points_are_floats_and_the_reference_computes_in_float64() -> N
     for s, expected in ((0.0, 0.0), (1e-300, 0.01)):
         tiny = ((5e-324, 0.0, 0.0), s, (0.01, 1.0, 1.0))
         assert box_plane_volume(*tiny) == float(box_plane_volume_np(*tiny)) == expected
+
+
+@pytest.mark.parametrize(
+    ("tau", "rest", "flat"), [(0.0, False, False), (0.05, False, True), (0.0, True, True)]
+)
+def test_advance_is_the_steps_of_its_rows_bit_for_bit(tau: float, rest: bool, flat: bool) -> None:
+    """``advance`` over a period's rows (the scripted pour in 10-step periods, with the lag
+    or without, with velocities or at rest, rotations as 3 x 3 or flat rows) leaves the
+    state and the stream exactly as ``step`` after every row, and returns the units
+    poured: a row skipped, repeated or taken in another order fails."""
+    stepped = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
+    advanced = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
+    stepped.reset(80.0)
+    advanced.reset(80.0)
+    dt, n = 0.004, 10
+    states, poured = [], 0.0
+    for period in range(175):
+        rows = [pose(*profile((period * n + k) * dt)) for k in range(n)]
+        rotations = np.array([row[0] for row in rows])
+        origins = np.array([row[1] for row in rows])
+        velocities = None if rest else np.array([row[2] for row in rows])
+        omegas = None if rest else np.array([row[3] for row in rows])
+        expected = sum(stepped.step(dt, row[0], row[1], *(() if rest else row[2:])) for row in rows)
+        got = advanced.advance(
+            dt, rotations.reshape(n, 9) if flat else rotations, origins, velocities, omegas
+        )
+        assert got == pytest.approx(expected, rel=1e-12, abs=1e-15)
+        poured += got
+        for liquid in (stepped, advanced):
+            states.append(
+                (liquid.left, liquid.in_mug, liquid.spilled, liquid.flow_rate, liquid.head,
+                 liquid.stream_on, liquid.capture, liquid.jet_origin, liquid.jet_velocity,
+                 liquid.landing_point, liquid.landing_time, liquid.free_surface_z)
+            )  # fmt: skip
+        assert states[-1] == states[-2]
+    assert poured == pytest.approx(80.0 - advanced.left, rel=1e-12)
+    assert 10.0 < advanced.in_mug and advanced.spilled < advanced.in_mug  # it poured

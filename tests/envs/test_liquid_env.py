@@ -1,7 +1,8 @@
 """The liquid pouring worlds (``lfd/PandaPouring{1,2,3}D-v1``) and their teacher.
 
 The liquid model itself is tested in ``test_liquid.py``; these tests check it inside the
-environments: determinism, conservation at every physics step, a stream that misses the
+environments: determinism, conservation through every physics step, the pitcher's motion
+sensors it advances from once per period, a stream that misses the
 mug, and the teacher's accuracy and smoothness (``scripts/liquid_oracle_report.py``).
 """
 
@@ -28,21 +29,83 @@ def test_a_movement_repeats_bit_for_bit() -> None:
     assert first.info["liquid_in_mug"] > 10  # the movement pours
 
 
-def test_the_liquid_is_conserved_at_every_physics_step() -> None:
-    env = gym.make("lfd/PandaPouring1D-v1")
-    liquid = env.unwrapped.task.liquid
-    step, gaps = liquid.step, []
+def test_the_liquid_advances_through_every_physics_step_once_per_period() -> None:
+    """The env advances the liquid once per control period through all its physics steps
+    (no per-step hook: the steps run in ``mj_step(n)`` calls), and the liquid is conserved
+    after every period: a period's rows missing, repeated or a leak fail."""
+    from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
+    from lfd_envs.task import Task
 
-    def checked(*args, **kwargs):
-        poured = step(*args, **kwargs)
+    assert LiquidPouringTask.after_substep is Task.after_substep
+    env = gym.make("lfd/PandaPouring1D-v1")
+    task = env.unwrapped.task
+    liquid = task.liquid
+    advance, rows, gaps = liquid.advance, [], []
+
+    def checked(dt, rotations, *args):
+        poured = advance(dt, rotations, *args)
+        rows.append(len(rotations))
         gaps.append(abs(liquid.left + liquid.in_mug + liquid.spilled - liquid.initial))
         return poured
 
-    liquid.step = checked
+    liquid.advance = checked
     rollout = execute(env, Trajectory(TIME, TILT, ("tilt",)), context=[1.0], seed=0)
-    assert len(gaps) == round(7.0 / env.unwrapped.task.physics_dt)  # every physics step
+    assert set(rows) == {round(task.control_dt / task.physics_dt)}
+    assert sum(rows) == round(7.0 / task.physics_dt)  # every physics step
     assert max(gaps) <= 1e-9
     assert rollout.info["liquid_in_mug"] > 10
+
+
+def test_the_motion_sensors_hold_what_the_liquid_read_after_every_physics_step() -> None:
+    """The period's rows of the pitcher's motion sensors are, step by step, ``data.xmat``,
+    ``data.xpos`` and ``mj_objectVelocity(XBODY, world)`` read after each physics step
+    (the pre-integration kinematics of that step), at the step's start time; and the liquid
+    advanced through them equals a liquid stepped after every physics step bit for bit,
+    while it pours. A centre-of-mass or local-frame velocity, a transposed rotation, rows
+    out of order or shifted by a step fail."""
+    import copy
+
+    import mujoco
+
+    from lfd_envs.control.tracking import track
+
+    env = gym.make("lfd/PandaPouring2D-v1")
+    base = env.unwrapped
+    env.reset(options={"context": [0.8, 0.5]})
+    for _ in range(40):  # tilt toward the largest tilt until the liquid flows
+        env.step(np.array([1.0]))
+    task, physics = base.task, base.physics
+    model, data, body = physics.model, physics.data, physics.pitcher_body
+    per_step = []
+
+    def read(p) -> None:
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_XBODY, body, velocity, 0)
+        per_step.append(
+            (p.time - p.timestep, data.xmat[body].reshape(3, 3).copy(),
+             data.xpos[body].copy(), velocity[3:], velocity[:3])
+        )  # fmt: skip
+
+    n = base.n_substeps
+    reference = task.segment_reference(physics, [1.9], [2.0], physics.time, physics.time + 0.04)
+    twin = copy.deepcopy(task.liquid)
+    track(physics, reference, n, settings=task.controller_settings(), on_substep=read)
+    times, rotations, origins, velocities, omegas = physics.pitcher_motion_history()
+    assert len(per_step) == n == len(times)
+    np.testing.assert_allclose(times, [row[0] for row in per_step], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(rotations, [row[1] for row in per_step])
+    np.testing.assert_array_equal(origins, [row[2] for row in per_step])
+    np.testing.assert_allclose(velocities, [row[3] for row in per_step], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(omegas, [row[4] for row in per_step], rtol=0, atol=1e-12)
+    for _, rotation, origin, velocity, omega in per_step:
+        twin.step(physics.timestep, rotation, origin, velocity, omega)
+    task.after_period(physics)
+    liquid = task.liquid
+    assert liquid.stream_on and liquid.flow_rate > 1.0  # it pours
+    assert (liquid.left, liquid.in_mug, liquid.spilled, liquid.flow_rate) == (
+        twin.left, twin.in_mug, twin.spilled, twin.flow_rate
+    )  # fmt: skip
+    assert (liquid.jet_origin, liquid.landing_point) == (twin.jet_origin, twin.landing_point)
 
 
 def test_a_pitcher_held_away_from_the_mug_spills_everything() -> None:
@@ -155,6 +218,7 @@ def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -
     edge = np.array([liquid.mug_center[0] + 0.05, 0.0, liquid.brim_z + 0.03])
     liquid.step(0.004, *edge_pose(2.0, 0.0, edge))
     assert liquid.stream_on
+    liquid.advance = lambda *rows: 0.0  # the period leaves this state as it is
     task.after_period(physics)
     box, cylinder, jet = physics.liquid_geoms
     assert 8 * np.prod(model.geom_size[box]) == pytest.approx(liquid.left * UNIT_M3, rel=1e-12)
@@ -175,26 +239,19 @@ def test_the_liquid_is_stepped_with_the_pitcher_s_measured_motion(world_2d) -> N
     world_2d.reset(options={"context": [0.6, 0.2]})
     liquid = world_2d.task.liquid
     calls = []
-    step = liquid.step
+    advance = liquid.advance
 
-    def recorded(dt, rotation, origin, velocity, omega):
-        calls.append(
-            (
-                dt,
-                np.reshape(rotation, (3, 3)).copy(),
-                np.array(origin),
-                velocity.copy(),
-                omega.copy(),
-            )
-        )
-        return step(dt, rotation, origin, velocity, omega)
+    def recorded(dt, rotations, origins, velocities, omegas):
+        for row in zip(rotations, origins, velocities, omegas, strict=True):
+            calls.append((dt, *(np.array(value) for value in row)))
+        return advance(dt, rotations, origins, velocities, omegas)
 
-    liquid.step = recorded
+    liquid.advance = recorded
     try:
         for _ in range(8):
             world_2d.step(np.array([1.0]))  # tilt toward the largest tilt, rate-limited
     finally:
-        del liquid.step
+        del liquid.advance
     assert len(calls) == 80 and all(c[0] == 0.004 for c in calls)
     for (_, r0, p0, v0, w0), (_, r1, p1, v1, w1) in zip(calls[40:-1], calls[41:], strict=True):
         np.testing.assert_allclose((p1 - p0) / 0.004, (v0 + v1) / 2, atol=2e-3)
@@ -226,3 +283,39 @@ def test_the_outcome_reports_the_amounts_and_success_within_one_unit(
     assert task.record_columns[-3:] == ("liquid_in_mug", "liquid_left", "liquid_spilled")
     world_2d.reset(options={"context": [0.1, 0.9]})
     assert task.outcome(physics)["shortfall"] == pytest.approx(35.0)
+
+
+def test_sensor_histories_read_vector_and_several_sensors_in_step_order() -> None:
+    """``Physics.sensor_history`` (the reading the liquid's rows use): a vector sensor gives
+    (nsample, dim) rows and several sensors their rows side by side, oldest first, each row
+    the sensor's value at that step (``data.sensordata`` right after it); sensors without
+    a history or of other lengths are refused, naming what was found."""
+    import mujoco
+
+    from lfd_envs.physics import Physics
+    from lfd_envs.robot import make_panda_spec
+
+    spec, handles = make_panda_spec()
+    hand = {"objtype": mujoco.mjtObj.mjOBJ_XBODY, "objname": handles.hand}
+    spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEPOS, nsample=4, **hand)
+    spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEQUAT, nsample=4, **hand)
+    spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMELINVEL, nsample=3, **hand)
+    spec.add_sensor(type=mujoco.mjtSensor.mjSENS_FRAMEANGVEL, **hand)
+    model = spec.compile()
+    physics = Physics(model)
+    physics.data.qvel[:7] = 0.5  # the hand moves
+    readings = []
+    for _ in range(6):  # more steps than samples: the ring has wrapped
+        mujoco.mj_step(model, physics.data)
+        readings.append(
+            (physics.data.time - model.opt.timestep, physics.data.sensordata[:7].copy())
+        )
+    times, values = physics.sensor_history([0, 1])
+    assert values.shape == (4, 7)
+    np.testing.assert_allclose(times, [t for t, _ in readings[-4:]], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(values, [row for _, row in readings[-4:]])
+    np.testing.assert_array_equal(physics.sensor_history(1)[1], values[:, 3:])
+    with pytest.raises(ValueError, match=r"one length.*found nsample \[4, 3\]"):
+        physics.sensor_history([0, 2])
+    with pytest.raises(ValueError, match=r"found nsample \[0\]"):
+        physics.sensor_history(3)

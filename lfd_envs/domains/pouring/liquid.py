@@ -1,7 +1,8 @@
 r"""Reduced-order, deterministic liquid model for the pitcher -> mug pouring task.
 
-Pure Python/``math`` in the hot path (one :meth:`PouringLiquid.step` per physics step),
-numpy only for input conversion.
+Pure Python/``math`` in the hot path (:meth:`PouringLiquid.step` per physics step;
+:meth:`PouringLiquid.advance` runs a control period's steps with the inputs converted
+once), numpy only for input conversion.
 
 Model (all SI units; "units" are mug units, see :data:`UNIT_M3`)
 -----------------------------------------------------------------
@@ -34,7 +35,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.domains.pouring import scene
 from lfd_envs.domains.pouring.free_surface import (
@@ -249,6 +250,61 @@ class PouringLiquid:
         """
         r = R.ravel().tolist() if isinstance(R, np.ndarray) else rotation_rows(R)
         pp = p.tolist() if isinstance(p, np.ndarray) else [float(p[0]), float(p[1]), float(p[2])]
+        if v_lin is not None:
+            v_lin = v_lin.tolist() if isinstance(v_lin, np.ndarray) else v_lin
+        if omega is not None:
+            omega = omega.tolist() if isinstance(omega, np.ndarray) else omega
+        return self._step(dt, r, pp, v_lin, omega)
+
+    def advance(
+        self,
+        dt: float,
+        rotations: ArrayLike,
+        origins: ArrayLike,
+        velocities: ArrayLike | None = None,
+        omegas: ArrayLike | None = None,
+    ) -> float:
+        """Advance through ``n`` physics steps of ``dt`` (s) at once; the units poured.
+
+        What ``n`` calls of :meth:`step` with the rows do, bit for bit (the same
+        arithmetic, a test checks it), with the inputs converted once: the liquid's
+        advance over a control period from the pitcher's motion at its physics steps
+        (:meth:`~lfd_envs.domains.pouring.physics.PouringPhysics.pitcher_motion_history`).
+        The state after it, and the stream's (``flow_rate``, ``stream_on``, ``capture``,
+        ``head``, ``jet_origin``, ...), are those after the last row.
+
+        Parameters
+        ----------
+        dt : float
+            The physics step (s).
+        rotations : array-like of shape (n, 3, 3) or (n, 9)
+            World <- pitcher at each step.
+        origins : array-like of shape (n, 3)
+            The pitcher frame's origin (world, m).
+        velocities, omegas : array-like of shape (n, 3), optional
+            The origin's linear (m/s) and the angular (rad/s) world velocity; None: at rest.
+        """
+        rows = np.asarray(rotations, dtype=np.float64)
+        n = rows.shape[0]
+        r_rows = rows.reshape(n, 9).tolist()
+        p_rows = np.asarray(origins, dtype=np.float64).reshape(n, 3).tolist()
+        none: list[None] = [None] * n
+        v_rows = none if velocities is None else np.asarray(velocities, float).tolist()
+        w_rows = none if omegas is None else np.asarray(omegas, float).tolist()
+        poured = 0.0
+        for r, pp, vl, w in zip(r_rows, p_rows, v_rows, w_rows, strict=True):
+            poured += self._step(dt, r, pp, vl, w)
+        return poured
+
+    def _step(
+        self,
+        dt: float,
+        r: list[float],
+        pp: list[float],
+        vl: list[float] | None,
+        w_: list[float] | None,
+    ) -> float:
+        """:meth:`step` of a pose and velocities given as lists of floats (rows of R)."""
         self._pose = (r, pp)
         r20 = r[6]
         r21 = r[7]
@@ -333,13 +389,11 @@ class PouringLiquid:
         else:  # lid horizontal facing up: no outflow possible unless lag; use spout axis
             hn = math.sqrt(r01 * r01 + r11 * r11)
             ux, uy, uzj = (r01 * vout / hn, r11 * vout / hn, 0.0) if hn > 0.0 else (0.0, 0.0, 0.0)
-        if v_lin is not None:
-            vl = v_lin.tolist() if isinstance(v_lin, np.ndarray) else v_lin
+        if vl is not None:
             ux += vl[0]
             uy += vl[1]
             uzj += vl[2]
-        if omega is not None:
-            w_ = omega.tolist() if isinstance(omega, np.ndarray) else omega
+        if w_ is not None:
             wx, wy, wz = w_[0], w_[1], w_[2]
             ux += wy * dz - wz * dy
             uy += wz * dx - wx * dz

@@ -5,8 +5,9 @@ as the granular world (:class:`~lfd_envs.domains.pouring.task.GranularPouringTas
 both are :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`); the pitcher holds a liquid
 (:class:`~lfd_envs.domains.pouring.liquid.PouringLiquid`, the reduced-order model: the
 free surface of the box cut by a plane, the weir law over the spout notch, a ballistic
-stream, a mug that overflows at its brim) advanced at every physics step from the
-pitcher's measured pose and velocity. Units: 1 unit = 1/60 of the mug's brim volume, so
+stream, a mug that overflows at its brim) advanced through every physics step from the
+pitcher's measured pose and velocity, once per control period (the pitcher's motion
+sensors keep a period of samples). Units: 1 unit = 1/60 of the mug's brim volume, so
 50 units = a full mug and 100 units = a full pitcher, as the thesis's balls.
 
 Context ``c``: the pitcher holds ``100 c_0`` units; the target is ``50 c_1`` units (2D,
@@ -76,13 +77,17 @@ class LiquidPouringTask(PitcherTask):
         floor = STAND_HEIGHT + MUG_BOTTOM
         self.liquid = PouringLiquid(tuple(MUG_CENTRE.tolist()), floor, tau=tau)
         self._target = float(MUG_FULL)
-        self._velocity = np.zeros(6)
 
     # ------------------------------------------------------------- episode
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
-        """The pouring scene without balls, with the liquid's visuals; solver settings."""
+        """The pouring scene without balls, with the liquid's visuals; solver settings.
+
+        Adds the pitcher's motion sensors, with a control period of samples.
+        """
         pitcher, mug = scene.build_scene(spec, robot)
         scene.add_liquid_visuals(spec, pitcher, mug)
+        # The pitcher's motion at each physics step of a control period, for the liquid.
+        scene.add_pitcher_motion_sensors(spec, round(self.control_dt / self.physics_dt))
 
     def fill(self, physics: PouringPhysics, context: Context) -> None:
         """``100 c_0`` units in the pitcher, none in the mug, and the target (units).
@@ -95,26 +100,20 @@ class LiquidPouringTask(PitcherTask):
         self._show_liquid(physics)
 
     # ------------------------------------------------------------------ loop
-    def after_substep(self, physics: Physics) -> None:
-        """Advance the liquid by one physics step from the pitcher's pose and velocity."""
-        pouring = cast(PouringPhysics, physics)
-        model, data = pouring.model, pouring.data
-        body = pouring.pitcher_body
-        # XBODY: the velocity of the body frame's origin (mjOBJ_BODY would be its centre of
-        # mass), world orientation; (angular, linear).
-        frame = mujoco.mjtObj.mjOBJ_XBODY
-        mujoco.mj_objectVelocity(model, data, frame, body, self._velocity, 0)
-        self.liquid.step(
-            model.opt.timestep,
-            data.xmat[body],
-            data.xpos[body],
-            self._velocity[3:],
-            self._velocity[:3],
-        )
-
     def after_period(self, physics: Physics) -> None:
-        """Move the liquid's visuals to the liquid's state."""
-        self._show_liquid(cast(PouringPhysics, physics))
+        """Advance the liquid through the period's physics steps; move its visuals.
+
+        The pitcher's pose and velocity at every step of the period are the rows of its
+        motion sensors (:meth:`PouringPhysics.pitcher_motion_history
+        <lfd_envs.domains.pouring.physics.PouringPhysics.pitcher_motion_history>`), read
+        once: no Python per physics step, so the env runs the period's steps in
+        ``mj_step(n)`` calls. Bit for bit what a step of the liquid after every physics
+        step (``data.xmat``, ``data.xpos``, ``mj_objectVelocity(mjOBJ_XBODY)``) gives.
+        """
+        pouring = cast(PouringPhysics, physics)
+        _, rotations, origins, velocities, omegas = pouring.pitcher_motion_history()
+        self.liquid.advance(pouring.timestep, rotations, origins, velocities, omegas)
+        self._show_liquid(pouring)
 
     def _show_liquid(self, physics: PouringPhysics) -> None:
         """The liquid's visuals from its state: the levels of its volumes and its stream."""

@@ -22,6 +22,7 @@ from lfd_envs.domains.pouring.scene import (
     MUG_RADIUS,
     PITCHER_HALF_WIDTH,
     PITCHER_HEIGHT,
+    PITCHER_MOTION_SENSORS,
     STAND_HEIGHT,
     WALL,
 )
@@ -53,6 +54,10 @@ class PouringPhysics(Physics):
         # The liquid's visuals, in the liquid worlds only.
         liquid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, LIQUID_GEOMS[0]) >= 0
         self.liquid_geoms = [model.geom(name).id for name in LIQUID_GEOMS] if liquid else []
+        # The pitcher's motion sensors, in the liquid worlds only.
+        self.motion_sensors = (
+            [model.sensor(name).id for name, _ in PITCHER_MOTION_SENSORS] if liquid else []
+        )
 
     # ---------------------------------------------------------------- pitcher
     def pitcher_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -68,6 +73,29 @@ class PouringPhysics(Physics):
             self.data.xpos[self.pitcher_body].copy(),
             self.data.xmat[self.pitcher_body].reshape(3, 3).copy(),
         )
+
+    def pitcher_motion_history(self) -> tuple[NDArray[np.float64], ...]:
+        """The pitcher's motion at every physics step of the last period (liquid worlds).
+
+        The rows of its motion sensors
+        (:func:`~lfd_envs.domains.pouring.scene.add_pitcher_motion_sensors`), oldest
+        first, each computed in its step from the state before the integration: what
+        ``data.xmat``, ``data.xpos`` and ``mj_objectVelocity(mjOBJ_XBODY)`` read after
+        that step (a test checks them equal).
+
+        Returns
+        -------
+        times : ndarray of shape (n,)
+            The states' simulation times (s).
+        rotations : ndarray of shape (n, 3, 3)
+            World <- pitcher.
+        origins, velocities, omegas : ndarray of shape (n, 3)
+            The frame's origin (m), its linear velocity (m/s) and the angular velocity
+            (rad/s), world frame.
+        """
+        times, values = self.sensor_history(self.motion_sensors)
+        rotations = values[:, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1)  # axes: columns
+        return times, rotations, values[:, 0:3], values[:, 12:15], values[:, 15:18]
 
     def pivot_velocity(self) -> NDArray[np.float64]:
         """Linear world velocity of the pouring edge (m/s), shape (3,)."""

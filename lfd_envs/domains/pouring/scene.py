@@ -291,6 +291,37 @@ LIQUID_GEOMS = ("liquid_pitcher", "liquid_mug", "liquid_stream")
 LIQUID_RGBA = [0.25, 0.55, 0.95, 0.75]
 
 
+#: The pitcher's motion sensors of the liquid worlds, in the order their values are read:
+#: its frame's origin (world, m), the frame's x, y and z axes (the columns of ``xmat``),
+#: and the origin's linear (m/s) and the body's angular (rad/s) world velocity.
+PITCHER_MOTION_SENSORS = (
+    ("pitcher_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+    ("pitcher_xaxis", mujoco.mjtSensor.mjSENS_FRAMEXAXIS),
+    ("pitcher_yaxis", mujoco.mjtSensor.mjSENS_FRAMEYAXIS),
+    ("pitcher_zaxis", mujoco.mjtSensor.mjSENS_FRAMEZAXIS),
+    ("pitcher_linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+    ("pitcher_angvel", mujoco.mjtSensor.mjSENS_FRAMEANGVEL),
+)
+
+
+def add_pitcher_motion_sensors(spec: mujoco.MjSpec, nsample: int) -> None:
+    """The pitcher's pose and velocity at each of the last ``nsample`` physics steps.
+
+    Sensors of :data:`PITCHER_MOTION_SENSORS` on the pitcher's body frame (``xbody``: its
+    origin, the inner bottom centre, not its centre of mass), each with a history of
+    ``nsample`` samples (one control period's physics steps): the liquid reads the
+    period's rows once, after it (:meth:`PouringPhysics.pitcher_motion_history`).
+    """
+    for name, kind in PITCHER_MOTION_SENSORS:
+        spec.add_sensor(
+            name=name,
+            type=kind,
+            objtype=mujoco.mjtObj.mjOBJ_XBODY,
+            objname="pitcher",
+            nsample=int(nsample),
+        )
+
+
 def add_liquid_visuals(spec: mujoco.MjSpec, pitcher: Any, mug: Any) -> None:
     """The liquid's three visual geoms; their sizes and poses follow the liquid's state."""
     visual = {"contype": 0, "conaffinity": 0, "group": 1, "rgba": LIQUID_RGBA, "mass": 0.0}
