@@ -40,7 +40,7 @@ Gymnasium's own ``Pusher-v5`` and ``Ant-v5`` as anchors (``gymnasium[mujoco]``, 
   ``mujoco.rollout.Rollout(nthread=os.cpu_count())`` alone on the same model: N copies
   of the recording's first state, one env step's physics steps with the recorded
   controls per call; "no vector entry point" where the package has none;
-* the issue's targets as measured ratio against target, passed or failed;
+* the speed targets of the step as measured ratio against target, passed or failed;
 * when ``panda_gym`` is importable (the ``bench`` extra): ``PandaReach-v3`` and
   ``PandaPush-v3`` steps per second and real-time factor (0.04 s per step), and our
   real-time factor over theirs;
@@ -611,7 +611,7 @@ def _plain(value: Any) -> Any:
 
 # ------------------------------------------------------------------- targets
 def target_checks(envs: dict[str, Any], vectors: dict[str, Any]) -> list[dict[str, Any]]:
-    """The issue's targets as rows of ``check``, ``measured``, ``target`` and ``verdict``.
+    """The speed targets as rows of ``check``, ``measured``, ``target`` and ``verdict``.
 
     ``measured`` is NaN and the verdict says why where a ratio was not measured.
 

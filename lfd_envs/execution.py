@@ -18,6 +18,7 @@ from lfd_envs.environment import TIME_EPS, LfdEnv, unwrap
 from lfd_envs.records import Rollout, Trajectory
 from lfd_envs.task import Task
 from lfd_envs.validation import check_int
+from lfd_envs.vector import RolloutStepper
 
 #: A closed-loop movement: called at every control period with the environment, it
 #: returns the reference to track during that period.
@@ -269,8 +270,6 @@ def _batched_costs(
     :meth:`LfdEnv.advance` advances it, the periods of the batch stepped together by a
     :class:`~lfd_envs.vector.RolloutStepper`.
     """
-    from lfd_envs.vector import RolloutStepper
-
     size = min(len(contexts), WORLDS_PER_THREAD * n_threads)
     worlds = base.batch_worlds(size)
     stepper = RolloutStepper(base.model, n_threads)

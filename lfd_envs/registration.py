@@ -15,13 +15,14 @@ change results) never changes; a change gets a new ``-vN``.
 from __future__ import annotations
 
 import importlib
-from typing import Any
 
 import gymnasium as gym
 
 from lfd_envs.bundle import TaskBundle
 
 NAMESPACE = "lfd"
+#: ``gym.make_vec``'s entry point of task ``name`` is ``lfd_envs.vector:<prefix><name>``.
+VECTOR_PREFIX = "vector_"
 
 #: The domains of the package: each module's ``TASKS`` are registered by ``import lfd_envs``.
 DOMAINS: tuple[str, ...] = (
@@ -64,17 +65,12 @@ def register_task(bundle: TaskBundle) -> TaskBundle:
             entry_point=bundle.entry_point,
             kwargs=dict(bundle.env_kwargs),
             max_episode_steps=bundle.max_episode_steps,
-            vector_entry_point=_vector_entry_point(bundle.entry_point),
+            # A string (Gymnasium serialises specs only with string entry points):
+            # lfd_envs.vector resolves the name to this bundle's vector env.
+            vector_entry_point=f"lfd_envs.vector:{VECTOR_PREFIX}{bundle.name}",
         )
     _BUNDLES[bundle.name] = bundle
     return bundle
-
-
-def _vector_entry_point(entry_point: str) -> Any:
-    """The id's native vector env (:mod:`lfd_envs.vector`), imported when first made."""
-    from lfd_envs.vector import VectorEntryPoint
-
-    return VectorEntryPoint(entry_point)
 
 
 def register_envs() -> None:

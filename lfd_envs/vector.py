@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.control.tracking import TrackingOutcome
 from lfd_envs.environment import LfdEnv
+from lfd_envs.registration import VECTOR_PREFIX, task_bundle
 
 #: The MuJoCo state a rollout starts from (and returns at every step).
 FULL_STATE = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -358,25 +359,31 @@ class VectorEntryPoint:
     """The ``vector_entry_point`` of an id: builds :class:`LfdVectorEnv` of its entry point.
 
     ``gym.make_vec`` calls it with ``num_envs``, the id's ``max_episode_steps`` and the
-    id's and the user's keyword arguments.
+    id's and the user's keyword arguments. Registered ids name it by a string,
+    ``lfd_envs.vector:vector_<task name>``, which this module resolves (module
+    ``__getattr__``) through the task's bundle.
     """
 
-    def __init__(self, entry_point: str) -> None:
+    def __init__(self, entry_point: str | Callable[..., gym.Env[Any, Any]]) -> None:
         self.entry_point = entry_point
 
     def __call__(self, num_envs: int = 1, **kwargs: Any) -> LfdVectorEnv:  # noqa: D102
-        module, _, name = self.entry_point.partition(":")
-        make_env = getattr(importlib.import_module(module), name)
+        make_env = self.entry_point
+        if isinstance(make_env, str):
+            module, _, name = make_env.partition(":")
+            make_env = getattr(importlib.import_module(module), name)
         return LfdVectorEnv(make_env, num_envs, **kwargs)
 
     def __repr__(self) -> str:
         return f"VectorEntryPoint({self.entry_point!r})"
 
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, VectorEntryPoint) and other.entry_point == self.entry_point
 
-    def __hash__(self) -> int:
-        return hash(self.entry_point)
+def __getattr__(name: str) -> VectorEntryPoint:
+    """``vector_<task name>``: the vector entry point of a registered task."""
+    if name.startswith(VECTOR_PREFIX):
+        bundle = task_bundle(name.removeprefix(VECTOR_PREFIX))
+        return VectorEntryPoint(bundle.entry_point)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def merge_infos(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

@@ -20,7 +20,17 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("lfd_envs", "lfd_agents")
 #: Optional dependencies (extras) and display-only modules, imported where they are used.
-LAZY = ("stable_baselines3", "ray", "minari", "cma", "panda_gym", "torch", "mujoco.viewer")
+LAZY = (
+    "stable_baselines3",
+    "ray",
+    "minari",
+    "cma",
+    "panda_gym",
+    "torch",
+    "mujoco.viewer",
+    # Our stable-baselines3 adapter: it imports stable_baselines3 at its top.
+    "lfd_agents.learners.sb3_vector",
+)
 #: Task knowledge: the domains (and the retired names of their old homes).
 DOMAINS = ("lfd_envs.domains", "lfd_envs.tasks", "lfd_envs.oracles", "lfd_envs.data")
 
