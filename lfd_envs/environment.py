@@ -228,7 +228,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
                 f"Action dimension mismatch. Expected {self.action_space.shape}, "
                 f"found {action_array.shape}"
             )
-        if not np.all(np.isfinite(action_array)):
+        if not np.isfinite(action_array).all():
             raise ValueError(f"action must be finite, found {action_array}")
         space = self.action_space
         action_array = np.minimum(np.maximum(action_array, space.low), space.high)
@@ -415,17 +415,19 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
 
     def _observation(self) -> NDArray[np.float64]:
         observation = np.asarray(self.task.get_observation(self.physics), dtype=np.float64)
-        if observation.shape != self.observation_space.shape:
+        space = self.observation_space
+        if observation.shape != space.shape:
             raise RuntimeError(
                 f"{self.task.name}.get_observation returned shape {observation.shape}, "
-                f"expected {self.observation_space.shape}"
+                f"expected {space.shape}"
             )
-        if not np.all(np.isfinite(observation)):
+        if not np.isfinite(observation).all():
             observation = (
                 self._last_obs if self._last_obs is not None else np.zeros_like(observation)
             )
-        space = self.observation_space
-        observation = np.clip(observation, space.low, space.high).astype(space.dtype)
+        # np.clip's values, without its wrapper's cost (the bounds are finite, low <= high).
+        clipped = np.minimum(np.maximum(observation, space.low), space.high)
+        observation = clipped.astype(space.dtype)
         self._last_obs = observation
         return observation.copy()
 

@@ -43,6 +43,9 @@ def as_float_array(
         If ``value`` is not numeric (a string, a bool, a mapping, ``None``, a ragged
         sequence, complex numbers).
     """
+    if type(value) is np.ndarray and value.dtype.kind == "f":
+        # Real floats hold no string or bool: the common case (actions, states) in one step.
+        return value.astype(np.float64, copy=False)
     if isinstance(value, dict) or value is None:
         raise TypeError(
             f"{where(name, owner)} must be numbers (an array-like of floats), "

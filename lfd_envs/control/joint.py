@@ -158,6 +158,25 @@ class JointFeedforward:
         mujoco.mj_rne(model, data, 1, self._full)
         return (self._full - self._gravity)[robot.arm_dof] + self._armature * qdd
 
+    def sample(
+        self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """:meth:`batch` of one sample (7,), bit for bit, without the loop's set-up."""
+        model, data = self.model, self.data
+        arm_v = self.robot.arm_dof
+        data.qpos[self.robot.arm_qpos] = q
+        data.qvel[:] = 0.0
+        data.qacc[:] = 0.0
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_rne(model, data, 0, self._gravity)
+        data.qvel[arm_v] = qd
+        data.qacc[arm_v] = qdd
+        mujoco.mj_comVel(model, data)
+        mujoco.mj_rne(model, data, 1, self._full)
+        return (self._full - self._gravity)[arm_v] + self._armature * qdd
+
     def batch(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
     ) -> NDArray[np.float64]:
@@ -192,6 +211,10 @@ class JointFeedforward:
             out[k] = (full - gravity)[arm_v] + armature * qdd[k]
         return out
 
+
+#: A zero joint acceleration (read only).
+_ZERO_7 = np.zeros(7)
+_ZERO_7.setflags(write=False)
 
 _FEEDFORWARDS: weakref.WeakKeyDictionary[Physics, JointFeedforward] = weakref.WeakKeyDictionary()
 
@@ -321,10 +344,10 @@ class ServoSchedule:
         step = end - begin
         position = (begin + ((middle - t0) / span) * step)[None]
         velocity = (step / span)[None]
-        feedforward = np.zeros_like(position)
-        if np.any(velocity != 0.0):
-            acceleration = np.zeros_like(position)
-            feedforward[:] = feedforward_of(physics).batch(position, velocity, acceleration)
+        if velocity.any():
+            feedforward = feedforward_of(physics).sample(position[0], velocity[0], _ZERO_7)[None]
+        else:
+            feedforward = np.zeros((1, 7))
         ctrl = servo_ctrl(physics.robot, position, velocity, feedforward)
         return cls(t0, steps, steps * dt, ctrl, position, None)
 

@@ -198,7 +198,10 @@ def _track_joint(
         data.ctrl[arm] = schedule.ctrl[k]
         if schedule.gripper is not None:
             data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
-        yield from _steps(physics, done, count, loop)
+        if loop.on_substep is None:
+            yield count  # _steps' one run, without a generator per period
+        else:
+            yield from _steps(physics, done, count, loop)
         done += count
     return squared_error, samples
 
