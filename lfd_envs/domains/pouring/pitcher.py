@@ -320,6 +320,9 @@ class PitcherTask(Task):
 
     #: Its actions move a command of its own: the last set-point is not needed.
     action_uses_start = False
+    #: Its hooks read the state: positions (the kinematics of the period's end), the
+    #: balls' coordinates, the liquid's sensor histories; never contacts.
+    reads_step_data = False
 
     def action_reference(
         self,
