@@ -294,11 +294,11 @@ def _recording_steps(recorder: _StepRecorder) -> Iterator[None]:
         step2(m, d)
         recorder.after()
 
-    mujoco.mj_step, mujoco.mj_step2 = recorded_step, recorded_step2  # type: ignore[assignment]
+    mujoco.mj_step, mujoco.mj_step2 = recorded_step, recorded_step2
     try:
         yield
     finally:
-        mujoco.mj_step, mujoco.mj_step2 = step, step2  # type: ignore[assignment]
+        mujoco.mj_step, mujoco.mj_step2 = step, step2
 
 
 def record_physics(env: gym.Env[Any, Any], seed: int = 0, env_steps: int = 1000) -> Recording:
@@ -409,8 +409,8 @@ def replay_block(model: mujoco.MjModel, recording: Recording) -> Block:
                     for flat, values in episode_writes[i]:  # noqa: B007
                         flat[:] = values
                 set_state(model, data, starts[i], STEP_STATE)
-                for flat, span, values in writes:
-                    flat[span] = values[i]
+                for flat, span, per_segment in writes:
+                    flat[span] = per_segment[i]
                 step(model, data, lengths[i])
                 steps += lengths[i]
                 i = i + 1 if i + 1 < n else 0
@@ -667,11 +667,6 @@ def target_checks(envs: dict[str, Any], vectors: dict[str, Any]) -> list[dict[st
     return rows
 
 
-def _plain(value: Any) -> Any:
-    """JSON for numpy scalars (``json.dumps`` default)."""
-    return value.item() if hasattr(value, "item") else str(value)
-
-
 def main(
     argv: list[str] | None = None,
     *,
@@ -786,7 +781,7 @@ def main(
     for env_id in ids:
         rate, info = rates[env_id], settings[env_id]
         timer = timers[env_id]
-        row = {
+        row: dict[str, Any] = {
             "env_steps_per_s": rate,
             **info,
             "real_time_factor": rate * info["control_dt_s"],
@@ -878,8 +873,8 @@ def _print_tables(results: dict[str, Any]) -> None:
         )
     if results["vectors"] and results["vector_sizes"]:
         print()
-        header = ("vector env", "N", "steps/s", "physics/s", "rollout/s", "/rollout", "/single")
-        print(f"{header[0]:26s} {header[1]:>3s} " + " ".join(f"{h:>10s}" for h in header[2:]))
+        columns = ("vector env", "N", "steps/s", "physics/s", "rollout/s", "/rollout", "/single")
+        print(f"{columns[0]:26s} {columns[1]:>3s} " + " ".join(f"{h:>10s}" for h in columns[2:]))
         for env_id, sizes in results["vectors"].items():
             for row in sizes.values():
                 if "skipped" in row:

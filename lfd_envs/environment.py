@@ -383,7 +383,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         """
         while len(self._batch_worlds) < n:
             # Not copied: the other worlds, the scratch data and the renderer.
-            memo = {id(self._batch_worlds): [], id(self._rollout_data): []}
+            memo: dict[int, Any] = {id(self._batch_worlds): [], id(self._rollout_data): []}
             memo[id(self._renderer)] = None
             self._batch_worlds.append(copy.deepcopy(self, memo))
         return self._batch_worlds[:n]

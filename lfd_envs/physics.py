@@ -371,8 +371,11 @@ class Physics:
         ValueError
             If a sensor has no history or the sensors' ``nsample`` differ.
         """
-        single = isinstance(sensor, (int, np.integer))
-        sensors = (int(sensor),) if single else tuple(int(k) for k in sensor)
+        sensors: tuple[int, ...]
+        if isinstance(sensor, (int, np.integer)):
+            single, sensors = True, (int(sensor),)
+        else:
+            single, sensors = False, tuple(int(k) for k in sensor)
         cached = self._history_index.get(sensors)
         if cached is None:
             cached = self._history_layout(sensors)

@@ -27,7 +27,7 @@ from __future__ import annotations
 import importlib
 import os
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import mujoco
@@ -249,7 +249,7 @@ class LfdVectorEnv(VectorEnv):
         elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             seeds = [int(seed) + i for i in range(n)]
         else:
-            seeds = list(seed)
+            seeds = list(cast(Sequence[int | None], seed))
             if len(seeds) != n:
                 raise ValueError(f"seed: expected {n} seeds (one per world), found {len(seeds)}")
         options = {} if options is None else dict(options)
@@ -287,7 +287,7 @@ class LfdVectorEnv(VectorEnv):
             raise RuntimeError("call reset() first: some worlds were never reset")
         n = self.num_envs
         action_array = np.asarray(actions, dtype=np.float64)
-        expected = (n, *self.single_action_space.shape)
+        expected = (n, *cast(tuple[int, ...], self.single_action_space.shape))
         if action_array.shape != expected:
             raise ValueError(f"actions must have shape {expected}, found {action_array.shape}")
         rewards = np.zeros(n)

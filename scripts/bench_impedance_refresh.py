@@ -21,7 +21,7 @@ direction, and the set-point ramp), which happens every ``n`` steps
   imported: ``PYTHONPATH=<worktree of another commit>`` measures that commit, so that a
   before/after comes from interleaved runs of this one script.
 * ``--fidelity``: for each ``n`` (applied to every task and to the controller figures:
-  the tasks' own period when ``n`` is 0) the issue-15 guards and the step time: the
+  the tasks' own period when ``n`` is 0) the fidelity guards and the step time: the
   0.5 Hz, 5-cm circle's RMS tracking error (:func:`track_circle`, 2-ms steps), the 2-min
   wiping demonstration's erased share and mean contact force (the rhythmic dataset,
   seed 0), the liquid teacher's share of feasible contexts within 0.5 unit of its target
@@ -286,7 +286,7 @@ def _step_times(periods: list[int], steps: int, rounds: int, seed: int) -> dict[
 
 
 def fidelity(periods: list[int], quick: bool, seed: int) -> dict[str, Any]:
-    """The issue-15 guards and the step time with the refresh every ``n`` of ``periods``."""
+    """The fidelity guards and the step time with the refresh every ``n`` of ``periods``."""
     from lfd_envs.control.performance import track_circle
     from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 

@@ -13,7 +13,7 @@ episode, and the seeds of :meth:`seed` used at the next :meth:`reset` (world ``i
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -68,9 +68,8 @@ class NativeVecEnv(VecEnv):
         return self._observe(observations)
 
     def step_async(self, actions: NDArray[Any]) -> None:  # noqa: D102
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(
-            self.num_envs, *self.action_space.shape
-        )
+        shape = cast(tuple[int, ...], self.action_space.shape)
+        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, *shape)
 
     def step_wait(self) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.bool_], list]:
         """The step of :meth:`step_async`'s actions; finished worlds are reset at once."""

@@ -182,3 +182,26 @@ def test_throwing_worlds_through_release_landing_and_rest() -> None:
             if done:
                 expected.append((i, k, info["task_cost"], info["landing_time"]))
         assert [e for e in ends if e[0] == i] == expected
+
+
+def test_an_unstable_world_ends_its_episode_as_the_single_env_does() -> None:
+    """A world that blows up (a huge velocity: MuJoCo's bad-qacc reset) reports
+    ``sim_unstable`` and a truncation with the task's worst cost, as a single env does; the
+    other world steps on."""
+    vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=2)
+    single = gym.make("lfd/PandaThrowing-v1")
+    vector.reset(seed=0)
+    single.reset(seed=1)
+    for env in (vector.unwrapped.envs[1], single.unwrapped):
+        env.data.qvel[:7] = 1e12
+    action = np.zeros((2, 7))
+    _, rewards, terminated, truncated, info = vector.step(action)
+    _, reward, single_terminated, single_truncated, single_info = single.step(action[1])
+    assert info["sim_unstable"].tolist() == [False, True] == [False, single_info["sim_unstable"]]
+    assert truncated.tolist() == [False, single_truncated] and not terminated.any()
+    assert rewards[1] == reward == 0.0
+    assert info["task_cost"][1] == single_info["task_cost"] and info["_task_cost"].tolist() == [
+        False,
+        True,
+    ]
+    vector.close()

@@ -568,9 +568,9 @@ class ThrowingBatch:
         feedforward = np.zeros_like(position)
         moving = np.any(velocity != 0.0, axis=1)
         zero = np.zeros((1, 7))
-        for k in np.flatnonzero(moving):
-            feedforward[k] = feedforward_of(worlds[k].physics).batch(
-                position[k : k + 1], velocity[k : k + 1], zero
+        for row in np.flatnonzero(moving):
+            feedforward[row] = feedforward_of(worlds[row].physics).batch(
+                position[row : row + 1], velocity[row : row + 1], zero
             )[0]
         ctrl = servo_ctrl(self._robot, position, velocity, feedforward)
         arm_q, arm_u = self._arm_q, self._arm_u
@@ -582,11 +582,11 @@ class ThrowingBatch:
             data.ctrl[arm_u] = ctrl[k]
         stepper._step(worlds, self._steps)
         # The end of track() and the period's bookkeeping.
-        unstable: list[int] = []
+        unstable: dict[int, str] = {}
         for k, world in enumerate(worlds):
             reason = world.physics.unstable_reason()
             if reason is not None:
-                unstable.append(k)
+                unstable[k] = reason
                 continue
             mujoco.mj_kinematics(world.model, world.data)
             mujoco.mj_comPos(world.model, world.data)
@@ -596,7 +596,7 @@ class ThrowingBatch:
                 float(datas[k].time),
             )  # fmt: skip
             world._setpoint = None
-        stable = np.setdiff1d(np.arange(n), unstable)
+        stable = np.setdiff1d(np.arange(n), list(unstable))
         self._after_period([worlds[k] for k in stable], [tasks[k] for k in stable])
         observations = np.empty((n, self._n_obs), dtype=self._obs_dtype)
         rewards = np.zeros(n)
@@ -615,8 +615,8 @@ class ThrowingBatch:
                 infos,
                 stable,
             )
-        for k in unstable:
-            outcome = TrackingOutcome(worlds[k].physics.unstable_reason(), self._steps, np.nan)
+        for k, reason in unstable.items():
+            outcome = TrackingOutcome(reason, self._steps, np.nan)
             obs, rewards[k], terminated[k], truncated[k], infos[k] = worlds[k].finish_period(
                 outcome
             )
