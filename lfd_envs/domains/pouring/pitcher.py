@@ -130,14 +130,16 @@ class PitcherTask(Task):
     def __init__(self, context_dims: int = 1) -> None:
         self.config = PouringConfig(context_dims, self.world_version)
         self.name = self.config.name
-        # The impedance terms are refreshed every 5 steps (20 ms): the pour is slow; the
-        # tcp then stays within 0.15 mm of a refresh at every step
-        # (scripts/bench_impedance_refresh.py).
+        # The impedance terms are refreshed once per control period (10 steps, 40 ms),
+        # the set-point ramping over it: the pour is slow; the tcp then stays within
+        # 0.44 mm (RMS 0.18 mm) of a refresh at every physics step, and the liquid teacher
+        # lands within 0.5 unit of its target as often as with a refresh every 5 steps
+        # (python scripts/bench_impedance_refresh.py --fidelity).
         self._settings = ControllerSettings(
             impedance=ImpedanceGains(
                 stiffness=np.array([2000.0, 2000.0, 2000.0, 200.0, 200.0, 200.0])
             ),
-            dynamics_period=5,
+            dynamics_period=10,
         )
         self._grasp = DEFAULT_GRASP
         self._target: float = MUG_FULL

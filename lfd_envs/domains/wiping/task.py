@@ -213,9 +213,12 @@ class WipingTask(Task):
         self.press_force = float(press_force)
         self.quat = straight_down_quat()
         self._gains = ImpedanceGains(stiffness=STIFFNESS)
-        # The impedance law (in C) refreshed every 10 steps (20 ms, 50 Hz):
-        # scripts/bench_impedance_refresh.py measures what that costs in fidelity.
-        self._settings = ControllerSettings(impedance=self._gains, dynamics_period=10)
+        # The impedance law (in C) refreshed every 13 steps (26 ms), twice per control
+        # period: the eraser's contact stays as steady as with 10 (steady-stroke force
+        # std/mean 0.14, no zero-force step: scripts/diagnose_wiping_contact.py), while a
+        # refresh per period (25) lets it bounce (std/mean up to 1.6); what it costs in
+        # tracking: python scripts/bench_impedance_refresh.py --fidelity.
+        self._settings = ControllerSettings(impedance=self._gains, dynamics_period=13)
         self._press_offset = self.press_force / STIFFNESS[2]
         self._centers = cell_centers()
         self.ink = np.zeros(INK_SHAPE, dtype=bool)
