@@ -54,6 +54,10 @@ STEP_INPUTS = int(
 )
 
 
+#: Physics steps of a run (worlds x steps) from which the rollout threads are used.
+THREADED_STEPS = 48
+
+
 class RolloutStepper:
     """Runs the physics steps that many worlds' tracking loops ask for, in one rollout per run.
 
@@ -86,13 +90,29 @@ class RolloutStepper:
             raise ValueError(f"n_threads must be >= 0, found {n_threads}")
         self.n_threads = threads
         self._rollout = mujoco.rollout.Rollout(nthread=threads)
+        self._serial = mujoco.rollout.Rollout(nthread=0)
         self._scratch = [mujoco.MjData(model) for _ in range(max(threads, 1))]
         self._nstate = mujoco.mj_stateSize(model, FULL_STATE)
         self._ninput = mujoco.mj_stateSize(model, STEP_INPUTS)
+        self._nsensor = model.nsensordata
+        self._buffers: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        self._checked: set[tuple[int, int]] = set()
+
+    def _outputs(self, n: int, steps: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The rollout's output arrays for ``n`` worlds and ``steps`` steps (kept, reused)."""
+        key = (n, steps)
+        buffers = self._buffers.get(key)
+        if buffers is None:
+            buffers = self._buffers[key] = (
+                np.empty((n, steps, self._nstate)),
+                np.empty((n, steps, self._nsensor)),
+            )
+        return buffers
 
     def close(self) -> None:
         """Stop the rollout threads."""
         self._rollout.close()
+        self._serial.close()
 
     def run(self, worlds: Sequence[LfdEnv], loops: Sequence[Any]) -> list[TrackingOutcome]:
         """Drive ``loops[i]`` on ``worlds[i]`` to their ends; their return values."""
@@ -137,14 +157,31 @@ class RolloutStepper:
             for k, world in enumerate(worlds):
                 mujoco.mj_getState(world.model, world.data, states[k], FULL_STATE)
                 mujoco.mj_getState(world.model, world.data, inputs[k, 0], STEP_INPUTS)
-            out, _ = self._rollout.rollout(
-                [world.model for world in worlds],
-                self._scratch,
-                states,
-                inputs,
-                control_spec=STEP_INPUTS,
-                nstep=count - last,
+            steps = count - last
+            # Threads pay off for enough work only (their wake-up costs some physics steps),
+            # and with one chunk of worlds per thread (measured: 32 throwing worlds of 2
+            # steps, 3.8 us per physics step in chunks of 16 on 2 threads, 4.8 in chunks of
+            # 1, 6.0 on the calling thread; 8 worlds: 9.3 threaded, 6.4 on the caller).
+            threaded = self.n_threads > 1 and n * steps >= THREADED_STEPS
+            pool, scratch = (
+                (self._rollout, self._scratch) if threaded else (self._serial, self._scratch[:1])
             )
+            # Checked once per shape by the wrapper, then straight to MuJoCo's C (the
+            # wrapper's checks loop over the models in Python).
+            out, sensors = self._outputs(n, steps)
+            pool.rollout(
+                [world.model for world in worlds],
+                scratch,
+                states,
+                np.repeat(inputs, steps, axis=1) if steps > 1 else inputs,
+                control_spec=STEP_INPUTS,
+                nstep=steps,
+                state=out,
+                sensordata=sensors,
+                chunk_size=-(-n // max(self.n_threads, 1)) if threaded else 1,
+                skip_checks=(n, steps) in self._checked,
+            )
+            self._checked.add((n, steps))
             final = out[:, -1]
             timestep = worlds[0].model.opt.timestep
             expected = states[:, 0] + (count - last) * timestep

@@ -567,11 +567,11 @@ class ThrowingBatch:
         velocity = step / span
         feedforward = np.zeros_like(position)
         moving = np.any(velocity != 0.0, axis=1)
-        zero = np.zeros((1, 7))
+        zero = np.zeros(7)
         for row in np.flatnonzero(moving):
-            feedforward[row] = feedforward_of(worlds[row].physics).batch(
-                position[row : row + 1], velocity[row : row + 1], zero
-            )[0]
+            feedforward[row] = feedforward_of(worlds[row].physics).sample(
+                position[row], velocity[row], zero
+            )
         ctrl = servo_ctrl(self._robot, position, velocity, feedforward)
         arm_q, arm_u = self._arm_q, self._arm_u
         squared = np.empty(n)
