@@ -28,7 +28,9 @@ Gymnasium's own ``Pusher-v5`` and ``Ant-v5`` as anchors (``gymnasium[mujoco]``, 
   reproduce is the model's visual-only geometry (the liquid's level, the goal marker),
   held as the recording left it; the replay's deviation from the recording (largest
   absolute difference of positions, velocities and activations after each segment) is
-  written as ``replay_max_state_error``;
+  written as ``replay_max_state_error``: round-off where the env's impedance refresh
+  sets the actuator velocities in numpy and the replay has MuJoCo compute them (about
+  1e-5 at most in the deterministic worlds), any size in the chaotic granular pours;
 * the ratio ``env steps/s x physics steps per env step / raw rate``, the Python
   overhead per env step ``1 / env rate - physics steps per env step / raw rate`` (also
   as a multiple of ``Pusher-v5``'s) and the real-time factor (simulated seconds per
@@ -423,9 +425,10 @@ def replay_block(model: mujoco.MjModel, recording: Recording) -> Block:
 def replay_error(model: mujoco.MjModel, recording: Recording) -> float:
     """Largest absolute difference between the replayed and the recorded segment ends.
 
-    Over ``mjSTATE_PHYSICS`` (positions, velocities, activations, history): the solver's
-    warm start, an acceleration, may differ at round-off (the env's refresh computes the
-    actuator velocities in numpy, the replay in MuJoCo).
+    Over ``mjSTATE_PHYSICS`` (positions, velocities, activations, history): the env's
+    refresh computes the actuator velocities in numpy, the replay in MuJoCo, so the two
+    differ at round-off, which stiff contacts grow and the granular pour's balls make
+    chaotic.
     """
     data, recorded = mujoco.MjData(model), mujoco.MjData(model)
     writes = _parameter_writes(model, recording)
