@@ -54,6 +54,10 @@ STEP_INPUTS = int(
 )
 
 
+#: Worlds stepping at once from which a task's batched step is used (LfdVectorEnv.min_batch):
+#: measured on throwing, 1 world 0.43x the single env's rate through the batch and 0.9x
+#: through its own period; 8 worlds 1.03x through the batch.
+MIN_BATCH = 4
 #: Physics steps of a run (worlds x steps) from which the rollout threads are used.
 THREADED_STEPS = 48
 
@@ -256,6 +260,9 @@ class LfdVectorEnv(VectorEnv):
         self.stepper = RolloutStepper(first.model, n_threads)
         #: The task's batched step (Task.period_batch), None: every world's own period.
         self.batch = None if self.render_mode == "human" else first.task.period_batch(self.envs)
+        #: Worlds stepping from which the batch is used; fewer step through their own
+        #: periods, which costs less for one or two worlds (both give the same transitions).
+        self.min_batch = MIN_BATCH
         n = self.num_envs
         self._observations = np.zeros((n, *first.observation_space.shape), dtype=np.float32)
         self._elapsed = np.zeros(n, dtype=np.int64)
@@ -332,7 +339,7 @@ class LfdVectorEnv(VectorEnv):
         truncated = np.zeros(n, dtype=bool)
         world_infos: list[dict[str, Any]] = [{} for _ in range(n)]
         stepping = np.flatnonzero(~self._autoreset)
-        if stepping.size and self.batch is not None:
+        if stepping.size >= self.min_batch and self.batch is not None:
             obs, rew, term, trunc, step_infos = self.batch.step(
                 stepping, action_array[stepping], self.stepper
             )
@@ -435,30 +442,33 @@ def merge_infos(infos: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     keys: dict[str, None] = {}
     for info in infos:
         keys.update(dict.fromkeys(info))
+    everyone = np.ones(n, dtype=bool)
     for key in keys:
-        mask = np.array([key in info for info in infos])
+        given = [key in info for info in infos]
+        mask = everyone if all(given) else np.array(given)
         values = [info.get(key) for info in infos]
-        sample = next(v for v, m in zip(values, mask, strict=True) if m)
-        if isinstance(sample, (bool, np.bool_)):
+        present = [v for v, m in zip(values, given, strict=True) if m]
+        kinds = {type(v) for v in present}
+        if kinds <= _BOOLS:
             dtype: Any = np.bool_
-        elif isinstance(sample, (int, np.integer)):
+        elif kinds <= _INTS:
             dtype = np.int64
-        elif isinstance(sample, (float, np.floating)):
+        elif kinds <= _NUMBERS:
             dtype = np.float64
         else:
             dtype = None
-        if dtype is not None and all(
-            isinstance(v, (bool, int, float, np.number, np.bool_))
-            for v, m in zip(values, mask, strict=True)
-            if m
-        ):
-            array = np.zeros(n, dtype=dtype)
-            for i in np.flatnonzero(mask):
-                array[i] = values[i]
+        if dtype is not None:
+            array = np.array([v if m else 0 for v, m in zip(values, given, strict=True)], dtype)
         else:
             array = np.empty(n, dtype=object)
-            for i in np.flatnonzero(mask):
-                array[i] = values[i]
+            for i, (value, m) in enumerate(zip(values, given, strict=True)):
+                if m:
+                    array[i] = value
         merged[key] = array
-        merged[f"_{key}"] = mask
+        merged[f"_{key}"] = mask.copy() if mask is everyone else mask
     return merged
+
+
+_BOOLS = {bool, np.bool_}
+_INTS = {int, np.int32, np.int64}
+_NUMBERS = _BOOLS | _INTS | {float, np.float32, np.float64}

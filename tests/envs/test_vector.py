@@ -41,6 +41,7 @@ def test_every_world_gives_the_single_envs_transitions(env_id: str) -> None:
     n, steps, limit, seed = 3, 9, 4, 20
     vector = gym.make_vec(env_id, num_envs=n, max_episode_steps=limit)
     assert isinstance(vector.unwrapped, LfdVectorEnv)
+    vector.unwrapped.min_batch = 1  # a task's batched step (throwing) for these few worlds
     space = vector.single_action_space
     actions = np.random.default_rng(0).uniform(space.low, space.high, (steps, n, *space.shape))
     observation, _ = vector.reset(seed=seed)
@@ -158,6 +159,7 @@ def test_throwing_worlds_through_release_landing_and_rest() -> None:
     n, steps = 2, 1250  # 1200 steps at most per episode (5 s)
     vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=n)
     assert vector.unwrapped.batch is not None
+    vector.unwrapped.min_batch = 1
     space = vector.single_action_space
     actions = np.random.default_rng(3).uniform(space.low, space.high, (steps, n, 7))
     vector.reset(seed=7)
@@ -189,6 +191,7 @@ def test_an_unstable_world_ends_its_episode_as_the_single_env_does() -> None:
     ``sim_unstable`` and a truncation with the task's worst cost, as a single env does; the
     other world steps on."""
     vector = gym.make_vec("lfd/PandaThrowing-v1", num_envs=2)
+    vector.unwrapped.min_batch = 1
     single = gym.make("lfd/PandaThrowing-v1")
     vector.reset(seed=0)
     single.reset(seed=1)
