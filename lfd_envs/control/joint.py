@@ -158,25 +158,6 @@ class JointFeedforward:
         mujoco.mj_rne(model, data, 1, self._full)
         return (self._full - self._gravity)[robot.arm_dof] + self._armature * qdd
 
-    def sample(
-        self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """:meth:`batch` of one sample (7,), bit for bit, without the loop's set-up."""
-        model, data = self.model, self.data
-        arm_v = self.robot.arm_dof
-        data.qpos[self.robot.arm_qpos] = q
-        data.qvel[:] = 0.0
-        data.qacc[:] = 0.0
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)
-        mujoco.mj_comVel(model, data)
-        mujoco.mj_rne(model, data, 0, self._gravity)
-        data.qvel[arm_v] = qd
-        data.qacc[arm_v] = qdd
-        mujoco.mj_comVel(model, data)
-        mujoco.mj_rne(model, data, 1, self._full)
-        return (self._full - self._gravity)[arm_v] + self._armature * qdd
-
     def batch(
         self, q: NDArray[np.float64], qd: NDArray[np.float64], qdd: NDArray[np.float64]
     ) -> NDArray[np.float64]:
@@ -345,7 +326,7 @@ class ServoSchedule:
         position = (begin + ((middle - t0) / span) * step)[None]
         velocity = (step / span)[None]
         if velocity.any():
-            feedforward = feedforward_of(physics).sample(position[0], velocity[0], _ZERO_7)[None]
+            feedforward = feedforward_of(physics)(position[0], velocity[0], _ZERO_7)[None]
         else:
             feedforward = np.zeros((1, 7))
         ctrl = servo_ctrl(physics.robot, position, velocity, feedforward)

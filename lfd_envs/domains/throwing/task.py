@@ -569,7 +569,7 @@ class ThrowingBatch:
         moving = np.any(velocity != 0.0, axis=1)
         zero = np.zeros(7)
         for row in np.flatnonzero(moving):
-            feedforward[row] = feedforward_of(worlds[row].physics).sample(
+            feedforward[row] = feedforward_of(worlds[row].physics)(
                 position[row], velocity[row], zero
             )
         ctrl = servo_ctrl(self._robot, position, velocity, feedforward)
