@@ -1292,3 +1292,23 @@ def test_advance_is_the_steps_of_its_rows_bit_for_bit(tau: float, rest: bool, fl
         assert states[-1] == states[-2]
     assert poured == pytest.approx(80.0 - advanced.left, rel=1e-12)
     assert 10.0 < advanced.in_mug and advanced.spilled < advanced.in_mug  # it poured
+
+
+def test_advance_refuses_velocity_rows_that_do_not_match_the_rotations() -> None:
+    liquid = PouringLiquid((0.0, 0.0), MUG_FLOOR)
+    liquid.reset(50.0)
+    rotations, origins = np.tile(np.eye(3), (4, 1, 1)), np.zeros((4, 3))
+    with pytest.raises(ValueError, match=r"velocities must have shape \(4, 3\)"):
+        liquid.advance(0.004, rotations, origins, np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"omegas must have shape \(4, 3\)"):
+        liquid.advance(0.004, rotations, origins, None, np.zeros(3))
+    assert liquid.advance(0.004, rotations, origins, np.zeros((4, 3)), np.zeros((4, 3))) == 0.0
+
+
+def test_a_plane_just_below_the_top_of_a_box_with_a_tiny_extent_cuts_almost_all() -> None:
+    """Hypothesis found it: extents (0, 1e-12, 3) scaled by the largest round the plane's
+    offset up to the total, and the top piece divided 0 by 0; the whole box is below."""
+    n, L = (0.0, -1e-12, 1.0), (1.0, 1.0, 3.0)
+    lo, hi = s_range(n, L)
+    s = lo + 0.9999999999999999 * (hi - lo)
+    assert box_plane_volume(n, s, L) == pytest.approx(3.0, rel=1e-12)

@@ -98,6 +98,8 @@ def fraction_below(sp: float, e0: float, e1: float, e2: float) -> float:
     # f depends on the ratios only: in units of the largest extent the pieces' products
     # (a b) cannot underflow to zero for tiny extents
     sp, e1, e2, S = sp / e0, e1 / e0, e2 / e0, S / e0
+    if sp >= S:  # the division rounded sp up to S (e.g. extents (3, 1e-12, 0))
+        return 1.0
     if sp + sp > S:
         return 1.0 - _fraction_low(S - sp, 1.0, e1, e2)
     return _fraction_low(sp, 1.0, e1, e2)

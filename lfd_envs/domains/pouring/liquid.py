@@ -289,8 +289,8 @@ class PouringLiquid:
         r_rows = rows.reshape(n, 9).tolist()
         p_rows = np.asarray(origins, dtype=np.float64).reshape(n, 3).tolist()
         none: list[None] = [None] * n
-        v_rows = none if velocities is None else np.asarray(velocities, float).tolist()
-        w_rows = none if omegas is None else np.asarray(omegas, float).tolist()
+        v_rows = none if velocities is None else _rows(velocities, n, "velocities")
+        w_rows = none if omegas is None else _rows(omegas, n, "omegas")
         poured = 0.0
         for r, pp, vl, w in zip(r_rows, p_rows, v_rows, w_rows, strict=True):
             poured += self._step(dt, r, pp, vl, w)
@@ -432,3 +432,13 @@ class PouringLiquid:
         self.landing_point = (lx, ly, self.brim_z if t > 0.0 else oz)
         self.landing_time = t
         return du
+
+
+def _rows(values: ArrayLike, n: int, name: str) -> list[list[float]]:
+    """``values`` as ``n`` rows of 3 floats, else a ``ValueError`` naming ``name``."""
+    array = np.asarray(values, float)
+    if array.shape != (n, 3):
+        raise ValueError(
+            f"{name} must have shape ({n}, 3), one row per rotation, found {array.shape}"
+        )
+    return array.tolist()
