@@ -266,6 +266,19 @@ class ThrowingTask(Task):
         within a period of the first floor contact.
         """
         throwing = cast(ThrowingPhysics, physics)
+        if not self._release_and_landing(throwing):
+            return
+        velocity = throwing.can_velocity()[None]
+        height = throwing.can_state_position()[2:3]
+        since = rest_since_after(np.array([self._rest_since]), throwing.time, velocity, height)
+        self._rest_since = float(since[0])
+
+    def _release_and_landing(self, throwing: ThrowingPhysics) -> bool:
+        """:meth:`after_period` up to the rest test; whether the can is watched for rest.
+
+        The position at sample T, the release (the period of the release watches nothing
+        else) and the landing; :class:`ThrowingBatch` shares it and batches the rest test.
+        """
         t = throwing.time
         if t >= MOVEMENT_DURATION - 1e-9 and np.isnan(self.position_at_T[0]):
             self.position_at_T = throwing.can_state_position()
@@ -275,14 +288,11 @@ class ThrowingTask(Task):
                 throwing.command_gripper(panda.FINGER_STROKE)
                 self.released = True
                 self.release_time = t
-            return
+            return False
         if np.isnan(self.landing_time) and throwing.can_touches_floor():
             self.landing_time = t
             self.landing_position = throwing.can_state_position()
-        velocity = throwing.can_velocity()[None]
-        height = throwing.can_state_position()[2:3]
-        since = rest_since_after(np.array([self._rest_since]), t, velocity, height)
-        self._rest_since = float(since[0])
+        return True
 
     def period_batch(self, worlds: Any) -> ThrowingBatch:
         """The vector env's step of many worlds (:class:`ThrowingBatch`)."""
@@ -625,23 +635,11 @@ class ThrowingBatch:
 
     def _after_period(self, worlds: list[Any], tasks: list[ThrowingTask]) -> None:
         """:meth:`ThrowingTask.after_period` of every world, the rest test batched."""
-        watching: list[int] = []
-        for k, (world, task) in enumerate(zip(worlds, tasks, strict=True)):
-            throwing = cast(ThrowingPhysics, world.physics)
-            time = float(world.data.time)
-            if time >= MOVEMENT_DURATION - 1e-9 and np.isnan(task.position_at_T[0]):
-                task.position_at_T = throwing.can_state_position()
-            if not task.released:
-                if time >= RELEASE_TIME - 1e-9:
-                    throwing.set_grasp(False)
-                    throwing.command_gripper(panda.FINGER_STROKE)
-                    task.released = True
-                    task.release_time = time
-                continue
-            if np.isnan(task.landing_time) and throwing.can_touches_floor():
-                task.landing_time = time
-                task.landing_position = throwing.can_state_position()
-            watching.append(k)
+        watching = [
+            k
+            for k, (world, task) in enumerate(zip(worlds, tasks, strict=True))
+            if task._release_and_landing(cast(ThrowingPhysics, world.physics))
+        ]
         if not watching:
             return
         qpos, dof = self._can_qpos, self._can_dof
