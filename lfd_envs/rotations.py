@@ -12,6 +12,7 @@ tests check both against scipy's. Quaternions follow MuJoCo's
 
 from __future__ import annotations
 
+import math
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -137,6 +138,41 @@ def slerp(
     # The local rotation vector in the world frame: rotate it by the segment's start.
     world = _rotate(quats[:-1], rotvecs) / np.diff(knots)[:, None]
     return quat, world[segment]
+
+
+def slerp_segment(
+    knots: NDArray[np.float64], quats: NDArray[np.float64], times: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`slerp` of one segment: two samples (``knots`` (2,), ``quats`` (2, 4)).
+
+    The same rotations (to rounding; a test checks them against :func:`slerp` and
+    scipy's ``Slerp``), cheaper for the few times of a control period: the segment's
+    rotation vector comes from MuJoCo's quaternion routines, and the rotations at the
+    times are the start's quaternion times ``exp(fraction * rotvec / 2)``, one product
+    with a 4 x 4 matrix (unit to rounding, as the samples are: not normalised again). A
+    step-based action's reference is one segment, evaluated every control period.
+    """
+    start = quats[0]
+    relative = np.empty(4)
+    mujoco.mju_negQuat(relative, start)
+    mujoco.mju_mulQuat(relative, relative, quats[1])  # conj(q0) q1: the local rotation
+    rotvec = np.empty(3)
+    mujoco.mju_quat2Vel(rotvec, relative, 1.0)  # the shortest way (angle <= pi)
+    span = float(knots[1] - knots[0])
+    world = np.empty(3)
+    mujoco.mju_rotVecQuat(world, rotvec, start)
+    angvel = np.repeat(world[None] / span, times.size, axis=0)
+    rx, ry, rz = rotvec.tolist()
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if angle <= 1e-300:
+        return np.repeat(start[None], times.size, axis=0), angvel
+    half = (0.5 * angle / span) * (times - knots[0])
+    step = np.empty((times.size, 4))
+    step[:, 0] = np.cos(half)
+    step[:, 1:] = np.sin(half)[:, None] * (rotvec / angle)
+    w, x, y, z = start.tolist()
+    left = np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+    return step @ left.T, angvel  # start * step, row by row
 
 
 def _rotate(quats: NDArray[np.float64], vectors: NDArray[np.float64]) -> NDArray[np.float64]:

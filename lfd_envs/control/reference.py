@@ -34,7 +34,7 @@ from lfd_envs.records import (
     TCP_QUAT_COLUMNS,
     Trajectory,
 )
-from lfd_envs.rotations import continuous_quats, slerp
+from lfd_envs.rotations import continuous_quats, slerp, slerp_segment
 
 Space = Literal["joint", "task"]
 
@@ -115,6 +115,50 @@ class Reference:
         gripper = np.array(traj[GRIPPER_COLUMN]) if GRIPPER_COLUMN in traj.columns else None
         object.__setattr__(self, "_gripper", gripper)
 
+    @classmethod
+    def segment(
+        cls,
+        t0: float,
+        t1: float,
+        position: NDArray[np.float64],
+        quat: NDArray[np.float64] | None = None,
+        gripper: NDArray[np.float64] | None = None,
+    ) -> Reference:
+        """The linear move between two set-points, from ``t0`` to ``t1`` (``t0 < t1``).
+
+        What ``Reference(trajectory, interpolation="linear")`` gives for the two-sample
+        trajectory of these rows, bit for bit (a test checks it), without its checks:
+        the step-based action of a task-space task builds one every control period, from
+        its own commands.
+
+        Parameters
+        ----------
+        t0, t1 : float
+            The samples' times (s).
+        position : ndarray of shape (2, 7) or (2, 3)
+            Joint angles (rad; ``quat`` None) or tcp positions (m; ``quat`` given).
+        quat : ndarray of shape (2, 4), optional
+            The tcp's orientations (w, x, y, z); task space only.
+        gripper : ndarray of shape (2,), optional
+            The gripper's opening (m per finger).
+        """
+        space: Space = "joint" if quat is None else "task"
+        blocks = [position] if quat is None else [position, quat]
+        columns = JOINT_COLUMNS if quat is None else TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS
+        if gripper is not None:
+            blocks.append(gripper[:, None])
+            columns = columns + (GRIPPER_COLUMN,)
+        values = np.hstack(blocks)
+        trajectory = Trajectory.trusted(np.array([t0, t1], dtype=np.float64), values, columns)
+        reference = object.__new__(cls)
+        quats = None if quat is None else continuous_quats(quat)
+        fields = reference.__dict__
+        fields.update(trajectory=trajectory, interpolation="linear", default_quat=None)
+        fields.update(_space=space, _position=np.array(position), _spline=None, _quats=quats)
+        fields.update(_gripper=None if gripper is None else np.array(gripper))
+        fields["_constant_quat"] = quats is not None and bool(np.all(quats == quats[0]))
+        return reference
+
     def linear(self) -> Reference:
         """The same reference with linear interpolation, sharing its samples (none recomputed)."""
         if self.interpolation == "linear":
@@ -163,6 +207,12 @@ class Reference:
             pos = spline(clamped)
             vel = spline(clamped, 1) * inside[:, None]
             acc = spline(clamped, 2) * inside[:, None]
+        elif knots.size == 2:  # a segment (step-based actions): closed form
+            span = knots[1] - knots[0]
+            step = position[1] - position[0]
+            pos = position[0] + ((clamped - knots[0]) / span)[:, None] * step
+            vel = step / span * inside[:, None]
+            acc = np.zeros((t.size, dim))
         elif knots.size == 1:
             pos = np.repeat(position, t.size, axis=0)
             vel = np.zeros((t.size, dim))
@@ -190,7 +240,10 @@ class Reference:
         knots = self.trajectory.time
         if knots.size == 1 or self._constant_quat:  # type: ignore[attr-defined]
             return np.tile(quats[0], (t.size, 1)), np.zeros((t.size, 3))
-        quat, angvel = slerp(knots, quats, t)
+        if knots.size == 2:
+            quat, angvel = slerp_segment(knots, quats, t)
+        else:
+            quat, angvel = slerp(knots, quats, t)
         return quat, angvel * inside[:, None]
 
 

@@ -17,7 +17,7 @@ from lfd_envs.domains.pouring.oracle import demonstration_movement
 from lfd_envs.domains.pouring.scene import MAX_BALLS, MUG_FULL, measured_tilt, tilt_pose
 from lfd_envs.domains.pouring.task import GranularPouringTask
 from lfd_envs.records import Trajectory
-from lfd_envs.rotations import euler_to_matrix, matrix_to_euler
+from lfd_envs.rotations import euler_to_matrix, matrix_to_euler, quat_to_mat
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +74,29 @@ def test_geometry_helpers_round_trip() -> None:
         pivot, rotation = tilt_pose(tilt)
         assert measured_tilt(rotation) == pytest.approx(tilt)
         np.testing.assert_allclose(pivot, pouring.PIVOT_START)
+
+
+@pytest.mark.parametrize("env_id", ["lfd/PandaPouring1D-v1", "lfd/PandaPouring3D-v1"])
+def test_movement_to_tcp_is_hand_from_pitcher_row_by_row(env_id: str) -> None:
+    """The closed-form conversion against the scene's matrices, over the movement's range."""
+    env = gym.make(env_id)
+    env.reset(seed=3)
+    task = env.unwrapped.task
+    rng = np.random.default_rng(0)
+    if task.config.six_dof:
+        values = np.hstack([rng.uniform(0.2, 0.6, (40, 3)), rng.uniform(-7.0, 7.0, (40, 3))])
+    else:
+        values = rng.uniform(-0.2, 3.0, (40, 1))
+    poses = task._movement_to_tcp(values)
+    for value, pose in zip(values, poses, strict=True):
+        if task.config.six_dof:
+            pivot, rotation = value[:3], euler_to_matrix(*value[3:]) @ pouring.PITCHER_UPRIGHT
+        else:
+            pivot, rotation = tilt_pose(float(value[0]))
+        position, hand = pouring.hand_from_pitcher(pivot, rotation, task.grasp)
+        np.testing.assert_allclose(pose[:3], position, atol=1e-12)
+        np.testing.assert_allclose(quat_to_mat(pose[3:]), hand, atol=1e-12)
+    assert np.all(np.sum(poses[1:, 3:] * poses[:-1, 3:], axis=1) >= 0.0)  # continuous
 
 
 def test_reward_sums_to_the_documented_return(env1d) -> None:

@@ -168,6 +168,40 @@ def test_slerp_matches_scipy_on_random_quaternions() -> None:
         np.testing.assert_allclose(angvel, world[segment], atol=1e-9)
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    near=st.sampled_from([1.0, 1e-6, 0.0]),  # a random turn, a tiny one, none
+)
+def test_a_segment_is_the_two_sample_linear_reference_and_slerps_as_scipy(
+    seed: int, near: float
+) -> None:
+    from scipy.spatial.transform import Rotation, Slerp
+
+    rng = np.random.default_rng(seed)
+    quats = rng.normal(size=(2, 4))
+    quats[1] = quats[0] + near * quats[1]
+    position = rng.normal(size=(2, 3))
+    t0, t1 = sorted(rng.uniform(0.0, 2.0, 2))
+    times = np.concatenate([rng.uniform(t0 - 0.1, t1 + 0.1, 9), [t0, t1]])
+    segment = Reference.segment(t0, t1, position, quats, gripper=np.array([0.01, 0.03]))
+    values = np.hstack([position, quats, [[0.01], [0.03]]])
+    columns = TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS + ("gripper",)
+    linear = Reference(Trajectory(np.array([t0, t1]), values, columns), interpolation="linear")
+    ours, theirs = segment(times), linear(times)
+    for name in ("position", "velocity", "acceleration", "quat", "angvel", "gripper"):
+        np.testing.assert_array_equal(getattr(ours, name), getattr(theirs, name), err_msg=name)
+    # The orientation against scipy's Slerp (clamped to the segment, at rest outside).
+    unit = quats / np.linalg.norm(quats, axis=1, keepdims=True)
+    rotations = Rotation.from_quat(unit[:, [1, 2, 3, 0]])
+    inside = (times >= t0) & (times <= t1)
+    expected = Slerp([t0, t1], rotations)(np.clip(times, t0, t1)).as_quat()[:, [3, 0, 1, 2]]
+    sign = np.sign(np.sum(ours.quat * expected, axis=1))[:, None]
+    np.testing.assert_allclose(ours.quat, sign * expected, atol=1e-12)
+    angvel = rotations[0].apply((rotations[0].inv() * rotations[1]).as_rotvec()) / (t1 - t0)
+    np.testing.assert_allclose(ours.angvel, inside[:, None] * angvel, atol=1e-9)
+
+
 def test_matrix_to_euler_matches_scipy_and_round_trips_at_gimbal_lock() -> None:
     import warnings
 

@@ -13,6 +13,8 @@ The world is read through :class:`~lfd_envs.domains.pouring.physics.PouringPhysi
 from __future__ import annotations
 
 import abc
+import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -21,7 +23,7 @@ from typing import ClassVar, cast
 import mujoco
 import numpy as np
 from gymnasium import spaces
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from lfd_envs.control.ik import solve_ik
 from lfd_envs.control.impedance import ImpedanceGains
@@ -38,6 +40,7 @@ from lfd_envs.domains.pouring.scene import (
     PITCHER_IN_HAND,
     PITCHER_UPRIGHT,
     PIVOT_IN_PITCHER,
+    PIVOT_START,
     POSE_COLUMNS,
     SETTLE_DURATION,
     START_OFFSET_3D,
@@ -52,7 +55,6 @@ from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
 from lfd_envs.robot import JOINT_LIMITS, panda
 from lfd_envs.rotations import (
     continuous_quats,
-    euler_to_matrix,
     mat_to_quat,
     matrix_to_euler,
     nearest_euler,
@@ -71,6 +73,23 @@ TILT_TOLERANCE = 0.2
 #: Farthest the pitcher's pouring edge gets from the tcp (m): the pitcher's diagonal
 #: plus the grasp offset, rounded up.
 POSE_REACH = 0.3
+#: The hand's orientation while the pitcher stands upright, ``U P^T`` (w, x, y, z).
+_HAND_UPRIGHT = mat_to_quat(PITCHER_UPRIGHT @ PITCHER_IN_HAND.T)
+
+
+@functools.lru_cache(maxsize=256)
+def _hand_offset(grasp: float) -> NDArray[np.float64]:
+    """The tcp from the pouring edge (m) with the pitcher upright, for a grasp height.
+
+    Cached per grasp (read-only): every control period of a step-based pour reads it.
+    """
+    hand = PITCHER_UPRIGHT @ PITCHER_IN_HAND.T
+    pivot_in_hand = pitcher_in_hand(grasp) + PITCHER_IN_HAND @ PIVOT_IN_PITCHER
+    offset = hand @ (np.array([0.0, 0.0, panda.TCP_OFFSET]) - pivot_in_hand)
+    offset.setflags(write=False)
+    return offset
+
+
 #: IK seed near the pouring start pose (found by a random-restart search).
 _POUR_POSTURE = np.array([0.8, 0.47, -0.44, -1.95, -1.15, 1.44, 0.01])
 
@@ -206,16 +225,31 @@ class PitcherTask(Task):
 
     # --------------------------------------------------------------- geometry
     def _movement_to_tcp(self, movement: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Rows of movement values -> rows of (tcp position, tcp quaternion)."""
-        rows = []
-        for values in np.atleast_2d(movement):
+        """Rows of movement values -> rows of (tcp position, tcp quaternion), in closed form.
+
+        The pitcher's world rotation is ``E U`` (``U`` = :data:`PITCHER_UPRIGHT`; ``E`` =
+        ``Ry(-tilt)``, or the 6-D pose's Euler rotation), so the hand's is ``E U P^T``
+        (``P`` = :data:`PITCHER_IN_HAND`) and the tcp sits at the pouring edge plus ``E``
+        times a fixed offset of the grasp: :func:`~lfd_envs.domains.pouring.scene.hand_from_pitcher`
+        with MuJoCo's quaternion routines, the rotations composed rather than converted
+        from matrices (a test checks both against it to 1e-12); the quaternions are
+        continuous along the rows.
+        """
+        values = np.atleast_2d(movement)
+        out = np.empty((values.shape[0], 7))
+        offset, turn = _hand_offset(self._grasp), np.zeros(4)
+        for row, value in zip(out, values, strict=True):
             if self.config.six_dof:
-                pivot, rotation = values[:3], euler_to_matrix(*values[3:]) @ PITCHER_UPRIGHT
+                mujoco.mju_euler2Quat(turn, value[3:], "XYZ")  # Rz(yaw) Ry(pitch) Rx(roll)
+                pivot = value[:3]
             else:
-                pivot, rotation = tilt_pose(float(values[0]))
-            position, hand_rotation = hand_from_pitcher(pivot, rotation, self._grasp)
-            rows.append(np.concatenate([position, mat_to_quat(hand_rotation)]))
-        out = np.array(rows)
+                half = -0.5 * float(value[0])  # Ry(-tilt): the spout goes down
+                turn[0], turn[2] = math.cos(half), math.sin(half)
+                pivot = PIVOT_START
+            position, quat = row[:3], row[3:]
+            mujoco.mju_rotVecQuat(position, offset, turn)
+            position += pivot
+            mujoco.mju_mulQuat(quat, turn, _HAND_UPRIGHT)
         out[:, 3:] = continuous_quats(out[:, 3:])
         return out
 
@@ -345,6 +379,24 @@ class PitcherTask(Task):
             limit = np.array([MAX_TILT_RATE * dt])
         self._command = begin + np.clip(target - begin, -limit, limit)
         return self.segment_reference(physics, begin, self._command, t0, t1)
+
+    def segment_reference(
+        self,
+        physics: Physics,
+        begin: ArrayLike,
+        end: ArrayLike,
+        t0: float,
+        t1: float,
+    ) -> Reference:
+        """:meth:`Task.segment_reference <lfd_envs.task.Task.segment_reference>` without a spline.
+
+        The same reference, the two tcp poses converted at once and the segment built
+        by :meth:`Reference.segment` (``begin`` and ``end`` are the task's own commands or
+        its teacher's, inside the movement's range).
+        """
+        values = np.vstack([np.atleast_1d(begin), np.atleast_1d(end)]).astype(np.float64)
+        poses = self._movement_to_tcp(values)
+        return Reference.segment(t0, t1, poses[:, :3], poses[:, 3:])
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
         """The action whose target is ``value`` (the tilt, or the 6-D pose of the 3D task)."""

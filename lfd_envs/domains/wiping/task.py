@@ -29,7 +29,7 @@ from lfd_envs.domains.wiping.physics import (
     WipingPhysics,
 )
 from lfd_envs.physics import Physics
-from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
+from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
 from lfd_envs.robot.panda import PandaHandles
 from lfd_envs.task import Context, ResetOptions, Task, observation_box
@@ -81,6 +81,12 @@ STIFFNESS = np.array([1500.0, 1500.0, 1000.0, 120.0, 120.0, 5.0])  # (N/m, N m/r
 MAX_STEP = 0.02  # (m) largest set-point change per step (0.4 m/s at 20 Hz)
 CONTEXT_LOW = np.array([0.35, -0.22, CONTACT_HEIGHT + 0.05])
 CONTEXT_HIGH = np.array([0.65, 0.22, CONTACT_HEIGHT + 0.25])
+#: Where a step-based action may move the tcp command (m): the ink's area and 10 cm
+#: around it, from 1 cm below the contact height to the contexts' top.
+_COMMAND_BOX = (
+    np.array([INK_ORIGIN[0] - 0.1, INK_ORIGIN[1] - 0.1, CONTACT_HEIGHT - 0.01]),
+    np.array([INK_ORIGIN[0] + 0.3, INK_ORIGIN[1] + 0.5, CONTEXT_HIGH[2]]),
+)
 COARSE_SHAPE = (4, 8)  # blocks of the ink summary in the observation
 INK_RGBA = (0.05, 0.1, 0.45, 1.0)
 
@@ -375,15 +381,10 @@ class WipingTask(Task):
     ) -> Reference:
         """Move the tcp command by ``action * 2 cm`` (kept inside the workspace) during the step."""
         begin = self._command.copy()
-        low = np.array([INK_ORIGIN[0] - 0.1, INK_ORIGIN[1] - 0.1, CONTACT_HEIGHT - 0.01])
-        high = np.array([INK_ORIGIN[0] + 0.3, INK_ORIGIN[1] + 0.5, CONTEXT_HIGH[2]])
+        low, high = _COMMAND_BOX
         self._command = np.clip(begin + MAX_STEP * np.asarray(action), low, high)
         positions = self._pressed(np.array([begin, self._command]))
-        values = np.hstack([positions, np.tile(self.quat, (2, 1))])
-        return Reference(
-            Trajectory.trusted(np.array([t0, t1]), values, TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS),
-            interpolation="linear",
-        )
+        return Reference.segment(t0, t1, positions, np.tile(self.quat, (2, 1)))
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
         """The command step toward the tcp position ``value`` (at most 2 cm per axis)."""
