@@ -13,6 +13,7 @@ tests check both against scipy's. Quaternions follow MuJoCo's
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
