@@ -2,11 +2,12 @@
 
 Functions on the controllers' hot path (called at every physics step) use MuJoCo's own
 ``mju_*`` quaternion routines; the others use :class:`scipy.spatial.transform.Rotation`,
-so that little rotation maths of our own has to be trusted. The exception is
+so that little rotation maths of our own has to be trusted. The exceptions are
 :func:`slerp`, vectorised numpy because references are built at every control period
-and scipy's ``Slerp`` costs more than the physics of a period there, and
-:func:`matrix_to_euler`, closed form because the pouring records call it every period;
-tests check both against scipy's. Quaternions follow MuJoCo's
+and scipy's ``Slerp`` costs more than the physics of a period there, its one-segment
+form :func:`slerp_segment` (``mju_*`` and one 4 x 4 product: a step-based action's
+reference), and :func:`matrix_to_euler`, closed form because the pouring records call
+it every period; tests check them against scipy's. Quaternions follow MuJoCo's
 (w, x, y, z) order; scipy's (x, y, z, w) is converted at the boundary.
 """
 
