@@ -252,6 +252,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         if self._renderer is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode to gym.make")
             return None
+        self.task.before_render(self.physics)
         return self._renderer.render(self.data)
 
     def close(self) -> None:

@@ -359,6 +359,15 @@ class Task(abc.ABC):
     def after_period(self, physics: Physics) -> None:  # noqa: B027
         """Update task state after every control period (e.g. release, watch for rest)."""
 
+    def before_render(self, physics: Physics) -> None:  # noqa: B027
+        """Bring the scene's visuals up to date with the task's state; nothing by default.
+
+        :meth:`LfdEnv.render <lfd_envs.environment.LfdEnv.render>` calls it before every
+        frame, so that visuals of task state the physics does not hold (e.g. a modelled
+        liquid's levels and stream, drawn by geoms that collide with nothing) cost nothing
+        in an episode that is not rendered.
+        """
+
     def period_batch(self, worlds: Sequence[Any]) -> PeriodBatch | None:
         """The step-based periods of many worlds of this task in numpy over the batch, or None.
 

@@ -179,12 +179,13 @@ def test_the_context_gives_the_fill_and_the_target() -> None:
 
 def test_the_reset_fills_the_pitcher_and_sets_the_target(world_2d) -> None:
     """After a reset at ``(0.6, 0.2)``: 60 units in the pitcher, none elsewhere, target 10;
-    the pitcher's liquid drawn as a box of that volume, the mug's as an empty cylinder,
-    no stream."""
+    drawn (``before_render``, what ``render()`` calls), the pitcher's liquid is a box of
+    that volume, the mug's an empty cylinder, and there is no stream."""
     from lfd_envs.domains.pouring.liquid import UNIT_M3
 
     world_2d.reset(options={"context": [0.6, 0.2]})
     task, model = world_2d.task, world_2d.physics.model
+    task.before_render(world_2d.physics)  # what render() draws
     liquid = task.liquid
     assert (liquid.initial, liquid.left, liquid.in_mug, liquid.spilled) == (60.0, 60.0, 0, 0)
     assert task.target == 10.0
@@ -206,9 +207,10 @@ def test_the_liquid_pours_into_the_scene_s_mug(world_2d) -> None:
 
 
 def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -> None:
-    """After a control period the pitcher's box holds the liquid left, the mug's cylinder
-    the liquid in the mug (volumes of the drawn geoms, m^3); a flowing stream is drawn from
-    the pouring edge to where it lands. A wrong area, height or a hidden stream fails."""
+    """Drawn after a control period, the pitcher's box holds the liquid left, the mug's
+    cylinder the liquid in the mug (volumes of the drawn geoms, m^3); a flowing stream is
+    drawn from the pouring edge to where it lands. A wrong area, height or a hidden stream
+    fails."""
     from lfd_envs.domains.pouring.liquid import UNIT_M3, edge_pose
 
     world_2d.reset(options={"context": [0.6, 0.2]})
@@ -220,6 +222,7 @@ def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -
     assert liquid.stream_on
     liquid.advance = lambda *rows: 0.0  # the period leaves this state as it is
     task.after_period(physics)
+    task.before_render(physics)  # what render() draws
     box, cylinder, jet = physics.liquid_geoms
     assert 8 * np.prod(model.geom_size[box]) == pytest.approx(liquid.left * UNIT_M3, rel=1e-12)
     radius, half_height = model.geom_size[cylinder, :2]
@@ -229,6 +232,28 @@ def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -
     np.testing.assert_allclose(model.geom_pos[jet], (points[0] + points[-1]) / 2, atol=1e-12)
     length = np.linalg.norm(points[-1] - points[0])
     assert 2 * model.geom_size[jet, 1] == pytest.approx(length, rel=1e-12) and length > 0.02
+
+
+@pytest.mark.render
+def test_render_draws_the_liquid_of_its_moment() -> None:
+    """``render()`` draws the liquid as it is then: the visuals follow the state only when a
+    frame is drawn (``before_render``), so a frame after a pour shows the poured levels."""
+    from lfd_envs.domains.pouring.liquid import UNIT_M3
+
+    env = gym.make("lfd/PandaPouring1D-v1", render_mode="rgb_array", width=32, height=24)
+    env.reset(seed=0, options={"context": [0.8]})
+    physics = env.unwrapped.physics
+    box = physics.liquid_geoms[0]
+    for _ in range(30):  # tilted fully: the stream runs
+        env.step(np.ones(1, dtype=np.float32))
+    liquid = env.unwrapped.task.liquid
+    assert 10.0 < liquid.left < 80.0
+    drawn = 8 * np.prod(physics.model.geom_size[box])
+    assert drawn != pytest.approx(liquid.left * UNIT_M3, rel=1e-6)  # not drawn yet
+    env.render()
+    drawn = 8 * np.prod(physics.model.geom_size[box])
+    assert drawn == pytest.approx(liquid.left * UNIT_M3, rel=1e-12)
+    env.close()
 
 
 def test_the_liquid_is_stepped_with_the_pitcher_s_measured_motion(world_2d) -> None:

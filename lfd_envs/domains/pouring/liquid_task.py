@@ -97,11 +97,10 @@ class LiquidPouringTask(PitcherTask):
         initial, self._target = context_amounts(context)
         physics.forward()
         self.liquid.reset(initial)
-        self._show_liquid(physics)
 
     # ------------------------------------------------------------------ loop
     def after_period(self, physics: Physics) -> None:
-        """Advance the liquid through the period's physics steps; move its visuals.
+        """Advance the liquid through the period's physics steps.
 
         The pitcher's pose and velocity at every step of the period are the rows of its
         motion sensors (:meth:`PouringPhysics.pitcher_motion_history
@@ -113,14 +112,18 @@ class LiquidPouringTask(PitcherTask):
         pouring = cast(PouringPhysics, physics)
         _, rotations, origins, velocities, omegas = pouring.pitcher_motion_history()
         self.liquid.advance(pouring.timestep, rotations, origins, velocities, omegas)
-        self._show_liquid(pouring)
 
-    def _show_liquid(self, physics: PouringPhysics) -> None:
-        """The liquid's visuals from its state: the levels of its volumes and its stream."""
+    def before_render(self, physics: Physics) -> None:
+        """The liquid's visuals from its state: the levels of its volumes and its stream.
+
+        Drawn when a frame is (the geoms collide with nothing and weigh nothing), not
+        after every period: 19 us of a 345-us step, measured.
+        """
         liquid = self.liquid
         level = liquid.left * UNIT_M3 / (4 * A_HALF * A_HALF)  # upright height (m)
         depth = liquid.in_mug * UNIT_M3 / (np.pi * MUG_RADIUS**2)
-        physics.show_liquid(level, depth, liquid.stream_points(2) if liquid.stream_on else None)
+        stream = liquid.stream_points(2) if liquid.stream_on else None
+        cast(PouringPhysics, physics).show_liquid(level, depth, stream)
 
     # ------------------------------------------------------------- outcome
     def amounts(self, physics: PouringPhysics) -> tuple[float, float, float]:
