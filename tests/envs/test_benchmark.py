@@ -33,14 +33,17 @@ def test_the_recording_replays_the_envs_own_trajectory() -> None:
 
 
 def test_the_impedance_tasks_replay_their_tendons_and_episode_settings() -> None:
-    """Pouring v0 writes tendon coefficients each refresh and ball settings each reset."""
+    """Pouring v0 writes tendon coefficients each refresh and ball settings each reset.
+
+    The replay differs from the env at round-off the balls' contacts grow (seeds 0-3:
+    7e-13 to 1.4e-9, measured); without the tendons' writes it misses by about 4."""
     env = gym.make("lfd/PandaPouring1D-v0")
     recording = benchmark.record_physics(env, seed=0, env_steps=180)  # 175-step episodes
     assert "wrap_prm" in recording.parameters
     assert {"geom_contype", "body_gravcomp"} <= set(recording.episode_parameters)
     assert recording.physics_steps == 10 * 180
     model = env.unwrapped.model  # type: ignore[attr-defined]
-    assert benchmark.replay_error(model, recording) < 1e-9
+    assert benchmark.replay_error(model, recording) < 1e-6
     steps, seconds = benchmark.replay_block(model, recording)(0.05)
     assert steps > 0 and seconds >= 0.05
 

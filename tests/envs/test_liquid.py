@@ -1257,52 +1257,55 @@ def test_rows_and_points_are_floats_and_the_reference_computes_in_float64() -> N
         assert box_plane_volume(*tiny) == float(box_plane_volume_np(*tiny)) == expected
 
 
-@pytest.mark.parametrize(
-    ("tau", "rest", "flat"), [(0.0, False, False), (0.05, False, True), (0.0, True, True)]
-)
-def test_advance_is_the_steps_of_its_rows_bit_for_bit(tau: float, rest: bool, flat: bool) -> None:
-    """``advance`` over a period's rows (the scripted pour in 10-step periods, with the lag
-    or without, with velocities or at rest, rotations as 3 x 3 or flat rows) leaves the
-    state and the stream exactly as ``step`` after every row, and returns the units
-    poured: a row skipped, repeated or taken in another order fails."""
-    stepped = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
-    advanced = PouringLiquid((0.0, 0.0), MUG_FLOOR, tau=tau)
-    stepped.reset(80.0)
-    advanced.reset(80.0)
-    dt, n = 0.004, 10
-    states, poured = [], 0.0
-    for period in range(175):
-        rows = [pose(*profile((period * n + k) * dt)) for k in range(n)]
-        rotations = np.array([row[0] for row in rows])
-        origins = np.array([row[1] for row in rows])
-        velocities = None if rest else np.array([row[2] for row in rows])
-        omegas = None if rest else np.array([row[3] for row in rows])
-        expected = sum(stepped.step(dt, row[0], row[1], *(() if rest else row[2:])) for row in rows)
-        got = advanced.advance(
-            dt, rotations.reshape(n, 9) if flat else rotations, origins, velocities, omegas
-        )
-        assert got == pytest.approx(expected, rel=1e-12, abs=1e-15)
-        poured += got
-        for liquid in (stepped, advanced):
-            states.append(
-                (liquid.left, liquid.in_mug, liquid.spilled, liquid.flow_rate, liquid.head,
-                 liquid.stream_on, liquid.capture, liquid.jet_origin, liquid.jet_velocity,
-                 liquid.landing_point, liquid.landing_time, liquid.free_surface_z)
-            )  # fmt: skip
-        assert states[-1] == states[-2]
-    assert poured == pytest.approx(80.0 - advanced.left, rel=1e-12)
-    assert 10.0 < advanced.in_mug and advanced.spilled < advanced.in_mug  # it poured
+def _poured_along_the_scripted_pour(
+    fill: float, speed: float, period: float, steps: int, how: str
+) -> np.ndarray:
+    """Units out of the pitcher after each ``period`` of :func:`scripted_tilt` run ``speed``
+    times faster: ``steps`` steps of :meth:`step` per period (``how="steps"``, each from its
+    start's pose) or one from the period's middle (``"period"``: :meth:`advance_period`;
+    ``"start-head"``: :meth:`step` of the whole period, the head at its start)."""
+    liquid = PouringLiquid((0.0, 0.0), 0.0)
+    liquid.reset(fill)
+    edge = np.array([0.05, 0.0, liquid.brim_z + 0.03])
+    poured = []
+    for k in range(round(7.0 / speed / period)):
+        t = k * period
+        if how == "steps":
+            for j in range(steps):
+                tilt, rate = scripted_tilt((t + j * period / steps) * speed)
+                liquid.step(period / steps, *edge_pose(tilt, rate * speed, edge))
+        else:
+            tilt, rate = scripted_tilt((t + period / 2) * speed)
+            advance = liquid.advance_period if how == "period" else liquid.step
+            advance(period, *edge_pose(tilt, rate * speed, edge))
+        poured.append(liquid.in_mug + liquid.spilled)
+    return np.array(poured)
 
 
-def test_advance_refuses_velocity_rows_that_do_not_match_the_rotations() -> None:
+@pytest.mark.parametrize("fill", [20.0, 60.0, 100.0])
+@pytest.mark.parametrize("speed", [1.0, 3.0])
+def test_one_midpoint_step_per_period_pours_as_fine_steps(fill: float, speed: float) -> None:
+    """The worlds' liquid takes one step per 40-ms period (:meth:`advance_period`): along a
+    scripted pour, up to 3x faster than the model's tests, the units poured after every
+    period stay within 0.1 unit of 1-ms steps (closer than 4-ms steps, measured 0.04-0.16);
+    the same step with the head at the period's start strays by more than 0.4 (measured
+    0.43-1.80), so the test sees the midpoint."""
+    fine = _poured_along_the_scripted_pour(fill, speed, 0.04, 40, "steps")
+    period = _poured_along_the_scripted_pour(fill, speed, 0.04, 1, "period")
+    start_head = _poured_along_the_scripted_pour(fill, speed, 0.04, 1, "start-head")
+    assert fine[-1] > 0.9 * min(fill, 60.0)  # it poured
+    assert np.abs(period - fine).max() <= 0.1
+    assert np.abs(start_head - fine).max() > 0.4
+
+
+def test_advance_period_refuses_velocities_of_the_wrong_shape() -> None:
     liquid = PouringLiquid((0.0, 0.0), MUG_FLOOR)
     liquid.reset(50.0)
-    rotations, origins = np.tile(np.eye(3), (4, 1, 1)), np.zeros((4, 3))
-    with pytest.raises(ValueError, match=r"velocities must have shape \(4, 3\)"):
-        liquid.advance(0.004, rotations, origins, np.zeros((3, 3)))
-    with pytest.raises(ValueError, match=r"omegas must have shape \(4, 3\)"):
-        liquid.advance(0.004, rotations, origins, None, np.zeros(3))
-    assert liquid.advance(0.004, rotations, origins, np.zeros((4, 3)), np.zeros((4, 3))) == 0.0
+    with pytest.raises(ValueError, match=r"velocity must have shape \(3,\)"):
+        liquid.advance_period(0.04, np.eye(3), np.zeros(3), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"omega must have shape \(3,\)"):
+        liquid.advance_period(0.04, np.eye(3), np.zeros(3), None, np.zeros(4))
+    assert liquid.advance_period(0.04, np.eye(3).ravel(), np.zeros(3), np.zeros(3)) == 0.0
 
 
 def test_a_plane_just_below_the_top_of_a_box_with_a_tiny_extent_cuts_almost_all() -> None:

@@ -29,10 +29,10 @@ def test_a_movement_repeats_bit_for_bit() -> None:
     assert first.info["liquid_in_mug"] > 10  # the movement pours
 
 
-def test_the_liquid_advances_through_every_physics_step_once_per_period() -> None:
-    """The env advances the liquid once per control period through all its physics steps
-    (no per-step hook: the steps run in ``mj_step(n)`` calls), and the liquid is conserved
-    after every period: a period's rows missing, repeated or a leak fail."""
+def test_the_liquid_advances_once_per_period_from_its_middle() -> None:
+    """The env advances the liquid once per control period, by the period's length (no
+    per-step hook: the steps run in ``mj_step(n)`` calls), and the liquid is conserved
+    after every period: a period missing, repeated, of the wrong length, or a leak fail."""
     from lfd_envs.domains.pouring.liquid_task import LiquidPouringTask
     from lfd_envs.task import Task
 
@@ -40,18 +40,18 @@ def test_the_liquid_advances_through_every_physics_step_once_per_period() -> Non
     env = gym.make("lfd/PandaPouring1D-v1")
     task = env.unwrapped.task
     liquid = task.liquid
-    advance, rows, gaps = liquid.advance, [], []
+    advance, durations, gaps = liquid.advance_period, [], []
 
-    def checked(dt, rotations, *args):
-        poured = advance(dt, rotations, *args)
-        rows.append(len(rotations))
+    def checked(duration, *pose):
+        poured = advance(duration, *pose)
+        durations.append(duration)
         gaps.append(abs(liquid.left + liquid.in_mug + liquid.spilled - liquid.initial))
         return poured
 
-    liquid.advance = checked
+    liquid.advance_period = checked
     rollout = execute(env, Trajectory(TIME, TILT, ("tilt",)), context=[1.0], seed=0)
-    assert set(rows) == {round(task.control_dt / task.physics_dt)}
-    assert sum(rows) == round(7.0 / task.physics_dt)  # every physics step
+    assert len(durations) == round(7.0 / task.control_dt)  # every period
+    np.testing.assert_allclose(durations, task.control_dt, rtol=1e-12)
     assert max(gaps) <= 1e-9
     assert rollout.info["liquid_in_mug"] > 10
 
@@ -60,9 +60,9 @@ def test_the_motion_sensors_hold_what_the_liquid_read_after_every_physics_step()
     """The period's rows of the pitcher's motion sensors are, step by step, ``data.xmat``,
     ``data.xpos`` and ``mj_objectVelocity(XBODY, world)`` read after each physics step
     (the pre-integration kinematics of that step), at the step's start time; and the liquid
-    advanced through them equals a liquid stepped after every physics step bit for bit,
-    while it pours. A centre-of-mass or local-frame velocity, a transposed rotation, rows
-    out of order or shifted by a step fail."""
+    advances by one period from the middle row (the state at ``t0 + period / 2``) bit for
+    bit, while it pours. A centre-of-mass or local-frame velocity, a transposed rotation,
+    rows out of order or shifted by a step, another row fail."""
     import copy
 
     import mujoco
@@ -97,8 +97,9 @@ def test_the_motion_sensors_hold_what_the_liquid_read_after_every_physics_step()
     np.testing.assert_array_equal(origins, [row[2] for row in per_step])
     np.testing.assert_allclose(velocities, [row[3] for row in per_step], rtol=0, atol=1e-12)
     np.testing.assert_allclose(omegas, [row[4] for row in per_step], rtol=0, atol=1e-12)
-    for _, rotation, origin, velocity, omega in per_step:
-        twin.step(physics.timestep, rotation, origin, velocity, omega)
+    start, rotation, origin, velocity, omega = per_step[n // 2]
+    assert start == pytest.approx(times[0] + n * physics.timestep / 2, abs=1e-12)
+    twin.advance_period(n * physics.timestep, rotation, origin, velocity, omega)
     task.after_period(physics)
     liquid = task.liquid
     assert liquid.stream_on and liquid.flow_rate > 1.0  # it pours
@@ -220,7 +221,7 @@ def test_the_visuals_have_the_liquid_s_volumes_and_follow_its_stream(world_2d) -
     edge = np.array([liquid.mug_center[0] + 0.05, 0.0, liquid.brim_z + 0.03])
     liquid.step(0.004, *edge_pose(2.0, 0.0, edge))
     assert liquid.stream_on
-    liquid.advance = lambda *rows: 0.0  # the period leaves this state as it is
+    liquid.advance_period = lambda *pose: 0.0  # the period leaves this state as it is
     task.after_period(physics)
     task.before_render(physics)  # what render() draws
     box, cylinder, jet = physics.liquid_geoms
@@ -257,31 +258,34 @@ def test_render_draws_the_liquid_of_its_moment() -> None:
 
 
 def test_the_liquid_is_stepped_with_the_pitcher_s_measured_motion(world_2d) -> None:
-    """Every physics step gives the liquid the physics step, the pitcher's world rotation and
-    frame origin, the origin's linear and the pitcher's angular velocity (world): checked
-    against finite differences of the poses given while the arm tilts (a velocity of the
-    centre of mass, in the body's frame, or the two swapped, fails)."""
+    """Every period gives the liquid its length, the pitcher's world rotation and frame
+    origin, the origin's linear and the pitcher's angular velocity (world) at its middle:
+    checked against central differences of the poses given while the arm tilts (a velocity
+    of the centre of mass, in the body's frame, or the two swapped, fails)."""
     world_2d.reset(options={"context": [0.6, 0.2]})
     liquid = world_2d.task.liquid
     calls = []
-    advance = liquid.advance
+    advance = liquid.advance_period
 
-    def recorded(dt, rotations, origins, velocities, omegas):
-        for row in zip(rotations, origins, velocities, omegas, strict=True):
-            calls.append((dt, *(np.array(value) for value in row)))
-        return advance(dt, rotations, origins, velocities, omegas)
+    def recorded(duration, rotation, origin, velocity, omega):
+        calls.append(
+            (duration, *(np.array(value) for value in (rotation, origin, velocity, omega)))
+        )
+        return advance(duration, rotation, origin, velocity, omega)
 
-    liquid.advance = recorded
+    liquid.advance_period = recorded
     try:
-        for _ in range(8):
+        for _ in range(12):
             world_2d.step(np.array([1.0]))  # tilt toward the largest tilt, rate-limited
     finally:
-        del liquid.advance
-    assert len(calls) == 80 and all(c[0] == 0.004 for c in calls)
-    for (_, r0, p0, v0, w0), (_, r1, p1, v1, w1) in zip(calls[40:-1], calls[41:], strict=True):
-        np.testing.assert_allclose((p1 - p0) / 0.004, (v0 + v1) / 2, atol=2e-3)
-        spin = (r1 - r0) / 0.004 @ ((r0 + r1) / 2).T  # skew(omega)
-        np.testing.assert_allclose([spin[2, 1], spin[0, 2], spin[1, 0]], (w0 + w1) / 2, atol=5e-3)
+        del liquid.advance_period
+    assert len(calls) == 12 and all(c[0] == pytest.approx(0.04, abs=1e-12) for c in calls)
+    for (_, r0, p0, _, _), (_, r1, v1, w1), (_, r2, p2, _, _) in zip(
+        calls[4:-2], [(c[0], c[1], c[3], c[4]) for c in calls[5:-1]], calls[6:], strict=True
+    ):
+        np.testing.assert_allclose((p2 - p0) / 0.08, v1, atol=5e-3)
+        spin = (r2 - r0) / 0.08 @ r1.T  # skew(omega)
+        np.testing.assert_allclose([spin[2, 1], spin[0, 2], spin[1, 0]], w1, atol=2e-2)
     assert np.linalg.norm(calls[-1][4]) > 0.5 and np.linalg.norm(calls[-1][3]) > 0.01
 
 

@@ -1,6 +1,6 @@
 """The teacher of the liquid worlds (``liquid_oracle.py``): its pieces, then three pours.
 
-The drain prediction is checked against stepping the liquid itself through the poses it
+The drain prediction is checked against advancing the liquid itself through the poses it
 describes; the pourer's phases and rates one control period at a time on a reset
 environment whose liquid is set by hand (nothing is simulated); three demonstrations
 (1D with the teleoperation variability, 2D feasible and infeasible) give the stop rule's
@@ -25,7 +25,8 @@ from lfd_envs.domains.pouring.scene import MAX_TILT, measured_tilt
 from lfd_envs.environment import LfdEnv, unwrap
 from lfd_envs.records import Demonstration
 
-DT = 0.004  # (s) the drain's default step
+DT = 0.004  # (s) the liquid's steps while the fixture pours
+PERIOD = 0.04  # (s) the drain's default step: the worlds' control period
 MUG_FLOOR = 0.3
 EDGE = np.array([0.05, 0.0, MUG_FLOOR + H_MUG + 0.03])  # the pouring edge, just off the brim
 FILL = 0.8
@@ -52,50 +53,53 @@ def flowing() -> PouringLiquid:
 
 
 def stepped(liquid: PouringLiquid, angles: Iterable[float]) -> float:
-    """Units entering the mug while a copy of ``liquid`` steps (4 ms) through ``angles``."""
+    """Units entering the mug while a copy of ``liquid`` advances a period (40 ms) from each
+    of ``angles``, the tilts at the periods' middles."""
     ghost = copy.deepcopy(liquid)
     for angle in angles:
-        ghost.step(DT, *edge_frame(angle))
+        ghost.advance_period(PERIOD, *edge_frame(angle))
     return ghost.in_mug - liquid.in_mug
 
 
 def tilt_back(start: float, stop: float, rate: float) -> list[float]:
-    """The tilts of a turn back from ``start`` to ``stop`` at ``rate`` (rad/s), 4 ms apart."""
-    n = int(np.ceil((start - stop) / (rate * DT) - 1e-9))
-    return [max(start - rate * DT * k, stop) for k in range(n)]
+    """The tilts at the middles of the 40-ms periods of a turn back from ``start`` to
+    ``stop`` at ``rate`` (rad/s)."""
+    n = int(np.ceil((start - stop) / (rate * PERIOD) - 1e-9))
+    return [max(start - rate * PERIOD * (k + 0.5), stop) for k in range(n)]
 
 
 def test_the_drain_is_what_enters_the_mug_while_the_pitcher_tilts_back(
     flowing: PouringLiquid,
 ) -> None:
     """The drain of a tilt back at 1 rad/s to below the flow-start tilt, then 0.3 s held, is
-    what a copy of the liquid pours when stepped through those poses, and it leaves the
-    liquid given untouched. A drain that turned about another point than the pouring edge,
-    the wrong way, at another rate or step, or that stepped the liquid itself fails."""
+    what a copy of the liquid pours when advanced through those poses a period at a time
+    (0.3 s held: 8 periods), and it leaves the liquid given untouched. A drain that turned
+    about another point than the pouring edge, the wrong way, at another rate or step, or
+    that advanced the liquid itself fails."""
     stop = flow_start_tilt(FILL) - 0.3
     state = (flowing.left, flowing.in_mug, flowing.spilled, flowing.flow_rate)
     drain = drain_after_tilt_back(flowing, *edge_frame(POUR_TILT), POUR_TILT, stop, 1.0)
-    expected = stepped(flowing, tilt_back(POUR_TILT, stop, 1.0) + [stop] * 75)
+    expected = stepped(flowing, tilt_back(POUR_TILT, stop, 1.0) + [stop] * 8)
     assert drain > 0.5  # the stream lasts the ~0.1 s the tilt back takes to stop it
     assert drain == pytest.approx(expected, abs=1e-9)
     assert (flowing.left, flowing.in_mug, flowing.spilled, flowing.flow_rate) == state
 
 
 def test_a_drain_that_holds_the_tilt_pours_for_the_settling_time(flowing: PouringLiquid) -> None:
-    """With ``stop`` at the current tilt nothing turns: the drain is 0.3 s (75 steps of 4 ms)
-    of pouring at that tilt, or ``settle`` s when given (0.6 s: 150 steps; 8 ms: 2). A
-    drain that stopped while the stream still flows, or held for another time (one step
+    """With ``stop`` at the current tilt nothing turns: the drain is 0.3 s of pouring at that
+    tilt in whole 40-ms periods (8), or ``settle`` s when given (0.6 s: 15; 80 ms: 2). A
+    drain that stopped while the stream still flows, or held for another time (one period
     more or less), fails."""
     rotation, origin = edge_frame(POUR_TILT)
     drain = drain_after_tilt_back(flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0)
-    assert drain == pytest.approx(stepped(flowing, [POUR_TILT] * 75), abs=1e-9)
+    assert drain == pytest.approx(stepped(flowing, [POUR_TILT] * 8), abs=1e-9)
     longer = drain_after_tilt_back(flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0, settle=0.6)
-    assert longer == pytest.approx(stepped(flowing, [POUR_TILT] * 150), abs=1e-9)
+    assert longer == pytest.approx(stepped(flowing, [POUR_TILT] * 15), abs=1e-9)
     assert longer > 1.5 * drain  # (the flow falls as the pitcher empties)
-    two_steps = drain_after_tilt_back(
-        flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0, settle=2 * DT
+    two_periods = drain_after_tilt_back(
+        flowing, rotation, origin, POUR_TILT, POUR_TILT, 1.0, settle=2 * PERIOD
     )
-    assert two_steps == pytest.approx(stepped(flowing, [POUR_TILT] * 2), abs=1e-12)
+    assert two_periods == pytest.approx(stepped(flowing, [POUR_TILT] * 2), abs=1e-12)
 
 
 def test_the_drain_starts_from_start_tilt_in_the_measured_frame(flowing: PouringLiquid) -> None:

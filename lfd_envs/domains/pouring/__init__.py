@@ -143,17 +143,18 @@ _LIQUID_DOC = """\
 ``lfd/PandaPouring{dims}D-v1``: pour a desired volume of liquid from a pitcher.
 
 ## Description
-The v0 world (``lfd/PandaPouring{dims}D-v0``: the Panda, the pitcher with its spout notch
-held rigidly in its hand, the mug on its stand) with a liquid instead of the balls: a
-reduced-order model (``lfd_envs.domains.pouring.liquid``) advanced at every physics step
-from the pitcher's measured pose and velocity: the free surface a horizontal plane (the
-pitcher box cut by a plane), the outflow over the notch by the weir law, the stream a
-ballistic jet from the lip that lands in the mug or beside it, the mug overflowing at
-its brim. Units: 1 unit = 1/60 of the mug's brim volume, so 50 units = a full mug and
-100 = a full pitcher, as v0's balls. The outcome is a smooth, deterministic function of
-the movement (v0's rigid balls are chaotic). The movement (``lfd_envs.execute``) is
-{movement}; 6 s, then the last pose is held for 1 s. Renders show the liquid in the
-pitcher and in the mug (levels that follow the volumes) and the stream.
+The v0 world (``lfd/PandaPouring{dims}D-v0``: the Panda, the pitcher with its spout
+notch held rigidly in its hand, the mug on its stand) with a liquid instead of the
+balls: a reduced-order model (``lfd_envs.domains.pouring.liquid``) advanced once per
+control period from the pitcher's measured pose and velocity at the period's middle: the
+free surface a horizontal plane (the pitcher box cut by a plane), the outflow over the
+notch by the weir law, the stream a ballistic jet from the lip that lands in the mug or
+beside it, the mug overflowing at its brim. Units: 1 unit = 1/60 of the mug's brim
+volume, so 50 units = a full mug and 100 = a full pitcher, as v0's balls. The outcome is
+a smooth, deterministic function of the movement (v0's rigid balls are chaotic). The
+movement (``lfd_envs.execute``) is {movement}; 6 s, then the last pose is held for 1 s.
+Renders show the liquid in the pitcher and in the mug (levels that follow the volumes)
+and the stream.
 
 {spaces}## Rewards
 ``progress``: the decrease of ``|in mug - target| / 50`` during the step.

@@ -2,7 +2,7 @@ r"""The free surface in the pitcher: the volume of a box below a plane, and its 
 
 Pure Python/``math``: the liquid's hot path
 (:meth:`~lfd_envs.domains.pouring.liquid.PouringLiquid.step`) calls :func:`fraction_below`
-and :func:`fraction_offset` once per physics step; numpy only for the vectorised reference
+and :func:`fraction_offset` once or twice per step; numpy only for the vectorised reference
 :func:`box_plane_volume_np` and for input conversion. All SI units.
 
 *Container.*  The pitcher's liquid space is exactly the inner box

@@ -1,8 +1,9 @@
 r"""Reduced-order, deterministic liquid model for the pitcher -> mug pouring task.
 
-Pure Python/``math`` in the hot path (:meth:`PouringLiquid.step` per physics step;
-:meth:`PouringLiquid.advance` runs a control period's steps with the inputs converted
-once), numpy only for input conversion.
+Pure Python/``math`` in the hot path, numpy only for input conversion:
+:meth:`PouringLiquid.step` advances by a step from the pose at its start,
+:meth:`PouringLiquid.advance_period` by a control period from the pose and the head at its
+middle (the worlds' liquid, once per period).
 
 Model (all SI units; "units" are mug units, see :data:`UNIT_M3`)
 -----------------------------------------------------------------
@@ -256,45 +257,59 @@ class PouringLiquid:
             omega = omega.tolist() if isinstance(omega, np.ndarray) else omega
         return self._step(dt, r, pp, v_lin, omega)
 
-    def advance(
+    def _flow(
         self,
-        dt: float,
-        rotations: ArrayLike,
-        origins: ArrayLike,
-        velocities: ArrayLike | None = None,
-        omegas: ArrayLike | None = None,
-    ) -> float:
-        """Advance through ``n`` physics steps of ``dt`` (s) at once; the units poured.
+        volume: float,
+        floor: float,
+        lip: float,
+        box: tuple[float, float, float],
+        M: float,
+        rr: float,
+        r20: float,
+        r21: float,
+    ) -> tuple[float, float, float]:
+        """The head over the lip (m), the outflow (m^3/s) and its speed (m/s) at a volume.
 
-        What ``n`` calls of :meth:`step` with the rows do, bit for bit (the same
-        arithmetic, a test checks it), with the inputs converted once: the liquid's
-        advance over a control period from the pitcher's motion at its physics steps
-        (:meth:`~lfd_envs.domains.pouring.physics.PouringPhysics.pitcher_motion_history`).
-        The state after it, and the stream's (``flow_rate``, ``stream_on``, ``capture``,
-        ``head``, ``jet_origin``, ...), are those after the last row.
-
-        Parameters
-        ----------
-        dt : float
-            The physics step (s).
-        rotations : array-like of shape (n, 3, 3) or (n, 9)
-            World <- pitcher at each step.
-        origins : array-like of shape (n, 3)
-            The pitcher frame's origin (world, m).
-        velocities, omegas : array-like of shape (n, 3), optional
-            The origin's linear (m/s) and the angular (rad/s) world velocity; None: at rest.
+        ``floor`` is the box's lowest point and ``lip`` the notch's (world heights, m),
+        ``box`` the box's extents along the vertical; ``M``, ``rr`` the notch's slopes (see
+        :func:`~lfd_envs.domains.pouring.weir.weir_discharge`). No flow: (0, 0, 0).
         """
-        rows = np.asarray(rotations, dtype=np.float64)
-        n = rows.shape[0]
-        r_rows = rows.reshape(n, 9).tolist()
-        p_rows = np.asarray(origins, dtype=np.float64).reshape(n, 3).tolist()
-        none: list[None] = [None] * n
-        v_rows = none if velocities is None else _rows(velocities, n, "velocities")
-        w_rows = none if omegas is None else _rows(omegas, n, "omegas")
-        poured = 0.0
-        for r, pp, vl, w in zip(r_rows, p_rows, v_rows, w_rows, strict=True):
-            poured += self._step(dt, r, pp, vl, w)
-        return poured
+        e0, e1, e2 = box
+        head = floor + fraction_offset(volume / BOX_VOLUME, e0, e1, e2) - lip
+        if head <= 0.0:
+            return 0.0, 0.0, 0.0
+        if M <= 0.0:
+            return head, 0.0, 0.0
+        bmax = W_NOTCH * D_NOTCH * math.sqrt(r20 * r20 + r21 * r21) / M
+        Q, vout = weir_discharge(head, M, rr, bmax, self.cd, self.g)
+        return head, Q, vout
+
+    def advance_period(
+        self,
+        duration: float,
+        rotation: ArrayLike,
+        origin: ArrayLike,
+        velocity: ArrayLike | None = None,
+        omega: ArrayLike | None = None,
+    ) -> float:
+        """Advance through a control period of ``duration`` (s) in one step; the units poured.
+
+        One step of :meth:`step` from the pitcher's pose and velocity at the period's
+        middle (``rotation`` world <- pitcher (3, 3) or (9,), ``origin``, ``velocity``,
+        ``omega`` (3,) as in :meth:`step`), with the head taken at the middle too: the
+        volume after half the drain the head at the start gives (the midpoint rule in
+        time and in volume, second order; :meth:`step` takes the head at the start).
+        The liquid of a world advances so once per period (40 ms at the pouring worlds'
+        rates): along the scripted pour, run up to 3x faster, what it pours stays within
+        0.1 unit of 1-ms steps of :meth:`step` after every period, closer than 4-ms steps
+        (0.04-0.16), where the head at the period's start strays by 0.4-1.8 units
+        (``tests/envs/test_liquid.py``).
+        """
+        r = np.asarray(rotation, dtype=np.float64).reshape(9).tolist()
+        pp = np.asarray(origin, dtype=np.float64).reshape(3).tolist()
+        vl = None if velocity is None else _vector(velocity, "velocity")
+        w = None if omega is None else _vector(omega, "omega")
+        return self._step(duration, r, pp, vl, w, midpoint=True)
 
     def _step(
         self,
@@ -303,8 +318,12 @@ class PouringLiquid:
         pp: list[float],
         vl: list[float] | None,
         w_: list[float] | None,
+        midpoint: bool = False,
     ) -> float:
-        """:meth:`step` of a pose and velocities given as lists of floats (rows of R)."""
+        """:meth:`step` of a pose and velocities given as lists of floats (rows of R).
+
+        ``midpoint``: the head at the step's middle (:meth:`advance_period`).
+        """
         self._pose = (r, pp)
         r20 = r[6]
         r21 = r[7]
@@ -328,20 +347,21 @@ class PouringLiquid:
         vout = 0.0
         h1 = 0.0
         if avail > 0.0:
-            zs = pz + smin + fraction_offset(V / BOX_VOLUME, e0, e1, e2)
-            h1 = zs - z1
-            if h1 > 0.0:
-                au = abs(uz)
-                av = abs(vz)
-                if au >= av:
-                    M, rr = au, av
-                else:
-                    M, rr = av, au
-                if M > 0.0:
-                    bmax = W_NOTCH * D_NOTCH * math.sqrt(r20 * r20 + r21 * r21) / M
-                    Q, vout = weir_discharge(h1, M, rr, bmax, self.cd, self.g)
+            au = abs(uz)
+            av = abs(vz)
+            if au >= av:
+                M, rr = au, av
             else:
-                h1 = 0.0
+                M, rr = av, au
+            box = (e0, e1, e2)
+            floor = pz + smin
+            h1, Q, vout = self._flow(V, floor, z1, box, M, rr, r20, r21)
+            if midpoint and Q > 0.0:
+                # The head at the step's middle: the volume after half the drain.
+                drained = V - 0.5 * min(Q * dt, avail)
+                middle = self._flow(drained, floor, z1, box, M, rr, r20, r21)
+                if middle[1] > 0.0:
+                    h1, Q, vout = middle
         self.head = h1
         # optional lag
         if self.tau > 0.0:
@@ -434,11 +454,9 @@ class PouringLiquid:
         return du
 
 
-def _rows(values: ArrayLike, n: int, name: str) -> list[list[float]]:
-    """``values`` as ``n`` rows of 3 floats, else a ``ValueError`` naming ``name``."""
-    array = np.asarray(values, float)
-    if array.shape != (n, 3):
-        raise ValueError(
-            f"{name} must have shape ({n}, 3), one row per rotation, found {array.shape}"
-        )
+def _vector(value: ArrayLike, name: str) -> list[float]:
+    """``value`` as 3 floats, else a ``ValueError`` naming ``name``."""
+    array = np.asarray(value, float)
+    if array.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,), found {array.shape}")
     return array.tolist()

@@ -12,8 +12,9 @@ period it
    still to pour, between 3 and 25 units/s), holding the tilt otherwise;
 3. tilts back (2.5 rad/s) to 0.3 rad below the flow-start tilt as soon as the units in
    the mug plus those that would still leave *if it tilted back now* reach the target.
-   What still drains is computable: a copy of the liquid is stepped (4 ms) along that
-   tilt-back from the pitcher's measured pose, the stream landing in the mug or not,
+   What still drains is computable: a copy of the liquid is advanced as the world
+   advances it (a step per control period) along that tilt-back from the pitcher's
+   measured pose, the stream landing in the mug or not,
    plus what flows during the coming control period, before the tilt back begins (the
    arm's lag behind the commanded tilt-back is one measured constant,
    :attr:`_LiquidPourer.PREDICTED_BACK_RATE`);
@@ -53,25 +54,29 @@ def drain_after_tilt_back(
     stop: float,
     rate: float,
     *,
-    dt: float = 0.004,
+    dt: float = 0.04,
     settle: float = 0.3,
     start_tilt: float | None = None,
 ) -> float:
     """Units that would still enter the mug if the pitcher tilted back now.
 
-    A copy of ``liquid`` is stepped from the pitcher's pose (``rotation`` world <- pitcher,
+    A copy of ``liquid`` is advanced from the pitcher's pose (``rotation`` world <- pitcher,
     ``origin`` its frame origin, at ``tilt``) turned back about the pouring edge, world y,
     at ``rate`` rad/s from ``start_tilt`` (default ``tilt``) to ``stop``, then held for
-    ``settle`` s.
+    ``settle`` s: in periods of ``dt`` (the worlds' control period), each one step from
+    its middle (:meth:`PouringLiquid.advance_period
+    <lfd_envs.domains.pouring.liquid.PouringLiquid.advance_period>`), as the world
+    advances its liquid.
     """
     ghost = copy.deepcopy(liquid)
     start = ghost.in_mug
     pivot = origin + rotation @ PIVOT_IN_PITCHER
     angle, elapsed = (tilt if start_tilt is None else start_tilt), 0.0
     while angle > stop or elapsed < settle:
-        turn = rotation_y(tilt - angle)  # Ry(-angle) R_up = Ry(tilt - angle) Ry(-tilt) R_up
+        middle = max(angle - 0.5 * rate * dt, stop)
+        turn = rotation_y(tilt - middle)  # Ry(-angle) R_up = Ry(tilt - angle) Ry(-tilt) R_up
         pose = turn @ rotation
-        ghost.step(dt, pose, pivot - pose @ PIVOT_IN_PITCHER)
+        ghost.advance_period(dt, pose, pivot - pose @ PIVOT_IN_PITCHER)
         if angle > stop:
             angle = max(angle - rate * dt, stop)
         else:

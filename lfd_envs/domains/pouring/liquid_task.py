@@ -5,9 +5,9 @@ as the granular world (:class:`~lfd_envs.domains.pouring.task.GranularPouringTas
 both are :class:`~lfd_envs.domains.pouring.pitcher.PitcherTask`); the pitcher holds a liquid
 (:class:`~lfd_envs.domains.pouring.liquid.PouringLiquid`, the reduced-order model: the
 free surface of the box cut by a plane, the weir law over the spout notch, a ballistic
-stream, a mug that overflows at its brim) advanced through every physics step from the
-pitcher's measured pose and velocity, once per control period (the pitcher's motion
-sensors keep a period of samples). Units: 1 unit = 1/60 of the mug's brim volume, so
+stream, a mug that overflows at its brim) advanced once per control period from the
+pitcher's measured pose and velocity at the period's middle (the pitcher's motion sensors
+keep a period of samples). Units: 1 unit = 1/60 of the mug's brim volume, so
 50 units = a full mug and 100 units = a full pitcher, as the thesis's balls.
 
 Context ``c``: the pitcher holds ``100 c_0`` units; the target is ``50 c_1`` units (2D,
@@ -86,7 +86,8 @@ class LiquidPouringTask(PitcherTask):
         """
         pitcher, mug = scene.build_scene(spec, robot)
         scene.add_liquid_visuals(spec, pitcher, mug)
-        # The pitcher's motion at each physics step of a control period, for the liquid.
+        # The pitcher's motion at each physics step of a control period: the liquid reads
+        # the middle one.
         scene.add_pitcher_motion_sensors(spec, round(self.control_dt / self.physics_dt))
 
     def fill(self, physics: PouringPhysics, context: Context) -> None:
@@ -100,18 +101,23 @@ class LiquidPouringTask(PitcherTask):
 
     # ------------------------------------------------------------------ loop
     def after_period(self, physics: Physics) -> None:
-        """Advance the liquid through the period's physics steps.
+        """Advance the liquid through the period in one step, from the pitcher's motion.
 
-        The pitcher's pose and velocity at every step of the period are the rows of its
-        motion sensors (:meth:`PouringPhysics.pitcher_motion_history
-        <lfd_envs.domains.pouring.physics.PouringPhysics.pitcher_motion_history>`), read
-        once: no Python per physics step, so the env runs the period's steps in
-        ``mj_step(n)`` calls. Bit for bit what a step of the liquid after every physics
-        step (``data.xmat``, ``data.xpos``, ``mj_objectVelocity(mjOBJ_XBODY)``) gives.
+        The pitcher's pose and velocity at the period's middle (the row of its motion
+        sensors at ``t0 + period / 2``: :meth:`PouringPhysics.pitcher_motion_history
+        <lfd_envs.domains.pouring.physics.PouringPhysics.pitcher_motion_history>` holds
+        the state of every step of the period) give one step of the period's length,
+        the head at the middle too (:meth:`PouringLiquid.advance_period
+        <lfd_envs.domains.pouring.liquid.PouringLiquid.advance_period>`): no Python per
+        physics step, and the env runs the period's steps in ``mj_step(n)`` calls.
         """
         pouring = cast(PouringPhysics, physics)
-        _, rotations, origins, velocities, omegas = pouring.pitcher_motion_history()
-        self.liquid.advance(pouring.timestep, rotations, origins, velocities, omegas)
+        times, rotations, origins, velocities, omegas = pouring.pitcher_motion_history()
+        middle = times.size // 2  # the state at t0 + n dt / 2 (n even; else just before)
+        duration = times.size * pouring.timestep
+        self.liquid.advance_period(
+            duration, rotations[middle], origins[middle], velocities[middle], omegas[middle]
+        )
 
     def before_render(self, physics: Physics) -> None:
         """The liquid's visuals from its state: the levels of its volumes and its stream.

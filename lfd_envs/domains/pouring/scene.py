@@ -310,7 +310,7 @@ def add_pitcher_motion_sensors(spec: mujoco.MjSpec, nsample: int) -> None:
     Sensors of :data:`PITCHER_MOTION_SENSORS` on the pitcher's body frame (``xbody``: its
     origin, the inner bottom centre, not its centre of mass), each with a history of
     ``nsample`` samples (one control period's physics steps): the liquid reads the
-    period's rows once, after it (:meth:`PouringPhysics.pitcher_motion_history`).
+    period's middle row after it (:meth:`PouringPhysics.pitcher_motion_history`).
     """
     for name, kind in PITCHER_MOTION_SENSORS:
         spec.add_sensor(

@@ -1,6 +1,6 @@
 r"""The outflow over the pitcher's spout notch: the notch's heights in a pose, the weir law.
 
-Pure Python/``math`` (called once per physics step by
+Pure Python/``math`` (called once or twice per step of
 :meth:`~lfd_envs.domains.pouring.liquid.PouringLiquid.step`). All SI units.
 
 *Outflow (weir law).*  A horizontal strip of an opening at depth ``eta`` below the free
