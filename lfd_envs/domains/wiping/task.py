@@ -179,10 +179,18 @@ def coarse_ink(ink: NDArray[np.bool_], initial: NDArray[np.bool_]) -> NDArray[np
 
     Blocks that had no ink report 0.
     """
-    by, bx = INK_SHAPE[0] // COARSE_SHAPE[0], INK_SHAPE[1] // COARSE_SHAPE[1]
-    left = ink.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
-    total = initial.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
+    return _left_fractions(_block_counts(ink), _block_counts(initial))
+
+
+def _left_fractions(left: NDArray[np.int64], total: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``left / total`` per block, 0 where a block had no ink, flattened."""
     return np.divide(left, total, out=np.zeros_like(left, dtype=float), where=total > 0).ravel()
+
+
+def _block_counts(ink: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Inked cells per block of the coarse summary, shape (4, 8)."""
+    by, bx = INK_SHAPE[0] // COARSE_SHAPE[0], INK_SHAPE[1] // COARSE_SHAPE[1]
+    return ink.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
 
 
 class WipingTask(Task):
@@ -228,7 +236,9 @@ class WipingTask(Task):
         self._press_offset = self.press_force / STIFFNESS[2]
         self._centers = cell_centers()
         self.ink = np.zeros(INK_SHAPE, dtype=bool)
-        self.initial_ink = np.zeros(INK_SHAPE, dtype=bool)
+        self._set_initial_ink(np.zeros(INK_SHAPE, dtype=bool))
+        #: The tool's orientation at both ends of a step-based action's segment.
+        self._segment_quats = np.tile(self.quat, (2, 1))
         self._command = np.zeros(3)
         self._stats = np.zeros(4)  # steps, steps in contact, force sum, max force
         self._previous_left = 1.0
@@ -344,7 +354,7 @@ class WipingTask(Task):
         else:
             ink = random_ink(rng)
         self.ink = ink.copy()
-        self.initial_ink = ink.copy()
+        self._set_initial_ink(ink)
         wiping.show_ink(self.ink)
         solution = solve_ik(wiping.model, context, self.quat, q_init=HOME_QPOS)
         if not solution.success:
@@ -384,7 +394,7 @@ class WipingTask(Task):
         low, high = _COMMAND_BOX
         self._command = np.clip(begin + MAX_STEP * np.asarray(action), low, high)
         positions = self._pressed(np.array([begin, self._command]))
-        return Reference.segment(t0, t1, positions, np.tile(self.quat, (2, 1)))
+        return Reference.segment(t0, t1, positions, self._segment_quats)
 
     def movement_action(self, physics: Physics, value: NDArray[np.float64]) -> NDArray[np.float64]:
         """The command step toward the tcp position ``value`` (at most 2 cm per axis)."""
@@ -416,15 +426,17 @@ class WipingTask(Task):
             return
         self._last_sample = float(times[-1])
         blend = min(wiping.timestep / PRESSURE_TIME_CONSTANT, 1.0)
-        pressure, stats, pressed = self._pressure, self._stats, False
-        for force in forces[fresh]:
+        pressure, pressed = self._pressure, False
+        steps, in_contact, force_sum, force_max = self._stats.tolist()
+        for force in forces[fresh].tolist():  # Python floats: the same arithmetic, cheaper
             pressure += blend * (force - pressure)
-            stats[0] += 1
+            steps += 1
             if pressure > ERASE_FORCE:
                 pressed = True
-                stats[1] += 1
-                stats[2] += pressure
-                stats[3] = max(stats[3], pressure)
+                in_contact += 1
+                force_sum += pressure
+                force_max = max(force_max, pressure)
+        self._stats[:] = (steps, in_contact, force_sum, force_max)
         self._pressure = pressure
         if not pressed:
             return
@@ -438,9 +450,16 @@ class WipingTask(Task):
             self.ink &= ~under
             wiping.show_ink(self.ink)
 
+    def _set_initial_ink(self, ink: NDArray[np.bool_]) -> None:
+        """The episode's initial ink (a read-only copy) and its counts, read every step."""
+        self.initial_ink = ink.copy()
+        self.initial_ink.setflags(write=False)
+        self._initial_count = max(int(self.initial_ink.sum()), 1)
+        self._initial_blocks = _block_counts(self.initial_ink)
+
     def ink_fraction(self) -> float:
         """Fraction of the initial ink that is left."""
-        return float(self.ink.sum() / max(self.initial_ink.sum(), 1))
+        return float(self.ink.sum() / self._initial_count)
 
     def get_observation(self, physics: Physics) -> NDArray[np.float64]:  # noqa: D102
         return np.concatenate(
@@ -450,9 +469,13 @@ class WipingTask(Task):
                 physics.arm_qpos(),
                 physics.arm_qvel(),
                 [self.ink_fraction()],
-                coarse_ink(self.ink, self.initial_ink),
+                self._coarse_ink(),
             ]
         )
+
+    def _coarse_ink(self) -> NDArray[np.float64]:
+        """:func:`coarse_ink` of the episode, the initial blocks' counts computed once."""
+        return _left_fractions(_block_counts(self.ink), self._initial_blocks)
 
     def get_reward(self, physics: Physics) -> dict[str, float]:
         """Fraction of the initial ink erased since the previous step."""
