@@ -686,10 +686,12 @@ class ThrowingBatch:
         since = np.array([task._rest_since for task in tasks])
         now = np.array([world.data.time for world in worlds])
         resting = rested(released, since, now)
+        # LfdEnv._observation's clip, of every world at once (its rows are the worlds').
+        clipped = np.minimum(np.maximum(raw, self._obs_low), self._obs_high).astype(self._obs_dtype)
         for k, (world, task) in enumerate(zip(worlds, tasks, strict=True)):
             i = rows[k]
             if finite[k]:
-                observation = np.clip(raw[k], self._obs_low, self._obs_high).astype(self._obs_dtype)
+                observation = clipped[k]
             else:
                 last = world._last_obs
                 observation = last if last is not None else np.zeros(self._n_obs, self._obs_dtype)
