@@ -21,3 +21,12 @@ def test_bench_liquid_quick(tmp_path: Path) -> None:
     # The scripted pour empties the full pitcher: the mug fills to its brim, the rest spills.
     assert row["in_mug"] == pytest.approx(60.0) and row["left"] == pytest.approx(0.0, abs=1e-9)
     assert row["in_mug"] + row["spilled"] + row["left"] == pytest.approx(100.0, abs=1e-9)
+    # One step per 40-ms period pours the same pitcher the same way, and is measured.
+    period = record["period"]
+    assert period["periods"] == 175 and period["us_per_period"] > 0.0
+    assert period["in_mug"] == pytest.approx(60.0) and period["left"] == pytest.approx(
+        0.0, abs=1e-9
+    )
+    (row,) = record["accuracy"]
+    assert (row["fill"], row["speed"]) == (60.0, 1.0)
+    assert 0.0 < row["period_midpoint"] < row["period_start_head"]
