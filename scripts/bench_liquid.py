@@ -158,9 +158,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"{row['episode_ms']:.1f} ms per 7-s pour; in mug {row['in_mug']:.3f}, spilled "
         f"{row['spilled']:.3f}, left {row['left']:.3f} units"
     )
-    print(
-        "largest |poured - 1-ms steps| (units): fill, speed, 4-ms steps, period midpoint, start head"
-    )
+    columns = "fill, speed, 4-ms steps, period midpoint, start head"
+    print(f"largest |poured - 1-ms steps| (units): {columns}")
     for row in results["accuracy"]:
         print(
             f"  {row['fill']:5.0f} {row['speed']:3.0f}x  {row['steps_4ms']:.3f}  "
