@@ -130,7 +130,7 @@ class RolloutStepper:
                 by_count.setdefault(count, []).append(i)
             pending = {}
             for count, rows in by_count.items():
-                self._step([worlds[i] for i in rows], count)
+                self.step([worlds[i] for i in rows], count)
                 for i in rows:
                     self._advance(i, loops[i], None, pending, outcomes, first=False)
         return outcomes
@@ -150,8 +150,15 @@ class RolloutStepper:
         except StopIteration as stop:
             outcomes[i] = stop.value
 
-    def _step(self, worlds: Sequence[LfdEnv], count: int) -> None:
-        """``count`` physics steps of every world (see the class docstring)."""
+    def step(self, worlds: Sequence[LfdEnv], count: int) -> NDArray[np.bool_]:
+        """``count`` physics steps of every world (see the class docstring).
+
+        Returns, per world, whether all its steps ran in the rollout and ended finite at
+        the right time: its own data then stepped through none of them, so it has raised
+        no MuJoCo warning and holds a finite state (``Physics.unstable_reason`` would say
+        None). False where a world ran by ``mj_step`` (the fallback, a last step on its
+        data, or a run of one world).
+        """
         # The last step on the world's data unless no task reads what a step leaves there.
         last = int(any(world.task.reads_step_data for world in worlds))
         if count > last and len(worlds) > 1:
@@ -199,9 +206,10 @@ class RolloutStepper:
                         mujoco.mj_step(world.model, world.data, 1)
                 else:
                     mujoco.mj_step(world.model, world.data, count)
-            return
+            return good & (last == 0)
         for world in worlds:
             mujoco.mj_step(world.model, world.data, count)
+        return np.zeros(len(worlds), dtype=bool)
 
 
 class LfdVectorEnv(VectorEnv):

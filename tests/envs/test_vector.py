@@ -104,7 +104,9 @@ def test_bad_input_is_refused_by_name() -> None:
 
 def test_stepper_equals_mj_step_and_falls_back_on_an_unstable_world() -> None:
     """The rollout run equals ``mj_step(count)`` bit for bit; a world that blows up in the
-    rollout is re-run by ``mj_step`` from its own state, so it carries MuJoCo's warnings."""
+    rollout is re-run by ``mj_step`` from its own state, so it carries MuJoCo's warnings;
+    the stepper reports which worlds it checked in the rollout (the others are checked by
+    ``unstable_reason``), and a lone world runs by ``mj_step``, unchecked."""
     worlds = [gym.make("lfd/PandaThrowing-v1").unwrapped for _ in range(3)]
     references = [gym.make("lfd/PandaThrowing-v1").unwrapped for _ in range(3)]
     for k, (world, reference) in enumerate(zip(worlds, references, strict=True)):
@@ -114,12 +116,14 @@ def test_stepper_equals_mj_step_and_falls_back_on_an_unstable_world() -> None:
     worlds[2].data.qvel[0] = np.nan  # blows up in the rollout
     references[2].data.qvel[0] = np.nan
     stepper = RolloutStepper(worlds[0].model, n_threads=2)
-    stepper._step(worlds, 6)
+    checked = stepper.step(worlds, 6)
     for world, reference in zip(worlds, references, strict=True):
         mujoco.mj_step(reference.model, reference.data, 6)
         np.testing.assert_array_equal(world.data.qpos, reference.data.qpos)
         np.testing.assert_array_equal(world.data.time, reference.data.time)
-    assert worlds[2].physics.unstable_reason() is not None
+    assert checked.tolist() == [True, True, False]
+    assert [world.physics.unstable_reason() is None for world in worlds] == [True, True, False]
+    assert stepper.step(worlds[:1], 2).tolist() == [False]
     stepper.close()
 
 

@@ -590,11 +590,12 @@ class ThrowingBatch:
             error = position[k] - data.qpos[arm_q]
             squared[k] = float(error @ error)
             data.ctrl[arm_u] = ctrl[k]
-        stepper._step(worlds, self._steps)
-        # The end of track() and the period's bookkeeping.
+        checked = stepper.step(worlds, self._steps)
+        # The end of track() and the period's bookkeeping (a world the rollout stepped
+        # and checked raised no warning and is finite: its stability is known).
         unstable: dict[int, str] = {}
         for k, world in enumerate(worlds):
-            reason = world.physics.unstable_reason()
+            reason = None if checked[k] else world.physics.unstable_reason()
             if reason is not None:
                 unstable[k] = reason
                 continue
