@@ -82,6 +82,9 @@ def test_the_drain_is_what_enters_the_mug_while_the_pitcher_tilts_back(
     expected = stepped(flowing, tilt_back(POUR_TILT, stop, 1.0) + [stop] * 8)
     assert drain > 0.5  # the stream lasts the ~0.1 s the tilt back takes to stop it
     assert drain == pytest.approx(expected, abs=1e-9)
+    fast = drain_after_tilt_back(flowing, *edge_frame(POUR_TILT), POUR_TILT, stop, 2.5)
+    expected = stepped(flowing, tilt_back(POUR_TILT, stop, 2.5) + [stop] * 8)
+    assert fast == pytest.approx(expected, abs=1e-9)  # the middles at another rate
     assert (flowing.left, flowing.in_mug, flowing.spilled, flowing.flow_rate) == state
 
 
