@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lfd_envs.control.reference import Reference, hold
+from lfd_envs.control.reference import Reference, SetpointSchedule, hold, minimum_jerk
 from lfd_envs.records import (
     JOINT_COLUMNS,
     TCP_POSITION_COLUMNS,
@@ -200,6 +200,50 @@ def test_a_segment_is_the_two_sample_linear_reference_and_slerps_as_scipy(
     np.testing.assert_allclose(ours.quat, sign * expected, atol=1e-12)
     angvel = rotations[0].apply((rotations[0].inv() * rotations[1]).as_rotvec()) / (t1 - t0)
     np.testing.assert_allclose(ours.angvel, inside[:, None] * angvel, atol=1e-9)
+
+
+def test_minimum_jerk_is_its_polynomial_with_rest_at_both_ends() -> None:
+    """``start + (goal - start)(10 s^3 - 15 s^4 + 6 s^5)``: the ends, the middle, a quarter
+    (0.103515625 of the way), clipped outside [0, 1], and its slope the polynomial's."""
+    start, goal = np.array([1.0, -2.0, 0.5]), np.array([3.0, 2.0, 0.5])
+    s = np.array([-0.5, 0.0, 0.25, 0.5, 1.0, 1.5])
+    path = minimum_jerk(start, goal, s)
+    assert path.shape == (6, 3)
+    np.testing.assert_allclose(path[[0, 1]], [start, start], atol=1e-15)
+    np.testing.assert_allclose(path[[4, 5]], [goal, goal], atol=1e-15)
+    np.testing.assert_allclose(path[2], start + 0.103515625 * (goal - start), atol=1e-15)
+    np.testing.assert_allclose(path[3], (start + goal) / 2, atol=1e-15)
+    # Its slope is (goal - start) 30 s^2 (1 - s)^2: zero at both ends (central differences).
+    h, inner = 1e-6, np.array([0.1, 0.3, 0.7, 0.9])
+    slope = (minimum_jerk(start, goal, inner + h) - minimum_jerk(start, goal, inner - h)) / (2 * h)
+    blend = 30 * inner**2 * (1 - inner) ** 2
+    np.testing.assert_allclose(slope, blend[:, None] * (goal - start), atol=1e-6)
+
+
+def test_setpoint_schedule_rows_are_the_reference_at_its_steps_clamped_at_both_ends() -> None:
+    """``SetpointSchedule.rows(time, n)``: the reference's set-points at the steps from the
+    one nearest ``time``, the last one repeated past the end, the first before the start;
+    the orientation, angular velocity and gripper follow the same rows."""
+    values = np.array(
+        [[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.01], [1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0, 0.03]]
+    )
+    columns = TCP_POSITION_COLUMNS + TCP_QUAT_COLUMNS + ("gripper",)
+    reference = Reference(Trajectory(np.array([2.0, 3.0]), values, columns), interpolation="linear")
+    dt, n = 0.1, 11
+    schedule = SetpointSchedule.build(reference, 2.0, n, dt)
+    assert len(schedule) == n
+    expected = reference(2.0 + dt * np.arange(n))
+    rows = schedule.rows(2.0 + 3 * dt + 0.02, 4)  # nearest step 3
+    for name in ("position", "velocity", "acceleration", "quat", "angvel", "gripper"):
+        np.testing.assert_array_equal(getattr(rows, name), getattr(expected, name)[3:7])
+    late = schedule.rows(2.0 + 9 * dt, 4)  # steps 9, 10, then 10 repeated
+    np.testing.assert_array_equal(late.position, expected.position[[9, 10, 10, 10]])
+    np.testing.assert_array_equal(late.gripper, expected.gripper[[9, 10, 10, 10]])
+    early = schedule.rows(2.0 - 5 * dt, 2)  # before the start: from step 0
+    np.testing.assert_array_equal(early.quat, expected.quat[[0, 1]])
+    assert schedule.index(2.0) == 0 and schedule.index(2.0 + 4.4 * dt) == 4
+    assert schedule.index(100.0) == n - 1
+    assert schedule.setpoint(2.0 + 2 * dt).position.tolist() == [expected.position[2].tolist()]
 
 
 def test_matrix_to_euler_matches_scipy_and_round_trips_at_gimbal_lock() -> None:
