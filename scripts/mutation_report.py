@@ -102,6 +102,8 @@ GROUPS: dict[str, Group] = {
             "lfd_envs/validation.py",
             "lfd_envs/control/joint.py",
             "lfd_envs/control/impedance.py",
+            "lfd_envs/control/reference.py",
+            "lfd_envs/rotations.py",
             "lfd_envs/domains/pouring/free_surface.py",
             "lfd_envs/domains/pouring/weir.py",
             "lfd_envs/domains/pouring/liquid.py",

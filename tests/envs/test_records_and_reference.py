@@ -202,6 +202,22 @@ def test_a_segment_is_the_two_sample_linear_reference_and_slerps_as_scipy(
     np.testing.assert_allclose(ours.angvel, inside[:, None] * angvel, atol=1e-9)
 
 
+def test_slerp_holds_a_repeated_orientation_at_rest() -> None:
+    """Where two neighbouring samples have one orientation (no turn: a zero rotation vector,
+    divided by a zero sine), slerp holds it with zero angular velocity, in a segment of
+    its own and beside a turning one."""
+    from lfd_envs.rotations import slerp
+
+    quat = np.array([0.5, 0.5, -0.5, 0.5])
+    turned = np.array([np.cos(0.2), 0.0, 0.0, np.sin(0.2)])
+    quats = np.array([quat, quat, turned])
+    knots = np.array([0.0, 1.0, 2.0])
+    times = np.array([0.0, 0.25, 0.5, 0.75, 0.999])  # in the repeated segment
+    ours, angvel = slerp(knots, quats, times)
+    np.testing.assert_allclose(ours, np.tile(quat, (5, 1)), atol=1e-15)
+    np.testing.assert_array_equal(angvel, np.zeros((5, 3)))
+
+
 def test_minimum_jerk_is_its_polynomial_with_rest_at_both_ends() -> None:
     """``start + (goal - start)(10 s^3 - 15 s^4 + 6 s^5)``: the ends, the middle, a quarter
     (0.103515625 of the way), clipped outside [0, 1], and its slope the polynomial's."""
