@@ -218,6 +218,72 @@ def test_slerp_holds_a_repeated_orientation_at_rest() -> None:
     np.testing.assert_array_equal(angvel, np.zeros((5, 3)))
 
 
+def test_nearest_euler_in_the_lock_zone_moves_only_the_free_combination() -> None:
+    """Within ``lock_zone`` of gimbal lock (``|cos p| < lock_zone``) the combination the
+    matrix fixes (``r - sign y``, sign that of ``sin p``) stays, the other (``r + sign y``)
+    moves toward the reference's by ``1 - |cos p| / lock_zone``, the pitch is kept, and the
+    rotation turns by at most ``lock_zone / 4`` times the gap between the two combinations
+    (measured: ``|cos p| / 2`` times the move, at most ``lock_zone / 8`` times the gap); both
+    locks, random roll and yaw of either sign. Outside the zone the angles are those without
+    it."""
+    from lfd_envs.rotations import euler_to_matrix, nearest_euler
+
+    rng = np.random.default_rng(4)
+    lock = 0.01
+    for _ in range(200):
+        side = rng.choice([-1.0, 1.0])
+        pitch = side * (np.pi / 2 - rng.uniform(1e-4, 0.009))
+        angles = np.array([rng.uniform(-1.0, 1.0), pitch, rng.uniform(-1.0, 1.0)])
+        reference = angles + rng.uniform(-0.3, 0.3, 3) * np.array([1.0, 0.0, 1.0])
+        plain = nearest_euler(angles, reference)
+        held = nearest_euler(angles, reference, lock_zone=lock)
+        sign = 1.0 if np.sin(plain[1]) > 0 else -1.0
+        cos_pitch = abs(np.cos(plain[1]))
+        assert held[1] == plain[1]
+        fixed = held[0] - sign * held[2]
+        assert fixed == pytest.approx(plain[0] - sign * plain[2], abs=1e-12)
+        free, wanted = plain[0] + sign * plain[2], reference[0] + sign * reference[2]
+        moved = free + (1.0 - cos_pitch / lock) * (wanted - free)
+        assert held[0] + sign * held[2] == pytest.approx(moved, abs=1e-12)
+        turn = euler_to_matrix(*plain).T @ euler_to_matrix(*held)
+        angle = np.arccos(np.clip((np.trace(turn) - 1.0) / 2.0, -1.0, 1.0))
+        assert angle <= lock / 4 * abs(wanted - free) + 1e-7  # (the arccos's rounding)
+    away = np.array([0.2, 1.0, -0.4])  # cos p = 0.54: outside the zone
+    np.testing.assert_array_equal(
+        nearest_euler(away, away + 0.1, lock_zone=lock), nearest_euler(away, away + 0.1)
+    )
+
+
+def test_linear_is_the_same_samples_interpolated_linearly() -> None:
+    """``Reference.linear()``: the cubic reference's samples, straight lines between them
+    (the segment's slope as velocity, no acceleration); a linear reference is its own."""
+    time = np.array([0.0, 1.0, 3.0])
+    values = np.array([[0.0] * 7, [1.0] * 7, [-1.0] * 7])
+    cubic = Reference(Trajectory(time, values, JOINT_COLUMNS))
+    linear = cubic.linear()
+    assert linear.interpolation == "linear" and cubic.interpolation == "cubic"
+    assert linear.linear() is linear and linear.trajectory is cubic.trajectory
+    setpoints = linear(np.array([0.5, 2.0]))
+    np.testing.assert_allclose(setpoints.position[:, 0], [0.5, 0.0], atol=1e-15)
+    np.testing.assert_allclose(setpoints.velocity[:, 0], [1.0, -1.0], atol=1e-15)
+    np.testing.assert_array_equal(setpoints.acceleration, 0.0)
+    assert cubic(np.array([0.5])).position[0, 0] != pytest.approx(0.5, abs=1e-3)  # curved
+
+
+def test_quat_to_mat_and_mat_to_quat_match_scipy() -> None:
+    from scipy.spatial.transform import Rotation
+
+    from lfd_envs.rotations import mat_to_quat, quat_to_mat
+
+    rng = np.random.default_rng(5)
+    for quat in rng.normal(size=(50, 4)):
+        quat /= np.linalg.norm(quat)
+        expected = Rotation.from_quat(quat[[1, 2, 3, 0]]).as_matrix()
+        np.testing.assert_allclose(quat_to_mat(quat), expected, atol=1e-12)
+        back = mat_to_quat(expected)
+        np.testing.assert_allclose(back * np.sign(back @ quat), quat, atol=1e-12)
+
+
 def test_minimum_jerk_is_its_polynomial_with_rest_at_both_ends() -> None:
     """``start + (goal - start)(10 s^3 - 15 s^4 + 6 s^5)``: the ends, the middle, a quarter
     (0.103515625 of the way), clipped outside [0, 1], and its slope the polynomial's."""
