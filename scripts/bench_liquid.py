@@ -34,24 +34,37 @@ MUG_FLOOR = 0.3
 EDGE = np.array([0.05, 0.0, MUG_FLOOR + H_MUG + 0.03])
 
 
-def pour_timing(dt: float, duration: float = 7.0, repeats: int = 7) -> dict[str, Any]:
-    """The best of ``repeats`` timed scripted pours at time step ``dt`` (s), and the outcome."""
-    poses = [edge_pose(*scripted_tilt(k * dt), EDGE) for k in range(int(round(duration / dt)))]
+def _timed(poses: list[Any], advance: str, dt: float, repeats: int) -> tuple[float, Any]:
+    """The best time (s) of ``repeats`` full pitchers advanced through ``poses``, and the last.
+
+    Each pose goes to ``PouringLiquid.<advance>(dt, rotation, origin, velocity, omega)``.
+    """
     liquid = PouringLiquid((0.0, 0.0), MUG_FLOOR)
     best = float("inf")
     for _ in range(repeats):
         liquid.reset(100.0)
+        method = getattr(liquid, advance)
         start = time.perf_counter()
         for rotation, origin, velocity, omega in poses:
-            liquid.step(dt, rotation, origin, velocity, omega)
+            method(dt, rotation, origin, velocity, omega)
         best = min(best, time.perf_counter() - start)
+    return best, liquid
+
+
+def _outcome(liquid: PouringLiquid) -> dict[str, float]:
+    """The pour's amounts (units)."""
+    return {"in_mug": liquid.in_mug, "spilled": liquid.spilled, "left": liquid.left}
+
+
+def pour_timing(dt: float, duration: float = 7.0, repeats: int = 7) -> dict[str, Any]:
+    """The best of ``repeats`` timed scripted pours at time step ``dt`` (s), and the outcome."""
+    poses = [edge_pose(*scripted_tilt(k * dt), EDGE) for k in range(int(round(duration / dt)))]
+    best, liquid = _timed(poses, "step", dt, repeats)
     return {
         "steps": len(poses),
         "us_per_step": 1e6 * best / len(poses),
         "episode_ms": 1e3 * best,
-        "in_mug": liquid.in_mug,
-        "spilled": liquid.spilled,
-        "left": liquid.left,
+        **_outcome(liquid),
     }
 
 
@@ -62,21 +75,12 @@ def period_timing(duration: float = 7.0, repeats: int = 7) -> dict[str, Any]:
     """The best of ``repeats`` scripted pours by ``advance_period``, one per period."""
     n = int(round(duration / PERIOD))
     poses = [edge_pose(*scripted_tilt((k + 0.5) * PERIOD), EDGE) for k in range(n)]
-    liquid = PouringLiquid((0.0, 0.0), MUG_FLOOR)
-    best = float("inf")
-    for _ in range(repeats):
-        liquid.reset(100.0)
-        start = time.perf_counter()
-        for rotation, origin, velocity, omega in poses:
-            liquid.advance_period(PERIOD, rotation, origin, velocity, omega)
-        best = min(best, time.perf_counter() - start)
+    best, liquid = _timed(poses, "advance_period", PERIOD, repeats)
     return {
         "periods": n,
         "us_per_period": 1e6 * best / n,
         "episode_ms": 1e3 * best,
-        "in_mug": liquid.in_mug,
-        "spilled": liquid.spilled,
-        "left": liquid.left,
+        **_outcome(liquid),
     }
 
 
