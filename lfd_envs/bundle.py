@@ -149,6 +149,21 @@ class RLSettings:
     episodic_teacher : callable, optional
         ``episodic_teacher(oracle, task) -> oracle`` answering the episodic scaling's
         demonstrations (e.g. one episode long); the task's teacher by default.
+    n_test : int, optional
+        Test contexts of the comparison (``test_contexts(n_test)``): those of the chapter
+        study its learners' yardstick comes from; the whole test set by default.
+    reference : str, optional
+        The learner whose median cost is the yardstick (rollouts to match); the first
+        of ``learners`` by default.
+    spread : float, default 2.0
+        The episodic action's scale in standard deviations of the demonstrations' weights
+        (:meth:`EpisodicEnv.from_demonstrations`).
+    cma_sigma0 : float, default 0.3
+        CMA-ES's initial step size in action units.
+    cma_contexts : int, default 4
+        Contexts per generation of the contextual CMA-ES.
+    episodic_log_std : float, default -1.2
+        The episodic PPO's initial log standard deviation (SB3's ``log_std_init``).
     """
 
     learners: Mapping[str, LearnerSpec]
@@ -158,10 +173,34 @@ class RLSettings:
     quick_test: tuple[int, int] = (2, 2)
     clip_movements: bool = True
     episodic_teacher: Callable[[Any, Task], Any] | None = None
+    n_test: int | None = None
+    reference: str | None = None
+    spread: float = 2.0
+    cma_sigma0: float = 0.3
+    cma_contexts: int = 4
+    episodic_log_std: float = -1.2
 
     def __post_init__(self) -> None:
         if self.basis not in ("evenly_spread", "chapter5"):
             raise ValueError(f"basis must be 'evenly_spread' or 'chapter5', found {self.basis!r}")
+        if self.reference is not None and self.reference not in self.learners:
+            raise ValueError(
+                f"reference must be one of the learners {sorted(self.learners)}, "
+                f"found {self.reference!r}"
+            )
+        for name in ("spread", "cma_sigma0"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, found {value!r}")
+        if int(self.cma_contexts) != self.cma_contexts or self.cma_contexts < 1:
+            raise ValueError(
+                f"cma_contexts must be a positive integer, found {self.cma_contexts!r}"
+            )
+
+    @property
+    def reference_learner(self) -> str:
+        """The learner of the yardstick: ``reference``, or the first of ``learners``."""
+        return self.reference if self.reference is not None else next(iter(self.learners))
         object.__setattr__(self, "learners", MappingProxyType(dict(self.learners)))
 
 

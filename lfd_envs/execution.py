@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -127,7 +127,8 @@ def execute(
 
 def evaluate_movements(
     env: gym.Env[Any, Any],
-    movement_at: Callable[[NDArray[np.float64]], Trajectory | Policy],
+    movement_at: Callable[[NDArray[np.float64]], Trajectory | Policy]
+    | Sequence[Trajectory | Policy],
     contexts: ArrayLike,
     *,
     seed: int = 0,
@@ -146,7 +147,9 @@ def evaluate_movements(
     movement_at : callable
         ``movement_at(context)`` returns a Trajectory in the task's movement columns, or a
         closed-loop policy ``policy(env) -> Reference`` (as :func:`execute` accepts; e.g. a
-        step-based RL policy through ``env.action_reference``).
+        step-based RL policy through ``env.action_reference``). Or the movements
+        themselves, one per context (a sequence of ``len(contexts)``): a search that
+        tries several candidates at the same context (CMA-ES) evaluates them in one call.
     contexts : array-like of shape (n, n_context)
         Test contexts, validated against the env's context space.
     seed : int, default 0
@@ -174,7 +177,15 @@ def evaluate_movements(
     base = unwrap(env)
     array = ContextBox.from_space(base.context_space, base.env_name).validate_many(contexts)
     threads = check_int(n_threads, name="n_threads", minimum=1)
-    movements = [movement_at(context) for context in array]
+    if callable(movement_at):
+        movements = [movement_at(context) for context in array]
+    else:
+        movements = list(movement_at)
+        if len(movements) != len(array):
+            raise ValueError(
+                f"evaluate_movements: {len(movements)} movements for {len(array)} contexts; "
+                "give one movement per context (or a callable movement_at)"
+            )
     if rollout is None:
         rollout = all(isinstance(m, Trajectory) for m in movements) and _rolls_out(base)
     if rollout:

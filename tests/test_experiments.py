@@ -81,7 +81,9 @@ def _check_fig_5_8(summary: dict[str, Any], folder: Path) -> None:
 
 
 def _check_rl(summary: dict[str, Any], folder: Path) -> None:
-    assert set(summary["rollouts_to_match"]) == {"PPO", "SAC", "PPO-episodic"}
+    from lfd_agents.experiments.rl_comparison.methods import RL_METHODS
+
+    assert set(summary["rollouts_to_match"]) == set(RL_METHODS) == set(summary["curves"])
     # Histories and checkpoints stay in the quick variant's own folder.
     # Named relative to out (resume and Ray workers do not depend on where out lies).
     histories = [Path(r["result"]["history"]) for r in load_runs(folder)]
@@ -89,9 +91,22 @@ def _check_rl(summary: dict[str, Any], folder: Path) -> None:
         not h.is_absolute() and (folder.parent / h).parent.parent == folder for h in histories
     )
     assert (folder / "checkpoints").is_dir()
-    for curve in summary["curves"].values():
-        assert np.all(np.isfinite(curve["mean_cost"]))
-    assert summary["reference"]["cost"] >= 0
+    reference = summary["reference"]
+    assert reference["median_cost"] == np.median(reference["seed_costs"]) >= 0
+    for method, curve in summary["curves"].items():
+        costs = np.array(curve["seed_costs"])
+        assert np.all(np.isfinite(costs)) and costs.shape == (1, len(curve["rollouts"]))
+        assert (
+            curve["rollouts"][0] == 0
+            and curve["rollouts"][-1] >= summary["methods"][method]["budget"]
+        )
+        np.testing.assert_allclose(curve["median"], np.median(costs, axis=0))
+        # One seed: the interval is the point (or both "not within").
+        match = summary["rollouts_to_match"][method]
+        assert match["interval_90"] == [match["median"], match["median"]]
+        hits = np.flatnonzero(costs[0] <= reference["median_cost"])
+        assert match["median"] == (None if hits.size == 0 else curve["rollouts"][hits[0]])
+    assert summary["partial"] is False  # the quick variant plans one seed
 
 
 def _check_table_3_1(summary: dict[str, Any], folder: Path) -> None:

@@ -23,16 +23,17 @@ from lfd_agents.experiments.pouring import figures, methods, uncertainty
 from lfd_agents.experiments.registry import Builder, ExperimentInfo, experiment, register
 from lfd_agents.experiments.statistics import compare
 from lfd_envs.domains.pouring import PouringDatabase
+from lfd_envs.domains.pouring.bundle import LIQUID_1D_TEST
 from lfd_envs.registration import task_bundle
 
 #: The two pouring worlds by version: the thesis's granular one and the liquid; ``lfd
 #: run`` names their experiments ``pouring-*`` and ``liquid-*``.
 POURING_WORLDS = {0: "pouring", 1: "liquid"}
-#: Test contexts of the 1D liquid experiment: every 4th database context (25 of 100).
-#: The granular world tests on all 100, its cost being a noisy count; the liquid's cost is
-#: a smooth function of the context, and 25 evenly spaced contexts keep its 80 runs to
-#: about one CPU-hour (measured: 57 min of runs; most of a run is its test episodes).
-LIQUID_1D_TEST = 25
+# Test contexts of the 1D liquid experiment (LIQUID_1D_TEST, shared with the RL comparison):
+# every 4th database context (25 of 100). The granular world tests on all 100, its cost
+# being a noisy count; the liquid's cost is a smooth function of the context, and 25 evenly
+# spaced contexts keep its 80 runs to about one CPU-hour (measured: 57 min of runs; most of
+# a run is its test episodes).
 
 
 def pouring_n_test(dims: int, version: int, quick: bool) -> int | None:

@@ -1,4 +1,4 @@
-"""The RL comparison's figure: the learning curves of the learners and the RL methods."""
+"""The RL comparison's figure and table: learning curves against the learners' yardstick."""
 
 from __future__ import annotations
 
@@ -8,39 +8,92 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lfd_agents.core.plotting import (
-    Runs,
-    markdown_table,
-    save_figure,
-    write_markdown,
-)
+from lfd_agents.core.plotting import Runs, markdown_table, save_figure, write_markdown
+
+#: Line styles of the reference learner after 5, 10 and 20 demonstrations.
+_LEARNER_STYLES = (":", "--", "-")
+
+
+def match_text(entry: dict[str, Any]) -> str:
+    """``rollouts_to_match`` in words: ``1250 [750, 2000]`` or ``not within 5000``."""
+    budget = entry["budget"]
+    low, high = entry["interval_90"]
+    if entry["median"] is None:
+        bound = "" if low is None else f" [{low}, not within]"
+        return f"not within {budget}{bound}"
+    upper = "not within" if high is None else str(high)
+    return f"{entry['median']} [{low}, {upper}]"
+
+
+def cost_text(stats: dict[str, float]) -> str:
+    """A median and its quartiles: ``0.081 (0.07-0.09)``."""
+    return f"{stats['median']:.3g} ({stats['q25']:.3g}-{stats['q75']:.3g})"
+
+
+def comparison_rows(summary: dict[str, Any]) -> list[list[Any]]:
+    """One row per RL method: rollouts to match (90 % interval), final cost, seeds, budget."""
+    rows = []
+    for method, entry in summary["rollouts_to_match"].items():
+        curve = summary["curves"][method]
+        rows.append(
+            [
+                method,
+                match_text(entry),
+                cost_text(summary["final_cost"][method]),
+                len(curve["seeds"]),
+                entry["budget"],
+            ]
+        )
+    return rows
 
 
 def rl_comparison(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
-    """Mean test cost against demonstrations + rollouts, and the table of rollouts to match."""
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for label, curve in summary["curves"].items():
-        x = np.maximum(np.asarray(curve["x"], dtype=float), 0.8)
-        ax.plot(x, curve["mean_cost"], marker="o", ms=3, label=label)
-    ax.set_xscale("log")
-    ax.axhline(summary["reference"]["cost"], color="k", lw=0.8, ls="--")
-    ax.set_xlabel("demonstrations + executions (rollouts)")
-    ax.set_ylabel("mean test task cost")
-    ax.set_title(f"{summary['env_id']}: RL against learning from demonstration")
-    ax.legend(fontsize=8)
+    """Median test cost (quartile band) against rollouts, the yardstick as lines, a table."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (method, curve) in enumerate(summary["curves"].items()):
+        # Rollouts on a log axis: 0 (the starting policy) is drawn at 1.
+        x = np.maximum(np.asarray(curve["rollouts"], dtype=float), 1.0)
+        colour = colours[k % len(colours)]
+        ax.step(x, curve["median"], where="post", color=colour, label=method)
+        ax.fill_between(x, curve["q25"], curve["q75"], step="post", color=colour, alpha=0.2)
     reference = summary["reference"]
-    rows = [
-        [m, "not within the budget" if n is None else n, f"{summary['cost_at_budget'][m]:.4g}"]
-        for m, n in summary["rollouts_to_match"].items()
-    ]
+    learner = summary["learners"][reference["method"]]
+    styles = dict(zip((5, 10, 20), _LEARNER_STYLES, strict=True))
+    shown = set()
+    for count, used, median in zip(
+        learner["n_demonstrations"], learner["n_used"], learner["median"], strict=True
+    ):
+        if count not in styles or used in shown:
+            continue
+        shown.add(used)
+        plural = "s" if used != 1 else ""
+        label = f"{reference['method']}, {used} demonstration{plural}"
+        ax.axhline(median, color="k", lw=1.0, ls=styles[count], label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("rollouts (training episodes; the start drawn at 1)")
+    ax.set_ylabel(f"test task cost ({summary['unit']})")
     seeds = sorted({r["seed"] for r in runs})
+    ax.set_title(
+        f"{summary['env_id']}: RL against learning from demonstration\n"
+        f"median and quartiles over seeds {seeds[0]}-{seeds[-1]}, {summary['n_test']} test "
+        f"contexts{' (partial)' if summary['partial'] else ''}",
+        fontsize=10,
+    )
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
     text = (
         f"# RL against learning from demonstration on {summary['env_id']}\n\n"
-        f"Best learner from demonstration: {reference['method']}, mean test cost "
-        f"{reference['cost']:.4g} with {reference['n_demonstrations']} demonstrations "
-        f"({summary['n_test']} test contexts, seeds {seeds}).\n\n"
-        + markdown_table(["RL method", "rollouts to match", "cost at the budget"], rows)
-        + f"\nBudget {summary['budget']} rollouts, evaluated every {summary['eval_every']}.\n"
+        f"Yardstick: {reference['method']}'s median test cost after "
+        f"{reference['n_demonstrations']} demonstrations, {reference['median_cost']:.4g} "
+        f"{summary['unit']} ({len(reference['seed_costs'])} seeds, {summary['n_test']} test "
+        "contexts). Rollouts to match: the first rollout count at which a method's median "
+        "test cost reaches it, with a bootstrap 90 % interval over the seeds of both.\n\n"
+        + markdown_table(
+            ["RL method", "rollouts to match [90 %]", "final cost (quartiles)", "seeds", "budget"],
+            comparison_rows(summary),
+        )
+        + ("\nPartial: not every planned seed has finished.\n" if summary["partial"] else "")
     )
     name = summary["task"]
     return [

@@ -5,19 +5,22 @@
 and its fixed test contexts,
 
 * the task's learners from demonstration (:func:`lfd_agents.experiments.learners.make_learner`,
-  through :func:`lfd_agents.run`), evaluated after 1 .. ``n_demonstrations``
-  demonstrations;
-* ``PPO`` and ``SAC`` step-based (:func:`lfd_agents.learners.rl.make_vec_env`) and ``PPO``
-  episodic (:class:`lfd_agents.learners.rl.EpisodicEnv`, its action scaling fitted to
-  ``n_demonstrations`` oracle demonstrations), evaluated every ``eval_every`` rollouts
-  (training episodes) up to ``budget`` rollouts;
+  through :func:`lfd_agents.run`), evaluated after their initial demonstrations, after
+  :data:`LEARNER_COUNTS` and after ``n_demonstrations`` demonstrations;
+* CMA-ES on the episodic action (:func:`run_cma`: a contextual policy, and one search per
+  test context as the upper bound of search), ``PPO`` episodic
+  (:class:`lfd_agents.learners.rl.EpisodicEnv`, its action scaling fitted to oracle
+  demonstrations), and ``PPO`` and ``SAC`` step-based
+  (:func:`lfd_agents.learners.rl.make_vec_env`) (:func:`run_rl`), evaluated every
+  ``eval_every`` rollouts (training episodes) up to ``budget`` rollouts;
 
 all through :func:`lfd_envs.execution.evaluate_movements` with the runner's evaluation
 seed, and all stored as :class:`~lfd_agents.core.history.History` (``eval_n_demonstrations``,
 ``eval_n_executions`` = rollouts), so that :func:`lfd_agents.core.plotting.plot_histories`
-draws them together. :func:`rollouts_to_match` then gives, for each RL method, the
-number of rollouts after which its mean test cost (over seeds) first reaches the best
-learner's cost with ``n_demonstrations`` demonstrations.
+draws them together. :func:`seed_curves`, :func:`rollouts_to_match` and
+:func:`match_interval` then give, for each RL method, its per-seed learning curves and the
+number of rollouts after which its median test cost first reaches the reference learner's
+median cost with ``n_demonstrations`` demonstrations.
 
 Choices (no thesis counterpart), per task in its bundle's RL settings:
 
@@ -30,15 +33,20 @@ Choices (no thesis counterpart), per task in its bundle's RL settings:
   per movement column (pouring 20, throwing 30 over the 7 joints, wiping 40 over the
   tcp position for the 20-s episode), at the movement spec's sample times (wiping, whose
   movement has none: one sample per control period of the episode).
+* Exploration: the episodic action's scale (``spread`` standard deviations of the
+  demonstrations' weights), CMA-ES's ``sigma0`` and the episodic PPO's ``log_std_init``
+  are the task's RL settings, chosen on development contexts by ``scripts/tune_rl.py``.
 * Checkpoints: after every evaluation each RL run saves its model (and SAC's replay
-  buffer) and its history under ``<out>/checkpoints``; ``resume=True`` continues from
-  there (the rollouts since the last evaluation are run again).
+  buffer; CMA-ES its search state) and its history under ``<out>/checkpoints``;
+  ``resume=True`` continues from there (the rollouts since the last evaluation are run
+  again).
 """
 
 from __future__ import annotations
 
+import pickle
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,6 +59,7 @@ from lfd_agents.core.history import History
 from lfd_agents.core.runner import EVAL_SEED, run
 from lfd_agents.experiments.learners import make_learner
 from lfd_agents.learners import rl
+from lfd_agents.learners.cma_search import ContextualCMA, PerContextCMA
 from lfd_agents.learners.rl import EpisodicEnv
 from lfd_agents.primitives.basis import evenly_spread_rbf_basis, rbf_basis
 from lfd_envs.bundle import RLSettings, TaskBundle
@@ -58,7 +67,11 @@ from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.registration import task_bundles
 
-RL_METHODS = ("PPO", "SAC", "PPO-episodic")
+#: The RL methods: black-box search and episodic PPO on the episodic action, PPO and SAC
+#: step-based.
+RL_METHODS = ("CMA-ES", "CMA-ES-per-context", "PPO-episodic", "PPO", "SAC")
+#: The methods searching with CMA-ES (:mod:`lfd_agents.learners.cma_search`).
+CMA_METHODS = ("CMA-ES", "CMA-ES-per-context")
 
 
 def comparison_tasks() -> list[str]:
@@ -124,9 +137,9 @@ def comparison(
 ) -> Comparison:
     """The :class:`Comparison` on ``bundle``'s task.
 
-    ``n_test`` asks the task for that many test contexts; by default its whole test set,
-    and in the quick variant the first ``first`` of ``n_test`` of its RL settings'
-    ``quick_test``.
+    ``n_test`` asks the task for that many test contexts; by default its RL settings'
+    ``n_test`` (the whole test set if None), and in the quick variant the first ``first``
+    of ``n_test`` of its RL settings' ``quick_test``.
 
     Raises
     ------
@@ -139,6 +152,8 @@ def comparison(
         raise ValueError(
             f"the {bundle.name} comparison needs its database ({bundle.database.name})"
         )
+    if n_test is None and not quick:
+        n_test = bundle.rl.n_test
     if n_test is not None:
         test = bundle.test_contexts(n_test, database)
     elif quick:
@@ -152,11 +167,17 @@ def comparison(
 # ---------------------------------------------------------------- learners
 
 
-def run_learner(setup: Comparison, label: str, seed: int, n_demonstrations: int = 10) -> History:
-    """One learner from demonstration, evaluated after each of its demonstrations.
+#: The demonstration counts the learners are evaluated at (and drawn as lines) besides
+#: their first and last.
+LEARNER_COUNTS = (5, 10, 20)
 
-    A learner that starts from no initial demonstration (FMP) asks for one: its
-    single long demonstration.
+
+def run_learner(setup: Comparison, label: str, seed: int, n_demonstrations: int = 20) -> History:
+    """One learner from demonstration, evaluated along its demonstrations.
+
+    After its initial demonstrations, after :data:`LEARNER_COUNTS` and after
+    ``n_demonstrations``. A learner that starts from no initial demonstration (FMP) asks
+    for one: its single long demonstration.
     """
     agent, initial, oracle = make_learner(
         setup.bundle, label, seed, quick=setup.quick, database=setup.database
@@ -170,7 +191,10 @@ def run_learner(setup: Comparison, label: str, seed: int, n_demonstrations: int 
         oracle,
         budget,
         initial=initial,
-        evaluate_at=range(max(n_initial, 1), n_initial + budget + 1),
+        evaluate_at=sorted(
+            {max(n_initial, 1), n_initial + budget}
+            | {c for c in LEARNER_COUNTS if n_initial < c < n_initial + budget}
+        ),
         test_contexts=setup.test_contexts,
         seed=seed,
     )
@@ -214,16 +238,26 @@ def episodic_env(setup: Comparison, n_demonstrations: int, seed: int) -> Any:
         setup.columns,
         setup.time,
         basis=episodic_basis(setup),
+        spread=setup.rl.spread,
         movement_low=low,
         movement_high=high,
     )
 
 
-def _model_settings(method: str, quick: bool) -> dict[str, Any]:
-    """SB3 hyperparameters: the library's defaults, smaller batches for the quick runs."""
+def _model_settings(method: str, quick: bool, rl_settings: RLSettings) -> dict[str, Any]:
+    """SB3 hyperparameters: the library's defaults, smaller batches for the quick runs.
+
+    The episodic PPO explores at the action's scale: its initial log standard deviation
+    is the task's :attr:`RLSettings.episodic_log_std` (SB3's default 0, a standard
+    deviation of 1 on a ``[-1, 1]`` action, clips about a third of the components).
+    """
     if method == "PPO-episodic":
         # One step per episode: short rollouts so that the policy updates every 32 episodes.
-        return {"n_steps": 8 if quick else 32, "batch_size": 8 if quick else 32}
+        return {
+            "n_steps": 8 if quick else 32,
+            "batch_size": 8 if quick else 32,
+            "policy_kwargs": {"log_std_init": rl_settings.episodic_log_std},
+        }
     if method == "PPO":
         return {"n_steps": 32, "batch_size": 32} if quick else {}
     return {"learning_starts": 32, "batch_size": 32} if quick else {}
@@ -242,6 +276,7 @@ def run_rl(
     checkpoint: str | Path | None = None,
     resume: bool = False,
     progress_bar: bool = False,
+    torch_threads: int | None = 1,
 ) -> History:
     """Train ``method`` for ``budget`` rollouts, evaluating every ``eval_every`` rollouts.
 
@@ -250,8 +285,12 @@ def run_rl(
     on one :class:`~lfd_agents.learners.rl.EpisodicEnv`. A rollout is one finished training
     episode. The history's ``eval_n_executions`` are rollouts and its
     ``eval_n_demonstrations`` the demonstrations used (the episodic scaling's).
+    ``torch_threads``: PyTorch's threads while training (restored after; None: left as
+    they are). One by default: the runner runs one run per core, and two runs of two
+    threads each on 2 cores trained SAC 4x slower here than one thread each.
     """
     import stable_baselines3 as sb3
+    import torch
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -293,7 +332,9 @@ def run_rl(
         history = History.load(history_path)
         history.metadata["budget_rollouts"] = budget
     else:
-        model = rl.make_model(algorithm, train_env, seed=seed, **_model_settings(method, quick))
+        model = rl.make_model(
+            algorithm, train_env, seed=seed, **_model_settings(method, quick, setup.rl)
+        )
         history = History(
             test_contexts=setup.test_contexts,
             metadata={
@@ -304,7 +345,7 @@ def run_rl(
                 "budget_rollouts": budget,
                 "eval_every": eval_every,
                 "n_envs": 1 if method == "PPO-episodic" else n_envs,
-                "settings": _model_settings(method, quick),
+                "settings": _model_settings(method, quick, setup.rl),
             },
         )
     start = time.perf_counter()
@@ -340,13 +381,19 @@ def run_rl(
                 evaluate(pending.pop(0))
             return bool(pending)
 
-    if done < budget:
-        model.learn(
-            total_timesteps=(budget - done + n_envs) * max_steps + 10_000,
-            callback=Evaluations(),
-            reset_num_timesteps=done == 0,
-            progress_bar=progress_bar,
-        )
+    threads = torch.get_num_threads()
+    if torch_threads is not None:
+        torch.set_num_threads(torch_threads)
+    try:
+        if done < budget:
+            model.learn(
+                total_timesteps=(budget - done + n_envs) * max_steps + 10_000,
+                callback=Evaluations(),
+                reset_num_timesteps=done == 0,
+                progress_bar=progress_bar,
+            )
+    finally:
+        torch.set_num_threads(threads)
     train_env.close()
     eval_env.close()
     history.metadata["wall_s"] = history.metadata.get("wall_s", 0.0) + time.perf_counter() - start
@@ -354,60 +401,238 @@ def run_rl(
     return history
 
 
+#: Reset seeds of the search's training rollouts: ``TRAIN_SEED + rollouts so far + k``
+#: (apart from the evaluations' :data:`~lfd_agents.core.runner.EVAL_SEED`).
+TRAIN_SEED = 1_000_000
+
+
+def run_cma(
+    setup: Comparison,
+    method: str,
+    seed: int,
+    *,
+    budget: int,
+    eval_every: int,
+    n_demonstrations: int = 10,
+    sigma0: float | None = None,
+    popsize: int | None = None,
+    n_threads: int = 1,
+    checkpoint: str | Path | None = None,
+    resume: bool = False,
+) -> History:
+    """CMA-ES on the task's :class:`EpisodicEnv` for ``budget`` rollouts.
+
+    ``"CMA-ES"``: :class:`~lfd_agents.learners.cma_search.ContextualCMA`, trained on
+    contexts drawn from the task's distribution each generation
+    (:meth:`TaskBundle.draw_contexts`), evaluated as its mean policy.
+    ``"CMA-ES-per-context"``: :class:`~lfd_agents.learners.cma_search.PerContextCMA` on the
+    test contexts, ``ceil(budget / n_test)`` rollouts each (``budget`` summed), evaluated
+    as every context's search mean at its own context. Evaluations on the test contexts
+    with the runner's evaluation seed, after every generation that passes a multiple of
+    ``eval_every`` rollouts (and at the end); they are not counted as rollouts. The
+    action scaling is the episodic PPO's (``n_demonstrations`` oracle demonstrations).
+    ``sigma0`` defaults to the task's RL settings' (:attr:`RLSettings.cma_sigma0`);
+    ``popsize`` to cma's ``4 + 3 ln n`` (the quick variants use fewer).
+    ``checkpoint``: a folder where the search state and the history are saved after every
+    evaluation; ``resume=True`` continues from it.
+    """
+    if method not in CMA_METHODS:
+        raise ValueError(f"method must be one of {CMA_METHODS}, found {method!r}")
+    if budget < 1 or eval_every < 1:
+        raise ValueError(f"budget and eval_every must be >= 1, found {budget}, {eval_every}")
+    sigma = setup.rl.cma_sigma0 if sigma0 is None else float(sigma0)
+    episodic = episodic_env(setup, n_demonstrations, seed)
+    env, test = episodic.env, setup.test_contexts
+    n_action = int(episodic.action_space.shape[0])
+    folder = None if checkpoint is None else Path(checkpoint)
+    state_path = None if folder is None else folder / "search.pkl"
+    history_path = None if folder is None else folder / "history"
+    search: Any
+    if resume and state_path is not None and state_path.exists():
+        assert history_path is not None
+        search = pickle.loads(state_path.read_bytes())
+        history = History.load(history_path)
+        history.metadata["budget_rollouts"] = budget
+        if method == "CMA-ES-per-context":  # a larger budget gives every context more
+            search.budget_per_context = -(-budget // len(test))
+            history.metadata["settings"]["budget_per_context"] = search.budget_per_context
+    else:
+        if method == "CMA-ES":
+            search = ContextualCMA(
+                n_action,
+                episodic.context_box,
+                sigma,
+                contexts_per_generation=setup.rl.cma_contexts,
+                seed=seed,
+                popsize=popsize,
+            )
+        else:
+            per_context = -(-budget // len(test))
+            search = PerContextCMA(n_action, test, sigma, per_context, seed=seed, popsize=popsize)
+        history = History(
+            test_contexts=test,
+            metadata={
+                "method": method,
+                "task": setup.bundle.name,
+                "env": setup.bundle.env_id,
+                "seed": seed,
+                "budget_rollouts": budget,
+                "eval_every": eval_every,
+                "settings": {
+                    "sigma0": sigma,
+                    "contexts_per_generation": setup.rl.cma_contexts
+                    if method == "CMA-ES"
+                    else None,
+                    "budget_per_context": None if method == "CMA-ES" else -(-budget // len(test)),
+                    "spread": setup.rl.spread,
+                    "popsize": popsize,
+                },
+            },
+        )
+
+    def evaluate(actions: NDArray[np.float64], contexts: NDArray[np.float64]) -> Any:
+        movements = [episodic.movement(a) for a in actions]
+        return evaluate_movements(
+            env, movements, contexts, seed=TRAIN_SEED + search.rollouts, n_threads=n_threads
+        )
+
+    def evaluate_mean() -> None:
+        if method == "CMA-ES":
+            actions = search.mean_actions(test)
+        else:
+            actions = search.mean_actions()
+        movements = [episodic.movement(a) for a in actions]
+        costs = evaluate_movements(env, movements, test, seed=EVAL_SEED, n_threads=n_threads)
+        history.add_evaluation(n_demonstrations, search.rollouts, costs)
+        history.metadata["restarts"] = search.restarts
+        if folder is not None:
+            assert state_path is not None and history_path is not None
+            folder.mkdir(parents=True, exist_ok=True)
+            state_path.write_bytes(pickle.dumps(search))
+            history.save(history_path)
+
+    start = time.perf_counter()
+    if history.eval_n_executions.size == 0:
+        evaluate_mean()
+
+    def finished() -> bool:
+        if method == "CMA-ES":
+            return bool(search.rollouts >= budget)
+        return bool(search.done)
+
+    while not finished():
+        before = search.rollouts
+        if method == "CMA-ES":
+            contexts = setup.bundle.draw_contexts(
+                setup.rl.cma_contexts, seed * 100_003 + search.generations, 17, setup.database
+            )
+            search.generation(evaluate, contexts)
+        else:
+            search.generation(evaluate)
+        if search.rollouts // eval_every > before // eval_every or finished():
+            evaluate_mean()
+    env.close()
+    history.metadata["wall_s"] = history.metadata.get("wall_s", 0.0) + time.perf_counter() - start
+    return history
+
+
 # ------------------------------------------------------------- summaries
 
 
-def mean_curve(histories: Sequence[History]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """Evaluation points (executions + demonstrations) and mean test cost over runs.
+def seed_curves(histories: Sequence[History]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Every run's mean test cost on the union of their evaluation points (rollouts).
 
-    Runs are cut to their common number of evaluations.
+    A run's cost at ``g`` rollouts is that of its last evaluation at or before ``g``: the
+    policy it had after ``g`` rollouts (runs evaluate after the generation or episode
+    that passes a multiple of ``eval_every``, so their points differ a little). Returns
+    ``(grid, costs)`` with ``costs`` of shape (n_runs, len(grid)); every run is evaluated
+    at 0 rollouts, so no entry is missing.
     """
-    n = min(len(h.eval_n_results) for h in histories)
-    x = histories[0].eval_n_results[:n]
-    return x, np.mean([h.mean_eval_costs[:n] for h in histories], axis=0)
+    if not histories:
+        raise ValueError("seed_curves needs at least one history")
+    grid = np.unique(np.concatenate([h.eval_n_executions for h in histories]))
+    rows = []
+    for h in histories:
+        x, cost = np.asarray(h.eval_n_executions), h.mean_eval_costs
+        index = np.searchsorted(x, grid, side="right") - 1
+        if np.any(index < 0):
+            raise ValueError("every history must be evaluated at 0 rollouts")
+        rows.append(cost[index])
+    return grid.astype(np.int64), np.array(rows)
 
 
-def reference_cost(
-    learners: Mapping[str, Sequence[History]], n_demonstrations: int
-) -> dict[str, Any]:
-    """The best learner's mean test cost at ``n_demonstrations`` (or at its last evaluation)."""
-    best: dict[str, Any] = {}
-    for label, histories in learners.items():
-        costs = []
-        for h in histories:
-            at = np.flatnonzero(h.eval_n_demonstrations <= n_demonstrations)
-            costs.append(float(h.mean_eval_costs[at[-1]]))
-        cost = float(np.mean(costs))
-        n_used = int(
-            max(
-                h.eval_n_demonstrations[h.eval_n_demonstrations <= n_demonstrations][-1]
-                for h in histories
-            )
-        )
-        if not best or cost < best["cost"]:
-            best = {"method": label, "cost": cost, "n_demonstrations": n_used}
-    return best
+def learner_costs(histories: Sequence[History], at: Sequence[int]) -> NDArray[np.float64]:
+    """Each learner run's mean test cost after ``at`` demonstrations, (n_runs, len(at)).
+
+    The last evaluation with at most that many demonstrations (a learner evaluated from
+    its initial demonstrations on).
+    """
+    out = np.empty((len(histories), len(at)))
+    for i, h in enumerate(histories):
+        n = np.asarray(h.eval_n_demonstrations)
+        for j, count in enumerate(at):
+            done = np.flatnonzero(n <= count)
+            if done.size == 0:
+                raise ValueError(f"run {i} has no evaluation with at most {count} demonstrations")
+            out[i, j] = h.mean_eval_costs[done[-1]]
+    return out
 
 
-def rollouts_to_match(histories: Sequence[History], target: float) -> int | None:
-    """First rollout count at which the mean test cost over runs is <= ``target`` (None: never)."""
-    n = min(len(h.eval_n_executions) for h in histories)
-    mean = np.mean([h.mean_eval_costs[:n] for h in histories], axis=0)
-    hits = np.flatnonzero(mean <= target)
-    return None if hits.size == 0 else int(histories[0].eval_n_executions[hits[0]])
+def rollouts_to_match(
+    grid: NDArray[np.int64], costs: NDArray[np.float64], target: float
+) -> int | None:
+    """The first rollout count at which the median over runs is <= ``target`` (None: never)."""
+    hits = np.flatnonzero(np.median(costs, axis=0) <= target)
+    return None if hits.size == 0 else int(grid[hits[0]])
+
+
+def match_interval(
+    grid: NDArray[np.int64],
+    costs: NDArray[np.float64],
+    reference: NDArray[np.float64],
+    *,
+    level: float = 0.9,
+    n_boot: int = 2000,
+    seed: int = 0,
+) -> tuple[int | None, int | None]:
+    """Bootstrap interval of :func:`rollouts_to_match` over seeds.
+
+    Both the RL runs (rows of ``costs``) and the learner runs giving the target
+    (``reference``, one cost per run: the target is their median) are resampled with
+    replacement, ``n_boot`` times; the interval is the ``(1 - level) / 2`` and
+    ``(1 + level) / 2`` percentiles of the resampled rollouts to match, "never" counting
+    as beyond the budget. ``None`` for a bound beyond the budget ("not within N").
+    """
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), found {level!r}")
+    rng = np.random.default_rng(seed)
+    n, m = len(costs), len(reference)
+    values = np.empty(n_boot)
+    for b in range(n_boot):
+        target = float(np.median(reference[rng.integers(0, m, m)]))
+        found = rollouts_to_match(grid, costs[rng.integers(0, n, n)], target)
+        values[b] = np.inf if found is None else found
+    low = np.percentile(values, 50 * (1 - level), method="lower")
+    high = np.percentile(values, 50 * (1 + level), method="higher")
+    return (None if np.isinf(low) else int(low)), (None if np.isinf(high) else int(high))
 
 
 __all__ = [
+    "CMA_METHODS",
+    "LEARNER_COUNTS",
     "RL_METHODS",
+    "TRAIN_SEED",
     "Comparison",
     "comparison",
     "comparison_tasks",
     "demonstrations",
     "episodic_basis",
     "episodic_env",
-    "mean_curve",
-    "reference_cost",
+    "learner_costs",
+    "match_interval",
     "rollouts_to_match",
+    "seed_curves",
+    "run_cma",
     "run_learner",
     "run_rl",
 ]

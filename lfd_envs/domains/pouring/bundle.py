@@ -83,19 +83,31 @@ def _database(dims: int, version: int) -> DatabaseKind | None:
     )
 
 
-#: The RL comparison on the granular world: Bayesian ProMPs with active and random contexts.
-_RL = RLSettings(
-    learners={
-        f"BayesianProMP-{strategy}": LearnerSpec(
-            "active-promp", {"strategy": strategy, "n_evaluations": 100}, {"n_evaluations": 15}
-        )
-        for strategy in ("active", "random")
-    },
-    n_basis=20,
-    basis="evenly_spread",
-    demonstration_stream=(1000, 4),
-    quick_test=(4, 2),
-)
+def _rl(dims: int) -> RLSettings:
+    """The RL comparison on the liquid world: Bayesian ProMPs with active and random contexts.
+
+    The yardstick is the active learner's (chapter 4's method); the test contexts are the
+    liquid study's (``liquid-<d>d``: 25 of the 100 database fills in 1D, the 5 x 5 grid in
+    2D, 25 drawn in 3D), so the comparison's learners are evaluated as there.
+    """
+    return RLSettings(
+        learners={
+            f"BayesianProMP-{strategy}": LearnerSpec(
+                "active-promp", {"strategy": strategy, "n_evaluations": 100}, {"n_evaluations": 15}
+            )
+            for strategy in ("active", "random")
+        },
+        n_basis=20,
+        basis="evenly_spread",
+        demonstration_stream=(1000, 4),
+        quick_test=(4, 2),
+        n_test=LIQUID_1D_TEST if dims == 1 else None,
+    )
+
+
+#: Test contexts of the 1D liquid world's evaluations (every 4th of the 100 database fills);
+#: the ``liquid-1d`` study and the RL comparison share them.
+LIQUID_1D_TEST = 25
 
 
 def _bundle(dims: int, version: int) -> TaskBundle:
@@ -113,7 +125,7 @@ def _bundle(dims: int, version: int) -> TaskBundle:
         cost_unit=unit,
         description=f"pour {name}, {dims}D context (chapter 4)",
         database=_database(dims, version),
-        rl=_RL if version == 0 else None,
+        rl=_rl(dims) if version == 1 else None,
     )
 
 

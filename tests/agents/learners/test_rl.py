@@ -217,7 +217,7 @@ def _tiny_throwing_database() -> object:
     )
 
 
-@pytest.mark.parametrize("name", ["throwing", "pouring3d"])
+@pytest.mark.parametrize("name", ["throwing", "liquid3d"])
 def test_episodic_basis_is_the_learners(name: str) -> None:
     """The episodic action of each task is in its learner's representation."""
     rng = np.random.default_rng(0)
@@ -351,25 +351,70 @@ def _history(costs: list[float], demos: int = 0, step: int = 10) -> History:
     return h
 
 
-def test_rollouts_to_match_and_reference() -> None:
+def test_seed_curves_hold_each_runs_last_evaluation() -> None:
+    """Runs evaluated at different rollout counts share a grid: each holds its last value."""
+    a, b = History(test_contexts=np.zeros((1, 1))), History(test_contexts=np.zeros((1, 1)))
+    for x, c in ((0, 1.0), (12, 0.6), (30, 0.2)):
+        a.add_evaluation(0, x, [c])
+    for x, c in ((0, 0.9), (10, 0.5), (25, 0.4)):
+        b.add_evaluation(0, x, [c])
+    grid, costs = rc.seed_curves([a, b])
+    np.testing.assert_array_equal(grid, [0, 10, 12, 25, 30])
+    np.testing.assert_array_equal(costs, [[1.0, 1.0, 0.6, 0.6, 0.2], [0.9, 0.5, 0.5, 0.4, 0.4]])
+    late = History(test_contexts=np.zeros((1, 1)))
+    late.add_evaluation(0, 5, [1.0])
+    with pytest.raises(ValueError, match="0 rollouts"):
+        rc.seed_curves([a, late])
+
+
+def test_rollouts_to_match_and_learner_costs() -> None:
     runs = [_history([1.0, 0.6, 0.4, 0.2]), _history([1.0, 0.8, 0.4, 0.3])]
-    assert rc.rollouts_to_match(runs, 0.5) == 20  # means 1.0, 0.7, 0.4, 0.25
-    assert rc.rollouts_to_match(runs, 0.1) is None
+    grid, costs = rc.seed_curves(runs)
+    assert rc.rollouts_to_match(grid, costs, 0.5) == 20  # medians 1.0, 0.7, 0.4, 0.25
+    assert rc.rollouts_to_match(grid, costs, 0.1) is None
     learner = History(test_contexts=np.zeros((1, 1)))
     for n, c in zip((2, 5, 10, 12), (0.9, 0.5, 0.3, 0.1), strict=True):
         learner.add_evaluation(n, 0, [c])
-    other = _history([0.8], demos=10)
-    best = rc.reference_cost({"a": [learner], "b": [other]}, 10)
-    assert best == {"method": "a", "cost": 0.3, "n_demonstrations": 10}
+    # At most that many demonstrations: 11 holds the cost after 10.
+    np.testing.assert_array_equal(rc.learner_costs([learner], [5, 11, 20]), [[0.5, 0.3, 0.1]])
+    with pytest.raises(ValueError, match="at most 1 demonstrations"):
+        rc.learner_costs([learner], [1])
     ax = plot_histories({"rl": runs, "lfd": [learner]})
     assert len(ax.lines) == 2
+
+
+def test_match_interval_is_a_bootstrap_over_both_sets_of_seeds() -> None:
+    """Equal seeds give a point; the interval is the percentiles of a direct bootstrap."""
+    grid = np.array([0, 100, 200, 300])
+    same = np.tile([1.0, 0.5, 0.3, 0.1], (4, 1))
+    assert rc.match_interval(grid, same, np.full(3, 0.4)) == (200, 200)
+    assert rc.match_interval(grid, same, np.full(3, 0.01)) == (None, None)  # never
+    rng = np.random.default_rng(3)
+    costs = np.sort(rng.uniform(0, 1, (5, 4)), axis=1)[:, ::-1]
+    reference = rng.uniform(0.2, 0.6, 6)
+    low, high = rc.match_interval(grid, costs, reference, n_boot=500, seed=7)
+    # The same bootstrap written out: resample both, first grid point of the median at or
+    # below the resampled yardstick.
+    again = np.random.default_rng(7)
+    found = []
+    for _ in range(500):
+        target = np.median(reference[again.integers(0, 6, 6)])
+        median = np.median(costs[again.integers(0, 5, 5)], axis=0)
+        hits = np.flatnonzero(median <= target)
+        found.append(np.inf if hits.size == 0 else grid[hits[0]])
+    expected = np.percentile(found, 5, method="lower"), np.percentile(found, 95, method="higher")
+    assert (low, high) == tuple(None if np.isinf(v) else int(v) for v in expected)
+    point = rc.rollouts_to_match(grid, costs, float(np.median(reference)))
+    assert point is None or (low is None or low <= point) and (high is None or point <= high)
+    with pytest.raises(ValueError, match="level"):
+        rc.match_interval(grid, costs, reference, level=1.0)
 
 
 def test_rl_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path: Path) -> None:
     """SAC on quick 1D pouring for 1 rollout, then resumed to 2 from its checkpoint."""
     from lfd_agents.experiments.databases import ensure_database, load_database
 
-    bundle = task_bundle("pouring1d")
+    bundle = task_bundle("liquid1d")
     entry = ensure_database(bundle, quick=True, out=tmp_path)
     database = load_database(entry["path"], entry["digest"], root=tmp_path)
     task = rc.comparison(bundle, database=database, quick=True)
