@@ -64,9 +64,7 @@ def tune(task: str, args: Any, out: Path) -> dict[str, Any]:
     base = rc.comparison(bundle, database=database, quick=args.quick)
     dev = development_contexts(base, args.contexts, args.seed)
     rows = []
-    for spread, step in itertools.product(
-        SPREADS if not args.quick else SPREADS[:1], STEPS if not args.quick else STEPS[:2]
-    ):
+    for spread, step in itertools.product(args.spreads, args.steps):
         rl = dataclasses.replace(
             base.rl, spread=spread, cma_sigma0=step, episodic_log_std=float(np.log(step))
         )
@@ -120,9 +118,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--contexts", type=int, default=3, help="development contexts")
     parser.add_argument("--cma-rollouts", type=int, default=300, help="per context")
     parser.add_argument("--ppo-rollouts", type=int, default=1000)
+    parser.add_argument("--spreads", type=float, nargs="+", default=list(SPREADS))
+    parser.add_argument("--steps", type=float, nargs="+", default=list(STEPS), help="step sizes")
     args = parser.parse_args(argv)
     if args.quick:
         args.tasks, args.contexts, args.cma_rollouts, args.ppo_rollouts = ["throwing"], 1, 4, 2
+        args.spreads, args.steps = SPREADS[:1], STEPS[:2]
     out = Path(args.out)
     results = {task: tune(task, args, out.parent) for task in args.tasks}
     payload = {
@@ -130,6 +131,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "contexts": args.contexts,
         "cma_rollouts_per_context": args.cma_rollouts,
         "ppo_rollouts": args.ppo_rollouts,
+        "spreads": list(args.spreads),
+        "steps": list(args.steps),
         "tasks": results,
     }
     return write_json(out, payload)

@@ -107,6 +107,14 @@ def _check_rl(summary: dict[str, Any], folder: Path) -> None:
         hits = np.flatnonzero(costs[0] <= reference["median_cost"])
         assert match["median"] == (None if hits.size == 0 else curve["rollouts"][hits[0]])
     assert summary["partial"] is False  # the quick variant plans one seed
+    # lfd report's RL table: a row per method, its rollouts to match in words.
+    from lfd_agents.cli.report import rl_table
+    from lfd_agents.experiments.rl_comparison.figures import match_text
+
+    rows = rl_table({folder.name: summary}).splitlines()[2:]
+    assert [r.split(" | ")[2] for r in rows] == list(summary["rollouts_to_match"])
+    for row, entry in zip(rows, summary["rollouts_to_match"].values(), strict=True):
+        assert match_text(entry) in row
 
 
 def _check_table_3_1(summary: dict[str, Any], folder: Path) -> None:

@@ -5,7 +5,10 @@ For every registered experiment whose summary lies under ``--results`` (``lfd ru
 4's ``pouring-*`` and ``liquid-*``, chapter 5's ``fig-5.4`` ... ``fig-5.8``): per method the
 median over seeds of the test-set mean cost at 0, 5, 10, 15 and 20 requests (chapter 5
 adds the 10 x 10 grid after the last one), then every claim with its one-sided
-Mann-Whitney and paired Wilcoxon p-values. The report goes to ``<out>/results_report.md``.
+Mann-Whitney and paired Wilcoxon p-values. The RL comparison's summaries (``rl-<task>``)
+give one table of every task and method: the yardstick, the rollouts to match with their
+bootstrap interval and the final cost (:func:`rl_table`; the README's RL table is this
+one, from ``docs/results``). The report goes to ``<out>/results_report.md``.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from typing import Any
 
 from lfd_agents.core.plotting import markdown_table, write_markdown
 from lfd_agents.experiments.registry import ExperimentInfo, experiments
+from lfd_agents.experiments.rl_comparison.figures import cost_text, match_text
 
 #: Evaluation points (requests) of the tables' columns.
 COLUMNS = (0, 5, 10, 15, 20)
@@ -55,6 +59,40 @@ def tables(summary: dict[str, Any]) -> str:
     return text
 
 
+def is_rl_comparison(summary: dict[str, Any]) -> bool:
+    """Whether a summary is an RL comparison's (``rl-<task>``)."""
+    return isinstance(summary.get("rollouts_to_match"), dict) and "reference" in summary
+
+
+def rl_table(summaries: dict[str, dict[str, Any]]) -> str:
+    """Task x method: rollouts to match [90 % interval] and final cost (median, quartiles)."""
+    rows = []
+    for summary in summaries.values():
+        reference = summary["reference"]
+        yardstick = (
+            f"{reference['method']} @{reference['n_demonstrations']}: "
+            f"{reference['median_cost']:.3g} {summary['unit']}"
+        )
+        for method, entry in summary["rollouts_to_match"].items():
+            seeds = len(summary["curves"][method]["seeds"])
+            partial = (
+                " (partial)" if seeds < summary.get("planned_seeds", {}).get(method, 0) else ""
+            )
+            rows.append(
+                [
+                    summary["env_id"],
+                    yardstick,
+                    method,
+                    match_text(entry),
+                    cost_text(summary["final_cost"][method]),
+                    f"{seeds}{partial}",
+                ]
+            )
+    header = ["task", "yardstick (median)", "RL method", "rollouts to match [90 %]",
+              "final cost (quartiles)", "seeds"]  # fmt: skip
+    return markdown_table(header, rows)
+
+
 def _title(info: ExperimentInfo, summary: dict[str, Any]) -> str:
     unit = summary.get("unit", "m" if info.chapter == "5" else "")
     where = summary.get("env_id", "")
@@ -70,16 +108,21 @@ def report(results: str | Path, out: str | Path) -> dict[str, Any]:
     dict
         ``text`` (the markdown), ``figures`` (experiment -> summary path), ``path``.
     """
-    parts, found = [], {}
+    parts, found, rl = [], {}, {}
     for name, info in experiments().items():
         path = Path(results) / name / "summary.json"
         if not path.exists():
             continue
         summary = json.loads(path.read_text())
+        if is_rl_comparison(summary):
+            found[name], rl[name] = str(path), summary
+            continue
         if not has_curves(summary):
             continue
         found[name] = str(path)
         parts.append(f"### {_title(info, summary)}: `{name}`\n\n" + tables(summary))
+    if rl:
+        parts.append("### RL baselines against learning from demonstration\n\n" + rl_table(rl))
     text = "\n".join(parts)
     target = write_markdown(Path(out) / "results_report.md", text, quick=False)
     return {"text": text, "figures": found, "path": str(target)}

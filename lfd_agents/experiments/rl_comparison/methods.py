@@ -66,6 +66,7 @@ from lfd_envs.bundle import RLSettings, TaskBundle
 from lfd_envs.database import DemonstrationDatabase
 from lfd_envs.execution import evaluate_movements
 from lfd_envs.registration import task_bundles
+from lfd_envs.storage import atomic_write
 
 #: The RL methods: black-box search and episodic PPO on the episodic action, PPO and SAC
 #: step-based.
@@ -434,7 +435,7 @@ def run_cma(
     ``sigma0`` defaults to the task's RL settings' (:attr:`RLSettings.cma_sigma0`);
     ``popsize`` to cma's ``4 + 3 ln n`` (the quick variants use fewer).
     ``checkpoint``: a folder where the search state and the history are saved after every
-    evaluation; ``resume=True`` continues from it.
+    evaluation (one pickle, written atomically); ``resume=True`` continues from it.
     """
     if method not in CMA_METHODS:
         raise ValueError(f"method must be one of {CMA_METHODS}, found {method!r}")
@@ -445,13 +446,12 @@ def run_cma(
     env, test = episodic.env, setup.test_contexts
     n_action = int(episodic.action_space.shape[0])
     folder = None if checkpoint is None else Path(checkpoint)
+    # The search state and the history in one file, written atomically: always consistent.
     state_path = None if folder is None else folder / "search.pkl"
-    history_path = None if folder is None else folder / "history"
     search: Any
     if resume and state_path is not None and state_path.exists():
-        assert history_path is not None
-        search = pickle.loads(state_path.read_bytes())
-        history = History.load(history_path)
+        state = pickle.loads(state_path.read_bytes())
+        search, history = state["search"], state["history"]
         history.metadata["budget_rollouts"] = budget
         if method == "CMA-ES-per-context":  # a larger budget gives every context more
             search.budget_per_context = -(-budget // len(test))
@@ -505,11 +505,10 @@ def run_cma(
         costs = evaluate_movements(env, movements, test, seed=EVAL_SEED, n_threads=n_threads)
         history.add_evaluation(n_demonstrations, search.rollouts, costs)
         history.metadata["restarts"] = search.restarts
-        if folder is not None:
-            assert state_path is not None and history_path is not None
-            folder.mkdir(parents=True, exist_ok=True)
-            state_path.write_bytes(pickle.dumps(search))
-            history.save(history_path)
+        if state_path is not None:
+            state_path.parent.mkdir(parents=True, exist_ok=True)
+            state = {"search": search, "history": history}
+            atomic_write(state_path, lambda file: pickle.dump(state, file))
 
     start = time.perf_counter()
     if history.eval_n_executions.size == 0:
