@@ -14,10 +14,12 @@ measures, for every ``spread`` x step size of a small grid,
 * the episodic PPO trained for ``--ppo-rollouts`` rollouts on contexts drawn in the box;
 
 and reports the mean cost at the development contexts of the search mean / the
-deterministic policy at the end, seed ``--seed``. Development contexts are drawn from the
-task's context distribution (:meth:`TaskBundle.draw_contexts`, salt ``DEV_SALT``) and
-exclude the test contexts, so that no published number chooses a setting. The chosen values
-live in :class:`lfd_envs.bundle.RLSettings` (``spread``, ``cma_sigma0``,
+deterministic policy at the end, seed ``--seed``, and the settings its rule chooses
+(``chosen``): the scale and ``sigma0`` of the best CMA-ES row (the primary search), then
+the episodic PPO's best step at that scale (the two share the action). Development
+contexts are drawn from the task's context distribution (:meth:`TaskBundle.draw_contexts`,
+salt ``DEV_SALT``) and exclude the test contexts, so that no published number chooses a
+setting. The chosen values live in :class:`lfd_envs.bundle.RLSettings` (``spread``, ``cma_sigma0``,
 ``episodic_log_std``).
 """
 
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -102,14 +105,43 @@ def tune(task: str, args: Any, out: Path) -> dict[str, Any]:
             flush=True,
         )
         rows.append(row)
+    return {"development_contexts": dev.tolist(), "rows": rows, **choose(rows)}
+
+
+def choose(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The best rows and the settings the rule chooses from them (see the module)."""
     best_cma = min(rows, key=lambda r: r["cma_cost"])
     best_ppo = min(rows, key=lambda r: r["ppo_cost"])
+    same_scale = [r for r in rows if r["spread"] == best_cma["spread"]]
+    ppo_at_scale = min(same_scale, key=lambda r: r["ppo_cost"])
     return {
-        "development_contexts": dev.tolist(),
-        "rows": rows,
         "best_cma": {"spread": best_cma["spread"], "sigma0": best_cma["step"]},
         "best_ppo": {"spread": best_ppo["spread"], "log_std_init": float(np.log(best_ppo["step"]))},
+        "chosen": {
+            "spread": best_cma["spread"],
+            "cma_sigma0": best_cma["step"],
+            "episodic_log_std": round(float(np.log(ppo_at_scale["step"])), 3),
+        },
     }
+
+
+def merge(paths: list[str]) -> dict[str, Any]:
+    """Outputs of several runs (other grids, other tasks) as one, each task's rows joined."""
+    tasks: dict[str, Any] = {}
+    runs = []
+    for path in paths:
+        record = json.loads(Path(path).read_text())
+        runs.append({k: v for k, v in record.items() if k != "tasks"} | {"file": Path(path).name})
+        for task, result in record["tasks"].items():
+            entry = tasks.setdefault(
+                task, {"development_contexts": result["development_contexts"], "rows": []}
+            )
+            if entry["development_contexts"] != result["development_contexts"]:
+                raise ValueError(f"{path}: other development contexts for {task}")
+            entry["rows"] += result["rows"]
+    for entry in tasks.values():
+        entry.update(choose(entry["rows"]))
+    return {"runs": runs, "tasks": tasks}
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -120,7 +152,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--ppo-rollouts", type=int, default=1000)
     parser.add_argument("--spreads", type=float, nargs="+", default=list(SPREADS))
     parser.add_argument("--steps", type=float, nargs="+", default=list(STEPS), help="step sizes")
+    parser.add_argument(
+        "--merge", nargs="+", default=None, help="instead: join these outputs into --out"
+    )
     args = parser.parse_args(argv)
+    if args.merge:
+        return write_json(Path(args.out), merge(args.merge))
     if args.quick:
         args.tasks, args.contexts, args.cma_rollouts, args.ppo_rollouts = ["throwing"], 1, 4, 2
         args.spreads, args.steps = SPREADS[:1], STEPS[:2]

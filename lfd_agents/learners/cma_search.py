@@ -21,9 +21,9 @@ package (the ``rl`` extra), in two forms:
   upper bound of what search can do at those contexts (no generalisation asked), its
   rollouts summed over the contexts.
 
-Both start from ``action = 0`` with step size ``sigma0`` (in action units: the
-demonstrations' weight spread is 1 / ``spread`` of the scale, so ``sigma0 = 0.5`` explores
-about one standard deviation of the demonstrations). When CMA-ES stops before the budget
+Both start from ``action = 0`` with step size ``sigma0`` (in action units: one unit is
+``spread`` standard deviations of the demonstrations' weights, so with ``spread = 2``,
+``sigma0 = 0.5`` explores about one standard deviation of the demonstrations). When CMA-ES stops before the budget
 (its own criteria: ``tolfun``, ``tolx``, a flat fitness, ...), it restarts IPOP-style: the
 population doubles and the search starts again from the best solution found so far with
 ``sigma0``. Neither object holds an environment: the caller's ``evaluate(actions,

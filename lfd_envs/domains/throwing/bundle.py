@@ -46,6 +46,13 @@ TASKS = (
             n_basis=30,
             basis="chapter5",
             demonstration_stream=(1000, 5),
+            # scripts/tune_rl.py on 3 development goals (docs/results/rl-tuning): per-goal
+            # CMA-ES after 300 rollouts 0.020 m at sigma0 0.1 (0.024 at 0.03, 0.023 at 0.3,
+            # 0.41 at 1; spread 4: 0.09-1.3), the episodic PPO after 1000 rollouts 0.063 m
+            # at a standard deviation of 0.1 (0.25 at 0.3, 0.41 at 1, 0.30 at 0.03).
+            spread=2.0,
+            cma_sigma0=0.1,
+            episodic_log_std=-2.303,
         ),
         object_columns=CAN_COLUMNS,
     ),

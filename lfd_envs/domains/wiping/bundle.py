@@ -53,6 +53,13 @@ TASKS = (
             demonstration_stream=(0, 9),
             clip_movements=False,
             episodic_teacher=_episode_teacher,
+            # scripts/tune_rl.py on 3 development starts (docs/results/rl-tuning): per-start
+            # CMA-ES after 150 rollouts erases everything (0 ink left) at sigma0 0.1 (0.27 at
+            # 0.3; spread 4: 0.05, 0.37); the episodic PPO after 500 rollouts 0.35 at a
+            # standard deviation of 0.3 (0.37 at 0.1).
+            spread=2.0,
+            cma_sigma0=0.1,
+            episodic_log_std=-1.204,
         ),
     ),
 )
