@@ -23,13 +23,12 @@ package (the ``rl`` extra), in two forms:
 
 Both start from ``action = 0`` with step size ``sigma0`` (in action units: one unit is
 ``spread`` standard deviations of the demonstrations' weights, so with ``spread = 2``,
-``sigma0 = 0.5`` explores about one standard deviation of the demonstrations). When CMA-ES stops before the budget
-(its own criteria: ``tolfun``, ``tolx``, a flat fitness, ...), it restarts IPOP-style: the
-population doubles and the search starts again from the best solution found so far with
-``sigma0``. Neither object holds an environment: the caller's ``evaluate(actions,
-contexts) -> costs`` runs the rollouts (batched through
-:func:`lfd_envs.execution.evaluate_movements`), so the search state pickles for
-checkpoints.
+``sigma0 = 0.5`` explores about one standard deviation of the demonstrations). When
+CMA-ES stops before the budget (its own criteria: ``tolfun``, ``tolx``, a flat fitness,
+...), it restarts IPOP-style: the population doubles and the search starts again from the
+best solution found so far with ``sigma0``. Neither object holds an environment: the
+caller's ``evaluate(actions, contexts) -> costs`` runs the rollouts (batched through
+:func:`lfd_envs.execution.evaluate_movements`), so the search state pickles for checkpoints.
 """
 
 from __future__ import annotations

@@ -245,8 +245,13 @@ def episodic_env(setup: Comparison, n_demonstrations: int, seed: int) -> Any:
     )
 
 
-def _model_settings(method: str, quick: bool, rl_settings: RLSettings) -> dict[str, Any]:
+def _model_settings(
+    method: str, quick: bool, rl_settings: RLSettings, n_envs: int = 1
+) -> dict[str, Any]:
     """SB3 hyperparameters: the library's defaults, smaller batches for the quick runs.
+
+    The step-based PPO collects SB3's default 2048 transitions per update over its
+    ``n_envs`` worlds (``n_steps = 2048 // n_envs``).
 
     The episodic PPO explores at the action's scale: its initial log standard deviation
     is the task's :attr:`RLSettings.episodic_log_std` (SB3's default 0, a standard
@@ -260,7 +265,7 @@ def _model_settings(method: str, quick: bool, rl_settings: RLSettings) -> dict[s
             "policy_kwargs": {"log_std_init": rl_settings.episodic_log_std},
         }
     if method == "PPO":
-        return {"n_steps": 32, "batch_size": 32} if quick else {}
+        return {"n_steps": 32, "batch_size": 32} if quick else {"n_steps": 2048 // n_envs}
     return {"learning_starts": 32, "batch_size": 32} if quick else {}
 
 
@@ -334,7 +339,7 @@ def run_rl(
         history.metadata["budget_rollouts"] = budget
     else:
         model = rl.make_model(
-            algorithm, train_env, seed=seed, **_model_settings(method, quick, setup.rl)
+            algorithm, train_env, seed=seed, **_model_settings(method, quick, setup.rl, n_envs)
         )
         history = History(
             test_contexts=setup.test_contexts,
@@ -346,7 +351,7 @@ def run_rl(
                 "budget_rollouts": budget,
                 "eval_every": eval_every,
                 "n_envs": 1 if method == "PPO-episodic" else n_envs,
-                "settings": _model_settings(method, quick, setup.rl),
+                "settings": _model_settings(method, quick, setup.rl, n_envs),
             },
         )
     start = time.perf_counter()

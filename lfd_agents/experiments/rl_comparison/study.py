@@ -93,9 +93,12 @@ def rl_settings(method: str, quick: bool) -> dict[str, Any]:
     settings: dict[str, Any] = {
         "budget": budget,
         "eval_every": every,
-        # One world per run (the native vector env of one world): the runner
+        # The step-based PPO on 8 worlds of the native vector env (one process; its policy
+        # answers 8 observations per forward pass: 3440 against 1730 env steps/s on
+        # throwing, one thread, 2048 transitions per update either way); SAC on one, its
+        # gradient step per env step (the replay ratio) as SB3's default. The runner
         # parallelises across runs.
-        "n_envs": 1,
+        "n_envs": (2 if quick else 8) if method == "PPO" else 1,
         "n_demonstrations": 3 if quick else EPISODIC_DEMONSTRATIONS,
     }
     if cma:
