@@ -64,3 +64,27 @@ def test_every_example_runs_as_written(tmp_path: Path) -> None:
 def test_the_readme_points_at_no_retired_results_folder() -> None:
     text = (ROOT / "README.md").read_text()
     assert "results/" not in text.replace("docs/results/", "")
+
+
+def test_the_readme_rl_table_is_lfd_reports_of_the_published_summaries() -> None:
+    """The README's RL table is ``lfd report``'s (``rl_table``) of ``docs/results/rl-*``, row for
+    row: no number typed by hand, none left behind by a newer publication."""
+    import json
+
+    from lfd_agents.cli.report import is_rl_comparison, rl_table
+
+    summaries = {}
+    for path in sorted((ROOT / "docs" / "results").glob("rl-*/summary.json")):
+        summary = json.loads(path.read_text())
+        if is_rl_comparison(summary):
+            summaries[path.parent.name] = summary
+    from lfd_agents.experiments.rl_comparison.methods import RL_METHODS
+
+    lines = (ROOT / "README.md").read_text().splitlines()
+    rows = [
+        line
+        for line in lines
+        if line.startswith("| lfd/Panda") and any(f" | {m} | " in line for m in RL_METHODS)
+    ]
+    expected = rl_table(summaries).splitlines()[2:] if summaries else []
+    assert rows == expected

@@ -74,10 +74,11 @@ def rl_comparison(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool
     ax.set_xlabel("rollouts (training episodes; the start drawn at 1)")
     ax.set_ylabel(f"test task cost ({summary['unit']})")
     seeds = sorted({r["seed"] for r in runs})
+    over = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
     ax.set_title(
         f"{summary['env_id']}: RL against learning from demonstration\n"
-        f"median and quartiles over seeds {seeds[0]}-{seeds[-1]}, {summary['n_test']} test "
-        f"contexts{' (partial)' if summary['partial'] else ''}",
+        f"median and quartiles over {over}, {summary['n_test']} test contexts"
+        f"{' (partial: not every planned seed yet)' if summary['partial'] else ''}",
         fontsize=10,
     )
     ax.legend(fontsize=7, loc="best")

@@ -71,6 +71,9 @@ BUDGETS = {
 }
 #: Seeds of the SB3 methods (at most; the learners and CMA-ES run every seed).
 SB3_SEEDS = 3
+#: The experiment's default seeds (the learners' and CMA-ES's): a summary with fewer is
+#: ``partial``.
+N_SEEDS = 5
 #: Oracle demonstrations the episodic action is scaled from (full run).
 EPISODIC_DEMONSTRATIONS = 10
 
@@ -284,7 +287,13 @@ def _builder(task: str) -> Any:
                 history.metadata.setdefault("seed", run["seed"])
                 groups.setdefault(run["label"], []).append(history)
                 wall.setdefault(run["label"], []).append(float(run["wall_s"]))
-            planned = {m: len(method_seeds(m)) for m in rc.RL_METHODS}
+            # What the full experiment plans (the quick variant: its one seed), whatever
+            # --seeds asked for: a summary of fewer seeds is marked partial.
+            full = range(1) if quick else range(N_SEEDS)
+            planned = {
+                m: len(full if m in rc.CMA_METHODS else full[:SB3_SEEDS]) for m in rc.RL_METHODS
+            }
+            planned.update({label: len(full) for label in labels})
             stats = summarise_comparison(
                 groups, setup.rl.reference_learner, n_demonstrations, wall, planned
             )
@@ -327,7 +336,7 @@ def rl_experiment(bundle: TaskBundle) -> ExperimentInfo | None:
         "RL",
         f"RL baselines vs learning from demonstration on {bundle.name} ({bundle.env_id})",
         _builder(bundle.name),
-        seeds=5,
+        seeds=N_SEEDS,
         quick_seeds=1,
         study=__name__,
     )
