@@ -46,11 +46,32 @@ from lfd_envs.validation import check_int
 Evaluate = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
 
+class _Normal:
+    """Standard normal samples ``randn(lam, n)`` from a generator of its own (picklable)."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, *shape: int) -> NDArray[np.float64]:
+        return self.rng.standard_normal(shape)
+
+
 def _strategy(x0: NDArray[np.float64], sigma0: float, seed: int, **options: Any) -> Any:
+    """A ``cma.CMAEvolutionStrategy`` that samples from its own generator.
+
+    cma draws from NumPy's global generator by default and seeds it when a strategy is
+    made: the samples would depend on whatever else uses it, and making a strategy would
+    reseed everyone's. Here its ``randn`` option is a generator of its own (seeded
+    ``seed``, saved in checkpoints with the strategy) and the global state is restored.
+    """
     import cma
 
-    settings = {"seed": int(seed) + 1, "verbose": -9, **options}  # cma: seed 0 = random
-    return cma.CMAEvolutionStrategy(x0, sigma0, settings)
+    state = np.random.get_state()
+    try:
+        settings = {"seed": int(seed) + 1, "verbose": -9, "randn": _Normal(int(seed)), **options}
+        return cma.CMAEvolutionStrategy(x0, sigma0, settings)
+    finally:
+        np.random.set_state(state)
 
 
 def _check_sigma(sigma0: float) -> float:

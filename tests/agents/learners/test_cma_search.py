@@ -106,6 +106,31 @@ def test_searches_pickle_and_continue_identically() -> None:
     np.testing.assert_array_equal(a.search.mean, b.search.mean)
 
 
+def test_searches_draw_from_their_own_generators() -> None:
+    """Samples depend on the seed alone: not on NumPy's global generator, which making a
+    search leaves as it was (cma's default would draw from it and reseed it)."""
+
+    def samples(interfere: bool) -> np.ndarray:
+        search = PerContextCMA(6, BOX.sample(np.random.default_rng(0), 2), 0.3, 100, seed=5)
+        out = []
+        for _ in range(3):
+            if interfere:
+                np.random.seed(123)
+                np.random.standard_normal(17)
+            out.append(search.searches[0].ask())
+            search.searches[0].tell(out[-1], np.arange(len(out[-1]), dtype=float))
+        return np.array(out)
+
+    np.random.seed(7)
+    expected = np.random.get_state()[1].copy()
+    ContextualCMA(6, BOX, 0.3, seed=1)
+    np.testing.assert_array_equal(np.random.get_state()[1], expected)
+    np.testing.assert_array_equal(samples(False), samples(True))
+    # Different contexts' searches draw different samples.
+    search = PerContextCMA(6, BOX.sample(np.random.default_rng(0), 2), 0.3, 100, seed=5)
+    assert not np.array_equal(search.searches[0].ask(), search.searches[1].ask())
+
+
 def test_validation() -> None:
     with pytest.raises(ValueError, match="sigma0"):
         ContextualCMA(6, BOX, 0.0)
