@@ -109,7 +109,7 @@ def _rl(dims: int) -> RLSettings:
 #: The episodic searches' exploration per context dimension, chosen by scripts/tune_rl.py on
 #: 3 development contexts (docs/results/rl-tuning: the scale and sigma0 of the best per-context
 #: CMA-ES after 300 rollouts each, then the episodic PPO's best step at that scale after
-#: 1000). 1D: every setting within 1 % (18.33-18.53 units; the PPO 18.93-18.97), the rule's
+#: 1000). 1D: every setting within 1.1 % (18.33-18.53 units; the PPO 18.93-18.97), the rule's
 #: pick kept. 2D: CMA-ES 1.27 units at sigma0 1 (2.12 at 0.1), the PPO 3.09 at 0.1. 3D:
 #: CMA-ES 3.21 at sigma0 1 (3.89 at 0.1), the PPO 5.17 at 0.1.
 _EXPLORATION: dict[int, dict[str, float]] = {
