@@ -15,7 +15,8 @@ are not included). The short runs are:
 * CMA-ES: one generation (cma's default population; with ``cma_contexts`` contexts each
   for the contextual search, one per test context for the per-context one);
 * episodic PPO: 64 rollouts (two policy updates);
-* PPO: enough episodes for about 4096 env steps (two updates of ``n_steps = 2048``);
+* PPO: enough episodes for about 4096 env steps (two updates of 2048 transitions), on
+  the experiment's worlds;
 * SAC: two episodes past ``learning_starts`` (a gradient step per env step).
 """
 
@@ -65,8 +66,9 @@ def _short_run(setup: rc.Comparison, method: str, quick: bool) -> tuple[int, flo
             budget = max(2, -(-4096 // steps))
         else:
             budget = 2
+        n_envs = study.rl_settings(method, quick)["n_envs"]  # the experiment's worlds
         history = rc.run_rl(
-            setup, method, 0, budget=budget, eval_every=budget, n_envs=1, quick=quick,
+            setup, method, 0, budget=budget, eval_every=budget, n_envs=n_envs, quick=quick,
             n_demonstrations=3,
         )  # fmt: skip
     return int(history.eval_n_executions[-1]), time.perf_counter() - start
