@@ -158,10 +158,13 @@ def test_a_toy_domain_runs_through_the_registry_the_active_learner_and_rl(
     made = cli.main(["run", "rl-toyreach", "--quick", "--out", str(tmp_path), "--no-progress"])
     summary = json.loads((Path(made["folder"]) / "summary.json").read_text())
     assert summary["env_id"] == "lfd/ToyReach-v0" and summary["n_test"] == 2
-    assert set(summary["rollouts_to_match"]) == {"PPO", "SAC", "PPO-episodic"}
-    active = summary["curves"]["BayesianProMP-active"]
-    assert active["x"] == [2, 3]  # evaluated after its 2 initial and its 1 requested demo
-    assert all(np.isfinite(c) and 0 <= c < 0.3 for c in active["mean_cost"])
+    from lfd_agents.experiments.rl_comparison.methods import RL_METHODS
+
+    assert set(summary["rollouts_to_match"]) == set(RL_METHODS)
+    active = summary["learners"]["BayesianProMP-active"]
+    # The quick variant's 3 demonstrations (2 initial, 1 requested) at every count asked.
+    assert active["n_demonstrations"] == [3, 5, 10, 20] and active["n_used"] == [3, 3, 3, 3]
+    assert all(np.isfinite(c) and 0 <= c < 0.3 for c in active["median"])
     assert summary["reference"]["method"] == "BayesianProMP-active"
     code = summary["experiment"]["code"]
     assert code["sources"] and code["package"]["name"] == "lfd-panda"

@@ -102,7 +102,9 @@ def _rl(dims: int) -> RLSettings:
         demonstration_stream=(1000, 4),
         quick_test=(4, 2),
         n_test=LIQUID_1D_TEST if dims == 1 else None,
-        **_EXPLORATION[dims],
+        spread=_EXPLORATION[dims][0],
+        cma_sigma0=_EXPLORATION[dims][1],
+        episodic_log_std=_EXPLORATION[dims][2],
     )
 
 
@@ -112,10 +114,11 @@ def _rl(dims: int) -> RLSettings:
 #: 1000). 1D: every setting within 1.1 % (18.33-18.53 units; the PPO 18.93-18.97), the rule's
 #: pick kept. 2D: CMA-ES 1.27 units at sigma0 1 (2.12 at 0.1), the PPO 3.09 at 0.1. 3D:
 #: CMA-ES 3.21 at sigma0 1 (3.89 at 0.1), the PPO 5.17 at 0.1.
-_EXPLORATION: dict[int, dict[str, float]] = {
-    1: {"spread": 4.0, "cma_sigma0": 1.0, "episodic_log_std": 0.0},
-    2: {"spread": 2.0, "cma_sigma0": 1.0, "episodic_log_std": -2.303},
-    3: {"spread": 2.0, "cma_sigma0": 1.0, "episodic_log_std": -2.303},
+#: (spread, cma_sigma0, episodic_log_std) per context dimension.
+_EXPLORATION: dict[int, tuple[float, float, float]] = {
+    1: (4.0, 1.0, 0.0),
+    2: (2.0, 1.0, -2.303),
+    3: (2.0, 1.0, -2.303),
 }
 
 
