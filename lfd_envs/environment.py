@@ -11,6 +11,7 @@ which calls the same :meth:`LfdEnv.advance`, so both share one execution path.
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Callable, Generator, Mapping
 from typing import Any
 
@@ -23,7 +24,12 @@ from lfd_envs.context_box import validate_context
 from lfd_envs.control.impedance import release_impedance
 from lfd_envs.control.joint import ServoSchedule, feedforward_of
 from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, hold
-from lfd_envs.control.tracking import TrackingOutcome, run_steps, tracking_loop
+from lfd_envs.control.tracking import (
+    TrackingOutcome,
+    run_steps,
+    track_servo_period,
+    tracking_loop,
+)
 from lfd_envs.physics import Physics
 from lfd_envs.records import Trajectory
 from lfd_envs.rendering import RENDER_MODES, SceneRenderer, check_image_size
@@ -281,6 +287,15 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         """
         if self._episode_over:
             raise RuntimeError("the episode is over (or was never started): call reset() first")
+        if (
+            isinstance(reference, ServoSchedule)
+            and reference.steps == self.n_substeps
+            and self._on_substep is None
+        ):
+            # One servo set-point for the whole period: track()'s result without its
+            # generators (a step-based action of a joint-controlled task).
+            outcome = track_servo_period(self.physics, reference, self.n_substeps)
+            return self.finish_period(self._end_period(reference, outcome), observe)
         return self.finish_period(run_steps(self.physics, self.period_loop(reference)), observe)
 
     def period_loop(
@@ -308,6 +323,12 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             on_substep=self._on_substep,
             substep_stride=self.task.substep_stride,
         )
+        return self._end_period(reference, outcome)
+
+    def _end_period(
+        self, reference: Reference | ServoSchedule | SetpointSchedule, outcome: TrackingOutcome
+    ) -> TrackingOutcome:
+        """The task's :meth:`~lfd_envs.task.Task.after_period` of a stable period."""
         if outcome.unstable_reason is None:
             self.task.after_period(self.physics)
             # The set-point is computed only if a step-based action asks for it.
@@ -331,8 +352,11 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
                 self._observation() if observe or self._last_obs is None else self._last_obs
             )
             terms = self.task.get_reward(self.physics)
-            reward = float(sum(terms.values()))
-            info.update({f"reward_{name}": float(value) for name, value in terms.items()})
+            reward = 0.0
+            for name, value in terms.items():
+                reward += value
+                info[_reward_key(name)] = float(value)
+            reward = float(reward)
             info["tracking_error"] = tracking
             terminated = bool(self.task.should_terminate(self.physics))
             truncated = self.physics.time >= self.episode_duration - TIME_EPS
@@ -415,7 +439,9 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         return SetpointSchedule.build(reference, self.physics.time, steps, self.physics.timestep)
 
     def _observation(self) -> NDArray[np.float64]:
-        observation = np.asarray(self.task.get_observation(self.physics), dtype=np.float64)
+        observation = self.task.get_observation(self.physics)
+        if type(observation) is not np.ndarray or observation.dtype != np.float64:
+            observation = np.asarray(observation, dtype=np.float64)
         space = self.observation_space
         if observation.shape != space.shape:
             raise RuntimeError(
@@ -445,6 +471,12 @@ def unwrap(env: gym.Env[Any, Any]) -> LfdEnv:
     if not isinstance(base, LfdEnv):
         raise TypeError(f"expected an lfd_envs environment, found {type(base).__name__}")
     return base
+
+
+@functools.cache
+def _reward_key(term: str) -> str:
+    """``info``'s key of a reward term (made once per name: every step writes them)."""
+    return f"reward_{term}"
 
 
 def _checked_options(options: Any, task: Task, owner: str) -> dict[str, Any]:

@@ -218,7 +218,7 @@ class Physics:
         self.model = model
         self.data = mujoco.MjData(model) if data is None else data
         self.robot = PandaIndices.of(model)
-        self._warning_counts = self._unstable_warning_counts()
+        self._set_warning_counts(self._unstable_warning_counts())
         #: The arm's entries of ``qpos``, ``qvel`` and ``ctrl`` (slices: views, no copies).
         self.arm_q = _as_slice(self.robot.arm_qpos)
         self.arm_v = _as_slice(self.robot.arm_dof)
@@ -418,7 +418,8 @@ class Physics:
         bad control (NaN or huge ``ctrl``, which MuJoCo zeroes).
         """
         counts = self._unstable_warning_counts()
-        if (counts != self._warning_counts).any():
+        # Lists of four ints compare faster than numpy's element-wise test and any().
+        if counts.tolist() != self._warning_list:
             new = [
                 warning.name.removeprefix("mjWARN_")
                 for warning, now, before in zip(
@@ -426,7 +427,7 @@ class Physics:
                 )
                 if now > before
             ]
-            self._warning_counts = counts
+            self._set_warning_counts(counts)
             return "MuJoCo warning " + ", ".join(new)
         qpos, qvel = self.data.qpos, self.data.qvel
         # One sum is non-finite as soon as one entry is (or the state is absurdly large).
@@ -436,7 +437,11 @@ class Physics:
 
     def reset_warnings(self) -> None:
         """Forget warnings raised so far (called after a reset)."""
-        self._warning_counts = self._unstable_warning_counts()
+        self._set_warning_counts(self._unstable_warning_counts())
+
+    def _set_warning_counts(self, counts: NDArray[np.int32]) -> None:
+        self._warning_counts = counts
+        self._warning_list = counts.tolist()
 
     # ---------------------------------------------------------------- helpers
     def _unstable_warning_counts(self) -> NDArray[np.int32]:

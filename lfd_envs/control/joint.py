@@ -323,14 +323,14 @@ class ServoSchedule:
         middle = t0 + dt * (steps - 1) / 2  # build's middle of period 0 (t0 + period * 0)
         span = t1 - t0
         step = end - begin
-        position = (begin + ((middle - t0) / span) * step)[None]
-        velocity = (step / span)[None]
+        position = begin + ((middle - t0) / span) * step
+        velocity = step / span
         if velocity.any():
-            feedforward = feedforward_of(physics)(position[0], velocity[0], _ZERO_7)[None]
+            feedforward = feedforward_of(physics)(position, velocity, _ZERO_7)
         else:
-            feedforward = np.zeros((1, 7))
+            feedforward = _ZERO_7
         ctrl = servo_ctrl(physics.robot, position, velocity, feedforward)
-        return cls(t0, steps, steps * dt, ctrl, position, None)
+        return cls(t0, steps, steps * dt, ctrl[None], position[None], None)
 
     def __len__(self) -> int:
         return int(self.ctrl.shape[0])

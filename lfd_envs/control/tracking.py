@@ -7,6 +7,7 @@ controller demos all use it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -154,6 +155,28 @@ def tracking_loop(
         if isinstance(reference, SetpointSchedule) and reference.space == "joint":
             raise ValueError("joint-space set-points are tracked through a ServoSchedule")
         squared_error, samples = yield from _track_task(physics, reference, loop)
+    return _outcome(physics, n_steps, squared_error, samples)
+
+
+def track_servo_period(
+    physics: Physics, schedule: joint.ServoSchedule, n_steps: int
+) -> TrackingOutcome:
+    """:func:`track` of one period of ``schedule`` whose ``steps`` is ``n_steps``.
+
+    The same state and outcome as ``track(physics, schedule, n_steps)`` with the default
+    settings and no ``on_substep`` (one set-point, one ``mj_step(n_steps)``), without the
+    generators: the period of a step-based action of a joint-controlled task
+    (:meth:`LfdEnv.advance <lfd_envs.environment.LfdEnv.advance>`).
+    """
+    if schedule.steps != n_steps:
+        raise ValueError(f"the schedule's periods have {schedule.steps} steps, expected {n_steps}")
+    squared_error = _servo_setpoint(physics, schedule)
+    mujoco.mj_step(physics.model, physics.data, n_steps)
+    return _outcome(physics, n_steps, squared_error, 1)
+
+
+def _outcome(physics: Physics, n_steps: int, squared_error: float, samples: int) -> TrackingOutcome:
+    """The end of every tracking call: the stability check and the final kinematics."""
     # Stability is checked once per call: MuJoCo's warning counters remember a bad step,
     # and a non-finite state stays non-finite.
     reason = physics.unstable_reason()
@@ -163,7 +186,7 @@ def tracking_loop(
     model, data = physics.model, physics.data
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
-    return TrackingOutcome(None, n_steps, float(np.sqrt(squared_error / max(samples, 1))))
+    return TrackingOutcome(None, n_steps, math.sqrt(squared_error / max(samples, 1)))
 
 
 class _Loop(NamedTuple):
@@ -180,30 +203,34 @@ def _track_joint(
 ) -> Generator[int, None, tuple[float, int]]:
     """The joint servos' loop; returns the summed squared set-point error and its samples."""
     n_steps, settings = loop.n_steps, loop.settings
-    data, robot = physics.data, physics.robot
     if isinstance(reference, joint.ServoSchedule):
         schedule = reference
     else:
         steps = n_steps if settings.joint_update is None else settings.joint_update
         periods = -(-n_steps // steps)
-        schedule = joint.ServoSchedule.build(physics, reference, data.time, periods, steps)
-    arm, qpos = physics.arm_u, physics.arm_q
+        schedule = joint.ServoSchedule.build(physics, reference, physics.time, periods, steps)
     squared_error, samples, done = 0.0, 0, 0
     while done < n_steps:
-        k = schedule.index(data.time)
         count = min(schedule.steps, n_steps - done)
-        error = schedule.position[k] - data.qpos[qpos]
-        squared_error += float(error @ error)
+        squared_error += _servo_setpoint(physics, schedule)
         samples += 1
-        data.ctrl[arm] = schedule.ctrl[k]
-        if schedule.gripper is not None:
-            data.ctrl[robot.gripper_actuator] = schedule.gripper[k]
         if loop.on_substep is None:
             yield count  # _steps' one run, without a generator per period
         else:
             yield from _steps(physics, done, count, loop)
         done += count
     return squared_error, samples
+
+
+def _servo_setpoint(physics: Physics, schedule: joint.ServoSchedule) -> float:
+    """Set the servos to the period of ``schedule`` at the current time; its squared error."""
+    data = physics.data
+    k = schedule.index(data.time)
+    error = schedule.position[k] - data.qpos[physics.arm_q]
+    data.ctrl[physics.arm_u] = schedule.ctrl[k]
+    if schedule.gripper is not None:
+        data.ctrl[physics.robot.gripper_actuator] = schedule.gripper[k]
+    return float(error @ error)
 
 
 def _steps(physics: Physics, first: int, count: int, loop: _Loop) -> Generator[int, None, None]:

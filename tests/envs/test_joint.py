@@ -545,3 +545,27 @@ def test_a_servo_segment_is_the_schedule_of_its_linear_reference_bit_for_bit(
         assert fast.gripper is None and built.gripper is None
     np.testing.assert_array_equal(fast.ctrl, fast.position)  # the resting one
     assert np.all(built.position == HOME_QPOS)
+
+
+def test_track_servo_period_is_track_of_the_same_period_bit_for_bit(
+    servo_physics: Physics,
+) -> None:
+    from lfd_envs.control.tracking import track, track_servo_period
+
+    # A moving reference: the period's set-point and feed-forward are not trivial.
+    t = np.array([0.0, 0.2])
+    q = np.vstack([HOME_QPOS, HOME_QPOS + 0.3])
+    reference = Reference(Trajectory(t, q, JOINT_COLUMNS), interpolation="linear")
+    twin = Physics(servo_physics.model, mujoco.MjData(servo_physics.model))
+    twin.data.qpos[:] = servo_physics.data.qpos
+    mujoco.mj_forward(twin.model, twin.data)
+    outcomes = []
+    for physics, run in ((servo_physics, track), (twin, track_servo_period)):
+        for _ in range(5):
+            schedule = ServoSchedule.build(physics, reference, physics.time, 1, 4)
+            outcomes.append(run(physics, schedule, 4))
+    assert outcomes[:5] == outcomes[5:]
+    np.testing.assert_array_equal(twin.data.qpos, servo_physics.data.qpos)
+    np.testing.assert_array_equal(twin.data.qvel, servo_physics.data.qvel)
+    with pytest.raises(ValueError, match="4 steps, expected 3"):
+        track_servo_period(twin, schedule, 3)

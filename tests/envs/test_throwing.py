@@ -222,3 +222,35 @@ def test_quintic_path_meets_its_knots() -> None:
         np.testing.assert_allclose(path[k], q, atol=1e-12)
         np.testing.assert_allclose(velocity[min(k, 1999)], v, atol=5e-3)
     np.testing.assert_allclose(path[-1], [3.0, 0.0])
+
+
+def test_the_single_cans_rest_rule_decides_as_the_batched_one() -> None:
+    """can_rests (floats, the single env's step) against rest_since_after (arrays)."""
+    from lfd_envs.domains.throwing.task import (
+        POSE_TOLERANCE,
+        REST_ANGULAR_SPEED,
+        REST_SPEED,
+        can_rests,
+        rest_since_after,
+    )
+
+    rng = np.random.default_rng(3)
+    n = 4000
+    # Speeds and heights spread around every threshold, some exactly on it.
+    direction = rng.normal(size=(n, 6))
+    direction[:, :3] /= np.linalg.norm(direction[:, :3], axis=1, keepdims=True)
+    direction[:, 3:] /= np.linalg.norm(direction[:, 3:], axis=1, keepdims=True)
+    velocity = np.hstack(
+        [
+            direction[:, :3] * REST_SPEED * rng.uniform(0.9, 1.1, (n, 1)),
+            direction[:, 3:] * REST_ANGULAR_SPEED * rng.uniform(0.9, 1.1, (n, 1)),
+        ]
+    )
+    velocity[::7, :3] = [REST_SPEED, 0.0, 0.0]
+    base = np.where(rng.random(n) < 0.5, CAN_HALF_HEIGHT, CAN_RADIUS)
+    height = base + POSE_TOLERANCE * rng.uniform(-1.2, 1.2, n)
+    height[::11] = base[::11] + POSE_TOLERANCE
+    since = rest_since_after(np.full(n, np.nan), 1.0, velocity, height)
+    single = np.array([can_rests(v, float(h)) for v, h in zip(velocity, height, strict=True)])
+    np.testing.assert_array_equal(single, ~np.isnan(since))
+    assert 0.1 < single.mean() < 0.9  # both outcomes are exercised

@@ -20,6 +20,7 @@ The world is read and changed through
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from functools import cached_property
 from typing import Any, cast
@@ -249,7 +250,8 @@ class ThrowingTask(Task):
         begin = self._command
         target = _JOINT_CENTRE + _JOINT_HALF_RANGE * action
         limit = VELOCITY_LIMITS * (t1 - t0)
-        self._command = begin + np.clip(target - begin, -limit, limit)
+        # np.clip's values without its wrapper's cost (-limit <= limit).
+        self._command = begin + np.minimum(np.maximum(target - begin, -limit), limit)
         steps = int(round(self.control_dt / self.physics_dt))
         return ServoSchedule.segment(physics, begin, self._command, t0, t1, steps)
 
@@ -268,10 +270,12 @@ class ThrowingTask(Task):
         throwing = cast(ThrowingPhysics, physics)
         if not self._release_and_landing(throwing):
             return
-        velocity = throwing.can_velocity()[None]
-        height = throwing.can_state_position()[2:3]
-        since = rest_since_after(np.array([self._rest_since]), throwing.time, velocity, height)
-        self._rest_since = float(since[0])
+        data, dof = throwing.data, throwing.can_dof
+        if can_rests(data.qvel[dof : dof + 6], float(data.qpos[throwing.can_qpos + 2])):
+            if math.isnan(self._rest_since):
+                self._rest_since = float(data.time)
+        else:
+            self._rest_since = math.nan
 
     def _release_and_landing(self, throwing: ThrowingPhysics) -> bool:
         """:meth:`after_period` up to the rest test; whether the can is watched for rest.
@@ -328,8 +332,9 @@ class ThrowingTask(Task):
 
     def at_rest(self, physics: Physics) -> bool:
         """Whether the released can has rested for :data:`REST_DURATION`."""
-        return bool(
-            rested(np.array([self.released]), np.array([self._rest_since]), physics.time)[0]
+        since = self._rest_since
+        return (
+            self.released and not math.isnan(since) and physics.time - since >= REST_DURATION - 1e-9
         )
 
     def should_terminate(self, physics: Physics) -> bool:  # noqa: D102
@@ -454,6 +459,20 @@ def final_position(at_T: NDArray[np.float64], resting: NDArray[np.float64]) -> N
     return np.where(close[..., None], at_T, resting)
 
 
+def can_rests(velocity: NDArray[np.float64], height: float) -> bool:
+    """Whether one can rests: :func:`rest_since_after`'s rule for a single can, in floats.
+
+    ``velocity`` (6,) is its linear and angular velocity, ``height`` its centre's height
+    (m). The same arithmetic in the same order as the array form (a test checks that both
+    decide alike), without numpy's cost per call: the single env's step runs it.
+    """
+    vx, vy, vz, wx, wy, wz = velocity.tolist()
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    angular = math.sqrt(wx * wx + wy * wy + wz * wz)
+    stable = min(abs(height - CAN_HALF_HEIGHT), abs(height - CAN_RADIUS)) < POSE_TOLERANCE
+    return speed < REST_SPEED and angular < REST_ANGULAR_SPEED and stable
+
+
 def rest_since_after(
     rest_since: NDArray[np.float64],
     time: float | NDArray[np.float64],
@@ -464,9 +483,9 @@ def rest_since_after(
 
     ``velocity`` (n, 6) is the can's linear and angular velocity, ``height`` (n,) its
     centre's height; it rests below :data:`REST_SPEED` and :data:`REST_ANGULAR_SPEED`
-    in a stable pose (:data:`POSE_TOLERANCE`). Shared by the episode's
-    :meth:`ThrowingTask.after_period` and the threaded evaluation, so that both decide
-    alike.
+    in a stable pose (:data:`POSE_TOLERANCE`). Shared by the vector env's step and the
+    threaded evaluation; the single env's :meth:`ThrowingTask.after_period` runs
+    :func:`can_rests`, the same rule for one can.
     """
     speed = np.sqrt(np.sum(velocity[:, :3] ** 2, axis=1))
     angular = np.sqrt(np.sum(velocity[:, 3:] ** 2, axis=1))
