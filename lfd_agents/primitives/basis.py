@@ -128,6 +128,35 @@ def fourier_weights(y: ArrayLike) -> NDArray[np.float64]:
     )
 
 
+def shift_fourier_weights(v: ArrayLike, shift: float) -> NDArray[np.float64]:
+    """Independent Fourier weights of the signal advanced by ``shift`` samples.
+
+    For ``y = B v`` (:func:`real_fourier_basis`) of period ``T`` (the last axis of ``v``),
+    the weights of ``y'(t) = y(t + shift)``: coefficient ``k`` times ``exp(2 pi i k shift /
+    T)``. An integer shift is ``np.roll(y, -shift)`` exactly (to rounding); a fractional one
+    interpolates the band-limited signal, except for the Nyquist term of an even ``T``
+    (real only in the independent half), which keeps its real part.
+
+    Parameters
+    ----------
+    v : array-like of shape (..., T)
+    shift : float
+        Samples (any real value; the signal is periodic).
+    """
+    v = np.asarray(v, dtype=np.float64)
+    T = _check_length(v.shape[-1])
+    n_re, n_im = n_independent(T)
+    coefficients = v[..., :n_re].astype(np.complex128)
+    coefficients[..., 1 : 1 + n_im] += 1j * v[..., n_re:]
+    coefficients *= np.exp(2j * np.pi * np.arange(n_re) * float(shift) / T)
+    return np.concatenate([coefficients.real, coefficients.imag[..., 1 : 1 + n_im]], axis=-1)
+
+
+def shift_matrix(T: int, shift: float) -> NDArray[np.float64]:
+    """``R`` (T, T) with ``shift_fourier_weights(v, shift) = R v`` (a rotation per frequency)."""
+    return shift_fourier_weights(np.eye(_check_length(T)), shift).T
+
+
 # ---------------------------------------------------------------- ProMP bases
 #: Where :func:`rbf_basis` puts its centres by default (see there).
 RbfMargin = Literal["widths", "literal"]

@@ -22,24 +22,43 @@ Choices where the thesis is silent, all documented on the class:
   ``min(tracking_rate * max(diag S) / S_ii, 1)`` (``dt`` = one sample): the most
   variable weight converges at ``tracking_rate`` per sample, better-known weights
   faster, and no weight overshoots its target (a gain above 1 would oscillate).
+* Tracking and generation estimate the phase of the observed start on the learned cycle
+  (``phase="estimate"``, the default): the thesis maps the start into a window and tracks
+  the chosen component's mean *at the phase its training windows happened to have*, so
+  that a start between two window phases lags the cycle (measured on a noisy 8-shape of
+  period 40 with windows of 120 taken every 10 samples: RMSE 0.52 to the clean cycle
+  against 0.014 from a window's phase). With the estimate, each component's mean is
+  advanced by the shift ``tau`` (a real number of samples: coefficient ``k`` times
+  ``exp(2 pi i k tau / T)``, :func:`~lfd_agents.primitives.basis.shift_fourier_weights`,
+  its covariance rotated alike) that best reproduces the observed samples; the component
+  of least misfit is corrected by Eq. (3.15) and tracked. ``tau`` is searched over every
+  integer shift, then refined within a sample (bounded Brent). ``phase="window"`` is the
+  thesis's behaviour; symmetrised (discrete) movements always use it, their start being
+  the window's start.
 """
 
 from __future__ import annotations
 
-from typing import Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize_scalar
 
 from lfd_agents._validation import check_fitted, check_params, check_positions, check_trajectories
 from lfd_agents.primitives._weight_mixture import WeightMixtureMP
 from lfd_agents.primitives.basis import (
     fourier_weights,
     real_fourier_basis,
+    shift_fourier_weights,
+    shift_matrix,
     trajectories_from_weights,
 )
 
 Mode = Literal["mean", "sample"]
+Phase = Literal["estimate", "window"]
+#: What :attr:`FourierMP.phase` can be.
+PHASES = ("estimate", "window")
 
 
 class TrackResult(NamedTuple):
@@ -81,6 +100,10 @@ class FourierMP(WeightMixtureMP):
     remap_samples : int, default 10
         ``K`` of thesis 3.5.4: long generations re-map the last ``K`` samples into a
         new window every ``T - K`` samples.
+    phase : {"estimate", "window"}, default "estimate"
+        How tracking and generation place the component on the cycle: at the estimated
+        phase of the observed samples, or at the phase of its training windows (the
+        thesis's; see the module docstring).
     symmetrize : bool, default False
         For discrete (point-to-point) motions: each demonstration ``y`` of length
         ``T`` is extended to the periodic signal ``[y, reversed(y)]`` of length ``2T``
@@ -117,6 +140,7 @@ class FourierMP(WeightMixtureMP):
         lam: float = 1e-8,
         tracking_rate: float = 0.05,
         remap_samples: int = 10,
+        phase: Phase = "estimate",
         symmetrize: bool = False,
         max_iter: int = 200,
         random_state: int | np.random.Generator | None = None,
@@ -126,6 +150,7 @@ class FourierMP(WeightMixtureMP):
         self.lam = lam
         self.tracking_rate = tracking_rate
         self.remap_samples = remap_samples
+        self.phase = phase
         self.symmetrize = symmetrize
         self.max_iter = max_iter
         self.random_state = random_state
@@ -141,6 +166,8 @@ class FourierMP(WeightMixtureMP):
         )
         if not 0 < self.tracking_rate <= 1:
             raise ValueError(f"tracking_rate must be in (0, 1], found {self.tracking_rate}")
+        if self.phase not in PHASES:
+            raise ValueError(f"FourierMP: phase must be one of {PHASES}, found {self.phase!r}")
         data = check_trajectories(Y, owner="FourierMP", min_demos=max(self.n_components, 2))
         if self.symmetrize:
             data = np.concatenate([data, data[:, ::-1]], axis=1)
@@ -217,19 +244,7 @@ class FourierMP(WeightMixtureMP):
         component : int
             ``j*`` of Eq. (3.16).
         """
-        check_fitted(self, "basis_")
-        y = check_positions(
-            y_partial, self.n_dims_, name="y_partial", owner="FourierMP.map_partial"
-        )
-        idx = np.atleast_1d(np.asarray(indices))
-        if idx.shape != (y.shape[0],) or not np.issubdtype(idx.dtype, np.integer):
-            raise ValueError(
-                f"indices must be {y.shape[0]} integers, found {np.asarray(indices)!r}"
-            )
-        if np.any(idx < 0) or np.any(idx >= self.n_samples_):
-            raise ValueError(
-                f"indices must lie in [0, {self.n_samples_ - 1}], found {idx.tolist()}"
-            )
+        y, idx = self._checked_partial(y_partial, indices, "FourierMP.map_partial")
         rows = self._observation_rows(idx)
         target = y.T.reshape(-1) / self.scale_  # dimension-major, as the rows
         best_cost, best = np.inf, (self.means_[0], 0)
@@ -250,6 +265,23 @@ class FourierMP(WeightMixtureMP):
                 best_cost, best = cost, (w, j)
         return best[0], best[1]
 
+    def _checked_partial(
+        self, y_partial: ArrayLike, indices: ArrayLike, owner: str
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Observed positions (K, D) and their window indices (K,), validated."""
+        check_fitted(self, "basis_")
+        y = check_positions(y_partial, self.n_dims_, name="y_partial", owner=owner)
+        idx = np.atleast_1d(np.asarray(indices))
+        if idx.shape != (y.shape[0],) or not np.issubdtype(idx.dtype, np.integer):
+            raise ValueError(
+                f"indices must be {y.shape[0]} integers, found {np.asarray(indices)!r}"
+            )
+        if np.any(idx < 0) or np.any(idx >= self.n_samples_):
+            raise ValueError(
+                f"indices must lie in [0, {self.n_samples_ - 1}], found {idx.tolist()}"
+            )
+        return y, idx
+
     # ------------------------------------------------------------- tracking
     def tracking_gains(self, component: int) -> NDArray[np.float64]:
         """Per-weight gains ``min(rate * max(diag S) / S_ii, 1)`` of the tracked Gaussian (T D,)."""
@@ -260,10 +292,15 @@ class FourierMP(WeightMixtureMP):
     def output_covariances(self, component: int, indices: ArrayLike) -> NDArray[np.float64]:
         """Eq. (3.19): ``B_t S_j B_t^T`` at every index ``t``, shape (n, D, D)."""
         check_fitted(self, "basis_")
+        return self._output_covariances(self.covariances_[component], indices)
+
+    def _output_covariances(
+        self, covariance: NDArray[np.float64], indices: ArrayLike
+    ) -> NDArray[np.float64]:
         idx = np.atleast_1d(np.asarray(indices))
         rows = self.basis_[idx]  # (n, T)
         T, D = self.n_samples_, self.n_dims_
-        cov = self.covariances_[component].reshape(D, T, D, T)
+        cov = covariance.reshape(D, T, D, T)
         # (B S B^T)[t, d, v] = sum_ij B[t, i] S[d, i, v, j] B[t, j], in position units.
         projected = np.einsum("divj,tj->tdvi", cov, rows)
         return self.scale_**2 * np.einsum("ti,tdvi->tdv", rows, projected)
@@ -297,15 +334,17 @@ class FourierMP(WeightMixtureMP):
         random_state: int | np.random.Generator | None,
         covariances: bool,
     ) -> TrackResult:
-        weights, component = self.map_partial(y_partial, indices)
+        if self.phase == "estimate" and not self.symmetrize:
+            weights, component, target, covariance = self._map_phase(y_partial, indices)
+        else:
+            weights, component = self.map_partial(y_partial, indices)
+            target, covariance = self.means_[component], self.covariances_[component]
         last = int(np.max(indices))
-        target = self.means_[component]
         if mode == "sample":
             rng = np.random.default_rng(random_state)
-            target = rng.multivariate_normal(
-                target, self.covariances_[component], method="cholesky"
-            )
-        gains = self.tracking_gains(component)
+            target = rng.multivariate_normal(target, covariance, method="cholesky")
+        variances = np.diag(covariance)
+        gains = np.minimum(self.tracking_rate * variances.max() / variances, 1.0)
         steps = np.arange(last + 1, self.n_samples_)
         D, T = self.n_dims_, self.n_samples_
         positions = np.empty((steps.size, D))
@@ -315,11 +354,72 @@ class FourierMP(WeightMixtureMP):
             positions[n] = w.reshape(D, T) @ self.basis_[t]
         positions *= self.scale_
         cov = (
-            self.output_covariances(component, steps)
+            self._output_covariances(covariance, steps)
             if covariances
             else np.zeros((steps.size, D, D))
         )
         return TrackResult(steps, positions, cov, component, w)
+
+    def shifted_component(
+        self, component: int, shift: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """A component's mean (T D,) and covariance advanced by ``shift`` samples (scaled)."""
+        check_fitted(self, "basis_")
+        D, T = self.n_dims_, self.n_samples_
+        rotation = shift_matrix(T, shift)
+        mean = (self.means_[component].reshape(D, T) @ rotation.T).reshape(-1)
+        block = np.kron(np.eye(D), rotation)
+        return mean, block @ self.covariances_[component] @ block.T
+
+    def estimate_phase(self, y_partial: ArrayLike, indices: ArrayLike) -> tuple[int, float]:
+        """The component and shift (samples) whose mean best reproduces the observations.
+
+        Every integer shift of every component's mean path is scored by the squared misfit
+        at ``indices``; the best of each component is refined within one sample (bounded
+        Brent on the fractional shift). Returns ``(component, shift)`` of least misfit.
+        """
+        y, idx = self._checked_partial(y_partial, indices, "FourierMP.estimate_phase")
+        target = y / self.scale_
+        T, D = self.n_samples_, self.n_dims_
+        paths = np.einsum("ti,mdi->mtd", self.basis_, self.means_.reshape(-1, D, T))
+        shifts = np.arange(T)
+        best: tuple[float, int, float] | None = None
+        for j in range(self.n_components):
+            predicted = paths[j][(idx[None, :] + shifts[:, None]) % T]  # (T, K, D)
+            costs = np.sum((predicted - target[None]) ** 2, axis=(1, 2))
+            start = int(np.argmin(costs))
+            rows = self.basis_[idx]
+            mean = self.means_[j].reshape(D, T)
+
+            def misfit(shift: float, rows: NDArray[np.float64] = rows, mean: Any = mean) -> float:
+                moved = shift_fourier_weights(mean, shift)
+                return float(np.sum((rows @ moved.T - target) ** 2))
+
+            found = minimize_scalar(
+                misfit, bounds=(start - 1.0, start + 1.0), method="bounded",
+                options={"xatol": 1e-4},
+            )  # fmt: skip
+            shift, cost = float(found.x), float(found.fun)
+            if cost > costs[start]:  # the integer shift was better (flat or noisy misfit)
+                shift, cost = float(start), float(costs[start])
+            if best is None or cost < best[0]:
+                best = (cost, j, shift)
+        assert best is not None
+        return best[1], best[2]
+
+    def _map_phase(
+        self, y_partial: ArrayLike, indices: ArrayLike
+    ) -> tuple[NDArray[np.float64], int, NDArray[np.float64], NDArray[np.float64]]:
+        """Eq. (3.15) about the component advanced to the observations' phase."""
+        y, idx = self._checked_partial(y_partial, indices, "FourierMP.track")
+        component, shift = self.estimate_phase(y, idx)
+        mean, covariance = self.shifted_component(component, shift)
+        rows = self._observation_rows(idx)
+        target = y.T.reshape(-1) / self.scale_
+        s_bt = covariance @ rows.T
+        innovation = rows @ s_bt + self.lam * np.eye(rows.shape[0])
+        weights = mean + s_bt @ np.linalg.solve(innovation, target - rows @ mean)
+        return weights, component, mean, covariance
 
     def generate(
         self,

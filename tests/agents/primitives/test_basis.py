@@ -290,3 +290,30 @@ def test_ridge_weights_are_the_augmented_least_squares_solution() -> None:
         rtol=1e-10,
         atol=1e-12,
     )
+
+
+@pytest.mark.parametrize("T", [20, 21])
+def test_shifting_fourier_weights_rolls_the_signal_and_rotates_each_frequency(T: int) -> None:
+    """An integer shift is np.roll; shifts compose for odd T; R is orthogonal per frequency."""
+    from lfd_agents.primitives.basis import (
+        fourier_weights,
+        real_fourier_basis,
+        shift_fourier_weights,
+        shift_matrix,
+    )
+
+    y = np.random.default_rng(4).normal(size=(3, T))
+    v = fourier_weights(y)
+    for shift in (0, 1, 7, -3, T + 2):
+        np.testing.assert_allclose(
+            shift_fourier_weights(v, shift), fourier_weights(np.roll(y, -shift, axis=-1)),
+            atol=1e-12,
+        )  # fmt: skip
+    rotation = shift_matrix(T, 2.5)
+    np.testing.assert_allclose(rotation @ v[0], shift_fourier_weights(v[0], 2.5), atol=1e-12)
+    # Half a sample: the band-limited interpolation, between the two integer shifts.
+    half = real_fourier_basis(T) @ shift_fourier_weights(v[0], 0.5)
+    assert np.all(np.minimum(y[0], np.roll(y[0], -1)) - 3 < half)
+    if T % 2:  # no Nyquist term: shifts compose exactly
+        twice = shift_fourier_weights(shift_fourier_weights(v, 0.5), 0.5)
+        np.testing.assert_allclose(twice, shift_fourier_weights(v, 1.0), atol=1e-12)

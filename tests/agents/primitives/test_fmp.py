@@ -34,10 +34,13 @@ def model() -> FourierMP:
 
 @pytest.fixture(scope="module")
 def jumper() -> FourierMP:
-    """``tracking_rate = 1``: every gain is 1, tracking reaches its target in one step."""
-    return FourierMP(n_components=2, tracking_rate=1.0, remap_samples=4, random_state=0).fit(
-        windows()
-    )
+    """``tracking_rate = 1``: every gain is 1, tracking reaches its target in one step.
+
+    The thesis's tracking (``phase="window"``): the target is the component's own mean.
+    """
+    return FourierMP(
+        n_components=2, tracking_rate=1.0, remap_samples=4, phase="window", random_state=0
+    ).fit(windows())
 
 
 # ------------------------------------------------------------- hyperparameters
@@ -50,6 +53,7 @@ def test_defaults_are_the_documented_ones() -> None:
         "lam": 1e-8,
         "tracking_rate": 0.05,
         "remap_samples": 10,
+        "phase": "estimate",
         "symmetrize": False,
         "max_iter": 200,
         "random_state": None,
@@ -230,3 +234,73 @@ def test_errors_name_the_estimator_the_argument_and_the_valid_range(model: Fouri
     for bad in (0, 2.5):
         with pytest.raises(ValueError, match=rf"^n_steps must be a positive integer, found {bad}$"):
             model.generate(np.zeros(D), bad)
+
+
+# ------------------------------------------------------------- phase estimate
+
+
+def _eight(t: np.ndarray, period: int = 40) -> np.ndarray:
+    """The lemniscate of Gerono, one period every ``period`` samples, (n, 2)."""
+    a = 2 * np.pi * np.asarray(t, dtype=float) / period
+    return np.stack([np.sin(a), np.sin(2 * a) / 2], -1)
+
+
+@pytest.fixture(scope="module")
+def eights() -> np.ndarray:
+    """Windows of 120 samples every 10 of a noisy 8-shape of period 40 (issue 29's case)."""
+    rng = np.random.default_rng(0)
+    signal = _eight(np.arange(2000)) + 0.01 * rng.normal(size=(2000, 2))
+    return np.array([signal[s : s + 120] for s in range(0, 1880, 10)])
+
+
+def _rmse_and_lag(model: FourierMP, start: float) -> tuple[float, float]:
+    """RMSE of 240 generated samples to the clean cycle, and the shift that minimises it."""
+    out = model.generate(_eight([start])[0], 240)
+    rmse = float(np.sqrt(np.mean((out - _eight(start + np.arange(240))) ** 2)))
+    shifts = np.linspace(-5, 5, 401)
+    errors = [np.mean((out - _eight(start + s + np.arange(240))) ** 2) for s in shifts]
+    return rmse, float(shifts[int(np.argmin(errors))])
+
+
+def test_generation_follows_the_cycle_from_any_start_phase(eights: np.ndarray) -> None:
+    """From 20 start phases between the windows' phases: no lag, the thesis's on-window RMSE.
+
+    The yardstick is the thesis's generation started on a window's phase (10 and 30; 0
+    and 20 are the 8's crossing, where one start point cannot tell the direction). Every
+    phase has a lag below half a sample; the median RMSE is within 2x of the yardstick and
+    the worst within 4x (the spread is that of the chosen component's mean, estimated from
+    noisy windows: 0.0017-0.0077 here, against 0.52 for the thesis's between window phases).
+    """
+    thesis = FourierMP(random_state=0, phase="window").fit(eights)
+    on_window = np.median([_rmse_and_lag(thesis, s)[0] for s in (10.0, 30.0)])
+    model = FourierMP(random_state=0).fit(eights)
+    found = [_rmse_and_lag(model, float(s)) for s in np.arange(20) * 2 + 1]
+    rmse = np.array([r for r, _ in found])
+    assert np.all(np.abs([lag for _, lag in found]) < 0.5), found
+    assert np.median(rmse) < 2 * on_window and rmse.max() < 4 * on_window, (rmse, on_window)
+    # The thesis's generation lags between window phases (the case the estimate fixes).
+    between, lag = _rmse_and_lag(thesis, 5.0)
+    assert between > 20 * on_window and abs(lag) > 2
+
+
+def test_the_estimated_phase_is_the_shift_of_the_observed_samples(eights: np.ndarray) -> None:
+    """Windows all at phase 0 (every 40 samples): a start at 7.3 samples is a shift of 7.3."""
+    rng = np.random.default_rng(1)
+    signal = _eight(np.arange(2000)) + 0.001 * rng.normal(size=(2000, 2))
+    model = FourierMP(n_components=2, random_state=0).fit(
+        np.array([signal[s : s + 120] for s in range(0, 1880, 40)])
+    )
+    observed = _eight(7.3 + np.arange(5))
+    component, shift = model.estimate_phase(observed, np.arange(5))
+    assert abs((shift - 7.3 + 20) % 40 - 20) < 0.05
+    mean, covariance = model.shifted_component(component, shift)
+    path = model.trajectory_from_weights(mean)
+    np.testing.assert_allclose(path[:5], observed, atol=0.01)
+    assert covariance.shape == (240, 240) and np.allclose(covariance, covariance.T)
+    with pytest.raises(ValueError, match="phase must be one of"):
+        FourierMP(n_components=2, phase="nearest").fit(eights[:4])
+    # The phase estimate validates what tracking is given, as Algorithm 3 does.
+    with pytest.raises(ValueError, match=r"indices must lie in \[0, 119\]"):
+        model.track(observed[:1], [500])
+    with pytest.raises(ValueError, match="indices must be 1 integers"):
+        model.estimate_phase(observed[:1], [0, 1])
