@@ -32,11 +32,34 @@ Runs = list[dict[str, Any]]
 QUICK_MARK = "QUICK VARIANT: a small test of the pipeline, not the experiment's result"
 
 
-def save_figure(fig: Any, path: str | Path, *, quick: bool, dpi: int = 110) -> Path:
-    """Save ``fig`` to ``path`` (tight layout), close it; quick figures carry :data:`QUICK_MARK`."""
+#: What a cost unit means, for the axis labels of every figure in that unit.
+UNIT_MEANINGS = {"units": "1 unit = 1/60 of the mug's brim volume", "balls": "balls"}
+
+
+def cost_label(unit: str, what: str = "task cost") -> str:
+    """An axis label ``"<what> (<unit>)"``; the liquid's units say what a unit is."""
+    meaning = UNIT_MEANINGS.get(unit)
+    if meaning is None or meaning == unit:
+        return f"{what} ({unit})"
+    return f"{what} ({unit}; {meaning})"
+
+
+def save_figure(
+    fig: Any,
+    path: str | Path,
+    *,
+    quick: bool,
+    dpi: int = 110,
+    rect: tuple[float, float, float, float] | None = None,
+) -> Path:
+    """Save ``fig`` to ``path`` (tight layout), close it; quick figures carry :data:`QUICK_MARK`.
+
+    ``rect`` (left, bottom, right, top in figure fractions): the area the tight layout
+    fills, leaving room for a title or a caption outside it.
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=rect)
     if quick:
         fig.subplots_adjust(top=0.86)
         fig.text(0.5, 0.985, QUICK_MARK, ha="center", va="top", color="tab:red", fontsize=10)

@@ -321,18 +321,39 @@ class ArbitrationAgent(SkillAgent):
     p_intrinsic : float, default 0.36
         Used by ``choice="random"`` (the thesis's measured share; pass the share your
         active runs measured).
+    demonstration_cost, execution_cost : float, default 1.0
+        What a demonstration costs the teacher and an autonomous trial costs (any common
+        unit, e.g. minutes). ``choice="active"`` compares the expected entropy reductions
+        *per unit of cost*: imitation when ``EER_imitation / demonstration_cost >
+        EER_intrinsic / execution_cost`` (thesis 6.1.3's open question; equal costs are
+        the thesis's rule, Algorithm 8).
     **kwargs
         Of :class:`SkillAgent`.
     """
 
-    def __init__(self, *, choice: str = "active", p_intrinsic: float = 0.36, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        *,
+        choice: str = "active",
+        p_intrinsic: float = 0.36,
+        demonstration_cost: float = 1.0,
+        execution_cost: float = 1.0,
+        **kwargs: Any,
+    ) -> None:
         super().__init__(**kwargs)
         self.choice = choice
         self.p_intrinsic = p_intrinsic
+        self.demonstration_cost = demonstration_cost
+        self.execution_cost = execution_cost
 
     def _validate_params(self) -> None:
         super()._validate_params()
-        check_params(self, fractions=("p_intrinsic",), choices={"choice": ("active", "random")})
+        check_params(
+            self,
+            fractions=("p_intrinsic",),
+            positive=("demonstration_cost", "execution_cost"),
+            choices={"choice": ("active", "random")},
+        )
 
     def _propose(self) -> tuple[Modality, NDArray[np.float64], Trajectory | None, dict[str, Any]]:
         if not self.fitted:
@@ -352,7 +373,7 @@ class ArbitrationAgent(SkillAgent):
             "eer_intrinsic": eer_intrinsic,
             "choice": "active",
         }
-        if eer_imitation > eer_intrinsic:
+        if eer_imitation / self.demonstration_cost > eer_intrinsic / self.execution_cost:
             info = {"modality": "imitation", **imitation_info, **scores}
             return Modality.DEMONSTRATION, goal, None, info
         return self._execution(w_robot, {**intrinsic_info, **scores})

@@ -8,7 +8,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from lfd_agents.core.plotting import Runs, markdown_table, save_figure, write_markdown
+from lfd_agents.core.plotting import Runs, cost_label, markdown_table, save_figure, write_markdown
 
 #: Line styles of the reference learner after 5, 10 and 20 demonstrations.
 _LEARNER_STYLES = (":", "--", "-")
@@ -72,7 +72,7 @@ def rl_comparison(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool
         ax.axhline(median, color="k", lw=1.0, ls=styles[count], label=label)
     ax.set_xscale("log")
     ax.set_xlabel("rollouts (training episodes; the start drawn at 1)")
-    ax.set_ylabel(f"test task cost ({summary['unit']})")
+    ax.set_ylabel(cost_label(summary["unit"], "test task cost"))
     seeds = sorted({r["seed"] for r in runs})
     over = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}-{seeds[-1]}"
     ax.set_title(

@@ -52,7 +52,8 @@ def throwing_database(runs: Runs, summary: dict[str, Any], folder: Path, quick: 
 def fig_5_3(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
     """Fig. 5.3: demonstrated goals, the goal marginal's components and the next request."""
     frames = runs[0]["result"]["frames"]
-    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5))
+    # The thesis's layout: the first six requests, in a 2 x 3 grid.
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8.5))
     for k, (ax, frame) in enumerate(zip(axes.ravel(), frames, strict=False)):
         ax.add_patch(box_rectangle(GOAL_SPACE, color="0.9", zorder=0))
         for mean, scale, weight in zip(
@@ -71,32 +72,36 @@ def fig_5_3(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> l
         ax.set_ylim(GOAL_LOW[1] - 0.1, GOAL_HIGH[1] + 0.1)
         ax.set_aspect("equal")
         ax.set_title(f"request {k + 1}")
+        ax.set_xlabel("goal x (m)")
+        ax.set_ylabel("goal y (m)")
     axes[0, 0].legend(fontsize=7, loc="upper left")
-    return [save_figure(fig, folder / "fig_5_3.png", quick=quick)]
+    fig.suptitle(f"Fig. 5.3: active imitation's first {len(frames)} requests (seed 0)", y=0.97)
+    fig.text(
+        0.5,
+        0.005,
+        "grey stars: demonstrated final can positions; orange: the next goal; ellipses: the "
+        "goal marginal's components (1 sd, opacity = weight); grey box: the goal space G",
+        ha="center",
+        fontsize=9,
+    )
+    return [save_figure(fig, folder / "fig_5_3.png", quick=quick, rect=(0, 0.03, 1, 0.95))]
 
 
 def throwing_curves(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
     """Figs. 5.4-5.6 and 5.8 (median and quartiles over seeds), with Fig. 5.7 for 5.8."""
     figure = summary["figure"]
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for label, stats in summary["summary"].items():
-        at = np.array(stats["eval_at"])
-        median, q25, q75 = (np.asarray(stats[k]) for k in ("median", "q25", "q75"))
-        if at.size == 1:
-            ax.errorbar(
-                at + 0.2 * len(ax.lines), median, yerr=[median - q25, q75 - median],
-                fmt="s", capsize=4, label=label,
-            )  # fmt: skip
-            continue
-        line = ax.plot(at, median, marker="o", label=label)[0]
-        ax.fill_between(at, q25, q75, color=line.get_color(), alpha=0.15)
-    ax.set_xlabel("iterations (requests after the initial demonstrations)")
-    ax.set_ylabel("task cost (m): median and quartiles over seeds")
-    if figure == "5.6":
-        ax.set_yscale("log")
-    ax.set_title(f"Fig. {figure}")
-    ax.legend(fontsize=8)
-    paths = [save_figure(fig, folder / f"fig_{figure.replace('.', '_')}.png", quick=quick)]
+    name = folder / f"fig_{figure.replace('.', '_')}.png"
+    if figure == "5.5":
+        paths = [save_figure(_categorical(summary), name, quick=quick)]
+    elif figure == "5.8":
+        paths = [save_figure(_arbitration_panels(summary), name, quick=quick)]
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+        _curves(ax, summary, list(summary["summary"]))
+        if figure == "5.6":
+            ax.set_yscale("log")
+        ax.set_title(f"Fig. {figure}")
+        paths = [save_figure(fig, name, quick=quick)]
     if figure == "5.8":
         shares = summary["per_iteration_intrinsic"]
         fig, ax = plt.subplots(figsize=(7, 3))
@@ -108,3 +113,88 @@ def throwing_curves(runs: Runs, summary: dict[str, Any], folder: Path, quick: bo
         )
         paths.append(save_figure(fig, folder / "fig_5_7.png", quick=quick))
     return paths
+
+
+def _curves(ax: Any, summary: dict[str, Any], labels: list[str]) -> None:
+    """Median and quartile band over seeds of ``labels``' costs against iterations."""
+    for label in labels:
+        stats = summary["summary"][label]
+        at = np.array(stats["eval_at"])
+        median, q25, q75 = (np.asarray(stats[k]) for k in ("median", "q25", "q75"))
+        line = ax.plot(at, median, marker="o", label=label)[0]
+        ax.fill_between(at, q25, q75, color=line.get_color(), alpha=0.15)
+    ax.set_xlabel("iterations (requests after the initial demonstrations)")
+    ax.set_ylabel("task cost (m): median and quartiles over seeds")
+    ax.legend(fontsize=8)
+
+
+def _categorical(summary: dict[str, Any]) -> Any:
+    """Fig. 5.5: each condition's final cost on a categorical axis (median, quartiles)."""
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    labels = list(summary["summary"])
+    for x, label in enumerate(labels):
+        stats = summary["summary"][label]
+        median, q25, q75 = (float(np.asarray(stats[k])[-1]) for k in ("median", "q25", "q75"))
+        ax.errorbar(x, median, yerr=[[median - q25], [q75 - median]], fmt="s", capsize=5)
+    names = [
+        f"{label}\n(after {summary['summary'][label]['eval_at'][-1]} trials)"
+        if summary["summary"][label]["eval_at"][-1]
+        else label
+        for label in labels
+    ]
+    ax.set_xticks(range(len(labels)), names, fontsize=8)
+    ax.set_ylabel("task cost (m): median and quartiles over seeds")
+    ax.set_title("Fig. 5.5: demonstrations against intrinsically-motivated trials")
+    return fig
+
+
+def _arbitration_panels(summary: dict[str, Any]) -> Any:
+    """Fig. 5.8 in three panels, one per claimed comparison of the active arbitration."""
+    groups = [
+        ("against the random arbitration", ["active", "random arbitration"]),
+        (
+            "against imitation only",
+            ["active", "imitation only", "imitation, same demonstrations"],
+        ),
+        ("against intrinsic motivation only", ["active", "intrinsic only"]),
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.4), sharey=False)
+    for ax, (title, labels) in zip(axes, groups, strict=True):
+        _curves(ax, summary, [label for label in labels if label in summary["summary"]])
+        ax.set_title(f"Fig. 5.8: {title}")
+    axes[2].set_yscale("log")
+    return fig
+
+
+def effort(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
+    """Task cost against the teacher's effort and the total effort, per effort ratio."""
+    fig, (by_teacher, by_total) = plt.subplots(1, 2, figsize=(13, 4.6))
+    imitation = summary["summary"].get("imitation only")
+    for label, stats in summary["summary"].items():
+        at = np.asarray(stats["eval_at"], dtype=float)
+        demos = np.asarray(stats["mean_demonstrations"], dtype=float)
+        median = np.asarray(stats["median"])
+        line = by_teacher.plot(demos, median, marker="o", label=label)[0]
+        if label == "imitation only":
+            continue
+        ratio = float(label.rsplit(" ", 1)[-1])
+        by_total.plot(ratio * demos + at - demos, median, marker="o", color=line.get_color())
+        if imitation is not None:  # imitation only at the same ratio: dashed, same colour
+            by_total.plot(
+                ratio * np.asarray(imitation["mean_demonstrations"], dtype=float),
+                imitation["median"],
+                ls="--",
+                color=line.get_color(),
+                alpha=0.7,
+            )
+    by_teacher.set_xlabel("teacher's effort: demonstrations requested (mean over seeds)")
+    by_total.set_xlabel(
+        "total effort: ratio x demonstrations + autonomous trials (dashed: imitation only)"
+    )
+    for ax in (by_teacher, by_total):
+        ax.set_ylabel("task cost (m): median over seeds")
+    by_teacher.legend(fontsize=8)
+    fig.suptitle(
+        "Arbitration that weighs the teacher's effort (a demonstration = ratio trials)", y=0.95
+    )
+    return [save_figure(fig, folder / "effort.png", quick=quick, rect=(0, 0, 1, 0.9))]

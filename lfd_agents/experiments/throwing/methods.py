@@ -34,7 +34,14 @@ from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, evaluate, run
 from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, skill_agent
-from lfd_agents.experiments.statistics import compare, quartiles
+from lfd_agents.experiments.statistics import (
+    ALL_STAGES,
+    STAGES,
+    Claim,
+    assess_claims,
+    quartiles,
+)
+from lfd_agents.experiments.stopping import StoppingStatistics
 from lfd_agents.learners.arbitration import SkillAgent
 from lfd_envs.domains.throwing import ThrowingDatabase, evaluation_goals
 from lfd_envs.execution import evaluate_movements
@@ -102,7 +109,10 @@ def run_agent(
     dict
         ``label``, ``seed``, ``eval_at``, ``costs`` (len(eval_at),) mean test cost,
         ``goal_costs`` (len(eval_at), 25), ``modalities`` of the requests,
-        ``n_demonstrations`` (requested demonstrations at each eval point), ``wall_s``,
+        ``n_demonstrations`` (requested demonstrations at each eval point), ``requested``
+        (budget, 2) the goals of the requests (demonstrations and executions), ``stopping``
+        (:class:`~lfd_agents.experiments.stopping.StoppingStatistics` on the test goals),
+        ``wall_s``,
         ``platform`` (:func:`lfd_envs.physics.simulation_platform`).
     """
     bad = [k for k in eval_at if not 0 <= k <= budget]
@@ -111,6 +121,8 @@ def run_agent(
     start = time.perf_counter()
     env = task_bundle(TASK).make_env()
     agent = make_agent(kind, seed, **agent_kwargs)
+    goals = evaluation_goals() if test_goals is None else test_goals
+    watch = StoppingStatistics(goals)
     history = run(
         agent,
         env,
@@ -118,8 +130,9 @@ def run_agent(
         budget,
         initial=initial_goals(database, n_initial, seed),
         evaluate_at=sorted({n_initial + k for k in eval_at}),
-        test_contexts=evaluation_goals() if test_goals is None else test_goals,
+        test_contexts=goals,
         seed=seed,
+        callback=watch,
     )
     fine: dict[str, Any] = {}
     if fine_grid is not None:
@@ -141,7 +154,12 @@ def run_agent(
         "modalities": modalities,
         "n_demonstrations": [int(requested[k]) for k in eval_at],
         "scores": [dict(q.info) for q in (r.query for r in agent.results_) if q is not None],
+        "requested": np.array(
+            [q.context for q in (r.query for r in agent.results_) if q is not None],
+            dtype=np.float64,
+        ).reshape(-1, 2),
         **fine,
+        "stopping": watch.record(),
         "wall_s": time.perf_counter() - start,
         "platform": simulation_platform(),
     }
@@ -228,9 +246,12 @@ def arbitration_results(
                 "n_demonstrations": [demos_at[k] for k in eval_at],
             }
         )
+        # The fine grid was evaluated once, with the run's last model (20 requested
+        # demonstrations): no such number exists at the arbitration's counts.
+        matched_common = {k: v for k, v in common.items() if not k.startswith("fine_grid")}
         out.append(
             {
-                **common,
+                **matched_common,
                 "label": "imitation, same demonstrations",
                 "costs": np.array([by_count[k] for k in matched[r["seed"]]]),
                 "n_demonstrations": matched[r["seed"]],
@@ -265,32 +286,111 @@ def summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return out
 
 
+_IM = (
+    "our method presents a clear improvement over the baseline in both cases",
+    "the baseline deteriorates the task cost across the iterations",
+    "whereas our method permits to reduce the task cost [...] (the mean task cost is reduced "
+    "by around 20% after 10 autonomous trials in both cases)",
+)
+
+#: Every comparative sentence of the discussions of Figs. 5.4-5.8 (Section 5.4), quoted;
+#: :func:`claims` tests each figure's as one Holm family.
+CLAIMS: dict[str, list[Claim]] = {
+    "5.4": [
+        Claim(
+            "5.4",
+            "our method outperforms both baselines [...] it performs around 30% better than the "
+            "random strategy at all stages of the learning process (at 5, 10, 15, and 20 "
+            "iterations)",
+            "active", n, "random", n, gain=0.30,
+        )
+        for n in ALL_STAGES
+    ]
+    + [
+        Claim(
+            "5.4", "and about 50% better than the minimum likelihood strategy",
+            "active", n, "min-lik", n, gain=0.50,
+        )
+        for n in ALL_STAGES
+    ],
+    "5.5": [
+        Claim(
+            "5.5",
+            "starting from 10 initial demonstrations, 20 intrinsically-motivated learning "
+            "trials can improve the model",
+            "active IM from 10", 20, "10 random demos", 0,
+        ),
+        Claim(
+            "5.5",
+            "intrinsically-motivated trials are less informative than demonstrations",
+            "30 random demos", 0, "active IM from 10", 20,
+        ),
+        # Not the thesis's: in a world that separates learners more data must be better.
+        Claim(
+            "5.5", "(a check of the world: 30 random demonstrations beat 10)",
+            "30 random demos", 0, "10 random demos", 0,
+        ),
+    ],
+    "5.6": [
+        claim
+        for n in (5, 10)
+        for claim in (
+            *(
+                Claim("5.6", _IM[0], f"active IM from {n}", k, f"random IM from {n}", k)
+                for k in (10, 20)
+            ),
+            Claim("5.6", _IM[1], f"random IM from {n}", 0, f"random IM from {n}", 20),
+            Claim("5.6", _IM[2], f"active IM from {n}", 10, f"active IM from {n}", 0, gain=0.20),
+        )
+    ],
+    "5.8": [
+        Claim(
+            "5.8",
+            "our method outperforms this baseline [random arbitration] in the beginning of the "
+            "learning process (at iteration 5)",
+            "active", 5, "random arbitration", 5,
+        ),
+        *(
+            Claim(
+                "5.8", "but gives similar results later in the training process",
+                "active", n, "random arbitration", n, "not worse",
+            )
+            for n in (10, 20)
+        ),
+        *(
+            Claim(
+                "5.8",
+                "choosing always intrinsically-motivated learning results in very poor learning",
+                "active", n, "intrinsic only", n,
+            )
+            for n in STAGES
+        ),
+        *(
+            Claim(
+                "5.8",
+                "choosing actively the learning modalities results in a task cost on par with "
+                "only imitation learning across the whole learning process",
+                "active", n, "imitation only", n, "not worse",
+            )
+            for n in ALL_STAGES
+        ),
+        *(
+            Claim(
+                "5.8",
+                "our method outperforms this baseline [imitation only, same number of "
+                "demonstrations] at iterations 15 and 20 by around 15%",
+                "active", n, "imitation, same demonstrations", n, gain=0.15,
+            )
+            for n in (15, 20)
+        ),
+    ],
+}  # fmt: skip
+
+
 def claims(figure: str, summary: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """The thesis's claims of Fig. ``figure`` ("5.4", "5.5", "5.6", "5.8") tested on ``summary``."""
-    c = compare
-    if figure == "5.4":
-        return [c(summary, "active", n, "random", n) for n in (10, 15, 20)] + [
-            c(summary, "active", n, "min-lik", n) for n in (5, 10, 15, 20)
-        ]
-    if figure == "5.5":
-        return [
-            c(summary, "active IM from 10", 20, "10 random demos", 0),
-            c(summary, "30 random demos", 0, "active IM from 10", 20),
-            # The world separates learners: more random data must be better.
-            c(summary, "30 random demos", 0, "10 random demos", 0),
-        ]
-    if figure == "5.6":
-        out = []
-        for n in (5, 10):
-            out.append(c(summary, f"active IM from {n}", 10, f"active IM from {n}", 0))
-            out += [
-                c(summary, f"active IM from {n}", k, f"random IM from {n}", k) for k in (10, 20)
-            ]
-        return out
-    if figure == "5.8":
-        return [
-            c(summary, "active", 20, "imitation only", 20, alternative="greater"),
-            c(summary, "active", 15, "imitation, same demonstrations", 15),
-            c(summary, "active", 20, "imitation, same demonstrations", 20),
-        ]
-    return []
+    """The thesis's claims of Fig. ``figure`` ("5.4", "5.5", "5.6", "5.8") tested on ``summary``.
+
+    One Holm family per figure (:func:`~lfd_agents.experiments.statistics.assess_claims`);
+    no claims for another figure.
+    """
+    return assess_claims(CLAIMS.get(figure, []), summary)

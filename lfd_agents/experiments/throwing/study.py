@@ -175,6 +175,14 @@ def _summary(figure: str, quick: bool) -> Callable[[list[dict[str, Any]]], dict[
                 for k, v in summary.items()
             },
             "seed_costs": {k: v["seed_costs"] for k, v in summary.items()},
+            # Per seed (rows in the order of each label's ``seeds``): the requested goals
+            # and the stopping statistics.
+            **{
+                f"seed_{key}": {
+                    k: [r[key] for r in found if r["label"] == k and key in r] for k in summary
+                }
+                for key in ("requested", "stopping")
+            },
         }
 
     return summarise
@@ -310,3 +318,40 @@ def _fig_5_8(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment
         ]
 
     return _curves("5.8", quick, out, n_jobs, stages)
+
+
+#: The teacher's effort per demonstration, relative to an autonomous trial's cost.
+EFFORT_RATIOS = (1.0, 3.0, 10.0)
+
+
+@experiment("effort-arbitration", chapter="5", seeds=20, quick_seeds=1)
+def _effort(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
+    """Arbitration that weighs the teacher's effort (thesis 6.1.3): effort ratios 1, 3, 10.
+
+    The active arbitration choosing by expected entropy reduction per unit of cost, a
+    demonstration costing ``ratio`` trials (``ratio`` 1 is the thesis's arbitration), and
+    imitation only; the figure draws the task cost against the teacher's effort (the
+    demonstrations it gave) and against the total effort (ratio x demonstrations + trials).
+    """
+
+    def stages(common: Mapping[str, Any]) -> list[Stage]:
+        def runs(finished: Mapping[str, Any]) -> list[RunSpec]:
+            out = [_spec(common, "imitation", s, "imitation only") for s in seeds]
+            for ratio in EFFORT_RATIOS:
+                label = f"arbitration, effort ratio {ratio:g}"
+                agent = {"choice": "active", "demonstration_cost": ratio}
+                out += [_spec(common, "arbitration", s, label, agent=agent) for s in seeds]
+            return out
+
+        return [runs]
+
+    database, common = _common(quick, out, n_jobs)
+    settings = {**common, "database": database["digest"], "ratios": list(EFFORT_RATIOS)}
+    return Experiment(
+        "effort-arbitration",
+        settings,
+        stages(common),
+        _summary("effort", quick),
+        figures.effort,
+        quick,
+    )

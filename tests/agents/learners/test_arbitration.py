@@ -154,6 +154,31 @@ def test_arbitration_records_both_reductions_and_takes_the_larger() -> None:
     assert random_choice.ask().modality is Modality.EXECUTION
 
 
+def test_the_effort_weighted_arbitration_compares_reductions_per_unit_of_cost(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Imitation when ``EER_imitation / demonstration_cost > EER_intrinsic / execution_cost``.
+
+    The reductions are fixed (imitation 3, intrinsic 1: quotient 3) so that only the rule
+    decides: a demonstration costing 2 trials keeps imitation, 4 trials turns to a trial,
+    and so do equal costs of 4 and 1 scaled together (only the ratio counts).
+    """
+    goals = ([0.3, -0.7], [1.5, 0.5], [1.0, 0.0])
+    for costs, expected in (((2.0, 1.0), "imitation"), ((4.0, 1.0), "intrinsic"),
+                            ((8.0, 2.0), "intrinsic"), ((1.0, 1.0), "imitation")):  # fmt: skip
+        learner = agent(ArbitrationAgent, demonstration_cost=costs[0], execution_cost=costs[1])
+        learner.add_results([demonstration(np.array(g)) for g in goals])
+        answers = iter([3.0, 1.0])  # imitation's reduction is asked first, then intrinsic's
+        monkeypatch.setattr(
+            learner, "expected_reduction", lambda weights, answers=answers: next(answers)
+        )
+        query = learner.ask()
+        assert query.info["modality"] == expected, costs
+        assert (query.info["eer_imitation"], query.info["eer_intrinsic"]) == (3.0, 1.0)
+    with pytest.raises(ValueError, match="demonstration_cost must be"):
+        agent(ArbitrationAgent, demonstration_cost=0.0).ask()
+
+
 def test_agent_validation() -> None:
     # Hyperparameters are validated when used (scikit-learn's way): here at the first ask.
     with pytest.raises(ValueError, match="imitation must be one of"):
