@@ -142,12 +142,27 @@ def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixt
         "claims": [
             {
                 "claim": "a < b",
+                "quote": "a beats b",
                 "median_a": 0.1,
                 "median_b": 0.13,
+                "gain": 0.23,
+                "thesis_gain": 0.3,
                 "p_value": 0.01,
-                "p_wilcoxon": 0.02,
-                "significant": True,
-            }
+                "p_holm": 0.03,
+                "margin": None,
+                "verdict": "holds",
+            },
+            {
+                "claim": "a@5 not worse than b@5",
+                "quote": "on par",
+                "median_a": 0.14,
+                "median_b": 0.13,
+                "p_value": 0.2,
+                "p_holm": 0.4,
+                "margin": 0.013,
+                "verdict": "inconclusive",
+            },
+            {"claim": "old", "median_a": 0.1, "median_b": 0.2, "p_value": 0.01},
         ],  # fmt: skip
     }
     (folder / "summary.json").write_text(json.dumps(summary))
@@ -158,7 +173,9 @@ def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixt
     cli.main(["report", "--results", str(tmp_path), "--out", str(tmp_path)])
     out = capsys.readouterr().out
     assert "| active IM from 10 | 2 | 0.130 | 0.110 | 0.100 | 0.100 | 0.100 | 0.090 |" in out
-    assert "| a < b | 0.100 | 0.130 | 0.01 | 0.02 | yes |" in out
+    assert "| a < b | a beats b | 0.100 | 0.130 | 23 % (30 %) | 0.01 | 0.03 | holds |" in out
+    assert "| 0.2 | 0.4 | inconclusive (margin 0.013) |" in out
+    assert "| old |  | 0.100 | 0.200 |  | 0.01 |  | (no verdict: re-run) |" in out
     assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out
     assert out.index("liquid-2d") < out.index("fig-5.5")
     assert (tmp_path / "results_report.md").exists()

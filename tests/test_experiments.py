@@ -39,6 +39,10 @@ def _check_pouring(summary: dict[str, Any], folder: Path) -> None:
     runs = load_runs(folder)
     assert {r["label"] for r in runs} == {"active", "random", "gp", "conkey19"}
     assert len(runs) == 2 * 4 and summary["claims"] == []  # quick: no claim is tested
+    for method in ("active", "random", "gp", "conkey19"):  # per seed: curves and contexts
+        assert np.array(summary["seed_entropy"][method]).shape == (2, 5)
+        assert [np.array(c).shape for c in summary["seed_requested"][method]] == [(4, dims)] * 2
+        assert [np.array(c).shape for c in summary["seed_contexts"][method]] == [(6, dims)] * 2
     n_test = len(summary["test_contexts"])
     for run in runs:
         result = run["result"]
@@ -52,6 +56,41 @@ def _check_pouring(summary: dict[str, Any], folder: Path) -> None:
     for seed in range(2):
         firsts = {tuple(np.ravel(r["result"]["contexts"][:2])) for r in runs if r["seed"] == seed}
         assert len(firsts) == 1
+
+
+def _check_study(summary: dict[str, Any], folder: Path) -> None:
+    """The study's quick cells: every model and acquisition, per-seed values, the table."""
+    from lfd_agents.experiments.pouring.methods import MODELS, QUICK_FACTORIAL
+    from lfd_agents.learners.acquisitions import ACQUISITIONS
+
+    runs = load_runs(folder)
+    labels = {r["label"] for r in runs}
+    assert labels == set(QUICK_FACTORIAL) and summary["claims"] == []
+    assert {label.split("-", 1)[0] for label in labels} == {*MODELS, "dp10"}
+    assert {label.split("-", 1)[1] for label in labels} == set(ACQUISITIONS)
+    dims = summary["dims"]
+    for label in labels:
+        (requested,) = summary["seed_requested"][label]
+        assert np.array(requested).shape == (4, dims)  # quick: 4 requests, one seed
+        assert np.array(summary["seed_entropy"][label]).shape == (1, 5)
+    table = (folder / "factorial.md").read_text()
+    assert all(f"| {model} |" in table for model in MODELS)
+
+
+def _check_confirm(summary: dict[str, Any], folder: Path) -> None:
+    """Quick: the thesis's cell stands for the unregistered choice; seeds from 100."""
+    runs = load_runs(folder)
+    assert {r["label"] for r in runs} == {"mode-uncertainty", "mode-random", "gp-uncertainty"}
+    assert {r["seed"] for r in runs} == {100} and summary["claims"] == []
+
+
+def _check_effort(summary: dict[str, Any], folder: Path) -> None:
+    runs = load_runs(folder)
+    labels = {r["label"] for r in runs}
+    assert labels == {"imitation only"} | {
+        f"arbitration, effort ratio {r:g}" for r in (1.0, 3.0, 10.0)
+    }
+    assert (folder / "effort.png").stat().st_size > 5_000
 
 
 def _check_fig_4_10(summary: dict[str, Any], folder: Path) -> None:
@@ -214,6 +253,9 @@ CHECKS = {
     "pouring-2d": _check_pouring,
     "pouring-3d": _check_pouring,
     **{f"liquid-{d}d": _check_pouring for d in (1, 2, 3)},
+    **{f"study-liquid-{d}d": _check_study for d in (1, 2, 3)},
+    **{f"confirm-liquid-{d}d": _check_confirm for d in (1, 2, 3)},
+    "effort-arbitration": _check_effort,
     "fig-4.10": _check_fig_4_10,
     "toys-4.3-4.4": _check_toys,
     "fig-5.8": _check_fig_5_8,

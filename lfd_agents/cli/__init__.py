@@ -111,8 +111,10 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
         f"{result.wall_s:.0f} s on {args.backend} with {args.jobs} workers"
     )
     for claim in result.summary.get("claims", []):
-        holds = claim.get("holds", claim.get("significant"))
-        print(f"  claim {claim['claim']}: p = {claim['p_value']:.4f} -> {holds}")
+        if "p_holm" in claim:
+            print(f"  claim {claim['claim']}: p Holm = {claim['p_holm']:.4f} -> {claim['verdict']}")
+        else:
+            print(f"  claim {claim['claim']}: {claim.get('verdict', 'untested')}")
     print(f"wrote {result.folder / 'summary.json'}")
     for path in result.figures:
         print(f"wrote {path}")

@@ -4,8 +4,9 @@ For every registered experiment whose summary lies under ``--results`` (``lfd ru
 <name>``'s output, or the published ``docs/results``) and holds learning curves (chapter
 4's ``pouring-*`` and ``liquid-*``, chapter 5's ``fig-5.4`` ... ``fig-5.8``): per method the
 median over seeds of the test-set mean cost at 0, 5, 10, 15 and 20 requests (chapter 5
-adds the 10 x 10 grid after the last one), then every claim with its one-sided
-Mann-Whitney and paired Wilcoxon p-values. The RL comparison's summaries (``rl-<task>``)
+adds the 10 x 10 grid after the last one), then every claim of the thesis with its
+one-sided Mann-Whitney p-value, raw and Holm-adjusted within its figure, and its verdict in
+words (:func:`claim_row`). The RL comparison's summaries (``rl-<task>``)
 give one table of every task and method: the yardstick, the rollouts to match with their
 bootstrap interval and the final cost (:func:`rl_table`; the README's RL table is this
 one, from ``docs/results``). The report goes to ``<out>/results_report.md``.
@@ -48,15 +49,48 @@ def tables(summary: dict[str, Any]) -> str:
         rows.append(row)
     header = ["method", "seeds", *(f"@{k}" for k in COLUMNS)]
     text = markdown_table(header + (["10 x 10 @last"] if fine_grid else []), rows)
-    claims = [
-        [c["claim"], f"{c['median_a']:.3f}", f"{c['median_b']:.3f}", f"{c['p_value']:.2g}",
-         f"{c['p_wilcoxon']:.2g}", "yes" if c["significant"] else "no"]
-        for c in summary.get("claims", [])
-    ]  # fmt: skip
+    claims = [claim_row(c) for c in summary.get("claims", [])]
     if claims:
-        header = ["claim", "median a", "median b", "p Mann-Whitney", "p Wilcoxon", "holds (MW)"]
+        header = ["claim", "the thesis", "median a", "median b", "gain (thesis)", "p", "p Holm",
+                  "verdict"]  # fmt: skip
         text += "\n" + markdown_table(header, claims)
     return text
+
+
+def _p(value: Any) -> str:
+    return "" if value is None else f"{value:.2g}"
+
+
+def claim_row(claim: dict[str, Any]) -> list[str]:
+    """One claim's row: its test, the thesis's words, medians, gains, p-values, verdict.
+
+    ``gain`` is ``1 - median a / median b`` (the thesis's quoted one in brackets); the
+    p-values are the one-sided Mann-Whitney test's, raw and Holm-adjusted within the
+    figure (:func:`~lfd_agents.experiments.statistics.assess_claims`). A summary made before
+    the Holm adjustment has no verdict: its row says "(no verdict: re-run)".
+    """
+    if claim.get("verdict") == "untested":
+        return [claim["claim"], claim.get("quote", ""), "", "", "", "", "",
+                "untested (no per-seed values)"]  # fmt: skip
+    gain = claim.get("gain")
+    thesis = claim.get("thesis_gain")
+    gains = "" if gain is None else f"{100 * gain:.0f} %"
+    if thesis is not None:
+        gains += f" ({100 * thesis:.0f} %)"
+    margin = claim.get("margin")
+    verdict = claim.get("verdict", "(no verdict: re-run)")
+    if margin is not None:
+        verdict += f" (margin {margin:.3g})"
+    return [
+        claim["claim"],
+        claim.get("quote", ""),
+        f"{claim['median_a']:.3f}",
+        f"{claim['median_b']:.3f}",
+        gains,
+        _p(claim.get("p_value")),
+        _p(claim.get("p_holm")),
+        verdict,
+    ]
 
 
 def is_rl_comparison(summary: dict[str, Any]) -> bool:

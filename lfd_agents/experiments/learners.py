@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from lfd_agents.core.protocol import Agent
-from lfd_agents.learners.active import ActiveProMPAgent, make_strategy
+from lfd_agents.learners.active import ActiveProMPAgent, Strategy, make_strategy
 from lfd_agents.learners.arbitration import (
     ActiveImitationAgent,
     ArbitrationAgent,
@@ -61,13 +61,13 @@ def _timed_spec(bundle: TaskBundle) -> Any:
 
 def active_promp_agent(
     bundle: TaskBundle,
-    strategy: str,
+    strategy: str | Strategy,
     seed: int,
     *,
     candidates: ArrayLike | None = None,
     n_evaluations: int = 100,
 ) -> ActiveProMPAgent:
-    """Chapter 4's learner with ``strategy`` (:func:`~lfd_agents.learners.active.make_strategy`).
+    """Chapter 4's learner with ``strategy`` (a strategy, or a name of ``make_strategy``).
 
     Over the task's context box, its movement columns resampled at the movement spec's
     times, predictions clipped to its range; requests among ``candidates`` (e.g. a
@@ -77,7 +77,7 @@ def active_promp_agent(
     box = bundle.context_box
     time = spec.time
     return ActiveProMPAgent(
-        make_strategy(strategy),
+        make_strategy(strategy) if isinstance(strategy, str) else strategy,
         context_low=np.array(box.low),
         context_high=np.array(box.high),
         candidates=candidates,

@@ -75,8 +75,15 @@ class Strategy(BaseEstimator, abc.ABC):
     uniform: ClassVar[bool] = False
 
     @abc.abstractmethod
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:
-        """Learn from contexts (n, D^c) and trajectories (n, T, D)."""
+    def fit(
+        self, C: NDArray[np.float64], Y: NDArray[np.float64], costs: ArrayLike | None = None
+    ) -> Strategy:
+        """Learn from contexts (n, D^c) and trajectories (n, T, D).
+
+        ``costs`` (n,): the task cost each demonstration achieved when the teacher gave it
+        (:attr:`Result.task_cost`); only acquisitions that learn from the teacher's own
+        answers read it (:class:`~lfd_agents.learners.acquisitions.Acquisition`).
+        """
 
     @abc.abstractmethod
     def predict(self, context: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -87,7 +94,7 @@ class Strategy(BaseEstimator, abc.ABC):
         """Acquisition value at contexts (m, D^c), shape (m,)."""
 
 
-class _BayesianProMPStrategy(Strategy):
+class BayesianProMPStrategy(Strategy):
     """Strategies whose model is a :class:`BayesianProMP` (its defaults when None)."""
 
     def __init__(
@@ -99,7 +106,9 @@ class _BayesianProMPStrategy(Strategy):
         self.model = model
         self.random_state = random_state
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:  # noqa: D102
+    def fit(  # noqa: D102
+        self, C: NDArray[np.float64], Y: NDArray[np.float64], costs: ArrayLike | None = None
+    ) -> Strategy:
         model = BayesianProMP() if self.model is None else self.model
         self.model_ = clone(model).set_params(random_state=self.random_state).fit(C, Y)
         return self
@@ -109,7 +118,7 @@ class _BayesianProMPStrategy(Strategy):
         return self.model_.predict(context)
 
 
-class EpistemicEntropy(_BayesianProMPStrategy):
+class EpistemicEntropy(BayesianProMPStrategy):
     """Ask where the entropy of the epistemic uncertainty is highest (Algorithm 5)."""
 
     name = "active"
@@ -119,7 +128,7 @@ class EpistemicEntropy(_BayesianProMPStrategy):
         return self.model_.epistemic_entropy(contexts)
 
 
-class RandomContext(_BayesianProMPStrategy):
+class RandomContext(BayesianProMPStrategy):
     """Ask at a uniformly random context; the same BayesianProMP model."""
 
     name = "random"
@@ -129,7 +138,7 @@ class RandomContext(_BayesianProMPStrategy):
         return np.zeros(len(contexts))
 
 
-class MinLikelihood(_BayesianProMPStrategy):
+class MinLikelihood(BayesianProMPStrategy):
     """Ask where the BayesianProMP's context marginal is least likely."""
 
     name = "min-lik"
@@ -169,7 +178,9 @@ class GPVariance(Strategy):
         self.noise = noise
         self.random_state = random_state  # unused: the GP is deterministic
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:  # noqa: D102
+    def fit(  # noqa: D102
+        self, C: NDArray[np.float64], Y: NDArray[np.float64], costs: ArrayLike | None = None
+    ) -> Strategy:
         check_params(self, positive=("length_scale", "output_variance"), nonnegative=("noise",))
         Y = check_trajectories(Y, owner="GPVariance")
         kernel = ConstantKernel(self.output_variance, "fixed") * RBF(self.length_scale, "fixed")
@@ -229,7 +240,9 @@ class Conkey19(Strategy):
         self.ridge = ridge
         self.random_state = random_state  # unused: the incremental updates are deterministic
 
-    def fit(self, C: NDArray[np.float64], Y: NDArray[np.float64]) -> Strategy:
+    def fit(
+        self, C: NDArray[np.float64], Y: NDArray[np.float64], costs: ArrayLike | None = None
+    ) -> Strategy:
         """Replay the demonstrations in order through the incremental updates."""
         check_params(
             self,
@@ -498,7 +511,8 @@ class ActiveProMPAgent(BaseAgent):
             strategy = clone(self.strategy)
             if strategy.random_state is None:
                 strategy.set_params(random_state=seed_from(self.random_state))
-            self.strategy_ = strategy.fit(contexts, movements)
+            costs = [r.task_cost for r in self.results_ if r.modality is Modality.DEMONSTRATION]
+            self.strategy_ = strategy.fit(contexts, movements, costs=np.array(costs, dtype=float))
 
     @property
     def fitted(self) -> bool:

@@ -37,8 +37,11 @@ Choices where the thesis is silent:
   of Eq. 4.12 is undefined.
 * The context marginal of Eq. 4.5 uses the components' own ``nu^_k`` (a Student-t
   marginal keeps its degrees of freedom; the thesis writes ``nu_k^c``).
-* ``predict`` returns the mode of the conditional mixture among its component
-  locations (the location with the highest mixture density), the MAP trajectory.
+* ``predict`` returns, by default (``prediction="mode"``), the mode of the conditional
+  mixture among its component locations (the location with the highest mixture
+  density), the MAP trajectory; ``prediction="mean"`` returns the mixture's mean
+  ``sum_k w_k(c) mu_k(c)`` (Eqs. 4.5, 4.7), which averages the components instead of
+  picking one and moves smoothly with the context.
 """
 
 from __future__ import annotations
@@ -116,6 +119,10 @@ def joint_covariance_prior(
     )
 
 
+#: What :meth:`BayesianProMP.predict` can return.
+PREDICTIONS = ("mode", "mean")
+
+
 class BayesianProMP(BaseEstimator):
     """Contextual ProMP learned with a Bayesian GMM (thesis chapter 4).
 
@@ -133,6 +140,9 @@ class BayesianProMP(BaseEstimator):
         Ridge factor of the weight regression.
     min_component_mass : float, default 0.5
         Components with fewer effective demonstrations are dropped (module docstring).
+    prediction : {"mode", "mean"}, default "mode"
+        What :meth:`predict` returns: the conditional mixture's mode among its component
+        locations (the thesis's MAP trajectory), or its mean (module docstring).
     bgmm_params : dict, optional
         Overrides of ``BayesianGaussianMixture``'s parameters (the thesis uses
         sklearn's defaults otherwise; ``covariance_type`` is always "full").
@@ -164,6 +174,7 @@ class BayesianProMP(BaseEstimator):
         weight_prior_std: float = 1.0,
         ridge: float = 1e-6,
         min_component_mass: float = 0.5,
+        prediction: str = "mode",
         bgmm_params: dict[str, Any] | None = None,
         random_state: int | np.random.Generator | None = None,
     ) -> None:
@@ -173,6 +184,7 @@ class BayesianProMP(BaseEstimator):
         self.weight_prior_std = weight_prior_std
         self.ridge = ridge
         self.min_component_mass = min_component_mass
+        self.prediction = prediction
         self.bgmm_params = bgmm_params
         self.random_state = random_state
 
@@ -185,6 +197,10 @@ class BayesianProMP(BaseEstimator):
             positive=("context_prior_std", "weight_prior_std"),
             nonnegative=("ridge", "min_component_mass"),
         )
+        if self.prediction not in PREDICTIONS:
+            raise ValueError(
+                f"BayesianProMP: prediction must be one of {PREDICTIONS}, found {self.prediction!r}"
+            )
         data = check_trajectories(Y, owner="BayesianProMP", min_demos=2)
         c_array = as_float_array(C, name="C", owner="BayesianProMP")
         contexts = check_matrix(
@@ -261,13 +277,19 @@ class BayesianProMP(BaseEstimator):
         """The conditional mixture's mode among its component locations, (n_basis D,)."""
         return self.condition(context).at(0).mode()
 
+    def mean_weights(self, context: ArrayLike) -> NDArray[np.float64]:
+        """The conditional mixture's mean ``sum_k w_k(c) mu_k(c)``, (n_basis D,)."""
+        conditional = self.condition(context)
+        return conditional.weights[0] @ conditional.means[0]
+
     def predict(self, context: ArrayLike) -> NDArray[np.float64]:
-        """The MAP trajectory at one context, shape (T, D)."""
+        """The trajectory at one context, shape (T, D): the mode or the mean (``prediction``)."""
         check_fitted(self, "mixture_")
         c = check_matrix(context, self.n_context_, name="context")
         if c.shape[0] != 1:
             raise ValueError(f"predict takes one context, found {c.shape[0]}")
-        return self.trajectory_from_weights(self.map_weights(c[0]))
+        weights = self.mean_weights(c[0]) if self.prediction == "mean" else self.map_weights(c[0])
+        return self.trajectory_from_weights(weights)
 
     def epistemic_entropy(self, contexts: ArrayLike, *, alpha: float = 0.5) -> NDArray[np.float64]:
         """Lower bound of the entropy of the epistemic part at every context (Algorithm 5).

@@ -39,8 +39,10 @@ from lfd_agents.core.protocol import Agent, Query
 from lfd_agents.core.runner import RunCallback, run
 from lfd_agents.experiments.common import watch_requests
 from lfd_agents.experiments.learners import INITIAL_STREAMS, active_promp_agent
-from lfd_agents.experiments.statistics import quartiles
-from lfd_agents.learners.active import ActiveProMPAgent
+from lfd_agents.experiments.statistics import ALL_STAGES, STAGES, Claim, claims_at, quartiles
+from lfd_agents.experiments.stopping import StoppingStatistics
+from lfd_agents.learners.acquisitions import ACQUISITIONS, Acquisition
+from lfd_agents.learners.active import ActiveProMPAgent, EpistemicEntropy, GPVariance, Strategy
 from lfd_agents.primitives.bayesian_promp import BayesianProMP
 from lfd_envs.bundle import TaskBundle
 from lfd_envs.database import DemonstrationDatabase
@@ -136,11 +138,107 @@ def active_learning_setup(
     return ActiveLearningSetup(bundle, database, test, candidates, n_evaluations)
 
 
+#: The chapter-4 study's models: the BayesianProMP predicting by its mode (the thesis's)
+#: or its mean, and the GP.
+MODELS = ("mode", "mean", "gp")
+#: Its cells, model x acquisition (:mod:`lfd_agents.learners.acquisitions`):
+#: ``"mode-uncertainty"`` is the thesis's method ("active"), ``"mode-random"`` its random
+#: baseline, ``"gp-uncertainty"`` the GP baseline (the same requests: the entropy of the
+#: GP's predictive grows with its variance).
+FACTORIAL = tuple(f"{model}-{acquisition}" for model in MODELS for acquisition in ACQUISITIONS)
+#: The BayesianProMP's structure, studied with the thesis's acquisition beside the
+#: factorial: a truncated Dirichlet-process mixture of up to 10 components instead of the
+#: cap of 5 (sklearn's ``weight_concentration_prior_type="dirichlet_process"``), and the
+#: weight prior's standard deviation 0.3 and 3 instead of 1 (the data's units).
+MODEL_VARIANTS: dict[str, dict[str, Any]] = {
+    "dp10": {
+        "max_components": 10,
+        "bgmm_params": {"weight_concentration_prior_type": "dirichlet_process"},
+    },
+    "prior0.3": {"weight_prior_std": 0.3},
+    "prior3": {"weight_prior_std": 3.0},
+}
+#: The study's cells: the factorial, then each structure variant with the uncertainty.
+STUDY_CELLS = FACTORIAL + tuple(f"{name}-uncertainty" for name in MODEL_VARIANTS)
+#: The quick variant's cells: every acquisition once, the models in turn (every one is
+#: run), and one structure variant.
+QUICK_FACTORIAL = tuple(
+    f"{MODELS[k % len(MODELS)]}-{acquisition}" for k, acquisition in enumerate(ACQUISITIONS)
+) + ("dp10-uncertainty",)
+#: The pre-registered configuration of each liquid task (context dimension -> study cell),
+#: chosen on the development seeds of ``study-liquid-<d>d`` only and committed in a commit
+#: of its own, whose message says it is the pre-registered choice, *before* the
+#: confirmation ``confirm-liquid-<d>d`` runs (seeds 100-119, the thesis's test contexts).
+#: None: not chosen yet (the confirmation refuses to run at full scale).
+PREREGISTERED: dict[int, str | None] = {1: None, 2: None, 3: None}
+#: The confirmation's baselines: the BGMM with random requests, the GP (the thesis's), and
+#: the thesis's own configuration as its row.
+CONFIRMATION_BASELINES = ("mode-random", "gp-uncertainty", "mode-uncertainty")
+
+
+def confirmation_cells(dims: int, quick: bool) -> tuple[str, ...]:
+    """The confirmation's cells: the pre-registered one first, then the baselines.
+
+    Raises
+    ------
+    ValueError
+        At full scale, if no configuration is pre-registered for ``dims``; the quick
+        variant (a test of the pipeline) then confirms the thesis's configuration.
+    """
+    chosen = PREREGISTERED.get(dims)
+    if chosen is None:
+        if not quick:
+            raise ValueError(
+                f"no pre-registered configuration for the {dims}D liquid task: choose it on "
+                f"the development seeds (lfd run study-liquid-{dims}d), commit it to "
+                "lfd_agents.experiments.pouring.methods.PREREGISTERED in a commit of its own, "
+                "then run the confirmation"
+            )
+        chosen = "mode-uncertainty"
+    return tuple(dict.fromkeys((chosen, *CONFIRMATION_BASELINES)))
+
+
+def confirmation_claims(dims: int, chosen: str) -> list[Claim]:
+    """The confirmation's family: the chosen cell beats random and the GP after 10 and 20."""
+    figure = f"confirm-{dims}d"
+    quote = "the pre-registered configuration beats random requests and the GP"
+    return [
+        Claim(figure, quote, chosen, n, baseline, n)
+        for baseline in ("mode-random", "gp-uncertainty")
+        if baseline != chosen
+        for n in (10, 20)
+    ]
+
+
+#: A teacher's demonstration counts as a success for the feasibility-aware acquisition when
+#: its cost is at most this (units): twice the liquid oracle's tolerance of 0.5 unit.
+FEASIBLE_COST = 1.0
+
+
+def study_strategy(setup: ActiveLearningSetup, method: str) -> Acquisition:
+    """The strategy of a cell of :data:`STUDY_CELLS` on ``setup``.
+
+    The density is the test contexts'; the lookahead integrates over the entropy contexts
+    (the box); the feasibility threshold is :data:`FEASIBLE_COST`; a structure variant
+    (:data:`MODEL_VARIANTS`) predicts by the mode.
+    """
+    if method not in STUDY_CELLS:
+        raise ValueError(f"unknown study cell {method!r}; choose one of {STUDY_CELLS}")
+    model_name, acquisition = method.split("-", 1)
+    model: Strategy = GPVariance()
+    if model_name in MODEL_VARIANTS:
+        model = EpistemicEntropy(BayesianProMP(**MODEL_VARIANTS[model_name]))
+    elif model_name != "gp":
+        model = EpistemicEntropy(BayesianProMP(prediction=model_name))
+    contexts = setup.entropy_contexts if acquisition == "lookahead" else setup.test_contexts
+    return Acquisition(model, acquisition, contexts=contexts, feasible_cost=FEASIBLE_COST)
+
+
 def make_agent(setup: ActiveLearningSetup, method: str, seed: int) -> ActiveProMPAgent:
-    """The agent of ``method`` for ``setup``, requesting among its candidates."""
+    """The agent of ``method`` (:data:`METHODS` or a :data:`STUDY_CELLS` cell) for ``setup``."""
     return active_promp_agent(
         setup.bundle,
-        method,
+        study_strategy(setup, method) if method in STUDY_CELLS else method,
         seed,
         candidates=setup.candidates,
         n_evaluations=setup.n_evaluations,
@@ -182,11 +280,13 @@ def run_method(
     -------
     dict
         ``method``, ``seed``, ``contexts`` (every demonstration's realised context, in
-        order), ``eval_at``, ``costs`` (len(eval_at), n_test) task costs of ``predict``
-        on the test set, ``entropy`` (n_requests + 1,) mean epistemic entropy after
-        0 .. n_requests requests, ``wall_s``, ``platform``
-        (:func:`lfd_envs.physics.simulation_platform`: runs repeat bit for bit only on the
-        same MuJoCo build and processor).
+        order), ``requested`` (n_requests, n_context) the contexts the agent asked for,
+        ``eval_at``, ``costs`` (len(eval_at), n_test) task costs of ``predict`` on the test set,
+        ``entropy`` (n_requests + 1,) mean epistemic entropy after 0 .. n_requests requests,
+        ``stopping`` the statistics of :class:`~lfd_agents.experiments.stopping.StoppingStatistics`
+        over the entropy contexts (n_requests values each),
+        ``wall_s``, ``platform`` (:func:`lfd_envs.physics.simulation_platform`: runs repeat
+        bit for bit only on the same MuJoCo build and processor).
     """
     bad = [k for k in eval_at if not 0 <= k <= n_requests]
     if bad:
@@ -195,6 +295,7 @@ def run_method(
     env = setup.bundle.make_env()
     oracle = setup.bundle.teacher(setup.database, env)
     agent = make_agent(setup, method, seed)
+    watch = StoppingStatistics(setup.entropy_contexts)
     history = run(
         agent,
         env,
@@ -204,17 +305,21 @@ def run_method(
         evaluate_at=[n_initial + k for k in eval_at],
         test_contexts=setup.test_contexts,
         seed=seed,
+        callback=watch,
     )
     env.close()
     contexts, movements = agent.demonstration_data()
     entropy = entropy_curve(contexts, movements, setup.entropy_contexts, n_initial, seed)
+    requested = [r.query.context for r in agent.results_ if r.query is not None]
     return {
         "method": method,
         "seed": seed,
         "contexts": contexts,
+        "requested": np.array(requested, dtype=np.float64).reshape(-1, contexts.shape[1]),
         "eval_at": list(eval_at),
         "costs": np.asarray(history.eval_costs),
         "entropy": entropy,
+        "stopping": watch.record(),
         "wall_s": time.perf_counter() - start,
         "platform": simulation_platform(),
     }
@@ -239,12 +344,94 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return out
 
 
-#: The thesis's claims of Figs. 4.7-4.9: (better, at, worse, at_worse) per context dimension.
-CLAIMS: dict[int, list[tuple[str, int, str, int]]] = {
-    1: [("active", 5, "random", 5)] + [("active", n, "gp", n) for n in (5, 10, 15, 20)],
-    2: [("active", 5, "random", 10), ("active", 10, "random", 20)],
-    3: [("active", n, other, n) for n in (10, 20) for other in ("random", "gp", "conkey19")],
-}
+_ENTROPY = "our strategy outperforms the random strategy in terms of reduction of the epistemic uncertainties"  # noqa: E501
+
+#: Every comparative sentence of the discussions of Figs. 4.7-4.9 (Section 4.4), quoted, per
+#: context dimension; :func:`~lfd_agents.experiments.statistics.assess_claims` tests each
+#: figure's as one Holm family.
+CLAIMS: dict[int, list[Claim]] = {
+    1: claims_at(
+        "4.7",
+        (_ENTROPY, "active", STAGES, "random", "better", "entropy"),
+        (
+            "our method significantly outperforms the random strategy in the beginning of the "
+            "learning process (5 demonstrations)",
+            "active", (5,), "random", "better", "cost",
+        ),
+        (
+            "while afterwards the results are similar",
+            "active", (10, 20), "random", "not worse", "cost",
+        ),
+        (
+            "our method has less variance across experiments than the random strategy",
+            "active", STAGES, "random", "less spread", "cost",
+        ),
+        (
+            "our movement representation with a BGMM gives much better results than the GP "
+            "approach as it achieves a significantly lower task cost at all stages",
+            "active", ALL_STAGES, "gp", "better", "cost",
+        ),
+        (
+            "our method also outperforms Conkey19",
+            "active", ALL_STAGES, "conkey19", "better", "cost",
+        ),
+    ),
+    2: claims_at(
+        "4.8",
+        (_ENTROPY, "active", STAGES, "random", "better", "entropy"),
+        (
+            "our BGMM approach significantly outperforms the GP baseline",
+            "active", STAGES, "gp", "better", "cost",
+        ),
+        (
+            "[the GP approach] then performs worse than the two approaches based on BGMMs",
+            "random", (10, 20), "gp", "better", "cost",
+        ),
+        (
+            "the Conkey19 approach performs similarly to our approach, though slightly worse",
+            "conkey19", STAGES, "active", "not worse", "cost",
+        ),
+    )
+    + [
+        Claim(
+            "4.8",
+            "the model improved with 5 demonstrations obtained using our method achieves lower "
+            "task cost than if the same model was improved with 10 demonstrations using the "
+            "random strategy",
+            "active", 5, "random", 10,
+        ),
+        Claim(
+            "4.8",
+            "10 actively gathered demonstrations contribute better to the task cost than 20 "
+            "randomly gathered ones",
+            "active", 10, "random", 20,
+        ),
+        Claim(
+            "4.8",
+            "the GP approach is on par with the BGMM-Random approach after 5 requested "
+            "demonstrations",
+            "gp", 5, "random", 5, "not worse",
+        ),
+    ],
+    3: claims_at(
+        "4.9",
+        (_ENTROPY, "active", STAGES, "random", "better", "entropy"),
+        (
+            "this epistemic reduction correlates with a better task cost",
+            "active", STAGES, "random", "better", "cost",
+        ),
+        (
+            "our method outperforms the two alternative baselines from the literature by a "
+            "very large margin",
+            "active", STAGES, "gp", "better", "cost",
+        ),
+        (
+            "our method outperforms the two alternative baselines from the literature by a "
+            "very large margin",
+            "active", STAGES, "conkey19", "better", "cost",
+        ),
+    ),
+}  # fmt: skip
 
 
 # ---------------------------------------------------------------- Fig. 4.10

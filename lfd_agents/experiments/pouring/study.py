@@ -21,7 +21,7 @@ from lfd_agents.experiments.common import one_run, results
 from lfd_agents.experiments.databases import DatabaseRef, ensure_database, load_database, maybe_load
 from lfd_agents.experiments.pouring import figures, methods, uncertainty
 from lfd_agents.experiments.registry import Builder, ExperimentInfo, experiment, register
-from lfd_agents.experiments.statistics import compare
+from lfd_agents.experiments.statistics import assess_claims
 from lfd_envs.domains.pouring import PouringDatabase
 from lfd_envs.domains.pouring.bundle import LIQUID_1D_TEST
 from lfd_envs.registration import task_bundle
@@ -180,12 +180,34 @@ def pouring_run(
     return result
 
 
-def _pouring(dims: int, version: int) -> Builder:
+def _pouring(
+    dims: int,
+    version: int,
+    *,
+    study: str | None = None,
+    cells: tuple[str, ...] = methods.METHODS,
+    first_seed: int = 0,
+) -> Builder:
+    """The active-learning experiment of a pouring task: the thesis's, or a study's.
+
+    ``study`` names a study experiment ``<study>-<world>-<d>d`` on seeds ``first_seed + 0,
+    1, ...``: ``"study"`` runs ``cells`` (:data:`methods.STUDY_CELLS`; quick:
+    :data:`methods.QUICK_FACTORIAL`) and tests no claim (its table is what it reports);
+    ``"confirm"`` runs the pre-registered cell and its baselines
+    (:func:`methods.confirmation_cells`) and tests :func:`methods.confirmation_claims`. The
+    thesis's experiment runs :data:`methods.METHODS` and tests the figure's claims.
+    """
     world = POURING_WORLDS[version]
     name = f"{world}{dims}d"
+    title = f"{world}-{dims}d" if study is None else f"{study}-{world}-{dims}d"
 
     def builder(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
         bundle = task_bundle(name)
+        run_cells = cells
+        if study == "study" and quick:
+            run_cells = methods.QUICK_FACTORIAL
+        elif study == "confirm":
+            run_cells = methods.confirmation_cells(dims, quick)
         database = (
             None
             if bundle.database is None
@@ -206,15 +228,26 @@ def _pouring(dims: int, version: int) -> Builder:
         }
 
         def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
+            chosen = [first_seed + s for s in seeds]
             return [
                 RunSpec(m, s, pouring_run, {**kwargs, "method": m, "seed": s})
-                for s in seeds
-                for m in methods.METHODS
+                for s in chosen
+                for m in run_cells
             ]
 
         def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
-            summary = methods.summarise(results(runs))
-            claims = [] if quick else [compare(summary, *c) for c in methods.CLAIMS[dims]]
+            found = results(runs)
+            summary = methods.summarise(found)
+            claims: list[dict[str, Any]] = []
+            if not quick and study is None:
+                claims = assess_claims(methods.CLAIMS[dims], summary)
+            elif not quick and study == "confirm":
+                family = methods.confirmation_claims(dims, run_cells[0])
+                claims = assess_claims(family, summary)
+            per_seed = {
+                f"seed_{key}": {m: [r[key] for r in found if r["method"] == m] for m in summary}
+                for key in ("requested", "contexts", "stopping")
+            }
             return {
                 "dims": dims,
                 "env_id": bundle.env_id,
@@ -225,10 +258,17 @@ def _pouring(dims: int, version: int) -> Builder:
                     m: {k: v for k, v in s.items() if not k.startswith("seed_")}
                     for m, s in summary.items()
                 },
+                # Per seed (rows in the order of each method's ``seeds``): every curve
+                # and every context asked for and demonstrated.
                 "seed_costs": {m: s["seed_costs"] for m, s in summary.items()},
+                "seed_entropy": {m: s["seed_entropy"] for m, s in summary.items()},
+                **per_seed,
             }
 
-        return Experiment(f"{world}-{dims}d", settings, [stage], summarise, figures.pouring, quick)
+        if study is not None:
+            settings = {**settings, "cells": list(run_cells), "first_seed": first_seed}
+        draw = figures.factorial if study == "study" else figures.pouring
+        return Experiment(title, settings, [stage], summarise, draw, quick)
 
     return builder
 
@@ -264,6 +304,32 @@ def _register() -> None:
                     study=__name__,
                 )
             )
+
+    for dims in (1, 2, 3):
+        register(
+            ExperimentInfo(
+                f"study-liquid-{dims}d",
+                "4",
+                f"Chapter 4's study, development seeds 0-9: model x acquisition, {dims}D "
+                "liquid pouring",
+                _pouring(dims, 1, study="study", cells=methods.STUDY_CELLS),
+                seeds=10,
+                quick_seeds=1,
+                study=__name__,
+            )
+        )
+        register(
+            ExperimentInfo(
+                f"confirm-liquid-{dims}d",
+                "4",
+                f"Chapter 4's study, confirmation on seeds 100-119: the pre-registered "
+                f"configuration against random and the GP, {dims}D liquid pouring",
+                _pouring(dims, 1, study="confirm", first_seed=100),
+                seeds=20,
+                quick_seeds=1,
+                study=__name__,
+            )
+        )
 
 
 _register()

@@ -102,52 +102,69 @@ def test_partial_seed_overlap_pairs_only_the_common_seeds() -> None:
     assert compare(same, "a", 5, "b", 5)["p_wilcoxon"] == 1.0  # every difference zero
 
 
-def test_the_claim_maps_of_chapters_4_and_5_test_what_the_thesis_claims() -> None:
-    """Every claim is computed on a summary where the claimed method is clearly better."""
-    from lfd_agents.experiments.pouring.methods import CLAIMS
-    from lfd_agents.experiments.throwing.methods import claims
+def _claim_lists() -> dict[str, list]:
+    from lfd_agents.experiments.pouring.methods import CLAIMS as POURING
+    from lfd_agents.experiments.throwing.methods import CLAIMS as THROWING
+
+    return {
+        **{f"liquid-{d}d": c for d, c in POURING.items()},
+        **{f"fig-{f}": c for f, c in THROWING.items()},
+    }
+
+
+def test_every_claim_names_labels_and_points_of_its_published_figure() -> None:
+    """The claims test what the published summaries hold: their labels and eval points."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).parents[3] / "docs" / "results"
+    if not root.is_dir():  # a copy of the package without the published results (mutmut's)
+        pytest.skip("docs/results is not in this copy of the tree")
+    for name, claims in _claim_lists().items():
+        published = json.loads((root / name / "summary.json").read_text())["summary"]
+        assert claims and len({c.text for c in claims}) == len(claims), name  # no repeats
+        for claim in claims:
+            figure = {"liquid-1d": "4.7", "liquid-2d": "4.8", "liquid-3d": "4.9"}.get(
+                name, name[4:]
+            )
+            assert claim.quote and claim.figure == figure
+            for label, at in ((claim.better, claim.at), (claim.worse, claim.at_worse)):
+                assert label in published, (name, label)
+                if claim.metric == "cost":
+                    assert at in published[label]["eval_at"], (name, claim.text)
+                else:
+                    assert 0 <= at <= 20
+
+
+def test_every_claim_holds_where_its_better_side_clearly_wins() -> None:
+    """Each claim, alone, on two labels built to satisfy it by far: its verdict is "holds".
+
+    A claim that compared the wrong labels, columns or direction would not hold here.
+    """
+    from lfd_agents.experiments.statistics import assess_claims
 
     rng = np.random.default_rng(3)
-
-    def costs(level: float) -> np.ndarray:
-        return rng.normal(level, 0.1, (20, 5))
-
-    pouring = _summary({"active": costs(1.0), "random": costs(2.0), "gp": costs(2.0),
-                        "conkey19": costs(2.0)})  # fmt: skip
-    names = {
-        1: ["active@5 < random@5"] + [f"active@{n} < gp@{n}" for n in (5, 10, 15, 20)],
-        2: ["active@5 < random@10", "active@10 < random@20"],
-        3: [f"active@{n} < {o}@{n}" for n in (10, 20) for o in ("random", "gp", "conkey19")],
-    }
-    from lfd_agents.experiments.statistics import compare
-
-    for dims, expected in names.items():
-        found = [compare(pouring, *claim) for claim in CLAIMS[dims]]
-        assert [c["claim"] for c in found] == expected
-        assert all(c["significant"] and c["n_pairs"] == 20 for c in found)
-    labels = {
-        "5.4": {"active": 1.0, "random": 2.0, "min-lik": 2.0},
-        "5.5": {"active IM from 10": 1.0, "10 random demos": 2.0, "30 random demos": 0.5},
-        "5.6": {
-            f"{s} IM from {n}": v for n in (5, 10) for s, v in (("active", 1.0), ("random", 2.0))
-        },
-        "5.8": {"active": 1.0, "imitation only": 1.0, "imitation, same demonstrations": 2.0},
-    }
-    counts = {"5.4": 7, "5.5": 3, "5.6": 6, "5.8": 3}
-    for figure, levels in labels.items():
-        summary = _summary({k: costs(v) for k, v in levels.items()})
-        if figure == "5.6":  # more intrinsic iterations lower the cost
-            for k in summary:
-                summary[k]["seed_costs"] = summary[k]["seed_costs"] - np.array([0, 0, 1, 1, 1])
-        found = claims(figure, summary)
-        assert len(found) == counts[figure], figure
-        if figure == "5.8":  # "not worse than imitation only": the greater test must fail
-            assert found[0]["claim"] == "active@20 > imitation only@20"
-            assert not found[0]["significant"]
-            assert all(c["significant"] for c in found[1:])
-        else:
-            assert all(c["significant"] for c in found), (figure, found)
-    assert claims("4.7", {}) == []
+    for name, claims in _claim_lists().items():
+        for claim in claims:
+            columns = [0, 5, 10, 15, 20]
+            good = rng.normal(1.0, 0.01, (20, 21))
+            bad = rng.normal(2.0, 0.01, (20, 21))
+            if claim.kind == "not worse":
+                good = rng.normal(2.0, 0.01, (20, 21))  # equal to the baseline
+            if claim.kind == "less spread":
+                good = rng.normal(2.0, 0.01, (20, 21))
+                bad = rng.normal(2.0, 1.0, (20, 21))
+            summary: dict = {}
+            for label, values in ((claim.worse, bad), (claim.better, good)):
+                entry = summary.setdefault(label, {"eval_at": columns, "seeds": list(range(20))})
+                # One label on both sides (a change over iterations): low at ``at`` only.
+                if claim.better == claim.worse:
+                    values = rng.normal(2.0, 0.01, (20, 21))
+                    values[:, claim.at] -= 1.0
+                entry["seed_costs"] = values[:, columns]
+                entry["seed_entropy"] = values
+            (found,) = assess_claims([claim], summary)
+            assert found["verdict"] == "holds", (name, claim.text, found)
 
 
 def test_quartiles_are_the_order_statistics_over_the_seeds() -> None:
@@ -209,3 +226,198 @@ def test_equal_paired_costs_are_no_evidence(n_seeds: int) -> None:
     }
     result = compare(summary, "a", 0, "b", 0)
     assert result["n_pairs"] == n_seeds and result["p_wilcoxon"] == 1.0
+
+
+def test_holm_adjusts_by_rank_and_keeps_the_order() -> None:
+    """By hand: sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1, then made non-decreasing."""
+    from lfd_agents.experiments.statistics import holm
+
+    found = holm([0.01, 0.04, 0.03, 0.005])
+    np.testing.assert_allclose(found, [0.03, 0.06, 0.06, 0.02])
+    assert holm([0.3, 0.02]) == [0.3, 0.04]
+    assert holm([0.6, 0.7, 0.1]) == pytest.approx([1.0, 1.0, 0.3])  # capped at 1
+    with pytest.raises(ValueError, match="finite probabilities"):
+        holm([0.1, float("nan")])
+
+
+def test_holm_controls_the_family_wise_error_and_is_between_raw_and_bonferroni() -> None:
+    """Monte Carlo: 20000 families of 6 true null hypotheses (uniform p-values).
+
+    Holm rejects at least one in at most 5 % of the families (with independent nulls its
+    first step decides: ``1 - (1 - 0.05 / 6)^6``, about 4.9 %); raw tests reject in 26 %.
+    """
+    from lfd_agents.experiments.statistics import holm
+
+    rng = np.random.default_rng(0)
+    p = rng.uniform(size=(20000, 6))
+    adjusted = np.array([holm(row) for row in p])
+    assert np.all(adjusted >= p) and np.all(adjusted <= np.minimum(1, 6 * p) + 1e-15)
+    any_rejected = (adjusted < 0.05).any(axis=1).mean()
+    assert any_rejected <= 0.05 + 3 * np.sqrt(0.05 * 0.95 / 20000)
+    assert (p < 0.05).any(axis=1).mean() > 0.2
+
+
+def test_non_inferiority_holds_fails_or_is_inconclusive_by_the_margin() -> None:
+    """``a < b + 10 % of b's median``: the shifted Mann-Whitney test, both ways."""
+    from scipy.stats import mannwhitneyu
+
+    from lfd_agents.experiments.statistics import Claim, assess_claims
+
+    rng = np.random.default_rng(5)
+    b = rng.normal(10.0, 0.2, 30)
+    claim = Claim("x", "on par", "a", 0, "b", 0, "not worse")
+
+    def verdict(a: np.ndarray) -> dict:
+        summary = {k: {"eval_at": [0], "seed_costs": v[:, None]} for k, v in (("a", a), ("b", b))}
+        return assess_claims([claim], summary)[0]
+
+    same = verdict(b + rng.normal(0, 0.2, 30))  # on par: well inside the 1.0 margin
+    assert same["verdict"] == "holds"
+    margin = 0.1 * np.median(b)
+    assert same["margin"] == pytest.approx(margin)
+    a = b + rng.normal(0, 0.2, 30)
+    assert verdict(a)["p_value"] == pytest.approx(
+        mannwhitneyu(a - margin, b, alternative="less").pvalue
+    )
+    assert verdict(b + 2.0)["verdict"] == "fails"  # worse by twice the margin
+    # Worse by the margin itself, few seeds: no evidence either way.
+    summary = {"a": {"eval_at": [0], "seed_costs": (b[:4] + margin)[:, None]},
+               "b": {"eval_at": [0], "seed_costs": b[:4, None]}}  # fmt: skip
+    assert assess_claims([claim], summary)[0]["verdict"] == "inconclusive"
+
+
+def test_a_superiority_claim_against_the_data_fails_reversed_and_entropy_needs_its_values() -> None:
+    from lfd_agents.experiments.statistics import Claim, assess_claims
+
+    rng = np.random.default_rng(6)
+    summary = {
+        "a": {"eval_at": [5], "seed_costs": rng.normal(2.0, 0.1, (20, 1))},
+        "b": {"eval_at": [5], "seed_costs": rng.normal(1.0, 0.1, (20, 1))},
+    }
+    claims = [Claim("x", "a beats b", "a", 5, "b", 5), Claim("x", "lower entropy", "a", 5, "b", 5,
+              metric="entropy")]  # fmt: skip
+    reversed_, untested = assess_claims(claims, summary)
+    assert reversed_["verdict"] == "fails (reversed)" and not reversed_["significant"]
+    assert reversed_["gain"] == pytest.approx(1 - np.median(summary["a"]["seed_costs"])
+                                              / np.median(summary["b"]["seed_costs"]))  # fmt: skip
+    assert untested["verdict"] == "untested" and "p_value" not in untested
+
+
+def test_less_spread_is_a_one_sided_brown_forsythe_test() -> None:
+    from scipy.stats import ttest_ind
+
+    from lfd_agents.experiments.statistics import Claim, assess_claims
+
+    rng = np.random.default_rng(7)
+    narrow, wide = rng.normal(5, 0.1, 20), rng.normal(5, 1.0, 20)
+    summary = {
+        k: {"eval_at": [0], "seed_costs": v[:, None]} for k, v in (("a", narrow), ("b", wide))
+    }
+    (found,) = assess_claims([Claim("x", "less variance", "a", 0, "b", 0, "less spread")], summary)
+    expected = ttest_ind(
+        np.abs(narrow - np.median(narrow)), np.abs(wide - np.median(wide)), alternative="less"
+    ).pvalue
+    assert found["p_value"] == pytest.approx(expected) and found["verdict"] == "holds"
+    other = ttest_ind(
+        np.abs(narrow - np.median(narrow)), np.abs(wide - np.median(wide)), alternative="greater"
+    ).pvalue
+    assert found["p_opposite"] == pytest.approx(other) and found["n_pairs"] == 20
+    assert np.isnan(found["p_wilcoxon"]) and found["margin"] is None
+    # Deviations all equal on both sides: no test is possible, no evidence either way.
+    flat = {k: {"eval_at": [0], "seed_costs": [[1.0], [3.0]]} for k in ("a", "b")}
+    (none,) = assess_claims([Claim("x", "q", "a", 0, "b", 0, "less spread")], flat)
+    assert none["p_value"] == 1.0 and none["p_opposite"] == 1.0 and none["verdict"] == "fails"
+
+
+def test_the_confirmation_needs_a_preregistered_choice_and_tests_it_against_both_baselines(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from lfd_agents.experiments.pouring import methods
+
+    monkeypatch.setattr(methods, "PREREGISTERED", {1: None, 2: "mean-density", 3: None})
+    with pytest.raises(ValueError, match="no pre-registered configuration for the 1D"):
+        methods.confirmation_cells(1, quick=False)
+    assert methods.confirmation_cells(1, quick=True)[0] == "mode-uncertainty"
+    cells = methods.confirmation_cells(2, quick=False)
+    assert cells == ("mean-density", "mode-random", "gp-uncertainty", "mode-uncertainty")
+    family = methods.confirmation_claims(2, "mean-density")
+    assert [c.text for c in family] == [
+        "mean-density@10 < mode-random@10", "mean-density@20 < mode-random@20",
+        "mean-density@10 < gp-uncertainty@10", "mean-density@20 < gp-uncertainty@20",
+    ]  # fmt: skip
+    assert all(c.figure == "confirm-2d" for c in family)
+
+
+def test_claims_at_makes_one_claim_per_stage_with_every_field() -> None:
+    from lfd_agents.experiments.statistics import Claim, claims_at
+
+    found = claims_at("4.8", ("q one", "a", (5, 10), "b", "not worse", "entropy"),
+                      ("q two", "c", (20,), "d", "better", "cost"))  # fmt: skip
+    assert found == [
+        Claim("4.8", "q one", "a", 5, "b", 5, "not worse", "entropy"),
+        Claim("4.8", "q one", "a", 10, "b", 10, "not worse", "entropy"),
+        Claim("4.8", "q two", "c", 20, "d", 20, "better", "cost"),
+    ]
+    assert [c.text for c in found] == [
+        "entropy: a@5 not worse than b@5", "entropy: a@10 not worse than b@10", "c@20 < d@20"
+    ]  # fmt: skip
+    assert Claim("x", "q", "a", 0, "b", 5, "less spread").text == "a@0 spreads less than b@5"
+
+
+def test_holm_accepts_the_bounds_of_a_probability_and_refuses_beyond() -> None:
+    from lfd_agents.experiments.statistics import holm
+
+    assert holm([0.0, 1.0]) == [0.0, 1.0]
+    for bad in ([1.5], [-0.1], [[0.1, 0.2]]):
+        with pytest.raises(ValueError, match="finite probabilities"):
+            holm(bad)
+
+
+def test_every_field_of_an_assessed_claim_against_scipy() -> None:
+    """Paired by seed (b stored in another seed order), the raw and adjusted p-values, the
+    opposite direction, the medians, the gain and the margin, each computed here apart."""
+    from scipy.stats import mannwhitneyu, wilcoxon
+
+    from lfd_agents.experiments.statistics import Claim, assess_claims, holm
+
+    rng = np.random.default_rng(8)
+    a = rng.normal(1.0, 0.3, (12, 2))
+    b = rng.normal(1.3, 0.3, (12, 2))
+    order = rng.permutation(12)
+    summary = {
+        "a": {"eval_at": [5, 10], "seed_costs": a.tolist(), "seeds": list(range(12))},
+        "b": {"eval_at": [5, 10], "seed_costs": b[order], "seeds": order.tolist()},
+    }
+    claims = [Claim("9.9", "a beats b", "a", 10, "b", 10, gain=0.25),
+              Claim("9.9", "a on par with b", "a", 5, "b", 5, "not worse")]  # fmt: skip
+    better, parity = assess_claims(claims, summary)
+    x, y = a[:, 1], b[:, 1]  # seed-aligned
+    margin = 0.1 * np.median(b[:, 0])
+    p = [mannwhitneyu(x, y, alternative="less").pvalue,
+         mannwhitneyu(a[:, 0] - margin, b[:, 0], alternative="less").pvalue]  # fmt: skip
+    opposite = [mannwhitneyu(x, y, alternative="greater").pvalue,
+                mannwhitneyu(a[:, 0] - margin, b[:, 0], alternative="greater").pvalue]  # fmt: skip
+    assert better["figure"] == "9.9" and better["quote"] == "a beats b"
+    assert better["kind"] == "better" and better["metric"] == "cost"
+    assert better["median_a"] == pytest.approx(np.median(x))
+    assert better["median_b"] == pytest.approx(np.median(y))
+    assert better["gain"] == pytest.approx(1 - np.median(x) / np.median(y))
+    assert better["thesis_gain"] == 0.25 and better["margin"] is None
+    assert parity["margin"] == pytest.approx(margin) and parity["thesis_gain"] is None
+    for row, raw, other, adjusted, against in zip(
+        (better, parity), p, opposite, holm(p), holm(opposite), strict=True
+    ):
+        assert row["p_value"] == pytest.approx(raw) and row["p_opposite"] == pytest.approx(other)
+        assert row["p_holm"] == pytest.approx(adjusted)
+        assert row["p_opposite_holm"] == pytest.approx(against)
+        assert row["n_pairs"] == 12 and row["significant"] == (adjusted < 0.05)
+    assert better["p_wilcoxon"] == pytest.approx(wilcoxon(x, y, alternative="less").pvalue)
+    assert parity["p_wilcoxon"] == pytest.approx(
+        wilcoxon(a[:, 0] - margin, b[:, 0], alternative="less").pvalue
+    )
+    # Without ``seeds`` the rows are the seeds 0, 1, ...; equal costs are no evidence.
+    same = {k: {"eval_at": [5], "seed_costs": [[1.0], [2.0], [3.0]]} for k in ("a", "b")}
+    (row,) = assess_claims([Claim("x", "q", "a", 5, "b", 5)], same)
+    assert row["n_pairs"] == 3 and row["p_wilcoxon"] == 1.0 and row["verdict"] == "fails"
+    ints = {k: {"eval_at": [5], "seed_costs": [[1], [2], [3]]} for k in ("a", "b")}
+    assert assess_claims([Claim("x", "q", "a", 5, "b", 5)], ints)[0]["median_a"] == 2.0

@@ -375,6 +375,7 @@ def test_bayesian_promp_defaults_are_the_documented_ones_and_parameters_are_stor
         "weight_prior_std": 1.0,
         "ridge": 1e-6,
         "min_component_mass": 0.5,
+        "prediction": "mode",
         "bgmm_params": None,
         "random_state": None,
     }
@@ -385,6 +386,7 @@ def test_bayesian_promp_defaults_are_the_documented_ones_and_parameters_are_stor
         "weight_prior_std": 2.0,
         "ridge": 1e-3,
         "min_component_mass": 1.5,
+        "prediction": "mean",
         "bgmm_params": {"max_iter": 9},
         "random_state": 5,
     }
@@ -401,6 +403,7 @@ def test_bayesian_promp_parameters_are_checked_at_fit_and_named() -> None:
         ({"weight_prior_std": -1.0}, r"^BayesianProMP: weight_prior_std must be a finite "),
         ({"ridge": -1e-3}, r"^BayesianProMP: ridge must be a finite number >= 0"),
         ({"min_component_mass": -0.5}, r"^BayesianProMP: min_component_mass must be a finite "),
+        ({"prediction": "median"}, r"^BayesianProMP: prediction must be one of \('mode', 'mean'\)"),
     ]
     for params, message in cases:
         with pytest.raises(ValueError, match=message):
@@ -651,3 +654,25 @@ def test_fit_lets_other_warnings_of_the_bgmm_through(monkeypatch: pytest.MonkeyP
     contexts, trajectories = linear_demonstrations(6)
     with pytest.warns(UserWarning, match="^something else$"):
         BayesianProMP(n_basis=5, random_state=0).fit(contexts, trajectories)
+
+
+def test_the_mean_prediction_is_the_conditional_mixtures_mean_by_monte_carlo() -> None:
+    """``prediction="mean"``: the weights' mean under the conditional mixture (sampled).
+
+    Independent evidence: 200000 samples of the conditional TMixture at a context between
+    the components; their average matches ``mean_weights`` to the Monte Carlo error. The
+    mode is one of the component locations, the mean in general none of them.
+    """
+    contexts, trajectories = two_by_two_demonstrations(n=8)
+    model = BayesianProMP(n_basis=5, max_components=3, random_state=0, prediction="mean")
+    model.fit(contexts, trajectories)
+    context = contexts.mean(axis=0)
+    conditional = model.condition(context).at(0)
+    samples = conditional.sample(200_000, np.random.default_rng(1))
+    mean = model.mean_weights(context)
+    scale = samples.std(axis=0) / np.sqrt(len(samples))
+    assert np.all(np.abs(samples.mean(axis=0) - mean) < 5 * scale + 1e-12)
+    np.testing.assert_allclose(model.predict(context), model.trajectory_from_weights(mean))
+    mode = model.set_params(prediction="mode").predict(context)
+    np.testing.assert_allclose(mode, model.trajectory_from_weights(model.map_weights(context)))
+    assert any(np.allclose(model.map_weights(context), m) for m in conditional.means)
