@@ -168,6 +168,11 @@ def _check_table_3_1(summary: dict[str, Any], folder: Path) -> None:
     )
     # The FMP models the 8-shape better than ProMP-VM-Mult, even at 30 s (the table's point).
     assert summary["ratios"]["forward"] < 1 and summary["ratios"]["reverse"] < 1
+    assert summary["thesis_ratios"]["forward"] == pytest.approx(0.11 / 0.20)
+    from lfd_agents.cli.report import table_3_1_text
+
+    text = table_3_1_text(summary)  # the report: ours beside the thesis's numbers
+    assert f"{summary['ratios']['forward']:.2f} | 0.55" in text and "| 0.53 |" in text
 
 
 def _check_fig_3_3(summary: dict[str, Any], folder: Path) -> None:
@@ -182,15 +187,21 @@ def _check_limit_cycles(summary: dict[str, Any], folder: Path) -> None:
         fmp = summary[kind]["distances"]["FMP"]
         # The FMP returns to its cycle from every start (within 1 cm), inside or outside.
         assert len(fmp) == 4 and max(fmp.values()) < 0.01
-    assert set(summary["fig_3_11"]) == {"mean", "sample"}
+        # The thesis's phase rule beside it, from the same starts.
+        assert set(summary[kind]["distances"]["FMP (window phase)"]) == set(fmp)
+    assert set(summary["fig_3_11"]) == {"mean", "sample", "window"}
+    assert set(summary["fig_3_11"]["window"]) == {"mean", "sample"}
 
 
 def _check_wiping_robot(summary: dict[str, Any], folder: Path) -> None:
-    for mode in ("mean", "sample"):
-        erased = np.array(summary[mode]["ink_erased"])
-        assert erased.shape == (5,) and np.all((0 <= erased) & (erased <= 1))
-        assert summary[mode]["demonstration_ink_erased"] > 0.9  # the teacher wipes the board
-        assert np.median(erased) > 0.5  # the learned wiping erases most of it too
+    assert set(summary) - {"experiment"} == {"estimate", "window"}  # both phase rules
+    for phase in ("estimate", "window"):
+        for mode in ("mean", "sample"):
+            entry = summary[phase][mode]
+            erased = np.array(entry["ink_erased"])
+            assert erased.shape == (5,) and np.all((0 <= erased) & (erased <= 1))
+            assert entry["demonstration_ink_erased"] > 0.9  # the teacher wipes the board
+            assert np.median(erased) > 0.5  # the learned wiping erases most of it too
 
 
 def _check_databases(summary: dict[str, Any], folder: Path) -> None:

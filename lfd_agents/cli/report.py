@@ -9,7 +9,9 @@ one-sided Mann-Whitney p-value, raw and Holm-adjusted within its figure, and its
 words (:func:`claim_row`). The RL comparison's summaries (``rl-<task>``)
 give one table of every task and method: the yardstick, the rollouts to match with their
 bootstrap interval and the final cost (:func:`rl_table`; the README's RL table is this
-one, from ``docs/results``). The report goes to ``<out>/results_report.md``.
+one, from ``docs/results``). Chapter 3's ``table-3.1`` is printed beside the thesis's
+numbers, ``limit-cycles`` and ``wiping-robot`` with both FMP phase rules
+(:data:`CHAPTER_3`). The report goes to ``<out>/results_report.md``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from lfd_agents.core.plotting import markdown_table, write_markdown
 from lfd_agents.experiments.registry import ExperimentInfo, experiments
@@ -127,6 +131,64 @@ def rl_table(summaries: dict[str, dict[str, Any]]) -> str:
     return markdown_table(header, rows)
 
 
+def table_3_1_text(summary: dict[str, Any]) -> str:
+    """Table 3.1: our mean +- std of each KL over seeds beside the thesis's, and the ratios."""
+    mean, std, thesis = summary["mean"], summary["std"], summary["thesis"]
+    rows = [
+        [
+            f"{kind} KL, {model}",
+            f"{mean[f'{key}_{kind}']:.3f} +- {std[f'{key}_{kind}']:.3f}",
+            f"{thesis[f'{key}_{kind}']:.2f}",
+        ]
+        for kind in ("forward", "reverse")
+        for key, model in (("mult", "ProMP-VM-Mult"), ("fmp", "FMP"))
+    ]
+    rows += [
+        [
+            f"{kind} ratio FMP / ProMP-VM-Mult",
+            f"{summary['ratios'][kind]:.2f}",
+            f"{summary['thesis_ratios'][kind]:.2f}",
+        ]  # fmt: skip
+        for kind in ("forward", "reverse")
+    ]
+    n = len(summary["per_seed"])
+    return markdown_table(["", f"ours ({n} seeds)", "thesis"], rows)
+
+
+def limit_cycles_text(summary: dict[str, Any]) -> str:
+    """The limit cycles' distances per model and start, and Fig. 3.11's spreads."""
+    parts = []
+    for kind in ("polishing", "eight"):
+        if kind not in summary:
+            continue
+        distances = summary[kind]["distances"]
+        starts = list(summary[kind]["start_distance"])
+        rows = [[model, *[f"{d[s]:.4f}" for s in starts]] for model, d in distances.items()]
+        parts.append(f"{kind}, distance of the last period to the demonstrations (m):\n\n"
+                     + markdown_table(["model", *starts], rows))  # fmt: skip
+    return "\n".join(parts)
+
+
+def wiping_robot_text(summary: dict[str, Any]) -> str:
+    """The share of ink erased from the five starts, per FMP phase rule and mode."""
+    rows = [
+        [phase, mode, f"{np.mean(entry['ink_erased']):.3f}", f"{min(entry['ink_erased']):.3f}"]
+        for phase, modes in summary.items()
+        if isinstance(modes, dict)
+        for mode, entry in modes.items()
+        if isinstance(entry, dict) and "ink_erased" in entry
+    ]
+    return markdown_table(["FMP phase", "mode", "ink erased (mean)", "worst start"], rows)
+
+
+#: Chapter 3's experiments and the text of their tables in the report.
+CHAPTER_3 = {
+    "table-3.1": table_3_1_text,
+    "limit-cycles": limit_cycles_text,
+    "wiping-robot": wiping_robot_text,
+}
+
+
 def _title(info: ExperimentInfo, summary: dict[str, Any]) -> str:
     unit = summary.get("unit", "m" if info.chapter == "5" else "")
     where = summary.get("env_id", "")
@@ -150,6 +212,10 @@ def report(results: str | Path, out: str | Path) -> dict[str, Any]:
         summary = json.loads(path.read_text())
         if is_rl_comparison(summary):
             found[name], rl[name] = str(path), summary
+            continue
+        if name in CHAPTER_3:
+            found[name] = str(path)
+            parts.append(f"### {_title(info, summary)}: `{name}`\n\n" + CHAPTER_3[name](summary))
             continue
         if not has_curves(summary):
             continue

@@ -121,11 +121,14 @@ def limit_cycles(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool)
         rows += [[m, *[d[s] for s in labels]] for m, d in result["distances"].items()]
         text += f"## {kind}\n\n" + markdown_table(["", *labels], rows) + "\n"
     spread = summary["fig_3_11"]
+    phases = {"estimated phase": spread, "window phase (thesis)": spread.get("window", {})}
     text += "## Fig. 3.11: 400-step wiping generations (m)\n\n" + markdown_table(
-        ["mode", "cycle-to-cycle spread", "spread across 5 runs"],
+        ["FMP phase", "mode", "cycle-to-cycle spread", "spread across 5 runs"],
         [
-            [m, spread[m]["cycle_to_cycle_spread"], spread[m]["across_runs_spread"]]
+            [phase, m, values[m]["cycle_to_cycle_spread"], values[m]["across_runs_spread"]]
+            for phase, values in phases.items()
             for m in ("mean", "sample")
+            if m in values
         ],
     )
     out.append(write_markdown(folder / "limit_cycles.md", text, quick=quick))
@@ -134,27 +137,36 @@ def limit_cycles(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool)
 
 def wiping_robot(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list[Path]:
     """The ink each start erased, per mode (table) and as bars."""
-    modes = {mode: summary[mode] for mode in ("mean", "sample") if mode in summary}
+    names = {"estimate": "estimated phase", "window": "window phase (thesis)"}
+    cases = {
+        f"{mode}, {names[phase]}": summary[phase][mode]
+        for phase in ("estimate", "window")
+        for mode in ("mean", "sample")
+        if mode in summary.get(phase, {})
+    }
     rows = [
-        [mode, str([round(v, 3) for v in start]), erased]
-        for mode, result in modes.items()
+        [case, str([round(v, 3) for v in start]), erased]
+        for case, result in cases.items()
         for start, erased in zip(result["starts"], result["ink_erased"], strict=True)
     ]
+    first = next(iter(cases.values()))
     text = (
         "# FMP wiping on lfd/PandaWiping-v0 (20 s per start)\n\n"
-        + markdown_table(["mode", "start (m)", "ink erased"], rows)
-        + f"\nThe oracle's demonstration erased {summary['mean']['demonstration_ink_erased']:.3f} "
-        f"of its ink; {summary['mean']['n_windows']} windows.\n"
+        + markdown_table(["FMP mode, phase", "start (m)", "ink erased"], rows)
+        + f"\nThe oracle's demonstration erased {first['demonstration_ink_erased']:.3f} "
+        f"of its ink; {first['n_windows']} windows.\n"
     )
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    width = 0.4
-    for k, (mode, result) in enumerate(modes.items()):
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    width = 0.8 / len(cases)
+    for k, (case, result) in enumerate(cases.items()):
         starts = np.arange(len(result["ink_erased"]))
-        ax.bar(starts + (k - 0.5) * width, result["ink_erased"], width, label=mode)
-    ax.set_xlabel("start position")
+        offset = (k - (len(cases) - 1) / 2) * width
+        ax.bar(starts + offset, result["ink_erased"], width, label=case)
+    ax.set_xticks(np.arange(len(first["ink_erased"])))
+    ax.set_xlabel("start position (index; the table gives them in m)")
     ax.set_ylabel("share of the ink erased in 20 s")
     ax.set_ylim(0, 1.05)
-    ax.legend()
+    ax.legend(fontsize=7)
     return [
         save_figure(fig, folder / "wiping_robot.png", quick=quick),
         write_markdown(folder / "wiping_robot.md", text, quick=quick),

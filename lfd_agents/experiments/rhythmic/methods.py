@@ -28,7 +28,7 @@ from lfd_agents.maths.metrics import (
     fundamental_period,
     limit_cycle_distance,
 )
-from lfd_agents.primitives.fmp import FourierMP
+from lfd_agents.primitives.fmp import FourierMP, Phase
 from lfd_agents.primitives.promp import ProMP, promp_vm, promp_vm_mixture, promp_vm_mult
 from lfd_envs.domains.wiping.bundle import wiping_starts
 from lfd_envs.domains.wiping.dataset import RhythmicDataset, make_rhythmic_dataset
@@ -184,11 +184,14 @@ def limit_cycles(
 ) -> dict[str, Any]:
     """Distance to the demonstrated limit cycle after generating from several starts.
 
-    Models: FMP (M = 10, windows), ProMP-VM with alignment (one aligned period of
-    40 samples, f = 1, one Gaussian: :func:`~lfd_envs.signals.cut_periods`) and ProMP-VM
-    with 10 Gaussians on the windows (f = periods per window). ProMPs are conditioned
-    on the start (the most probable component's mean, extended periodically). The
-    distance is :func:`~lfd_agents.maths.metrics.limit_cycle_distance` over the last period.
+    Models: FMP (M = 10, windows; ``"FMP"`` tracks from the start's estimated phase,
+    the default, ``"FMP (window phase)"`` at its windows' phases as in the thesis:
+    :attr:`~lfd_agents.primitives.fmp.FourierMP.phase`), ProMP-VM with alignment (one
+    aligned period of 40 samples, f = 1, one Gaussian:
+    :func:`~lfd_envs.signals.cut_periods`) and ProMP-VM with 10 Gaussians on the windows
+    (f = periods per window). ProMPs are conditioned on the start (the most probable
+    component's mean, extended periodically). The distance is
+    :func:`~lfd_agents.maths.metrics.limit_cycle_distance` over the last period.
     """
     windows = dataset.windows
     period = fundamental_period(dataset.positions[: windows.shape[1]])
@@ -196,6 +199,9 @@ def limit_cycles(
     aligned = cut_periods(dataset.positions, length=period)
     models: dict[str, Any] = {
         "FMP": FourierMP(n_components=10, random_state=seed).fit(windows),
+        "FMP (window phase)": FourierMP(n_components=10, phase="window", random_state=seed).fit(
+            windows
+        ),
         "ProMP-VM (aligned)": promp_vm(random_state=seed).fit(aligned),
         "ProMP-VM (10 Gaussians)": promp_vm_mixture(
             frequency=round(periods_per_window), n_components=10, random_state=seed
@@ -224,15 +230,21 @@ def limit_cycles(
 
 
 def generation_spread(
-    dataset: RhythmicDataset, *, n_steps: int = 400, n_runs: int = 5, seed: int = 0
+    dataset: RhythmicDataset,
+    *,
+    n_steps: int = 400,
+    n_runs: int = 5,
+    seed: int = 0,
+    phase: Phase = "estimate",
 ) -> dict[str, Any]:
     """Fig. 3.11: FMP generations of ``n_steps`` samples in mean and in sample mode.
 
-    Reports per mode the cycle-to-cycle spread (mean ``|y_t - y_{t-P}|`` after the
-    first window) averaged over ``n_runs`` random states, and the spread across runs
-    (mean over time of the per-sample standard deviation across runs).
+    ``phase`` is the FMP's (:attr:`~lfd_agents.primitives.fmp.FourierMP.phase`). Reports per
+    mode the cycle-to-cycle spread (mean ``|y_t - y_{t-P}|`` after the first window) averaged
+    over ``n_runs`` random states, and the spread across runs (mean over time of the per-sample
+    standard deviation across runs).
     """
-    model = FourierMP(n_components=10, random_state=seed).fit(dataset.windows)
+    model = FourierMP(n_components=10, phase=phase, random_state=seed).fit(dataset.windows)
     start = dataset.positions[0]
     period = fundamental_period(dataset.positions[: dataset.windows.shape[1]])
     out: dict[str, Any] = {"period": period}
@@ -267,8 +279,13 @@ def wiping_on_robot(
     duration: float | None = None,
     starts: ArrayLike | None = None,
     mode: str = "mean",
+    phase: Phase = "estimate",
 ) -> dict[str, Any]:
     """FMP learned from the oracle's wiping demonstration, executed from several starts.
+
+    ``mode`` is the FMP agent's (mean or sample), ``phase`` its FMP's
+    (:attr:`~lfd_agents.primitives.fmp.FourierMP.phase`: the start's estimated phase, or
+    the windows' phases as in the thesis).
 
     Runs :func:`lfd_agents.run` with an :class:`~lfd_agents.learners.rhythmic.FMPAgent` (one
     DEMONSTRATION query: the 2-minute wiping demonstration unless ``duration`` says
@@ -281,6 +298,7 @@ def wiping_on_robot(
     oracle: Any = teacher if duration is None else FixedDurationOracle(teacher, duration)
     test = wiping_starts() if starts is None else np.asarray(starts, dtype=np.float64)
     agent = FMPAgent(
+        FourierMP(phase=phase),
         mode=mode,
         n_steps=int(round(base.task.episode_duration / base.task.control_dt)),
         random_state=seed,

@@ -13,6 +13,7 @@ from lfd_agents.core.sweep import Experiment, RunSpec, run_function
 from lfd_agents.experiments.common import one_run, results
 from lfd_agents.experiments.registry import experiment
 from lfd_agents.experiments.rhythmic import figures, methods
+from lfd_agents.primitives.fmp import PHASES, Phase
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
 
@@ -28,7 +29,16 @@ def table_3_1_run(*, seed: int, duration: float | None, n_samples: int, heatmaps
     return row
 
 
-@experiment("table-3.1", chapter="3", figure="Table 3.1", seeds=5, quick_seeds=2)
+#: Table 3.1 of the thesis (its 8-shape demonstration; lower is better).
+THESIS_TABLE_3_1 = {
+    "fmp_forward": 0.11,
+    "fmp_reverse": 0.28,
+    "mult_forward": 0.20,
+    "mult_reverse": 0.53,
+}
+
+
+@experiment("table-3.1", chapter="3", figure="Table 3.1", seeds=20, quick_seeds=2)
 def _table_3_1(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
     """8-shape heat-map KL, FMP vs ProMP-VM-Mult (Table 3.1)."""
     kwargs = {"duration": 30.0 if quick else None, "n_samples": 2000 if quick else 10_000}
@@ -51,7 +61,11 @@ def _table_3_1(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experime
                 "forward": mean["fmp_forward"] / mean["mult_forward"],
                 "reverse": mean["fmp_reverse"] / mean["mult_reverse"],
             },
-            "thesis_ratios": {"forward": 0.11 / 0.20, "reverse": 0.28 / 0.53},
+            "thesis": THESIS_TABLE_3_1,
+            "thesis_ratios": {
+                kind: THESIS_TABLE_3_1[f"fmp_{kind}"] / THESIS_TABLE_3_1[f"mult_{kind}"]
+                for kind in ("forward", "reverse")
+            },
             "n_samples": kwargs["n_samples"],
             "grid": rows[0]["grid"],
         }
@@ -87,7 +101,14 @@ def limit_cycles_run(*, kind: str, seed: int, duration: float | None) -> dict:
     dataset = make_rhythmic_dataset(kind, seed=seed, duration=duration)
     if kind == "wiping":
         spread = methods.generation_spread(dataset, seed=seed)
-        return {"kind": kind, **spread, "cost": spread["mean"]["cycle_to_cycle_spread"]}
+        window = methods.generation_spread(dataset, seed=seed, phase="window")
+        return {
+            "kind": kind,
+            **spread,
+            "window": {mode: window[mode] for mode in ("mean", "sample")},
+            "window_mean_trajectory": window["mean_trajectory"],
+            "cost": spread["mean"]["cycle_to_cycle_spread"],
+        }
     result = methods.limit_cycles(dataset, seed=seed)
     fmp = result["distances"]["FMP"]
     return {"kind": kind, **result, "demonstration": dataset.positions, "cost": max(fmp.values())}
@@ -110,6 +131,7 @@ def _limit_cycles(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Exper
             kind = result["kind"]
             if kind == "wiping":
                 out["fig_3_11"] = {mode: result[mode] for mode in ("mean", "sample")}
+                out["fig_3_11"]["window"] = result["window"]
             else:
                 out[kind] = {k: result[k] for k in ("period", "distances", "start_distance")}
         return out
@@ -118,11 +140,13 @@ def _limit_cycles(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Exper
 
 
 @run_function("rhythmic.wiping-robot")
-def wiping_robot_run(*, mode: str, seed: int, duration: float | None) -> dict:
-    """FMP wiping on lfd/PandaWiping-v0 from five starts (thesis 3.5.4), one mode."""
-    result = methods.wiping_on_robot(seed=seed, duration=duration, mode=mode)
+def wiping_robot_run(
+    *, mode: str, seed: int, duration: float | None, phase: Phase = "estimate"
+) -> dict:
+    """FMP wiping on lfd/PandaWiping-v0 from five starts (thesis 3.5.4), one mode and phase."""
+    result = methods.wiping_on_robot(seed=seed, duration=duration, mode=mode, phase=phase)
     history: History = result.pop("history")
-    result["mode"] = mode
+    result["mode"], result["phase"] = mode, phase
     result["history"] = history.evaluation_summary()
     result["cost"] = float(np.mean(result["ink_left"]))
     return result
@@ -130,17 +154,30 @@ def wiping_robot_run(*, mode: str, seed: int, duration: float | None) -> dict:
 
 @experiment("wiping-robot", chapter="3", figure="Section 3.5.4")
 def _wiping_robot(*, quick: bool, seeds: range, out: Path, n_jobs: int) -> Experiment:
-    """FMP wiping on the robot from five starts (3.5.4)."""
+    """FMP wiping on the robot from five starts (3.5.4), both modes and both phase rules.
+
+    The summary is ``{phase: {mode: ...}}``: ``"estimate"`` (the start's phase estimated
+    on the learned cycle, the default) and ``"window"`` (the thesis's windows' phases).
+    """
     settings = {"duration": 30.0 if quick else None, "seed": 0}
 
     def stage(finished: Mapping[str, Any]) -> list[RunSpec]:
         return [
-            RunSpec(mode, 0, wiping_robot_run, {**settings, "mode": mode})
+            RunSpec(
+                mode if phase == "estimate" else f"{mode}, window phase",
+                0,
+                wiping_robot_run,
+                {**settings, "mode": mode, "phase": phase},
+            )
+            for phase in PHASES
             for mode in ("mean", "sample")
         ]
 
     def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
         keys = ("starts", "ink_erased", "demonstration_ink_erased", "n_windows")
-        return {r["mode"]: {k: r[k] for k in keys} for r in results(runs)}
+        out: dict[str, dict[str, Any]] = {phase: {} for phase in PHASES}
+        for r in results(runs):
+            out[r["phase"]][r["mode"]] = {k: r[k] for k in keys}
+        return out
 
     return Experiment("wiping-robot", settings, [stage], summarise, figures.wiping_robot, quick)
