@@ -9,7 +9,7 @@ from lfd_envs.environment import LfdEnv
 from lfd_envs.execution import execute
 from lfd_envs.oracle import Oracle
 from lfd_envs.records import Demonstration, Rollout, Trajectory
-from lfd_envs.registration import register_envs, registered_ids
+from lfd_envs.registration import describe, register_envs, registered_ids
 from lfd_envs.task import Task
 
 register_envs()
@@ -23,6 +23,7 @@ __all__ = [
     "Rollout",
     "Task",
     "Trajectory",
+    "describe",
     "execute",
     "register_envs",
     "registered_ids",

@@ -32,7 +32,7 @@ from lfd_envs.control.tracking import (
 )
 from lfd_envs.physics import Physics
 from lfd_envs.records import Trajectory
-from lfd_envs.rendering import RENDER_MODES, SceneRenderer, check_image_size
+from lfd_envs.rendering import RENDER_MODES, SceneRenderer, add_views, check_image_size
 from lfd_envs.robot import make_panda_spec
 from lfd_envs.task import Task
 from lfd_envs.validation import as_float_array, check_positive
@@ -100,6 +100,7 @@ class LfdEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             timestep=task.physics_dt, joint_gains=gains, impedance=task.controller == "task"
         )
         task.build_scene(spec, handles)
+        add_views(spec, task.views)
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.physics: Physics = task.physics_type(self.model, self.data)

@@ -32,6 +32,7 @@ def execute(
     seed: int | None = None,
     *,
     options: dict[str, Any] | None = None,
+    on_period: Callable[[LfdEnv], None] | None = None,
 ) -> Rollout:
     """Reset ``env`` and track a whole movement with its controller; record what happened.
 
@@ -54,6 +55,10 @@ def execute(
         Passed to ``reset``.
     options : dict, optional
         Further ``reset`` options for the task.
+    on_period : callable, optional
+        ``on_period(base_env)``, called after the reset and after every control period
+        (e.g. to render a video's frames: :mod:`lfd_envs.video`); it must not change the
+        simulation.
 
     Returns
     -------
@@ -83,6 +88,8 @@ def execute(
     times = [base.physics.time]
     rows = [base.task.record(base.physics)]
     columns = base.task.record_columns
+    if on_period is not None:
+        on_period(base)
     total_reward = 0.0
     squared_errors = []
     while True:
@@ -97,6 +104,8 @@ def execute(
         squared_errors.append(info["tracking_error"] ** 2)
         times.append(base.physics.time)
         rows.append(base.task.record(base.physics))
+        if on_period is not None:
+            on_period(base)
         if terminated or truncated:
             break
     recorded = Trajectory(np.array(times), np.array(rows), columns, base.task.movement_columns)

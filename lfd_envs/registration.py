@@ -15,6 +15,9 @@ change results) never changes; a change gets a new ``-vN``.
 from __future__ import annotations
 
 import importlib
+import inspect
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 
@@ -121,3 +124,34 @@ def task_bundle(name: str) -> TaskBundle:
 def registered_ids() -> list[str]:
     """Env ids of the package's own tasks, e.g. ``["lfd/PandaWiping-v0", ...]``."""
     return [_BUNDLES[name].env_id for name in _PACKAGE]
+
+
+def entry_point(env_id: str) -> Callable[..., Any]:
+    """The factory ``gym.make(env_id)`` calls (the spec's ``entry_point`` string, resolved).
+
+    Raises
+    ------
+    ValueError
+        If ``env_id`` is not one of :func:`registered_ids`, naming them.
+    """
+    if env_id not in registered_ids():
+        raise ValueError(f"env_id must be one of {registered_ids()}, found {env_id!r}")
+    target = gym.spec(env_id).entry_point
+    if callable(target):
+        return target
+    module, _, name = str(target).partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def describe(env_id: str) -> str:
+    """The documentation of ``env_id``: its factory's docstring, in Gymnasium's manner.
+
+    Spaces as tables, rewards, the episode's end and the arguments of
+    ``gym.make(env_id, ...)``; the same text as ``lfd info <env_id>`` and the page
+    ``docs/envs/<name>.md``. (``help(gym.spec(env_id).entry_point)`` shows only a string:
+    Gymnasium keeps the entry point as ``"module:function"``.)
+    """
+    factory = entry_point(env_id)
+    text = inspect.getdoc(factory) or ""
+    where = f"{factory.__module__}.{factory.__qualname__}"
+    return f"{env_id} (gym.make calls {where})\n\n{text}\n"

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -20,11 +22,100 @@ from lfd_envs.validation import check_int
 RENDER_MODES = ("rgb_array", "depth_array", "human")
 
 
+@dataclass(frozen=True)
+class View:
+    """A fixed camera aimed at ``target`` from a direction and a distance.
+
+    The eye sits at ``target + distance * (cos e cos a, cos e sin a, sin e)`` for azimuth
+    ``a`` (degrees, counter-clockwise from the world's +x axis, seen from above) and
+    elevation ``e`` (degrees above the horizontal plane); the image's up is the world's
+    +z (+x for a camera looking straight down). Scenes declare their cameras this way
+    (:attr:`lfd_envs.task.Task.views`) so that each says what it frames, not a rotation.
+    """
+
+    target: tuple[float, float, float]
+    distance: float
+    azimuth: float
+    elevation: float
+    fovy: float = 45.0
+
+    def eye(self) -> NDArray[np.float64]:
+        """The camera's position (m, world frame)."""
+        a, e = np.radians(self.azimuth), np.radians(self.elevation)
+        direction = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+        return np.asarray(self.target, dtype=np.float64) + self.distance * direction
+
+    def xyaxes(self) -> list[float]:
+        """The camera frame's x (image right) and y (image up) axes, MuJoCo's ``xyaxes``."""
+        forward = np.asarray(self.target, dtype=np.float64) - self.eye()
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, [0.0, 0.0, 1.0])
+        if np.linalg.norm(right) < 1e-6:  # straight down (or up): the image's up is +x
+            right = np.cross(forward, [1.0, 0.0, 0.0])
+        right /= np.linalg.norm(right)
+        return [*right.tolist(), *np.cross(right, forward).tolist()]
+
+
+def add_views(spec: mujoco.MjSpec, views: Mapping[str, View]) -> None:
+    """Add one fixed camera per view to ``spec``'s world body, named by its key."""
+    for name, view in views.items():
+        if view.distance <= 0 or not 0 < view.fovy < 180:
+            raise ValueError(
+                f"view {name!r}: distance must be > 0 and fovy in (0, 180) degrees, "
+                f"found {view.distance} and {view.fovy}"
+            )
+        spec.worldbody.add_camera(
+            name=name, pos=view.eye().tolist(), xyaxes=view.xyaxes(), fovy=view.fovy
+        )
+
+
 def display_available() -> bool:
     """Whether an on-screen window can be opened (always assumed off Linux)."""
     if not sys.platform.startswith("linux"):
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+#: What to do on a machine without a display (the hint of every rendering error).
+GL_HINT = (
+    "set MUJOCO_GL=egl (Mesa or a GPU's EGL; or MUJOCO_GL=osmesa) in the environment "
+    "before Python imports mujoco, e.g. `MUJOCO_GL=egl python ...`"
+)
+
+
+def check_gl() -> None:
+    """Raise a clear error where off-screen rendering cannot work, before MuJoCo's own.
+
+    On Linux without a display, MuJoCo's default back-end (GLFW) has no OpenGL platform
+    and fails deep inside ``mujoco.Renderer`` ("an OpenGL platform library has not been
+    loaded"); this names the missing piece and the fix instead.
+
+    Raises
+    ------
+    RuntimeError
+        If ``MUJOCO_GL`` selects GLFW (or is unset) on Linux with neither ``DISPLAY`` nor
+        ``WAYLAND_DISPLAY`` set.
+    """
+    backend = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if backend in ("egl", "osmesa") or display_available():
+        return
+    raise RuntimeError(
+        f"rendering needs an OpenGL platform: MUJOCO_GL is {backend or 'unset'} (GLFW) "
+        f"and there is no display (DISPLAY and WAYLAND_DISPLAY are unset); {GL_HINT}"
+    )
+
+
+def make_renderer(model: mujoco.MjModel, *, width: int, height: int) -> mujoco.Renderer:
+    """``mujoco.Renderer(model, height, width)``, its OpenGL failures named (:func:`check_gl`)."""
+    check_gl()
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except (mujoco.FatalError, ImportError, RuntimeError) as error:
+        if "OpenGL" not in str(error) and "GL" not in str(error):
+            raise
+        raise RuntimeError(
+            f"rendering could not create an OpenGL context ({error}); {GL_HINT}"
+        ) from error
 
 
 def check_image_size(
@@ -109,7 +200,7 @@ class SceneRenderer:
             self._viewer.sync()
             return None
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            self._renderer = make_renderer(self.model, height=self.height, width=self.width)
             if self.mode == "depth_array":
                 self._renderer.enable_depth_rendering()
         self._renderer.update_scene(data, camera=self.camera)
@@ -124,3 +215,76 @@ class SceneRenderer:
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+def geom_groups(
+    model: mujoco.MjModel, objects: Mapping[str, tuple[str, ...]]
+) -> dict[str, NDArray[np.int64]]:
+    """The ids of each object's geoms: those whose names start with one of its prefixes.
+
+    Raises
+    ------
+    ValueError
+        If an object matches no geom (a misspelt prefix would pass every check).
+    """
+    names = [
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(model.ngeom)
+    ]
+    groups = {}
+    for name, prefixes in objects.items():
+        ids = [g for g, geom in enumerate(names) if geom.startswith(tuple(prefixes))]
+        if not ids:
+            raise ValueError(f"scene object {name!r}: no geom starts with {prefixes}")
+        groups[name] = np.array(ids, dtype=np.int64)
+    return groups
+
+
+def framing_report(
+    segmentations: list[NDArray[Any]],
+    groups: Mapping[str, NDArray[np.int64]],
+    *,
+    floor: NDArray[np.int64] | None = None,
+) -> dict[str, Any]:
+    """How a camera frames a movement's objects, from its frames' segmentation images.
+
+    Returns
+    -------
+    dict
+        Per object (``objects``): ``max_share`` and ``min_share`` of the pixels over the
+        frames, and ``cut``, the share of the frames where it shows and touches the
+        image's border (cut by the frame); ``max_empty``: the largest share of a frame
+        that is background (sky) or ``floor``; ``shares``: every frame's share per
+        object (frames x objects, in the order of ``groups``).
+    """
+    names = list(groups)
+    # A label per geom id: 1 + the object's index, 0 for other geoms; the last label is
+    # the floor's, and pixels without a geom (the sky) get label -1 below.
+    n_geoms = 1 + max([int(g.max()) for g in groups.values()] + [int(np.max(floor, initial=0))])
+    label = np.zeros(n_geoms + 1, dtype=np.int64)
+    for k, name in enumerate(names):
+        label[groups[name]] = k + 1
+    floor_label = len(names) + 1
+    if floor is not None:
+        label[floor] = floor_label
+    shares = np.zeros((len(segmentations), len(names)))
+    cut = np.zeros(len(names))
+    empty = []
+    for f, seg in enumerate(segmentations):
+        geom = (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] >= 0)
+        ids = np.where(geom, np.minimum(seg[..., 0], n_geoms), n_geoms)
+        labels = np.where(geom, label[ids], 0)
+        counts = np.bincount(labels.ravel(), minlength=floor_label + 1) / labels.size
+        shares[f] = counts[1 : len(names) + 1]
+        border = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
+        on_border = np.bincount(border, minlength=floor_label + 1)[1 : len(names) + 1] > 0
+        cut += on_border & (shares[f] > 0)
+        empty.append(float((seg[..., 0] < 0).mean() + counts[floor_label]))
+    objects = {
+        name: {
+            "max_share": float(shares[:, k].max()),
+            "min_share": float(shares[:, k].min()),
+            "cut": float(cut[k] / len(segmentations)),
+        }
+        for k, name in enumerate(names)
+    }
+    return {"objects": objects, "max_empty": max(empty), "shares": shares}

@@ -13,6 +13,7 @@ import abc
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from types import MappingProxyType
 from typing import Any, NamedTuple, Protocol
 
 import mujoco
@@ -26,6 +27,7 @@ from lfd_envs.control.reference import Reference, Setpoints, SetpointSchedule, S
 from lfd_envs.control.tracking import ControllerSettings
 from lfd_envs.physics import Physics
 from lfd_envs.records import GRIPPER_COLUMN, JOINT_COLUMNS, TCP_POSITION_COLUMNS, Trajectory
+from lfd_envs.rendering import View
 from lfd_envs.robot.panda import JOINT_LIMITS, TCP_WORKSPACE, PandaHandles
 
 #: A context of a task: a point of its context space, shape (n_context,).
@@ -190,7 +192,16 @@ class Task(abc.ABC):
     worst_cost : float
         Task cost reported when the simulation went unstable.
     default_camera : str
-        Camera rendered unless the env is given another.
+        Camera rendered unless the env is given another (``"task"`` where the task
+        declares its views, else the robot's ``"front"``).
+    views : mapping of str to View
+        The task's named cameras (:class:`~lfd_envs.rendering.View`), added to the scene
+        after :meth:`build_scene`: ``"task"`` framed on the task's objects and the arm,
+        ``"side"`` and ``"top"``.
+    scene_objects : mapping of str to tuple of str
+        The task's objects a picture must show, each by the name prefixes of its geoms
+        (e.g. ``{"mug": ("mug_",)}``): what the cameras are framed on, and what the render
+        test checks each camera shows.
     physics_type : type of Physics
         The named queries the env builds on its model (a domain's :class:`Physics`
         subclass, e.g. with the positions of the task's objects).
@@ -206,6 +217,8 @@ class Task(abc.ABC):
     controller: Space = "task"
     worst_cost: float = 1.0
     default_camera: str = "front"
+    views: Mapping[str, View] = MappingProxyType({})
+    scene_objects: Mapping[str, tuple[str, ...]] = MappingProxyType({})
     physics_type: type[Physics] = Physics
     reset_options: tuple[str, ...] = ()
 

@@ -19,6 +19,7 @@ the cost, ``max(0, target - initial)``) and ``is_success`` (within 1 unit).
 
 from __future__ import annotations
 
+from types import MappingProxyType
 from typing import Any, cast
 
 import mujoco
@@ -71,6 +72,13 @@ class LiquidPouringTask(PitcherTask):
     """
 
     world_version = 1
+    scene_objects = MappingProxyType(
+        {
+            "pitcher": ("pitcher_wall", "pitcher_lid"),
+            "mug": ("mug_",),
+            "stream": ("liquid_stream",),
+        }
+    )
 
     def __init__(self, context_dims: int = 1, *, tau: float = 0.0) -> None:
         super().__init__(context_dims)

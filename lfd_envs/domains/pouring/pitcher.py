@@ -18,6 +18,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from types import MappingProxyType
 from typing import ClassVar, cast
 
 import mujoco
@@ -52,6 +53,7 @@ from lfd_envs.domains.pouring.scene import (
 )
 from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, TCP_QUAT_COLUMNS, Trajectory
+from lfd_envs.rendering import View
 from lfd_envs.robot import JOINT_LIMITS, panda
 from lfd_envs.rotations import (
     continuous_quats,
@@ -142,7 +144,16 @@ class PitcherTask(Task):
     episode_duration = MOVEMENT_DURATION + SETTLE_DURATION
     controller = "task"
     worst_cost = float(MUG_FULL)
-    default_camera = "pour_view"  # the mug in front of the pitcher (the robot's "front" hid it)
+    default_camera = "task"
+    #: The pitcher and the mug side by side (the robot's "front" camera looks through the
+    #: pitcher at the mug): ``task`` close on both and the hand, ``side`` with the arm.
+    views = MappingProxyType(
+        {
+            "task": View((0.48, 0.05, 0.37), 0.62, -70.0, 25.0),
+            "side": View((0.33, 0.05, 0.36), 1.55, -90.0, 12.0),
+            "top": View((0.33, 0.05, 0.2), 1.45, 0.0, 90.0),
+        }
+    )
     #: The world's version: the suffix ``-v<version>`` of its environments' ids.
     world_version: ClassVar[int]
 

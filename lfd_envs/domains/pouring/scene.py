@@ -148,7 +148,7 @@ def hand_from_pitcher(
 def build_scene(
     spec: mujoco.MjSpec, robot: PandaHandles, *, solver: str = "CG", iterations: int = 10
 ) -> tuple[mujoco.MjsBody, mujoco.MjsBody]:
-    """Add the stand, the mug, the pitcher (a part of the hand) and the pouring camera.
+    """Add the stand, the mug and the pitcher (a part of the hand).
 
     What the pitcher holds is added by the world: the balls (:func:`add_balls`) or the
     liquid's visuals (:func:`add_liquid_visuals`).
@@ -257,9 +257,6 @@ def build_scene(
             rgba=[0.0, 0.0, 0.0, 0.0],
         )
     pitcher.add_site(name="pivot", pos=list(PIVOT_IN_PITCHER), size=[0.004, 0, 0])
-    spec.worldbody.add_camera(
-        name="pour_view", pos=[1.0, -0.45, 0.55], xyaxes=[0.42, 0.91, 0.0, -0.3, 0.14, 0.94]
-    )
     return pitcher, mug
 
 

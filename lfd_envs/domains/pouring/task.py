@@ -10,6 +10,7 @@ the mug. What both pouring worlds share (contexts, movement, start pose, actions
 
 from __future__ import annotations
 
+from types import MappingProxyType
 from typing import Any, cast
 
 import mujoco
@@ -125,6 +126,9 @@ class GranularPouringTask(PitcherTask):
     """
 
     world_version = 0
+    scene_objects = MappingProxyType(
+        {"pitcher": ("pitcher_wall", "pitcher_lid"), "mug": ("mug_",), "balls": ("ball",)}
+    )
 
     def __init__(self, context_dims: int = 1, *, ball_settings: BallSettings | None = None) -> None:
         super().__init__(context_dims)

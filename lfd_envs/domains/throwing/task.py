@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import cached_property
+from types import MappingProxyType
 from typing import Any, cast
 
 import mujoco
@@ -38,6 +39,7 @@ from lfd_envs.domains.throwing.physics import CAN, GOAL_SITE, GRASP, ThrowingPhy
 from lfd_envs.environment import TIME_EPS
 from lfd_envs.physics import Physics
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
+from lfd_envs.rendering import View
 from lfd_envs.robot import JOINT_LIMITS, VELOCITY_LIMITS, panda
 from lfd_envs.robot.panda import PandaHandles
 from lfd_envs.task import (
@@ -102,7 +104,17 @@ class ThrowingTask(Task):
     episode_duration = EPISODE_DURATION
     controller = "joint"
     worst_cost = 2.0
-    default_camera = "side"
+    default_camera = "task"
+    #: ``task``: the arm, the can and the goal area from the front left, high enough to
+    #: see the landing area whole; ``side``: the throw's arc; ``top``: the goal area.
+    views = MappingProxyType(
+        {
+            "task": View((0.6, 0.0, 0.35), 1.8, -70.0, 30.0),
+            "side": View((0.65, 0.0, 0.55), 2.6, -90.0, 6.0),
+            "top": View((0.75, 0.0, 0.0), 2.3, 0.0, 90.0),
+        }
+    )
+    scene_objects = MappingProxyType({"can": ("can",), "goal area": ("goal_space",)})
 
     def __init__(self) -> None:
         self.goal = (GOAL_LOW + GOAL_HIGH) / 2
@@ -151,7 +163,7 @@ class ThrowingTask(Task):
 
     # ------------------------------------------------------------------ scene
     def build_scene(self, spec: mujoco.MjSpec, robot: PandaHandles) -> None:
-        """The can (free body, welded to the hand), the goal area and a camera."""
+        """The can (free body, welded to the hand) and the goal area."""
         can = spec.worldbody.add_body(name=CAN, pos=[0.3, 0.0, 0.4])
         can.add_freejoint(name=CAN)
         can.add_geom(
@@ -193,9 +205,6 @@ class ThrowingTask(Task):
             size=[0.03, 0.001, 0.0],
             pos=[*centre, 0.002],
             rgba=[0.1, 0.7, 0.2, 0.9],
-        )
-        spec.worldbody.add_camera(
-            name="side", pos=[0.7, -2.6, 1.3], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.45, 0.9]
         )
 
     def initialize_episode(

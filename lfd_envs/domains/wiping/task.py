@@ -10,6 +10,7 @@ board normal" of thesis 3.5.4 is a low stiffness about world z. The world is rea
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 from typing import Any, cast
 
 import mujoco
@@ -30,6 +31,7 @@ from lfd_envs.domains.wiping.physics import (
 )
 from lfd_envs.physics import Physics
 from lfd_envs.records import TCP_POSITION_COLUMNS, Trajectory
+from lfd_envs.rendering import View
 from lfd_envs.robot import HOME_QPOS, JOINT_LIMITS, VELOCITY_LIMITS, panda, straight_down_quat
 from lfd_envs.robot.panda import PandaHandles
 from lfd_envs.task import Context, ResetOptions, Task, observation_box
@@ -193,6 +195,10 @@ def _block_counts(ink: NDArray[np.bool_]) -> NDArray[np.int64]:
     return ink.reshape(COARSE_SHAPE[0], by, COARSE_SHAPE[1], bx).sum(axis=(1, 3))
 
 
+#: Height of the table the robot and the board stand on (m); its top is at z = 0.
+TABLE_HEIGHT = 0.75
+
+
 class WipingTask(Task):
     """Wipe the ink off a whiteboard with an eraser held by the Panda.
 
@@ -215,7 +221,19 @@ class WipingTask(Task):
     substep_stride = 5
     controller = "task"
     worst_cost = 1.0
-    default_camera = "board_view"
+    default_camera = "task"
+    #: ``task``: the board, its ink and the eraser from the front, over the table;
+    #: ``side``: with the arm; ``top``: the board from above.
+    views = MappingProxyType(
+        {
+            "task": View((0.5, 0.0, 0.08), 0.85, -30.0, 50.0),
+            "side": View((0.4, 0.0, 0.2), 1.5, -90.0, 18.0),
+            "top": View((0.5, 0.0, 0.0), 0.95, 0.0, 90.0),
+        }
+    )
+    scene_objects = MappingProxyType(
+        {"board": ("whiteboard",), "ink": ("ink_",), "eraser": ("eraser",)}
+    )
     reset_options = ("ink",)
 
     def __init__(self, *, episode_duration: float = 20.0, press_force: float = PRESS_FORCE) -> None:
@@ -272,6 +290,18 @@ class WipingTask(Task):
         The pad's contact is that of :data:`ERASER_SOLREF` and :data:`ERASER_SOLIMP` (the
         eraser has the contact priority, so its parameters are the contact's).
         """
+        # The robot and the board stand on a table (its top is the old floor, z = 0: the
+        # task's heights are unchanged); the floor lies TABLE_HEIGHT below.
+        spec.geom("floor").pos = [0.0, 0.0, -TABLE_HEIGHT]
+        spec.worldbody.add_geom(
+            name="table",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.6, 0.6, TABLE_HEIGHT / 2],
+            pos=[0.3, 0.0, -TABLE_HEIGHT / 2],
+            rgba=[0.55, 0.42, 0.3, 1.0],
+            contype=panda.WORLD_CONTYPE,
+            conaffinity=panda.WORLD_CONAFFINITY,
+        )
         board = spec.worldbody.add_body(name=BOARD_GEOM, pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
         board.add_geom(
             name=BOARD_GEOM,
@@ -281,9 +311,6 @@ class WipingTask(Task):
             friction=[0.3, 0.005, 0.0001],
             contype=panda.WORLD_CONTYPE,
             conaffinity=panda.WORLD_CONAFFINITY,
-        )
-        spec.worldbody.add_camera(
-            name="board_view", pos=[1.25, -0.55, 0.75], xyaxes=[0.55, 0.835, 0.0, -0.42, 0.28, 0.86]
         )
         hand = spec.body(robot.hand)
         eraser = hand.add_body(
