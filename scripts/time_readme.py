@@ -6,8 +6,10 @@ Runs each command as a fresh process from the repository root and records its wa
 and the CPU time of the process and its children (their ratio is the cores it kept
 busy), on this machine's ``os.cpu_count()`` cores; writes ``<out>/readme_timings.json``
 and prints one line per command, the line the README's figure comes from. ``lfd demo``
-writes into a temporary folder; ``--tests`` runs the README's ``pytest`` (about 9
-minutes on 2 cores).
+writes into a temporary folder, twice: as a first run on a fresh install (no compiled
+bytecode, ``PYTHONPYCACHEPREFIX`` an empty folder, and no Matplotlib font cache,
+``MPLCONFIGDIR`` an empty folder) and as a later run; ``--tests`` runs the README's
+``pytest -n auto --dist worksteal`` (about 9 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -26,11 +28,14 @@ from _common import output_dir, script_parser, write_json
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed(command: list[str]) -> dict[str, Any]:
+def timed(command: list[str], env: dict[str, str] | None = None) -> dict[str, Any]:
     """Wall and CPU seconds of ``command`` (a fresh process, children included)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, check=False)
+    done = subprocess.run(
+        command, cwd=ROOT, capture_output=True, text=True, check=False,
+        env=None if env is None else {**os.environ, **env},
+    )  # fmt: skip
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
@@ -45,11 +50,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--tests", action="store_true", help="also time the test run")
     args = parser.parse_args(argv)
     results: dict[str, Any] = {"cores": os.cpu_count()}
+    lfd = str(Path(sys.executable).with_name("lfd"))
     with tempfile.TemporaryDirectory() as folder:
-        lfd = str(Path(sys.executable).with_name("lfd"))
-        results["demo"] = timed([lfd, "demo", "--out", folder])
+        fresh = {"PYTHONPYCACHEPREFIX": f"{folder}/pycache", "MPLCONFIGDIR": f"{folder}/mpl"}
+        results["demo (first run)"] = timed([lfd, "demo", "--out", f"{folder}/a"], env=fresh)
+        results["demo"] = timed([lfd, "demo", "--out", f"{folder}/b"])
     if args.tests:
-        results["tests"] = timed([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        pytest = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "auto"]
+        results["tests"] = timed([*pytest, "--dist", "worksteal"])
     for name, entry in results.items():
         if isinstance(entry, dict):
             print(

@@ -31,6 +31,35 @@ def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:
     history = History.load(tmp_path / "demo" / "history")
     assert [r.modality.value for r in history.results] == ["demonstration"] * 5
     assert "History(agent=ActiveImitationAgent" in repr(history) and len(repr(history)) < 300
+    # lfd plot takes the demo's folder (its History), lfd video replays one of its results.
+    plotted = cli.main(["plot", str(tmp_path / "demo")])
+    assert plotted["paths"] == [str(tmp_path / "demo" / "history_curve.png")]
+    video = tmp_path / "last.mp4"
+    shown = cli.main(
+        ["video", "lfd/PandaThrowing-v1", "--agent", str(tmp_path / "demo" / "history.json"),
+         "--every", "8", "--out", str(video)]
+    )  # fmt: skip
+    # The replay of the last demonstration lands where its recording did.
+    assert shown["task_cost"] == pytest.approx(history.results[-1].task_cost, abs=0.02)
+    assert shown["frames"] > 10 and video.stat().st_size > 1_000
+
+
+def test_info_prints_an_environments_documentation(capsys: pytest.CaptureFixture[str]) -> None:
+    result = cli.main(["info", "lfd/PandaPouring2D-v1"])
+    assert result["text"] == lfd_envs.describe("lfd/PandaPouring2D-v1")
+    assert "make_liquid_pouring_2d" in capsys.readouterr().out
+
+
+def test_overwrite_runs_an_experiment_again(tmp_path: Path) -> None:
+    first = cli.main(["run", "fig-3.3", "--quick", "--out", str(tmp_path), "--no-progress"])
+    folder = Path(first["folder"])
+    (folder / "stale.png").write_bytes(b"x")
+    again = cli.main(
+        ["run", "fig-3.3", "--quick", "--out", str(tmp_path), "--no-progress", "--overwrite"]
+    )
+    assert again["summary"]["experiment"]["reused_runs"] == 0
+    assert not (folder / "stale.png").exists()  # the folder was emptied first
+    assert again["summary"]["fmp"] == first["summary"]["fmp"]  # seeded: the same result
 
 
 def test_list_names_every_experiment_and_env(capsys: pytest.CaptureFixture[str]) -> None:
@@ -41,7 +70,9 @@ def test_list_names_every_experiment_and_env(capsys: pytest.CaptureFixture[str])
     assert all(name in printed for name in experiments())
 
 
-@pytest.mark.parametrize("command", ["demo", "list", "run", "plot", "bench", "export-minari"])
+@pytest.mark.parametrize(
+    "command", ["demo", "list", "info", "video", "run", "plot", "bench", "export-minari"]
+)
 def test_every_command_has_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_:
         cli.main([command, "--help"])
@@ -238,6 +269,10 @@ def _bad_case(name: str, tmp_path: Path) -> tuple[list[str], str]:
         return ["export-minari", "--task", "lfd/Nope-v0", "--out", str(out)], "--task 'lfd/Nope-v0'"
     if name == "unknown option":
         return ["run", "fig-3.3", "--bogus"], "unrecognized arguments: --bogus"
+    if name == "overwrite and resume":
+        return ["run", "fig-3.3", "--quick", "--overwrite", "--resume"], "exclude each other"
+    if name == "unknown env info":
+        return ["info", "lfd/Nope-v0"], "env_id must be one of"
     if name == "bench option":
         return ["bench", "--rounds", "x"], "argument --rounds: invalid int value: 'x'"
     raise AssertionError(name)
@@ -257,6 +292,8 @@ BAD_CASES = [
     "unknown task",
     "unknown option",
     "bench option",
+    "overwrite and resume",
+    "unknown env info",
 ]
 
 

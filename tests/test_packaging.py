@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.resources
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import mujoco
@@ -62,3 +63,34 @@ def test_published_results_are_not_ignored_by_git() -> None:
         assert ignored.returncode == 1, f"{path} is ignored by git"
     raw = subprocess.run(["git", "check-ignore", "-q", "results/x.json"], cwd=ROOT, check=False)
     assert raw.returncode == 0  # raw runs at the top level stay out of git
+
+
+def test_a_non_editable_install_runs_the_demo_from_another_folder(tmp_path: Path) -> None:
+    """``pip install .`` (a wheel: only what the package ships) and ``lfd demo`` elsewhere.
+
+    A venv that sees this interpreter's site-packages (the dependencies) but installs the
+    project itself from a wheel built from a copy of the sources (``pip wheel``), then
+    ``lfd demo --quick`` in an empty folder: a model, scene or data file the wheel does not
+    ship fails here, where an editable install (the repository on the path) would hide it.
+    """
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    # Built from a copy of the sources: pip builds in the tree it is given (build/).
+    ignored = shutil.ignore_patterns(
+        ".*", "lfd-output", "build", "*.egg-info", "__pycache__", "docs"
+    )
+    source = shutil.copytree(ROOT, tmp_path / "source", ignore=ignored)
+    wheel = [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation"]
+    subprocess.run([*wheel, str(source), "-w", str(tmp_path / "dist")], check=True)
+    install = [str(python), "-m", "pip", "install", "-q", "--no-deps"]
+    subprocess.run([*install, *map(str, (tmp_path / "dist").glob("*.whl"))], check=True)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    probe = [str(python), "-c", "import lfd_envs; print(lfd_envs.__file__)"]
+    where = subprocess.run(probe, check=True, cwd=elsewhere, capture_output=True, text=True)
+    assert str(venv) in where.stdout  # the installed copy, not the repository
+    demo = [str(venv / "bin" / "lfd"), "demo", "--quick", "--requests", "1", "--out", "out"]
+    done = subprocess.run(demo, cwd=elsewhere, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert (elsewhere / "out" / "demo" / "learning_curve.png").stat().st_size > 5_000

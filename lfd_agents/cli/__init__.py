@@ -1,11 +1,15 @@
 """The ``lfd`` command: the main job, the thesis experiments, figures, benchmark, datasets.
 
-    lfd demo                       the main job on a default task (about a minute)
+    lfd demo [--video]             the main job on a default task (about a minute)
     lfd list                       experiments and environment ids
+    lfd info <env-id>              an environment's documentation (spaces, rewards, arguments)
+    lfd video <env-id> [--context C ...] [--agent oracle|<history>] [--out FILE]
+                                   a video of a demonstration or of a learned movement
     lfd run <experiment> [--quick] [--seeds N] [--jobs N] [--backend joblib|ray]
-                         [--address auto|HOST:PORT] [--out DIR] [--resume]
+                         [--address auto|HOST:PORT] [--out DIR] [--resume | --overwrite]
                          [--reuse-other-code] [--publish]
-    lfd plot <record>              redraw an experiment folder, or plot a History file
+    lfd plot <record>              redraw an experiment folder, or plot a History (or the
+                                   demo's folder)
     lfd report [--results DIR]     tables and claims of the learning-curve experiments
     lfd bench [--quick]            environment speed (against panda-gym when installed)
     lfd export-minari --task ID    oracle demonstrations as a Minari dataset
@@ -31,10 +35,11 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from lfd_agents.cli.report import report  # noqa: E402
 from lfd_agents.core.history import History  # noqa: E402
-from lfd_agents.core.plotting import plot_histories, save_figure  # noqa: E402
+from lfd_agents.core.plotting import cost_label, plot_histories, save_figure  # noqa: E402
 from lfd_agents.core.sweep import (  # noqa: E402
     ExperimentInterrupted,
     experiment_folder,
@@ -47,7 +52,7 @@ from lfd_agents.experiments.demo import demo  # noqa: E402
 from lfd_agents.experiments.registry import build, experiments  # noqa: E402
 from lfd_envs.benchmark import main as benchmark  # noqa: E402
 from lfd_envs.minari_export import export_minari  # noqa: E402
-from lfd_envs.registration import task_bundles  # noqa: E402
+from lfd_envs.registration import describe, task_bundles  # noqa: E402
 
 DEFAULT_OUT = "lfd-output"
 PUBLISHED = Path("docs") / "results"
@@ -61,7 +66,7 @@ def _demo(args: argparse.Namespace) -> dict[str, Any]:
         "each request its movements are executed at the test goals.",
         flush=True,
     )
-    result = demo(out, n_requests=args.requests, seed=args.seed, quick=args.quick)
+    result = demo(out, n_requests=args.requests, seed=args.seed, quick=args.quick, video=args.video)
     for n, cost in zip(result["n_demonstrations"], result["costs"], strict=True):
         print(f"  {n:2d} demonstrations: mean distance of the can to the goal {cost:.3f} m")
     for goal in result["requested"]:
@@ -105,6 +110,7 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
             reuse_other_code=args.reuse_other_code,
             progress=not args.no_progress,
             publish=publish,
+            overwrite=args.overwrite,
         )
     print(
         f"{experiment.name}: {len(result.runs)} runs ({result.reused} reused) in "
@@ -121,6 +127,42 @@ def _run(args: argparse.Namespace) -> dict[str, Any]:
     if publish is not None:
         print(f"published the summary and figures to {publish}")
     return {"summary": result.summary, "folder": str(result.folder), "wall_s": result.wall_s}
+
+
+def _info(args: argparse.Namespace) -> dict[str, Any]:
+    text = describe(args.env_id)
+    print(text)
+    return {"text": text}
+
+
+def _video(args: argparse.Namespace) -> dict[str, Any]:
+    from lfd_envs.video import record, write_video
+
+    env = gym.make(args.env_id)
+    if args.agent == "oracle":
+        movement, context = None, args.context
+        what = "the oracle's demonstration"
+    else:
+        history = History.load(args.agent)
+        if not -len(history.results) <= args.index < len(history.results):
+            raise ValueError(
+                f"--index must be in [{-len(history.results)}, {len(history.results) - 1}] "
+                f"(the history's {len(history.results)} results), found {args.index}"
+            )
+        chosen = history.results[args.index]
+        if args.context is not None:
+            raise ValueError("--context applies to --agent oracle: a history's result has its own")
+        movement, context = chosen.trajectory.movement(), chosen.context
+        what = f"result {args.index} ({chosen.modality.name.lower()}) of {args.agent}, replayed"
+    seen = record(env, movement, context, seed=args.seed, camera=args.camera, every=args.every)
+    path = write_video(seen.frames, args.out, seen.fps)
+    env.close()
+    print(
+        f"{args.env_id}: {what} at context {np.round(seen.rollout.context, 3).tolist()}, task "
+        f"cost {seen.rollout.task_cost:.4g}; {len(seen.frames)} frames at {seen.fps:g} fps "
+        f"-> {path} ({path.stat().st_size / 1e6:.2f} MB)"
+    )
+    return {"path": str(path), "frames": len(seen.frames), "task_cost": seen.rollout.task_cost}
 
 
 def _read_summary(folder: Path) -> dict[str, Any]:
@@ -149,9 +191,12 @@ def _run_record(path: Path) -> bool:
 
 def _plot(args: argparse.Namespace) -> dict[str, Any]:
     record = Path(args.record)
+    if record.is_dir() and (record / "history.json").exists():  # the demo's folder
+        record = record / "history.json"
     if record.is_dir() and not (record / "experiment.json").exists():
         raise FileNotFoundError(
-            f"{record} is not an experiment folder (no experiment.json): name <out>/<experiment>"
+            f"{record} is not an experiment folder (no experiment.json) nor a demo's (no "
+            "history.json): name <out>/<experiment>, <out>/demo or a History file"
         )
     if (record / "experiment.json").exists():
         header = read_header(record)
@@ -170,13 +215,26 @@ def _plot(args: argparse.Namespace) -> dict[str, Any]:
     else:
         history = History.load(record)
         fig, ax = plt.subplots(figsize=(7, 4.2))
-        plot_histories({history.metadata.get("agent", "run"): [history]}, ax, log_x=False)
-        ax.set_title(repr(history), fontsize=7)
+        meta = history.metadata
+        unit = _cost_unit(str(meta.get("env", "")))
+        plot_histories(
+            {meta.get("agent", "run"): [history]}, ax, log_x=False,
+            ylabel=cost_label(unit, "mean task cost at the test contexts"),
+        )  # fmt: skip
+        ax.set_title(f"{meta.get('agent', 'an agent')} on {meta.get('env', 'its env')}", fontsize=9)
         stem = record.with_suffix("") if record.suffix in (".json", ".npz") else record
         paths = [save_figure(fig, stem.with_name(stem.name + "_curve.png"), quick=False)]
     for path in paths:
         print(f"wrote {path}")
     return {"paths": [str(p) for p in paths]}
+
+
+def _cost_unit(env_id: str) -> str:
+    """The task cost's unit of a registered env id ("" when it is not one)."""
+    for bundle in task_bundles().values():
+        if bundle.env_id == env_id:
+            return bundle.cost_unit
+    return ""
 
 
 def _report(args: argparse.Namespace) -> dict[str, Any]:
@@ -269,10 +327,40 @@ def parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--quick", action="store_true", help="a 3 x 3 test grid, cheaper search (tests)"
     )
+    demo.add_argument(
+        "--video", action="store_true",
+        help="also record learned_throw.mp4 (the video extra; MUJOCO_GL=egl headless)",
+    )  # fmt: skip
     demo.set_defaults(handler=_demo)
 
     listing = commands.add_parser("list", help="experiments and environment ids")
     listing.set_defaults(handler=_list)
+
+    info = commands.add_parser("info", help="an environment's documentation")
+    info.add_argument("env_id", help="e.g. lfd/PandaPouring1D-v1 (`lfd list` names them)")
+    info.set_defaults(handler=_info)
+
+    video = commands.add_parser(
+        "video",
+        help="a video of a demonstration or a learned movement (the video extra)",
+        formatter_class=defaults,
+    )
+    video.add_argument("env_id", help="e.g. lfd/PandaThrowing-v1")
+    video.add_argument(
+        "--context", type=float, nargs="+", default=None,
+        help="the context (oracle only; the centre of the context box by default)",
+    )  # fmt: skip
+    video.add_argument(
+        "--agent", default="oracle",
+        help="oracle, or a saved History (e.g. lfd-output/demo/history.json) whose result "
+        "--index is replayed",
+    )  # fmt: skip
+    video.add_argument("--index", type=int, default=-1, help="the History's result (last: -1)")
+    video.add_argument("--camera", default=None, help="task (default), side, top or front")
+    video.add_argument("--every", type=_positive, default=1, help="control periods per frame")
+    video.add_argument("--seed", type=int, default=0, help="the reset's and the oracle's seed")
+    video.add_argument("--out", default="lfd-output/video.mp4", help="an .mp4 or a .gif")
+    video.set_defaults(handler=_video)
 
     run = commands.add_parser(
         "run", help="run a thesis experiment (`lfd list` names them)", formatter_class=defaults
@@ -289,6 +377,10 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--address", default=None, help="Ray cluster: auto or HOST:PORT")
     run.add_argument("--out", type=_folder, default=DEFAULT_OUT, help="output folder")
     run.add_argument("--resume", action="store_true", help="reuse the finished runs in --out")
+    run.add_argument(
+        "--overwrite", action="store_true",
+        help="remove the experiment's folder in --out first and run everything again",
+    )  # fmt: skip
     run.add_argument(
         "--reuse-other-code",
         action="store_true",

@@ -38,6 +38,8 @@ UNIT_MEANINGS = {"units": "1 unit = 1/60 of the mug's brim volume", "balls": "ba
 
 def cost_label(unit: str, what: str = "task cost") -> str:
     """An axis label ``"<what> (<unit>)"``; the liquid's units say what a unit is."""
+    if not unit:
+        return what
     meaning = UNIT_MEANINGS.get(unit)
     if meaning is None or meaning == unit:
         return f"{what} ({unit})"

@@ -657,6 +657,7 @@ def run_experiment(
     reuse_other_code: bool = False,
     progress: bool = True,
     publish: str | Path | None = None,
+    overwrite: bool = False,
 ) -> ExperimentResult:
     """Run every run of ``experiment`` not finished yet, then summarise and plot.
 
@@ -684,11 +685,17 @@ def run_experiment(
         Show a tqdm progress bar (runs done / total, ETA, latest cost).
     publish : path, optional
         Copy ``summary.json`` and the figures there (refused for a quick experiment).
+    overwrite : bool, default False
+        Remove what the experiment's folder holds first (its runs, settings, summary and
+        figures; not the shared databases of ``<out>/databases``) and run everything
+        again (``lfd run --overwrite``); excludes ``resume``.
 
     Returns
     -------
     ExperimentResult
     """
+    if overwrite and resume:
+        raise ValueError("overwrite and resume exclude each other: overwrite runs everything again")
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, found {backend!r}")
     if int(n_jobs) != n_jobs or n_jobs < 1:
@@ -704,6 +711,11 @@ def run_experiment(
     start = time.perf_counter()
     folder = Path(out) / experiment.folder_name
     with folder_lock(folder):
+        if overwrite:
+            for entry in folder.iterdir():
+                if entry.name == LOCK_FILE:
+                    continue
+                shutil.rmtree(entry) if entry.is_dir() else entry.unlink()
         return _run_locked(
             experiment, folder, backend, int(n_jobs), address, resume, reuse_other_code,
             progress, publish, start,

@@ -29,7 +29,7 @@ from lfd_agents.core.runner import run  # noqa: E402
 from lfd_agents.experiments.learners import skill_agent  # noqa: E402
 from lfd_agents.learners.arbitration import SkillAgent  # noqa: E402
 from lfd_envs import execute  # noqa: E402
-from lfd_envs.domains.throwing.task import evaluation_goals  # noqa: E402
+from lfd_envs.domains.throwing.task import PLACE_RADIUS, evaluation_goals  # noqa: E402
 from lfd_envs.environment import unwrap  # noqa: E402
 from lfd_envs.registration import task_bundle  # noqa: E402
 
@@ -44,6 +44,7 @@ def demo(
     seed: int = 0,
     quick: bool = False,
     progress: bool = True,
+    video: bool = False,
 ) -> dict[str, Any]:
     """Active imitation of throwing from the oracle: ``2 + n_requests`` demonstrations.
 
@@ -61,6 +62,10 @@ def demo(
         say "quick".
     progress : bool, default True
         Show the progress bar (requests, ETA, latest test cost).
+    video : bool, default False
+        Also record ``learned_throw.mp4``: the learned movement thrown at the farthest
+        test goal, seen from the scene's default camera (needs the ``video`` extra and
+        an OpenGL platform: ``MUJOCO_GL=egl`` without a display).
 
     Returns
     -------
@@ -88,11 +93,17 @@ def demo(
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(demonstrations, costs, marker="o")
     ax.set_xlabel("demonstrations (2 random, then requested)")
-    ax.set_ylabel(f"mean distance of the can to the goal (m), {len(test)} test goals")
-    ax.set_title("active imitation of throwing: learning curve")
+    ax.set_ylabel("can's distance to the goal (m)")
+    ax.set_title(f"active imitation of throwing: mean over {len(test)} test goals", fontsize=10)
     ax.set_ylim(bottom=0)
     paths = [save_figure(fig, folder / "learning_curve.png", quick=quick)]
     paths.append(_plot_throws(env, agent, test, folder / "learned_throws.png", quick, seed))
+    if video:
+        from lfd_envs.video import record, write_video
+
+        far = test[int(np.argmax(np.linalg.norm(test, axis=1)))]
+        seen = record(env, agent.predict(far), context=far, seed=seed, every=2)
+        paths.append(write_video(seen.frames, folder / "learned_throw.mp4", seen.fps))
     env.close()
     requested = history.result_contexts[2:]
     return {
@@ -114,13 +125,18 @@ def _plot_throws(
 ) -> Path:
     """The can's path (top and side views) for the learned movement at some test goals."""
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.2))
-    top.add_patch(box_rectangle(task_bundle(TASK).context_box, color="0.9", zorder=0))
+    top.add_patch(
+        box_rectangle(task_bundle(TASK).context_box, color="0.9", zorder=0, label="goal space")
+    )
     shown = goals[np.linspace(0, len(goals) - 1, min(5, len(goals))).astype(int)]
     for k, goal in enumerate(shown):
         rollout = execute(env, agent.predict(goal), context=goal, seed=seed + k)
         can = rollout.trajectory
         colour = f"C{k}"
-        top.plot(can["can_x"], can["can_y"], color=colour)
+        # Goals within reach are placed (the can put down), the others thrown.
+        kind = "placed" if np.linalg.norm(goal) < PLACE_RADIUS else "thrown"
+        label = f"goal ({goal[0]:.2f}, {goal[1]:.2f}) m: {kind}, {rollout.task_cost:.3f} m off"
+        top.plot(can["can_x"], can["can_y"], color=colour, label=label)
         top.scatter(*goal, marker="x", s=80, color=colour)
         # Along the goal's direction, signed: the wind-up swings the can behind the base.
         direction = np.asarray(goal) / np.linalg.norm(goal)
@@ -131,8 +147,8 @@ def _plot_throws(
     top.set_aspect("equal")
     top.set_xlabel("x (m)")
     top.set_ylabel("y (m)")
-    top.set_title("learned throws from above (x: goals)")
-    top.legend(loc="upper left", fontsize=8)
+    top.set_title(f"learned movements from above (x: goals; placed within {PLACE_RADIUS} m)")
+    top.legend(loc="upper left", fontsize=7)
     side.set_xlabel("position along the goal's direction from the base (m)")
     side.set_ylabel("height (m)")
     side.set_title("the same throws from the side")

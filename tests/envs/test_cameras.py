@@ -4,18 +4,15 @@ Each id renders the oracle's demonstration of its context box's centre from its 
 camera, with segmentation (:func:`lfd_envs.video.record`), and
 :func:`lfd_envs.rendering.framing_report` measures each task object's share of the pixels.
 Thresholds: every object at least 0.5 % of the pixels at its best frame (the issue's),
-except the three of :data:`SMALL`, which must show; no object cut by the frame's border in most frames; sky and floor at most
-75 % of every frame (measured 0.55-0.71; the issue asked for "not mostly", below 50 %,
-which no framing that shows the pitcher and the mug whole reaches: the floor fills the
-background; the throwing landing area lies on the floor itself, so there the bound is
-80 %, measured 0.77). ``scripts/render_views.py`` prints every camera's figures.
+except the three of :data:`SMALL`, which must show; no object cut by the frame's border in
+most frames; sky and floor at most 75 % of every frame (measured 0.55-0.71; the issue asked
+for "not mostly", below 50 %, which no framing that shows the pitcher and the mug whole
+reaches: the floor fills the background; the throwing landing area lies on the floor itself,
+so there the bound is 80 %, measured 0.77).
+``scripts/render_views.py`` prints every camera's figures.
 """
 
 from __future__ import annotations
-
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import mujoco
