@@ -15,6 +15,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BLOCK = re.compile(r"```(python|bash)\n(.*?)```", re.DOTALL)
+#: A Python block followed by "prints ..." and a plain block: what it must print, exactly.
+PRINTS = re.compile(r"```python\n(.*?)```\n\nprints[^\n]*\n\n```\n(.*?)```", re.DOTALL)
 
 
 def _blocks() -> list[tuple[str, str]]:
@@ -39,12 +41,14 @@ def test_the_readme_has_the_two_quick_start_commands() -> None:
     assert [c.strip() for c in commands] == [
         "pip install -e . && lfd demo",
         "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu && "
-        'pip install -e ".[dev,rl,ray,minari]" && pytest',
+        'pip install -e ".[dev,rl,ray,minari]" && pytest -n auto --dist worksteal',
     ]
 
 
 def test_every_example_runs_as_written(tmp_path: Path) -> None:
     lfd = [sys.executable, "-m", "lfd_agents"]
+    printed = dict(PRINTS.findall((ROOT / "README.md").read_text()))
+    assert printed  # the README shows at least one example's output
     for k, (kind, block) in enumerate(_blocks()):
         if kind == "bash":
             for words in _lfd_commands(block):
@@ -57,6 +61,8 @@ def test_every_example_runs_as_written(tmp_path: Path) -> None:
             [sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True
         )
         assert done.returncode == 0, f"block {k}:\n{block}\n{done.stderr[-3000:]}"
+        if block in printed:  # the output the README quotes is the example's, as run
+            assert done.stdout == printed[block], done.stdout
     assert (tmp_path / "lfd-output" / "demo" / "learning_curve.png").exists()
     assert (tmp_path / "lfd-output" / "my_run.json").exists()
 

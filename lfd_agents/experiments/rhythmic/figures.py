@@ -22,10 +22,13 @@ def table_3_1(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) ->
     fig, axes = plt.subplots(1, 3, figsize=(12, 4))
     panels = [("demonstrations", "Demonstrations"), ("mult", "ProMP-VM-Mult"), ("fmp", "FMP")]
     for ax, (name, title) in zip(axes, panels, strict=True):
-        ax.imshow(np.asarray(heatmaps[name]).T, origin="lower", cmap="magma")
+        image = ax.imshow(np.asarray(heatmaps[name]).T, origin="lower", cmap="magma")
         ax.set_title(title)
         ax.set_xticks([])
         ax.set_yticks([])
+        ax.set_xlabel("1st principal axis of the demonstrations")
+        fig.colorbar(image, ax=ax, fraction=0.046, label="share of the points per cell")
+    axes[0].set_ylabel("2nd principal axis")
     mean, std = summary["mean"], summary["std"]
     rows = [
         [
@@ -63,7 +66,8 @@ def fig_3_3(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> l
     for ax, (key, title) in zip(axes, panels, strict=True):
         ax.plot(np.asarray(result[key])[:, :, 0].T, lw=0.8)
         ax.set_title(title)
-        ax.set_xlabel("t")
+        ax.set_xlabel("time step")
+    axes[0].set_ylabel("position (toy units)")
     rows = [
         ["Forward KL", summary["rbf_promp"]["forward_kl"], summary["fmp"]["forward_kl"]],
         ["Reverse KL", summary["rbf_promp"]["reverse_kl"], summary["fmp"]["reverse_kl"]],
@@ -114,6 +118,9 @@ def limit_cycles(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool)
                 ax.plot(*trajectory.T, lw=1.0, label=label)
                 ax.scatter(*trajectory[0], s=12)
             ax.set_title(f"{kind}: {model}", fontsize=9)
+            ax.set_xlabel("x (m)", fontsize=7)
+            ax.set_ylabel("y (m)", fontsize=7)
+            ax.set_zlabel("z (m)", fontsize=7)
         fig.axes[0].legend(fontsize=6, loc="upper left")
         out.append(save_figure(fig, folder / names[kind], quick=quick))
         labels = list(result["start_distance"])

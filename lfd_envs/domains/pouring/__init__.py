@@ -128,8 +128,8 @@ simulation), ``target``, ``balls_initial``, ``is_success`` (within 2 balls).
 ## Arguments
 ``gym.make("lfd/PandaPouring{dims}D-v0", ball_settings=None, render_mode=None, width=480,
 height=480, camera=None)``: ``ball_settings`` a ``BallSettings`` (ball joints, contacts,
-solver, time step); the renderer's mode, image size and camera (``"pour_view"`` by default,
-also the robot's ``"front"``).
+solver, time step); the renderer's mode, image size and camera (``"task"`` by default: the
+pitcher, the mug and the hand; ``"side"`` with the arm, ``"top"``, the robot's ``"front"``).
 ``reset(options={{"context": c}})`` sets the context.
 
 ## Version History
@@ -171,7 +171,8 @@ initial)``, the part of the cost no movement can avoid), ``is_success`` (within 
 ## Arguments
 ``gym.make("lfd/PandaPouring{dims}D-v1", tau=0.0, render_mode=None, width=480,
 height=480, camera=None)``: ``tau`` a first-order lag (s) of the outflow (the liquid's
-inertia); the renderer's mode, image size and camera.
+inertia); the renderer's mode, image size and camera (``"task"`` by default; ``"side"``,
+``"top"``, ``"front"``).
 ``reset(options={{"context": c}})`` sets the context.
 
 ## Version History

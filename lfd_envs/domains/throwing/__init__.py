@@ -99,7 +99,8 @@ def make_throwing(**env_kwargs: Any) -> LfdEnv:
 
     ## Arguments
     ``gym.make("lfd/PandaThrowing-v1", render_mode=None, width=480, height=480,
-    camera=None)``: the renderer's mode, image size and camera (``"side"`` by default).
+    camera=None)``: the renderer's mode, image size and camera (``"task"`` by default: the
+    arm, the can and the goal area; ``"side"`` (the throw's arc), ``"top"``, ``"front"``).
 
     ## Version History
     * v1: the final position is the can at T when it rests there; a can rests only in a

@@ -93,7 +93,8 @@ def make_wiping(
     ``gym.make("lfd/PandaWiping-v0", episode_duration=20.0, press_force=10.0,
     render_mode=None, width=480, height=480, camera=None)``: the time limit (s), the
     pressing force (N, 0-40), and the renderer's mode, image size and camera
-    (``"board_view"`` by default).
+    (``"task"`` by default: the board, its ink and the eraser; ``"side"`` with the arm,
+    ``"top"``, ``"front"``).
 
     ## Version History
     * v0: initial version.
