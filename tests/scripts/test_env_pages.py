@@ -31,3 +31,11 @@ def test_record_videos_quick_writes_a_playable_mp4(tmp_path: Path) -> None:
     run_script("record_videos.py", "--quick", "--out", str(tmp_path))
     video = tmp_path / "PandaThrowing-v1.mp4"
     assert video.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+
+
+def test_the_readme_shows_every_ids_still_and_links_its_video_and_page() -> None:
+    text = (ROOT / "README.md").read_text()
+    for env_id in lfd_envs.registered_ids():
+        name = env_id.removeprefix("lfd/")
+        for link in (f"docs/media/{name}.png", f"docs/media/{name}.mp4", f"docs/envs/{name}.md"):
+            assert link in text, link

@@ -172,8 +172,8 @@ def fig_4_10(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> 
         ax.scatter(*frame["next"], marker="*", s=220, color="red", edgecolor="k", clip_on=False)
         ax.set_xlim(0.05, 1.0)
         ax.set_ylim(0.05, 1.0)
-        ax.set_xlabel("pitcher fill")
-        ax.set_ylabel("desired mug fill")
+        ax.set_xlabel("pitcher fill (context 0: a share of its capacity)")
+        ax.set_ylabel("desired mug fill (context 1: a share of the target's range)")
         ax.set_title(f"iteration {k + 1}")
         fig.colorbar(mesh, ax=ax, label="epistemic entropy (nats)")
     return [save_figure(fig, folder / "fig_4_10.png", quick=quick)]
@@ -205,7 +205,7 @@ def toys(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list
     axes[4].legend()
     axes[4].set_title("(e) entropies (lower bounds, nats)")
     for ax in axes:
-        ax.set_xlabel("x")
+        ax.set_xlabel("x (toy input, no unit)")
     paths = [save_figure(fig, folder / "fig_4_3.png", quick=quick)]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (noise, gp) in zip(axes, result["gps"].items(), strict=True):
@@ -214,6 +214,6 @@ def toys(runs: Runs, summary: dict[str, Any], folder: Path, quick: bool) -> list
         ax.plot(query, mean, color="C1")
         ax.fill_between(query, mean - 2 * std, mean + 2 * std, alpha=0.3)
         ax.set_title(f"GP, noise std {noise}")
-        ax.set_xlabel("x")
+        ax.set_xlabel("x (toy input, no unit)")
     paths.append(save_figure(fig, folder / "fig_4_4.png", quick=quick))
     return paths
