@@ -244,8 +244,14 @@ def framing_report(
     groups: Mapping[str, NDArray[np.int64]],
     *,
     floor: NDArray[np.int64] | None = None,
+    isolated: Mapping[str, list[NDArray[Any]]] | None = None,
 ) -> dict[str, Any]:
     """How a camera frames a movement's objects, from its frames' segmentation images.
+
+    ``isolated`` (``Recording.isolated`` of :func:`lfd_envs.video.record`) holds each
+    object's images drawn alone: where given, an object's share and cut are where it lies
+    in the frame, occluded or not (balls behind a pitcher's glass, an eraser under the
+    hand); otherwise what shows of it.
 
     Returns
     -------
@@ -256,29 +262,30 @@ def framing_report(
         that is background (sky) or ``floor``; ``shares``: every frame's share per
         object (frames x objects, in the order of ``groups``).
     """
+
+    def masks(images: list[NDArray[Any]], ids: NDArray[np.int64]) -> list[NDArray[np.bool_]]:
+        out = []
+        for seg in images:
+            geom = (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] >= 0)
+            out.append(geom & np.isin(seg[..., 0], ids))
+        return out
+
     names = list(groups)
-    # A label per geom id: 1 + the object's index, 0 for other geoms; the last label is
-    # the floor's, and pixels without a geom (the sky) get label -1 below.
-    n_geoms = 1 + max([int(g.max()) for g in groups.values()] + [int(np.max(floor, initial=0))])
-    label = np.zeros(n_geoms + 1, dtype=np.int64)
-    for k, name in enumerate(names):
-        label[groups[name]] = k + 1
-    floor_label = len(names) + 1
-    if floor is not None:
-        label[floor] = floor_label
     shares = np.zeros((len(segmentations), len(names)))
     cut = np.zeros(len(names))
+    for k, name in enumerate(names):
+        images = segmentations if isolated is None or name not in isolated else isolated[name]
+        for f, mask in enumerate(masks(images, groups[name])):
+            shares[f, k] = mask.mean()
+            border = np.concatenate([mask[0], mask[-1], mask[:, 0], mask[:, -1]])
+            cut[k] += bool(border.any())
     empty = []
+    floor_masks = masks(segmentations, floor) if floor is not None else None
     for f, seg in enumerate(segmentations):
-        geom = (seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & (seg[..., 0] >= 0)
-        ids = np.where(geom, np.minimum(seg[..., 0], n_geoms), n_geoms)
-        labels = np.where(geom, label[ids], 0)
-        counts = np.bincount(labels.ravel(), minlength=floor_label + 1) / labels.size
-        shares[f] = counts[1 : len(names) + 1]
-        border = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
-        on_border = np.bincount(border, minlength=floor_label + 1)[1 : len(names) + 1] > 0
-        cut += on_border & (shares[f] > 0)
-        empty.append(float((seg[..., 0] < 0).mean() + counts[floor_label]))
+        blank = seg[..., 0] < 0
+        if floor_masks is not None:
+            blank = blank | floor_masks[f]
+        empty.append(float(blank.mean()))
     objects = {
         name: {
             "max_share": float(shares[:, k].max()),

@@ -13,6 +13,7 @@ a display; :func:`lfd_envs.rendering.check_gl` names what is missing.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,13 +39,23 @@ class Recording:
     rollout: Rollout
     fps: float
     segmentations: list[NDArray[np.int32]] = field(default_factory=list)
+    #: Per object of ``record(isolate=...)``: its segmentation images drawn alone (every
+    #: other geom hidden), which show where it is in the frame even when occluded.
+    isolated: dict[str, list[NDArray[np.int32]]] = field(default_factory=dict)
 
 
 class _FrameGrabber:
     """Renders ``base``'s state every ``every`` periods (``on_period`` of ``execute``)."""
 
     def __init__(
-        self, base: LfdEnv, camera: str, width: int, height: int, every: int, segmentation: bool
+        self,
+        base: LfdEnv,
+        camera: str,
+        width: int,
+        height: int,
+        every: int,
+        segmentation: bool,
+        isolate: Mapping[str, NDArray[np.int64]],
     ) -> None:
         if mujoco.mj_name2id(base.model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             cameras = [
@@ -54,9 +65,8 @@ class _FrameGrabber:
             raise ValueError(f"camera must be one of the scene's {cameras}, found {camera!r}")
         self.base, self.camera, self.every = base, camera, every
         self.renderer = make_renderer(base.model, height=height, width=width)
-        self.segmenter = (
-            make_renderer(base.model, height=height, width=width) if segmentation else None
-        )
+        wanted = segmentation or bool(isolate)
+        self.segmenter = make_renderer(base.model, height=height, width=width) if wanted else None
         if self.segmenter is not None:
             self.segmenter.enable_segmentation_rendering()
         self.segmentation = segmentation
@@ -64,6 +74,8 @@ class _FrameGrabber:
         self.frames: list[NDArray[np.uint8]] = []
         self.times: list[float] = []
         self.segmentations: list[NDArray[np.int32]] = []
+        self.isolate = dict(isolate)
+        self.isolated: dict[str, list[NDArray[np.int32]]] = {name: [] for name in isolate}
 
     def __call__(self, base: LfdEnv) -> None:
         if self.count % self.every == 0:
@@ -71,10 +83,27 @@ class _FrameGrabber:
             self.renderer.update_scene(base.data, camera=self.camera)
             self.frames.append(np.array(self.renderer.render(), copy=True))
             self.times.append(float(base.physics.time))
-            if self.segmenter is not None:
+            if self.segmentation and self.segmenter is not None:
                 self.segmenter.update_scene(base.data, camera=self.camera)
                 self.segmentations.append(np.array(self.segmenter.render(), copy=True))
+            for name, geoms in self.isolate.items():
+                self.isolated[name].append(self._alone(base, geoms))
         self.count += 1
+
+    def _alone(self, base: LfdEnv, geoms: NDArray[np.int64]) -> NDArray[np.int32]:
+        """The segmentation image with only ``geoms`` drawn (MuJoCo skips alpha-0 geoms)."""
+        assert self.segmenter is not None
+        rgba = base.model.geom_rgba
+        saved = rgba[:, 3].copy()
+        keep = np.zeros(len(saved), dtype=bool)
+        keep[geoms] = True
+        rgba[~keep, 3] = 0.0
+        rgba[keep, 3] = np.maximum(saved[keep], 1e-3)  # drawn even where see-through
+        try:
+            self.segmenter.update_scene(base.data, camera=self.camera)
+            return np.array(self.segmenter.render(), copy=True)
+        finally:
+            rgba[:, 3] = saved
 
     def close(self) -> None:
         self.renderer.close()
@@ -93,6 +122,7 @@ def record(
     height: int = 480,
     every: int = 1,
     segmentation: bool = False,
+    isolate: Mapping[str, NDArray[np.int64]] | None = None,
 ) -> Recording:
     """Frames of ``movement`` (or of the oracle's demonstration) executed at ``context``.
 
@@ -115,6 +145,10 @@ def record(
         One frame every ``every`` control periods (the first after the reset).
     segmentation : bool, default False
         Also render the segmentation image of each frame (object id and type per pixel).
+    isolate : mapping of str to array of int, optional
+        Objects by their geom ids (:func:`lfd_envs.rendering.geom_groups`): each also
+        rendered alone, every other geom hidden, in every frame's segmentation
+        (``Recording.isolated``): where it lies in the frame, occluded or not.
 
     Returns
     -------
@@ -135,7 +169,7 @@ def record(
         movement = base.oracle.demonstrate(ctx, np.random.default_rng(seed)).commanded
     grabber = _FrameGrabber(
         base, base.task.default_camera if camera is None else camera, width, height, every,
-        segmentation,
+        segmentation, {} if isolate is None else isolate,
     )  # fmt: skip
     try:
         rollout = execute(env, movement, context=ctx, seed=seed, on_period=grabber)
@@ -143,7 +177,7 @@ def record(
         grabber.close()
     return Recording(
         grabber.frames, grabber.times, rollout, 1.0 / (every * base.task.control_dt),
-        grabber.segmentations,
+        grabber.segmentations, grabber.isolated,
     )  # fmt: skip
 
 

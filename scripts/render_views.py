@@ -6,8 +6,9 @@ For every registered id and each of its task's views (``task``, ``side``, ``top`
 oracle demonstrates the centre of the context box; one frame in ``--every`` control
 periods is rendered with its segmentation (:func:`lfd_envs.video.record`) and
 :func:`lfd_envs.rendering.framing_report` measures, per task object
-(:attr:`lfd_envs.task.Task.scene_objects`), its largest and smallest share of the pixels
-and how often the frame cuts it, and the largest share of a frame that is sky or floor.
+(:attr:`lfd_envs.task.Task.scene_objects`, each also drawn alone: where it lies in the
+frame, occluded or not), its largest and smallest share of the pixels and how often the
+frame cuts it, and the largest share of a frame that is sky or floor.
 Writes the report as JSON and a contact sheet of every id's views; ``--media DIR`` also
 writes each id's still from its default camera (the frame with the most of its objects
 in view) to ``DIR/<Name>.png`` (the README's pictures). ``--quick``: one id.
@@ -40,8 +41,11 @@ def frame_views(env_id: str, *, every: int, size: int = 480) -> dict[str, Any]:
     floor = geom_groups(base.model, {"floor": ("floor",)})["floor"]
     out = {}
     for camera in base.task.views:
-        seen = record(env, camera=camera, every=every, segmentation=True, width=size, height=size)
-        report = framing_report(seen.segmentations, groups, floor=floor)
+        seen = record(
+            env, camera=camera, every=every, segmentation=True, width=size, height=size,
+            isolate=groups,
+        )  # fmt: skip
+        report = framing_report(seen.segmentations, groups, floor=floor, isolated=seen.isolated)
         shares = report.pop("shares")  # the still: the frame with most objects, then most pixels
         best = np.lexsort((shares.sum(axis=1), (shares > 0.001).sum(axis=1)))[-1]
         report["still"] = seen.frames[int(best)]

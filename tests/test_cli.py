@@ -21,13 +21,14 @@ from lfd_envs.registration import task_bundle
 
 
 def test_demo_quick_teaches_asks_and_writes_the_figures(tmp_path: Path) -> None:
-    result = cli.main(["demo", "--quick", "--out", str(tmp_path), "--requests", "3"])
+    result = cli.main(["demo", "--quick", "--out", str(tmp_path), "--requests", "3", "--video"])
     assert result["n_demonstrations"] == [2, 3, 4, 5]
     assert np.all(np.isfinite(result["costs"])) and min(result["costs"]) >= 0
     requested = np.array(result["requested"])
     assert requested.shape == (3, 2)
     for name in ("learning_curve.png", "learned_throws.png"):
         assert (tmp_path / "demo" / name).stat().st_size > 10_000
+    assert (tmp_path / "demo" / "learned_throw.mp4").read_bytes()[4:8] == b"ftyp"  # --video
     history = History.load(tmp_path / "demo" / "history")
     assert [r.modality.value for r in history.results] == ["demonstration"] * 5
     assert "History(agent=ActiveImitationAgent" in repr(history) and len(repr(history)) < 300

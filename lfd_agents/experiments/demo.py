@@ -102,7 +102,7 @@ def demo(
         from lfd_envs.video import record, write_video
 
         far = test[int(np.argmax(np.linalg.norm(test, axis=1)))]
-        seen = record(env, agent.predict(far), context=far, seed=seed, every=2)
+        seen = record(env, agent.predict(far), context=far, seed=seed, every=4)
         paths.append(write_video(seen.frames, folder / "learned_throw.mp4", seen.fps))
     env.close()
     requested = history.result_contexts[2:]

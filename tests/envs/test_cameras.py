@@ -1,15 +1,17 @@
-"""Every id's cameras frame its task: the task's objects in view, whole, filling the frame.
+"""Every id's cameras frame its task: the task's objects in the frame, whole, filling it.
 
 Each id renders the oracle's demonstration of its context box's centre from its default
-camera, with segmentation (:func:`lfd_envs.video.record`), and
-:func:`lfd_envs.rendering.framing_report` measures each task object's share of the pixels.
-Thresholds: every object at least 0.5 % of the pixels at its best frame (the issue's),
-except the three of :data:`SMALL`, which must show; no object cut by the frame's border in
-most frames; sky and floor at most 75 % of every frame (measured 0.55-0.71; the issue asked
-for "not mostly", below 50 %, which no framing that shows the pitcher and the mug whole
-reaches: the floor fills the background; the throwing landing area lies on the floor itself,
-so there the bound is 80 %, measured 0.77).
-``scripts/render_views.py`` prints every camera's figures.
+camera, with segmentation, each task object also drawn alone (:func:`lfd_envs.video.record`
+with ``isolate``: where it lies in the frame, even behind the pitcher's glass or under the
+hand), and :func:`lfd_envs.rendering.framing_report` measures each object's share of the
+pixels. Thresholds: every object at least 0.5 % of the pixels at its best frame (the
+issue's; measured at 200 x 200: eraser 0.7 %, can 0.56 %, balls 3.2 %, mug 3.5 %, the
+others 10-30 %), except the liquid's stream, a jet of about a centimetre (0.1 %, measured
+0.15 %); no object cut by the frame's border in most frames; sky and floor at most 75 % of
+every frame (measured 0.06 wiping, 0.66-0.71 pouring: the issue asked for "not mostly",
+below 50 %, which no framing that shows the pitcher and the mug whole reaches, the floor
+filling the background; the throwing landing area lies on the floor itself, so there the
+bound is 80 %, measured 0.77). ``scripts/render_views.py`` prints every camera's figures.
 """
 
 from __future__ import annotations
@@ -27,10 +29,8 @@ from lfd_envs.video import record
 pytestmark = pytest.mark.render
 
 #: Objects below the issue's 0.5 % at any framing that shows the task whole, and the share
-#: they must reach (measured at 240 x 240: stream 0.04 %, balls 0.11-0.27 %, eraser 0.36 %):
-#: the liquid's stream is a jet of about a centimetre; the balls sit behind the pitcher's
-#: glass, whose geoms own those pixels in the segmentation; the eraser is under the hand.
-SMALL = {"stream": 0.0002, "balls": 0.0008, "eraser": 0.002}
+#: they must reach: the liquid's stream is a jet of about a centimetre.
+SMALL = {"stream": 0.001}
 #: Largest share of a frame that is sky or floor, per id (default 0.75).
 EMPTY = {"lfd/PandaThrowing-v1": 0.80}
 
@@ -43,10 +43,10 @@ def test_the_default_camera_frames_every_task_object(env_id: str) -> None:
     env = gym.make(env_id)
     base = unwrap(env)
     assert base.task.default_camera == "task" and {"task", "side", "top"} <= set(base.task.views)
-    seen = record(env, every=8, segmentation=True, width=240, height=240)
     groups = geom_groups(base.model, base.task.scene_objects)
+    seen = record(env, every=12, segmentation=True, width=200, height=200, isolate=groups)
     floor = geom_groups(base.model, {"floor": ("floor",)})["floor"]
-    report = framing_report(seen.segmentations, groups, floor=floor)
+    report = framing_report(seen.segmentations, groups, floor=floor, isolated=seen.isolated)
     for name, entry in report["objects"].items():
         assert entry["max_share"] >= SMALL.get(name, 0.005), (name, entry)
         assert entry["cut"] <= 0.5, (name, entry)  # whole in most frames
@@ -67,6 +67,16 @@ def test_framing_report_counts_pixels_and_cut_objects_exactly() -> None:
     assert report["objects"]["inside"] == {"max_share": 0.04, "min_share": 0.04, "cut": 0.0}
     assert report["objects"]["edge"] == {"max_share": 0.03, "min_share": 0.03, "cut": 1.0}
     assert report["max_empty"] == pytest.approx((100 - 4 - 3 - 1) / 100)  # sky + floor
+    # Drawn alone, "inside" is larger (partly hidden in the full image) and reaches the
+    # border: its share and cut come from there; sky and floor from the full image.
+    alone = np.full((10, 10, 2), -1, dtype=np.int32)
+    alone[4:10, 4:6] = (3, mujoco.mjtObj.mjOBJ_GEOM)
+    isolated = framing_report(
+        [seg, seg], groups, floor=np.array([7]), isolated={"inside": [alone, alone]}
+    )
+    assert isolated["objects"]["inside"] == {"max_share": 0.12, "min_share": 0.12, "cut": 1.0}
+    assert isolated["objects"]["edge"] == report["objects"]["edge"]
+    assert isolated["max_empty"] == report["max_empty"]
 
 
 def test_a_view_looks_at_its_target_from_its_direction() -> None:
