@@ -57,6 +57,9 @@ class FixedDurationOracle:
 class DatabaseOracle:
     """Answer ``demonstrate(context)`` with the nearest entry of ``database``.
 
+    The demonstration's ``commanded`` movement is the entry's ``database.commanded``
+    (columns ``database.commanded_columns``) where the database keeps one, else None.
+
     Parameters
     ----------
     database : DemonstrationDatabase
@@ -94,9 +97,14 @@ class DatabaseOracle:
                 "distance": distance,
             }
         )
+        # The teacher's commanded movement, where the database keeps it.
+        commanded = getattr(db, "commanded", None)
         return Demonstration(
             context=db.contexts[index],
             trajectory=Trajectory(db.time, db.movements[index], db.columns),
             task_cost=float(db.task_costs[index]),
             info=info,
+            commanded=None
+            if commanded is None
+            else Trajectory(db.time, commanded[index], db.commanded_columns),  # type: ignore[attr-defined]
         )

@@ -35,6 +35,14 @@ Choices the thesis leaves open:
 * The goal of an execution (its reset context, which only sets where the cost is
   measured) is the model's predicted final object position, clipped into G.
 * Executed movements are clipped to the joint limits.
+* The robot part a model is fitted on is the movement that was *commanded* (``fit_on=
+  "commanded"``, the default): the oracle's commands for a demonstration, the agent's
+  own movement for an execution; the object part is always recorded. The recorded
+  joints trail the commands (the joint servo's lag: replaying the recorded joints of the
+  throwing demonstrations costs 0.0095 m against the oracle's 0.0075), and the agent
+  commands what it predicts, so fitting the recorded joints would teach it the lag too.
+  ``fit_on="recorded"`` is the thesis's choice (the recorded trajectory, robot and object);
+  a result without a commanded movement is fitted as recorded either way.
 """
 
 from __future__ import annotations
@@ -55,6 +63,8 @@ from lfd_envs.records import Trajectory
 
 IMITATION_STRATEGIES = ("active", "random", "min-lik")
 INTRINSIC_STRATEGIES = ("active", "random")
+#: What a model's robot part is fitted on (see the module docstring).
+FIT_SOURCES = ("commanded", "recorded")
 
 
 class SkillAgent(BaseAgent):
@@ -83,6 +93,9 @@ class SkillAgent(BaseAgent):
         Information-density weight of Eq. 5.1 (default ``d_obj / 2``).
     imitation : {"active", "random", "min-lik"}, default "active"
     intrinsic : {"active", "random"}, default "active"
+    fit_on : {"commanded", "recorded"}, default "commanded"
+        The robot part of each result the model is fitted on: the commanded movement
+        (where the result has one) or, as in the thesis, the recorded joints.
     random_state : int, numpy Generator or None
 
     The goal space, ``columns``, ``n_robot_dims`` and ``time`` declare the agent's task
@@ -107,6 +120,7 @@ class SkillAgent(BaseAgent):
         beta: float | None = None,
         imitation: str = "active",
         intrinsic: str = "active",
+        fit_on: str = "commanded",
         random_state: int | np.random.Generator | None = None,
     ) -> None:
         super().__init__(random_state=random_state)
@@ -129,13 +143,18 @@ class SkillAgent(BaseAgent):
         self.beta = beta
         self.imitation = imitation
         self.intrinsic = intrinsic
+        self.fit_on = fit_on
 
     def _validate_params(self) -> None:
         check_params(
             self,
             counts=("n_evaluations", "entropy_grid"),
             nonnegative=("beta",),
-            choices={"imitation": IMITATION_STRATEGIES, "intrinsic": INTRINSIC_STRATEGIES},
+            choices={
+                "imitation": IMITATION_STRATEGIES,
+                "intrinsic": INTRINSIC_STRATEGIES,
+                "fit_on": FIT_SOURCES,
+            },
             optional=("beta",),
         )
 
@@ -162,10 +181,26 @@ class SkillAgent(BaseAgent):
             )
 
     def trajectories(self) -> NDArray[np.float64]:
-        """Every result's trajectory resampled on :attr:`time`, shape (n, T, D)."""
-        return np.array(
-            [r.trajectory.select(self.columns).resample(self.time).values for r in self.results_]
-        ).reshape(-1, self.time.size, len(self.columns))
+        """Every result's fitted trajectory on :attr:`time`, shape (n, T, D).
+
+        The recorded trajectory, its robot columns replaced by the commanded movement's
+        where ``fit_on="commanded"`` and the result has one (see the module docstring).
+        """
+        self._validate_params()
+        rows = []
+        for result in self.results_:
+            recorded = result.trajectory.select(self.columns).resample(self.time).values
+            commanded = result.rollout.commanded
+            if self.fit_on == "commanded" and commanded is not None:
+                if not commanded.has(self.robot_columns):
+                    raise ValueError(
+                        f"a result's commanded movement lacks the robot columns "
+                        f"{self.robot_columns}; it has {commanded.columns}"
+                    )
+                robot = commanded.select(self.robot_columns).resample(self.time).values
+                recorded = np.concatenate([robot, recorded[:, self.n_robot_dims :]], axis=1)
+            rows.append(recorded)
+        return np.array(rows).reshape(-1, self.time.size, len(self.columns))
 
     def _learn(self, results: list[Result]) -> None:
         data = self.trajectories()

@@ -26,6 +26,7 @@ from lfd_envs.domains.throwing.task import (
     evaluation_goals,
 )
 from lfd_envs.execution import evaluate_movements
+from lfd_envs.oracle import DatabaseOracle
 from lfd_envs.records import JOINT_COLUMNS, Trajectory
 from lfd_envs.robot.panda import TORQUE_LIMITS
 
@@ -174,7 +175,27 @@ def test_database_replay_reproduces_the_final_position(env, tmp_path) -> None:
     assert database.thrown.tolist() == [False, False, True, True]
     loaded = ThrowingDatabase.load(database.save(tmp_path / "db"))
     np.testing.assert_array_equal(loaded.trajectories, database.trajectories)
+    np.testing.assert_array_equal(loaded.commanded, database.commanded)
     assert loaded.columns == database.columns
+    # The commanded joints are the oracle's own movement at the database's samples, and
+    # the recorded ones trail them (the servo's lag: 8e-4 rad at most here, enough to move a
+    # thrown can's landing by millimetres).
+    oracle = env.unwrapped.oracle
+    again = oracle.demonstrate(database.goals[3], np.random.default_rng(3))
+    expected = again.commanded.select(JOINT_COLUMNS).resample(database.time).values
+    np.testing.assert_allclose(database.commanded[3], expected, atol=1e-12)
+    lag = np.abs(database.commanded - database.trajectories[:, :, :7]).max()
+    assert 1e-4 < lag < 0.05
+    # The database oracle hands the commanded movement out with the recorded one.
+    answer = DatabaseOracle(database).demonstrate(database.goals[2], np.random.default_rng(0))
+    assert answer.commanded is not None and answer.commanded.columns == JOINT_COLUMNS
+    np.testing.assert_array_equal(answer.commanded.values, database.commanded[2])
+    with pytest.raises(ValueError, match="commanded has shape"):
+        ThrowingDatabase(
+            database.goals, database.time, database.columns, database.trajectories,
+            database.final_positions, database.thrown, database.task_costs,
+            commanded=database.commanded[:, :5],
+        )  # fmt: skip
     for k in range(len(database)):
         movement = Trajectory(database.time, database.trajectories[k, :, :7], JOINT_COLUMNS)
         replay = execute(env, movement, context=database.goals[k])

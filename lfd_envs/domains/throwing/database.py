@@ -5,7 +5,9 @@ uniformly in the reachable part of G (closer than
 :data:`~lfd_envs.domains.throwing.task.PLACE_RADIUS` to the base) and in the rest of G, each
 demonstrated by the oracle. Every entry keeps the recorded trajectory at the 639
 movement samples, 10 columns (the 7 joint angles and the can's position, as in the
-thesis), the scored final can position (at sample T when the can rests there, else
+thesis), the joint angles the oracle commanded at the same samples (``commanded``: the
+recorded joints trail them, and a learner that commands what it learned fits these by
+default), the scored final can position (at sample T when the can rests there, else
 where it comes to rest), where it landed and where it rested, the oracle's mode and the
 task cost.
 Goal ``k`` of each kind comes from ``default_rng([seed, kind, k])`` and the oracle is
@@ -17,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -80,6 +82,9 @@ class ThrowingDatabase(DemonstrationDatabase):
     landing_positions, resting_positions : ndarray of shape (n, 3)
         Where the can first touched the floor, and where it came to rest (NaN when
         not recorded).
+    commanded : ndarray of shape (n, 639, 7) or None
+        The oracle's commanded joint angles at ``time`` (columns
+        :attr:`commanded_columns`); None in databases recorded before they were kept.
     metadata : Mapping[str, Any]
     """
 
@@ -92,9 +97,12 @@ class ThrowingDatabase(DemonstrationDatabase):
     task_costs: NDArray[np.float64]
     landing_positions: NDArray[np.float64] | None = None
     resting_positions: NDArray[np.float64] | None = None
+    commanded: NDArray[np.float64] | None = None
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
     file_kind = "throwing"
+    #: The columns of :attr:`commanded`: the 7 joint angles (rad).
+    commanded_columns: ClassVar[tuple[str, ...]] = JOINT_COLUMNS
 
     def __post_init__(self) -> None:
         for name in ("landing_positions", "resting_positions"):
@@ -111,6 +119,11 @@ class ThrowingDatabase(DemonstrationDatabase):
                 f"trajectories have shape {self.trajectories.shape}, expected "
                 f"({n}, {len(self.time)}, {len(self.columns)})"
             )
+        if self.commanded is not None:
+            self._freeze(("commanded",))
+            expected = (n, len(self.time), len(self.commanded_columns))
+            if self.commanded.shape != expected:
+                raise ValueError(f"commanded has shape {self.commanded.shape}, expected {expected}")
 
     # The names the DatabaseOracle protocol reads.
     @property
@@ -140,6 +153,8 @@ class ThrowingDatabase(DemonstrationDatabase):
             "landing_positions": np.asarray(self.landing_positions),
             "resting_positions": np.asarray(self.resting_positions),
         }
+        if self.commanded is not None:
+            arrays["commanded"] = np.asarray(self.commanded)
         metadata = {**self.metadata, "kind": self.file_kind, "columns": list(self.columns)}
         return arrays, metadata
 
@@ -159,7 +174,8 @@ class ThrowingDatabase(DemonstrationDatabase):
             arrays["task_costs"],
             arrays.get("landing_positions"),
             arrays.get("resting_positions"),
-            metadata,
+            commanded=arrays.get("commanded"),
+            metadata=metadata,
         )
 
 
@@ -173,11 +189,16 @@ def _demonstrate(goals: NDArray[np.float64], indices: list[int]) -> list[dict[st
     for index in indices:
         demonstration = oracle.demonstrate(goals[index], np.random.default_rng(index))
         trajectory = demonstration.trajectory
+        commanded = demonstration.commanded
+        if commanded is None:
+            raise RuntimeError("the throwing oracle's demonstration has no commanded movement")
+        time = trajectory.time[:N_MOVEMENT]
         rows.append(
             {
                 "index": int(index),
-                "time": trajectory.time[:N_MOVEMENT],
+                "time": time,
                 "trajectory": trajectory[list(TRAJECTORY_COLUMNS)][:N_MOVEMENT],
+                "commanded": commanded.select(JOINT_COLUMNS).resample(time).values,
                 "final_position": np.asarray(demonstration.info["final_position"]),
                 "landing_position": np.asarray(demonstration.info["landing_position"]),
                 "resting_position": np.asarray(demonstration.info["resting_position"]),
@@ -217,6 +238,7 @@ def make_throwing_database(
         task_costs=np.array([row["task_cost"] for row in rows]),
         landing_positions=np.stack([row["landing_position"] for row in rows]),
         resting_positions=np.stack([row["resting_position"] for row in rows]),
+        commanded=np.stack([row["commanded"] for row in rows]),
         metadata={
             "seed": seed,
             "n": len(rows),

@@ -179,6 +179,30 @@ def test_the_effort_weighted_arbitration_compares_reductions_per_unit_of_cost(
         agent(ArbitrationAgent, demonstration_cost=0.0).ask()
 
 
+def test_the_model_fits_the_commanded_robot_part_and_the_recorded_object() -> None:
+    goals = [np.array([0.5, 0.2]), np.array([1.0, -0.2]), np.array([0.8, 0.0])]
+    results = []
+    for goal in goals:
+        recorded = demonstration(goal).rollout
+        # The commands lead the recorded joints by a fixed offset (a lagging servo).
+        joints = recorded.trajectory.values[:, :2] + 0.1
+        commanded = Trajectory(TIME, joints, recorded.trajectory.columns[:2])
+        rollout = Rollout(goal, recorded.trajectory, 0.0, commanded=commanded)
+        results.append(Result(None, rollout))
+    by_default, as_thesis = agent(), agent(fit_on="recorded")
+    for learner in (by_default, as_thesis):
+        learner.add_results(results)
+    fitted, recorded = by_default.trajectories(), as_thesis.trajectories()
+    np.testing.assert_allclose(fitted[:, :, :2], recorded[:, :, :2] + 0.1, atol=1e-12)
+    np.testing.assert_array_equal(fitted[:, :, 2:], recorded[:, :, 2:])  # the object: recorded
+    # A result without a commanded movement is fitted as recorded.
+    plain = agent()
+    plain.add_results([demonstration(g) for g in goals])
+    np.testing.assert_array_equal(plain.trajectories(), recorded)
+    with pytest.raises(ValueError, match="fit_on"):
+        agent(fit_on="both").add_results(results)
+
+
 def test_agent_validation() -> None:
     # Hyperparameters are validated when used (scikit-learn's way): here at the first ask.
     with pytest.raises(ValueError, match="imitation must be one of"):
