@@ -6,7 +6,7 @@ Each agent gets 10 demonstrations of the throwing shape (7 joints and the can, T
 30 bases per dimension: 300 weights) and is asked once (best of ``--repeats``): active
 imitation (target < 2 s), active intrinsic motivation, and the arbitration with its two
 refits (target < 10 s). The demonstrations come from the throwing database of ``lfd run``
-(``<out>/databases/throwing-v3.npz``) when it exists, else from the quick 10 + 10 database
+(``<out>/databases/throwing-v4.npz``) when it exists, else from the quick 10 + 10 database
 (built there if missing). The wall time of the full Fig. 5.8 experiment (target < 2 h) is
 read from ``<out>/fig-5.8/summary.json`` when it holds a full 20-seed run made in one
 call. Writes ``<out>/bench_arbitration.json``.

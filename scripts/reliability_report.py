@@ -254,7 +254,7 @@ def _header_list(work: Path) -> list[str]:
 def _truncated(work: Path) -> list[str]:
     databases = work / "truncated" / "databases"
     databases.mkdir(parents=True)
-    for name in ("throwing-v3_quick.npz", "throwing-v2_quick.npz"):
+    for name in ("throwing-v4_quick.npz", "throwing-v3_quick.npz", "throwing-v2_quick.npz"):
         (databases / name).write_bytes(b"PK\x03\x04" + bytes(40))
     return ["run", "throwing-database", "--quick", "--out", "truncated"]
 

@@ -29,7 +29,7 @@ def test_every_package_env_has_one_bundle_and_the_database_files_differ() -> Non
     ]
     assert len(files) == len(set(files))
     assert task_bundle("lfd/PandaThrowing-v1") is task_bundle("throwing")
-    assert task_bundle("throwing").database.file_name(False) == "throwing-v3.npz"
+    assert task_bundle("throwing").database.file_name(False) == "throwing-v4.npz"
     with pytest.raises(ValueError, match="no task 'nope' is registered; the tasks are"):
         task_bundle("nope")
 

@@ -35,8 +35,11 @@ TASKS = (
         description="put a can down on a floor goal, or throw it (chapter 5)",
         # v2: the final-position rule (the can at T when it rests there) and the landing
         # and resting positions. v3: the servos' feed-forward includes the armature, so
-        # the recorded movements change (slightly).
-        database=DatabaseKind("throwing", 3, build_database, "200 placing, 260 throwing"),
+        # the recorded movements change (slightly). v4: the oracle's commanded joints
+        # beside the recorded ones (the learners fit the commanded robot part).
+        database=DatabaseKind(
+            "throwing", 4, build_database, "200 placing, 260 throwing; commanded and recorded"
+        ),
         rl=RLSettings(
             learners={
                 "ActiveImitation": LearnerSpec(
