@@ -195,6 +195,15 @@ def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixt
                 "verdict": "inconclusive",
             },
             {"claim": "old", "median_a": 0.1, "median_b": 0.2, "p_value": 0.01},
+            {
+                "claim": "entropy: a < b",
+                "median_a": -4.0,
+                "median_b": 0.2,
+                "gain": 21.0,
+                "p_value": 0.001,
+                "p_holm": 0.002,
+                "verdict": "holds",
+            },
         ],  # fmt: skip
     }
     (folder / "summary.json").write_text(json.dumps(summary))
@@ -208,6 +217,8 @@ def test_report_tables_from_summaries(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "| a < b | a beats b | 0.100 | 0.130 | 23 % (30 %) | 0.01 | 0.03 | holds |" in out
     assert "| 0.2 | 0.4 | inconclusive (margin 0.013) |" in out
     assert "| old |  | 0.100 | 0.200 |  | 0.01 |  | (no verdict: re-run) |" in out
+    # No gain of a negative median (an entropy): the ratio would mean nothing.
+    assert "| entropy: a < b |  | -4.000 | 0.200 |  | 0.001 | 0.002 | holds |" in out
     assert "| active | 0 | 9.000 | 4.000 | 3.000 | 2.000 | 1.500 |\n" in out
     assert out.index("liquid-2d") < out.index("fig-5.5")
     assert (tmp_path / "results_report.md").exists()

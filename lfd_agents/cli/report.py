@@ -68,8 +68,9 @@ def _p(value: Any) -> str:
 def claim_row(claim: dict[str, Any]) -> list[str]:
     """One claim's row: its test, the thesis's words, medians, gains, p-values, verdict.
 
-    ``gain`` is ``1 - median a / median b`` (the thesis's quoted one in brackets); the
-    p-values are the one-sided Mann-Whitney test's, raw and Holm-adjusted within the
+    ``gain`` is ``1 - median a / median b`` (the thesis's quoted one in brackets), left
+    blank where a median is not positive (an entropy, which may be negative: a ratio of
+    its medians means nothing); the p-values are the one-sided Mann-Whitney test's, raw and Holm-adjusted within the
     figure (:func:`~lfd_agents.experiments.statistics.assess_claims`). A summary made before
     the Holm adjustment has no verdict: its row says "(no verdict: re-run)".
     """
@@ -78,7 +79,8 @@ def claim_row(claim: dict[str, Any]) -> list[str]:
                 "untested (no per-seed values)"]  # fmt: skip
     gain = claim.get("gain")
     thesis = claim.get("thesis_gain")
-    gains = "" if gain is None else f"{100 * gain:.0f} %"
+    ratio_means_something = claim["median_a"] > 0 and claim["median_b"] > 0
+    gains = "" if gain is None or not ratio_means_something else f"{100 * gain:.0f} %"
     if thesis is not None:
         gains += f" ({100 * thesis:.0f} %)"
     margin = claim.get("margin")
