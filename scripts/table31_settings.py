@@ -9,8 +9,11 @@ floor that keeps a KL finite where a heat-map is empty. ``table-3.1`` uses 60 x 
 ``table-3.1``, seeds 0 ..), both models are fitted and sampled once (10 000 trajectories,
 as there) and the KLs recomputed on grids that differ in one setting at a time from
 that default: cells 20, 40, 100; smoothing 0, 2, 4 cells; floor 1e-3, 1e-2. Printed and
-written: each setting's mean KLs and ratios over the seeds. ``--quick``: 2 seeds, 30-s
-datasets, 2000 samples.
+written: each setting's mean KLs and ratios over the seeds, and per model what its samples
+look like beside the demonstrations (``shapes``: the spread of the points per axis, the
+mean step between samples, and the mean distance of 200 samples' points to the nearest
+demonstration point: a sample off the 8-shape is far from every demonstration).
+``--quick``: 2 seeds, 30-s datasets, 2000 samples.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 from _common import script_parser, write_json
 
 from lfd_agents import FourierMP
-from lfd_agents.maths.metrics import HeatmapGrid, forward_and_reverse_kl
+from lfd_agents.maths.metrics import HeatmapGrid, forward_and_reverse_kl, limit_cycle_distance
 from lfd_agents.primitives.promp import promp_vm_mult
 from lfd_envs.domains.wiping.dataset import make_rhythmic_dataset
 
@@ -47,6 +50,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     n_seeds, duration, n_samples = (2, 30.0, 2000) if args.quick else (args.seeds, None, 10_000)
     grids = settings()
     kls: dict[str, list[list[float]]] = {name: [] for name in grids}
+    shapes: dict[str, list[list[float]]] = {"demonstrations": [], "fmp": [], "mult": []}
     for seed in range(args.seed, args.seed + n_seeds):
         windows = make_rhythmic_dataset("eight", seed=seed, duration=duration).windows
         samples = {
@@ -54,6 +58,22 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "mult": promp_vm_mult(n_components=10, random_state=seed).fit(windows),
         }
         drawn = {k: m.sample(n_samples, random_state=seed) for k, m in samples.items()}
+        points = windows.reshape(-1, windows.shape[-1])
+        for key, data in (
+            ("demonstrations", windows),
+            ("fmp", drawn["fmp"]),
+            ("mult", drawn["mult"]),
+        ):
+            some = data[:200]
+            spread = some.reshape(-1, some.shape[-1]).std(axis=0)
+            step = float(np.mean(np.linalg.norm(np.diff(some, axis=1), axis=-1)))
+            flat = some.reshape(-1, some.shape[-1])
+            off = (
+                limit_cycle_distance(flat, points, last=len(flat))
+                if key != "demonstrations"
+                else 0.0
+            )
+            shapes[key].append([*spread.tolist(), step, off])
         for name, keywords in grids.items():
             grid = HeatmapGrid.from_demonstrations(
                 windows, bins=int(keywords["bins"]), smoothing=keywords["smoothing"],
@@ -65,6 +85,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 row.extend(forward_and_reverse_kl(grid.heatmap(drawn[key]), truth))
             kls[name].append(row)
     report: dict[str, Any] = {"seeds": list(range(args.seed, args.seed + n_seeds))}
+    report["shapes"] = {}
+    for key, rows in shapes.items():
+        mean = np.mean(rows, axis=0)
+        report["shapes"][key] = {
+            "spread_m": mean[:-2].tolist(),
+            "mean_step_m": mean[-2],
+            "distance_to_demos_m": mean[-1],
+        }
+        print(
+            f"{key:15s} spread {np.round(mean[:-2], 3).tolist()} m, step {mean[-2]:.4f} m, "
+            f"distance to the demonstrations {mean[-1]:.4f} m"
+        )
     for name, rows in kls.items():
         fmp_f, fmp_r, mult_f, mult_r = np.mean(rows, axis=0)
         report[name] = {
