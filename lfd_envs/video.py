@@ -166,7 +166,13 @@ def record(
     if movement is None:
         if base.oracle is None:
             raise ValueError(f"{base.task.name}: no oracle to demonstrate; pass a movement")
-        movement = base.oracle.demonstrate(ctx, np.random.default_rng(seed)).commanded
+        shown = base.oracle.demonstrate(ctx, np.random.default_rng(seed)).commanded
+        if shown is None:
+            raise ValueError(
+                f"{base.task.name}: the oracle's demonstration has no commanded movement to "
+                "show; pass a movement"
+            )
+        movement = shown
     grabber = _FrameGrabber(
         base, base.task.default_camera if camera is None else camera, width, height, every,
         segmentation, {} if isolate is None else isolate,

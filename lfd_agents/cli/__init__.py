@@ -144,6 +144,9 @@ def _video(args: argparse.Namespace) -> dict[str, Any]:
         what = "the oracle's demonstration"
     else:
         history = History.load(args.agent)
+        recorded_on = history.metadata.get("env")
+        if recorded_on not in (None, args.env_id):
+            raise ValueError(f"{args.agent} was recorded on {recorded_on}, not on {args.env_id}")
         if not -len(history.results) <= args.index < len(history.results):
             raise ValueError(
                 f"--index must be in [{-len(history.results)}, {len(history.results) - 1}] "

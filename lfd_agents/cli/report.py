@@ -70,9 +70,10 @@ def claim_row(claim: dict[str, Any]) -> list[str]:
 
     ``gain`` is ``1 - median a / median b`` (the thesis's quoted one in brackets), left
     blank where a median is not positive (an entropy, which may be negative: a ratio of
-    its medians means nothing); the p-values are the one-sided Mann-Whitney test's, raw and Holm-adjusted within the
-    figure (:func:`~lfd_agents.experiments.statistics.assess_claims`). A summary made before
-    the Holm adjustment has no verdict: its row says "(no verdict: re-run)".
+    its medians means nothing); the p-values are the one-sided Mann-Whitney test's, raw and
+    Holm-adjusted within the figure (:func:`~lfd_agents.experiments.statistics.assess_claims`).
+    A summary made before the Holm adjustment has no verdict: its row says "(no verdict:
+    re-run)".
     """
     if claim.get("verdict") == "untested":
         return [claim["claim"], claim.get("quote", ""), "", "", "", "", "",
