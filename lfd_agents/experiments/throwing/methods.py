@@ -85,6 +85,14 @@ def make_agent(kind: str, seed: int, **kwargs: Any) -> SkillAgent:
     return skill_agent(task_bundle(TASK), kind, seed, **kwargs)
 
 
+#: Goals per side of the grid the stopping statistics watch (the learner predicts there
+#: after every request). 3 x 3, not the test set's 5 x 5: a prediction is a mixture's
+#: mode, and with 25 of them after every request fig-5.6's runs took 295-394 s each (two
+#: other jobs sharing the 2 cores; py-spy found them in these predictions), against 28 s
+#: per run in the published fig-5.6, which had no stopping statistics.
+WATCHED_GOALS = 3
+
+
 def run_agent(
     database: ThrowingDatabase,
     kind: str,
@@ -111,7 +119,8 @@ def run_agent(
         ``goal_costs`` (len(eval_at), 25), ``modalities`` of the requests,
         ``n_demonstrations`` (requested demonstrations at each eval point), ``requested``
         (budget, 2) the goals of the requests (demonstrations and executions), ``stopping``
-        (:class:`~lfd_agents.experiments.stopping.StoppingStatistics` on the test goals),
+        (:class:`~lfd_agents.experiments.stopping.StoppingStatistics` on the 3 x 3 grid of
+        G, :data:`WATCHED_GOALS`),
         ``wall_s``,
         ``platform`` (:func:`lfd_envs.physics.simulation_platform`).
     """
@@ -122,7 +131,7 @@ def run_agent(
     env = task_bundle(TASK).make_env()
     agent = make_agent(kind, seed, **agent_kwargs)
     goals = evaluation_goals() if test_goals is None else test_goals
-    watch = StoppingStatistics(goals)
+    watch = StoppingStatistics(evaluation_goals(WATCHED_GOALS))
     history = run(
         agent,
         env,
