@@ -86,3 +86,11 @@ def test_claims_report_tests_the_published_summaries_per_seed_costs(tmp_path: Pa
     verdicts = report["liquid-1d"]["verdicts"]
     assert verdicts["untested"] == 3  # the entropy claims: no per-seed entropies
     assert verdicts["holds"] >= 9  # active beats random, the GP and Conkey19 by far
+    # --seeds 3: the first 3 seeds only; a 3 vs 3 Mann-Whitney test's smallest one-sided p
+    # is 1/20 = 0.05, so after Holm's adjustment no "better" claim can hold.
+    few = tmp_path / "few.json"
+    run_script("claims_report.py", "--results", str(tmp_path), "--seeds", "3", "--out", str(few))
+    rows = json.loads(few.read_text())["liquid-1d"]["claims"]
+    assert all(r["verdict"] != "holds" for r in rows if r["claim"].startswith("active@5 <"))
+    better = [r for r in rows if " < " in r["claim"] and "p_value" in r]
+    assert better and min(r["p_value"] for r in better) >= 0.05 - 1e-12
