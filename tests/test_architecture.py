@@ -28,6 +28,9 @@ LAZY = (
     "panda_gym",
     "torch",
     "mujoco.viewer",
+    # The video extra: lfd_envs.video imports them where it writes a file.
+    "imageio",
+    "imageio_ffmpeg",
     # Our stable-baselines3 adapter: it imports stable_baselines3 at its top.
     "lfd_agents.learners.sb3_vector",
 )

@@ -17,8 +17,8 @@ AGENTS = (
 )  # fmt: skip
 #: The names ``lfd_envs`` offers.
 ENVS = (
-    "Demonstration", "LfdEnv", "Oracle", "Rollout", "Task", "Trajectory", "execute",
-    "register_envs", "registered_ids", "validate_context",
+    "Demonstration", "LfdEnv", "Oracle", "Rollout", "Task", "Trajectory", "describe",
+    "execute", "register_envs", "registered_ids", "validate_context",
 )  # fmt: skip
 #: Modules the README's examples and the docs name, with a name each must hold.
 MODULES = {

@@ -53,6 +53,7 @@ from lfd_agents.experiments.registry import build, experiments  # noqa: E402
 from lfd_envs.benchmark import main as benchmark  # noqa: E402
 from lfd_envs.minari_export import export_minari  # noqa: E402
 from lfd_envs.registration import describe, task_bundles  # noqa: E402
+from lfd_envs.video import record, write_video  # noqa: E402
 
 DEFAULT_OUT = "lfd-output"
 PUBLISHED = Path("docs") / "results"
@@ -136,8 +137,6 @@ def _info(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _video(args: argparse.Namespace) -> dict[str, Any]:
-    from lfd_envs.video import record, write_video
-
     env = gym.make(args.env_id)
     if args.agent == "oracle":
         movement, context = None, args.context

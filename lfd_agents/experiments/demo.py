@@ -32,6 +32,7 @@ from lfd_envs import execute  # noqa: E402
 from lfd_envs.domains.throwing.task import PLACE_RADIUS, evaluation_goals  # noqa: E402
 from lfd_envs.environment import unwrap  # noqa: E402
 from lfd_envs.registration import task_bundle  # noqa: E402
+from lfd_envs.video import record, write_video  # noqa: E402
 
 #: The demo's task (a registered bundle).
 TASK = "throwing"
@@ -99,8 +100,6 @@ def demo(
     paths = [save_figure(fig, folder / "learning_curve.png", quick=quick)]
     paths.append(_plot_throws(env, agent, test, folder / "learned_throws.png", quick, seed))
     if video:
-        from lfd_envs.video import record, write_video
-
         far = test[int(np.argmax(np.linalg.norm(test, axis=1)))]
         seen = record(env, agent.predict(far), context=far, seed=seed, every=4)
         paths.append(write_video(seen.frames, folder / "learned_throw.mp4", seen.fps))
