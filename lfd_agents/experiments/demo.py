@@ -65,8 +65,9 @@ def demo(
         Show the progress bar (requests, ETA, latest test cost).
     video : bool, default False
         Also record ``learned_throw.mp4``: the learned movement thrown at the farthest
-        test goal, seen from the scene's default camera (needs the ``video`` extra and
-        an OpenGL platform: ``MUJOCO_GL=egl`` without a display).
+        test goal, seen from the scene's default camera at 30 frames per second, 360 x
+        360 (needs the ``video`` extra and an OpenGL platform: ``MUJOCO_GL=egl`` without
+        a display).
 
     Returns
     -------
@@ -101,7 +102,9 @@ def demo(
     paths.append(_plot_throws(env, agent, test, folder / "learned_throws.png", quick, seed))
     if video:
         far = test[int(np.argmax(np.linalg.norm(test, axis=1)))]
-        seen = record(env, agent.predict(far), context=far, seed=seed, every=4)
+        seen = record(
+            env, agent.predict(far), context=far, seed=seed, every=8, width=360, height=360
+        )
         paths.append(write_video(seen.frames, folder / "learned_throw.mp4", seen.fps))
     env.close()
     requested = history.result_contexts[2:]
