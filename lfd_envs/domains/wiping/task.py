@@ -291,7 +291,9 @@ class WipingTask(Task):
         eraser has the contact priority, so its parameters are the contact's).
         """
         # The robot and the board stand on a table (its top is the old floor, z = 0: the
-        # task's heights are unchanged); the floor lies TABLE_HEIGHT below.
+        # task's heights are unchanged); the floor lies TABLE_HEIGHT below. The table is
+        # drawn only (nothing of the task touches it, as nothing touched the floor), so
+        # the step checks no more contacts than before.
         spec.geom("floor").pos = [0.0, 0.0, -TABLE_HEIGHT]
         spec.worldbody.add_geom(
             name="table",
@@ -299,8 +301,8 @@ class WipingTask(Task):
             size=[0.6, 0.6, TABLE_HEIGHT / 2],
             pos=[0.3, 0.0, -TABLE_HEIGHT / 2],
             rgba=[0.55, 0.42, 0.3, 1.0],
-            contype=panda.WORLD_CONTYPE,
-            conaffinity=panda.WORLD_CONAFFINITY,
+            contype=0,
+            conaffinity=0,
         )
         board = spec.worldbody.add_body(name=BOARD_GEOM, pos=[*BOARD_CENTER, BOARD_HALF_SIZE[2]])
         board.add_geom(
